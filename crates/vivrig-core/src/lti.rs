@@ -1,0 +1,267 @@
+//! Linear time-invariant stepping: a cascade of second-order sections.
+//!
+//! The discrete controller of the paper's Eq. 29 is order 6; multiplied out as one
+//! polynomial its coefficients lose precision, so it is realised as biquads in series,
+//! each in transposed direct form II (the form `scipy.signal.sosfilt` uses, so the two
+//! agree to rounding).
+
+use std::fmt;
+
+/// One second-order section `(b0 + b1 z⁻¹ + b2 z⁻²) / (1 + a1 z⁻¹ + a2 z⁻²)`,
+/// normalised so that `a0 = 1`, with its two delay states.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sos {
+    b: [f64; 3],
+    a: [f64; 2],
+    z: [f64; 2],
+}
+
+/// Why a set of coefficients cannot form a section.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SosError {
+    /// The leading denominator coefficient is zero or not finite.
+    BadLeadingCoefficient { section: usize, a0: f64 },
+    /// A coefficient is NaN or infinite.
+    NonFinite { section: usize },
+    /// A section's poles are on or outside the unit circle.
+    Unstable { section: usize, pole_radius: f64 },
+}
+
+impl fmt::Display for SosError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SosError::BadLeadingCoefficient { section, a0 } => {
+                write!(f, "section {section}: a0 = {a0}; it must be finite and non-zero")
+            }
+            SosError::NonFinite { section } => {
+                write!(f, "section {section}: coefficients must all be finite")
+            }
+            SosError::Unstable {
+                section,
+                pole_radius,
+            } => write!(
+                f,
+                "section {section}: pole radius {pole_radius} is not strictly inside the unit circle"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SosError {}
+
+impl Sos {
+    /// Build a section from `[b0, b1, b2, a0, a1, a2]`, dividing through by `a0`.
+    pub fn new(row: [f64; 6], section: usize) -> Result<Self, SosError> {
+        if row.iter().any(|c| !c.is_finite()) {
+            return Err(SosError::NonFinite { section });
+        }
+        let a0 = row[3];
+        if a0 == 0.0 {
+            return Err(SosError::BadLeadingCoefficient { section, a0 });
+        }
+        Ok(Sos {
+            b: [row[0] / a0, row[1] / a0, row[2] / a0],
+            a: [row[4] / a0, row[5] / a0],
+            z: [0.0; 2],
+        })
+    }
+
+    /// Largest pole modulus of this section's denominator `z² + a1 z + a2`.
+    pub fn pole_radius(&self) -> f64 {
+        let (a1, a2) = (self.a[0], self.a[1]);
+        let disc = a1 * a1 - 4.0 * a2;
+        if disc < 0.0 {
+            // complex pair: |p|² = a2
+            a2.sqrt()
+        } else {
+            let r = disc.sqrt();
+            ((-a1 + r) * 0.5).abs().max(((-a1 - r) * 0.5).abs())
+        }
+    }
+
+    #[inline(always)]
+    pub fn step(&mut self, x: f64) -> f64 {
+        let y = self.b[0] * x + self.z[0];
+        self.z[0] = self.b[1] * x - self.a[0] * y + self.z[1];
+        self.z[1] = self.b[2] * x - self.a[1] * y;
+        y
+    }
+
+    /// Output this section would give for input `x`, without advancing its state.
+    #[inline(always)]
+    pub fn peek(&self, x: f64) -> f64 {
+        self.b[0] * x + self.z[0]
+    }
+
+    pub fn reset(&mut self) {
+        self.z = [0.0; 2];
+    }
+
+    pub fn coefficients(&self) -> [f64; 6] {
+        [self.b[0], self.b[1], self.b[2], 1.0, self.a[0], self.a[1]]
+    }
+}
+
+/// Sections in series. Stepping never allocates: the sections live in a vector sized once
+/// when the cascade is built, before any control loop starts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SosCascade {
+    sections: Vec<Sos>,
+}
+
+impl SosCascade {
+    /// Build a cascade from rows `[b0, b1, b2, a0, a1, a2]`. Coefficients are checked to be
+    /// finite with non-zero `a0`; stability is checked separately by [`SosCascade::require_stable`].
+    pub fn new(rows: &[[f64; 6]]) -> Result<Self, SosError> {
+        let sections = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| Sos::new(*r, i))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(SosCascade { sections })
+    }
+
+    /// Reject a cascade any of whose poles lie on or outside the unit circle.
+    pub fn require_stable(&self) -> Result<(), SosError> {
+        for (section, s) in self.sections.iter().enumerate() {
+            let pole_radius = s.pole_radius();
+            if !(pole_radius < 1.0) {
+                return Err(SosError::Unstable {
+                    section,
+                    pole_radius,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    pub fn len(&self) -> usize {
+        self.sections.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.sections.is_empty()
+    }
+
+    #[inline]
+    pub fn step(&mut self, x: f64) -> f64 {
+        self.sections.iter_mut().fold(x, |v, s| s.step(v))
+    }
+
+    /// Filter a whole block in place, carrying state across calls.
+    pub fn process_in_place(&mut self, xs: &mut [f64]) {
+        for x in xs.iter_mut() {
+            *x = self.step(*x);
+        }
+    }
+
+    pub fn reset(&mut self) {
+        self.sections.iter_mut().for_each(Sos::reset);
+    }
+
+    /// Direct feed-through of the whole cascade: the product of the sections' `b0`.
+    /// Zero for a strictly proper controller, which is what lets the loop compute a
+    /// command from the current sample without an algebraic loop.
+    pub fn feedthrough(&self) -> f64 {
+        self.sections.iter().map(|s| s.b[0]).product()
+    }
+
+    pub fn rows(&self) -> Vec<[f64; 6]> {
+        self.sections.iter().map(Sos::coefficients).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn naive_filter(b: &[f64], a: &[f64], x: &[f64]) -> Vec<f64> {
+        // Direct difference equation on the multiplied-out polynomials; fine at low order.
+        let mut y = vec![0.0; x.len()];
+        for n in 0..x.len() {
+            let mut acc = 0.0;
+            for (k, bk) in b.iter().enumerate() {
+                if n >= k {
+                    acc += bk * x[n - k];
+                }
+            }
+            for (k, ak) in a.iter().enumerate().skip(1) {
+                if n >= k {
+                    acc -= ak * y[n - k];
+                }
+            }
+            y[n] = acc / a[0];
+        }
+        y
+    }
+
+    fn poly_mul(p: &[f64], q: &[f64]) -> Vec<f64> {
+        let mut r = vec![0.0; p.len() + q.len() - 1];
+        for (i, pi) in p.iter().enumerate() {
+            for (j, qj) in q.iter().enumerate() {
+                r[i + j] += pi * qj;
+            }
+        }
+        r
+    }
+
+    #[test]
+    fn two_sections_match_the_difference_equation_of_their_product() {
+        let s1 = [0.2, 0.4, 0.2, 1.0, -0.5, 0.25];
+        let s2 = [1.0, -0.3, 0.1, 2.0, -1.2, 0.5];
+        let mut c = SosCascade::new(&[s1, s2]).unwrap();
+        let b = poly_mul(&s1[..3], &s2[..3]);
+        let a = poly_mul(&s1[3..], &s2[3..]);
+        let x: Vec<f64> = (0..200).map(|n| ((n * 37 % 17) as f64 - 8.0) / 3.0).collect();
+        let want = naive_filter(&b, &a, &x);
+        for (n, xn) in x.iter().enumerate() {
+            let got = c.step(*xn);
+            assert!((got - want[n]).abs() <= 1e-12 * (1.0 + want[n].abs()), "n={n}");
+        }
+    }
+
+    #[test]
+    fn impulse_response_of_a_single_pole_decays_geometrically() {
+        // y[n] = 0.9 y[n-1] + x[n]: impulse response 0.9^n
+        let mut c = SosCascade::new(&[[1.0, 0.0, 0.0, 1.0, -0.9, 0.0]]).unwrap();
+        let mut xs = vec![0.0; 50];
+        xs[0] = 1.0;
+        c.process_in_place(&mut xs);
+        for (n, y) in xs.iter().enumerate() {
+            assert!((y - 0.9f64.powi(n as i32)).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn reset_clears_state_and_feedthrough_is_product_of_b0() {
+        let mut c = SosCascade::new(&[[0.5, 0.1, 0.0, 1.0, -0.2, 0.0], [0.0, 1.0, 0.0, 1.0, 0.0, 0.0]])
+            .unwrap();
+        assert_eq!(c.feedthrough(), 0.0);
+        let first = c.step(1.0);
+        c.step(3.0);
+        c.reset();
+        assert_eq!(c.step(1.0), first);
+    }
+
+    #[test]
+    fn rejects_zero_a0_nonfinite_and_unstable_sections() {
+        assert!(matches!(
+            SosCascade::new(&[[1.0, 0.0, 0.0, 0.0, 0.1, 0.0]]),
+            Err(SosError::BadLeadingCoefficient { section: 0, .. })
+        ));
+        assert!(matches!(
+            SosCascade::new(&[[1.0, 0.0, 0.0, 1.0, 0.0, 0.0], [f64::NAN, 0.0, 0.0, 1.0, 0.0, 0.0]]),
+            Err(SosError::NonFinite { section: 1 })
+        ));
+        // z² - 2.1 z + 1.1 = (z-1)(z-1.1): pole at 1.1
+        let c = SosCascade::new(&[[1.0, 0.0, 0.0, 1.0, -2.1, 1.1]]).unwrap();
+        match c.require_stable() {
+            Err(SosError::Unstable { pole_radius, .. }) => assert!((pole_radius - 1.1).abs() < 1e-12),
+            other => panic!("expected instability, got {other:?}"),
+        }
+        // complex pair of radius 0.95
+        let c = SosCascade::new(&[[1.0, 0.0, 0.0, 1.0, -1.0, 0.9025]]).unwrap();
+        assert!(c.require_stable().is_ok());
+        assert!((c.rows()[0][5] - 0.9025).abs() < 1e-15);
+    }
+}

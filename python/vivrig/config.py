@@ -1,0 +1,266 @@
+"""Typed, validated rig configuration (TOML).
+
+Every quantity is SI. Symbols follow the paper (Eqs. 8–20, 28–29): see docs/config.md and,
+for where each reference value comes from, docs/reference-rig.md.
+
+A missing, non-finite or physically impossible value is rejected with a `ConfigError`
+naming the dotted key and the allowed range; unknown keys are rejected too, so a typo
+cannot silently fall back to a default.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from vivrig.errors import ConfigError
+
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Cylinder(_Section):
+    """The test cylinder and the fluid it displaces (∇ = π D² L / 4)."""
+
+    D: Positive = Field(description="diameter [m]")
+    L: Positive = Field(description="wetted length between the end plates [m]")
+    M_c: Positive = Field(description="rigid-body mass outside the load cells, M_c [kg]")
+    rho: Positive = Field(1000.0, description="fluid density used for m* and ∇ [kg/m³]")
+    nu: Positive = Field(1.0e-6, description="kinematic viscosity [m²/s]")
+
+    @property
+    def volume(self) -> float:
+        """Displaced volume ∇ [m³]."""
+        return math.pi * self.D**2 * self.L / 4.0
+
+
+class Structure(_Section):
+    """Three-mass equivalent of the rig (paper Fig. 1, Eqs. 10–17)."""
+
+    M0: Positive = Field(description="bracket and slide mass [kg]")
+    B0: NonNegative = Field(description="slide damping [N s/m]")
+    K0: NonNegative = Field(description="support spring, F_s + G = K0 y [N/m]")
+    Mb1: Positive = Field(description="supporting-beam end mass, one side [kg]")
+    Bb1: NonNegative = Field(description="supporting-beam damping, one side [N s/m]")
+    Kb1: Positive = Field(description="supporting-beam stiffness, one side [N/m]")
+    Mc1: Positive = Field(description="cylinder vibrational (modal) mass [kg]")
+    Bc1: NonNegative = Field(description="cylinder bending damping [N s/m]")
+    Kc1: Positive = Field(description="cylinder bending stiffness [N/m]")
+    Mc1_prime: Positive = Field(description="cylinder vibrational mass seen by the load cells, M'_c1 [kg]")
+
+
+class Drive(_Section):
+    """MEI PD servo, motor and linear drive (Eq. 8)."""
+
+    kv: Positive = Field(description="torque per servo volt [N m/V]")
+    kenc: Positive = Field(description="encoder counts per metre of travel [1/m]")
+    km: Positive = Field(description="gear ratio, travel per motor radian [m/rad]")
+    Kp: Positive = Field(description="MEI proportional gain [V/count]")
+    Kd_dt: NonNegative = Field(description="MEI derivative gain K_d δt [V s/count]")
+    Tm: Positive = Field(description="motor/amplifier time constant T_m [s]")
+    backlash: NonNegative = Field(1.0e-3, description="linear-drive backlash [m]")
+
+    @property
+    def stiffness(self) -> float:
+        """Servo stiffness k_v k_enc K_p / k_m [N/m]."""
+        return self.kv * self.kenc * self.Kp / self.km
+
+    @property
+    def damping(self) -> float:
+        """Servo damping k_v k_enc K_d δt / k_m [N s/m]."""
+        return self.kv * self.kenc * self.Kd_dt / self.km
+
+
+class LoadCells(_Section):
+    """Kistler load cells and charge amplifiers (Eq. 20): a Butterworth low-pass."""
+
+    filter_cutoff_hz: Positive = Field(description="amplifier cut-off [Hz]")
+    filter_order: Annotated[int, Field(ge=1, le=8)] = Field(3, description="Butterworth order")
+    count: Annotated[int, Field(ge=1, le=2)] = Field(2, description="load cells (one per end)")
+
+
+class Loop(_Section):
+    """The real-time control loop and its lag."""
+
+    control_rate_hz: Positive = Field(description="control-loop rate [Hz]")
+    log_rate_hz: Positive = Field(400.0, description="logging rate [Hz]")
+    delay_s: NonNegative = Field(
+        description="τ of Eq. 9: all lag from force sample to motion command, including the "
+        "zero-order hold's half sample [s]"
+    )
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.control_rate_hz
+
+    @property
+    def nyquist_hz(self) -> float:
+        return 0.5 * self.control_rate_hz
+
+    @property
+    def delay_samples(self) -> int:
+        """Whole control periods in τ once the ZOH's half period is taken out."""
+        return int(math.floor((self.delay_s - 0.5 * self.period) / self.period + 1e-9))
+
+    @property
+    def delay_remainder_s(self) -> float:
+        """Sub-sample part of τ left after the ZOH and the whole samples (a transport lag)."""
+        rem = self.delay_s - 0.5 * self.period - self.delay_samples * self.period
+        return 0.0 if abs(rem) < 1e-12 else rem
+
+
+class Rolloff(_Section):
+    freq_hz: Positive = Field(description="rolloff natural frequency ω_r/2π [Hz]")
+    zeta: Annotated[float, Field(gt=0, le=2, allow_inf_nan=False)] = Field(
+        description="rolloff damping ratio ζ_r"
+    )
+
+
+class Controller(_Section):
+    """Loopshaping controller settings (Eqs. 29 and 32)."""
+
+    inertia_mass: Positive | None = Field(
+        None, description="M̂_c, inertia compensation [kg]; defaults to cylinder.M_c"
+    )
+    rolloff: list[Rolloff] = Field(
+        default_factory=lambda: [Rolloff(freq_hz=100.0, zeta=0.5), Rolloff(freq_hz=120.0, zeta=0.3)]
+    )
+    lead_W: Positive = Field(180.0, description="lead (s+W)/W of Eq. 32 [rad/s]")
+    filter_model_cutoff_hz: Positive = Field(
+        23.5, description="filter-model cut-off of the 'filter-cutoff' compensation [Hz]"
+    )
+
+
+class Rig(_Section):
+    """A complete rig: everything the model, the design and the twin need."""
+
+    name: str = "rig"
+    cylinder: Cylinder
+    structure: Structure
+    drive: Drive
+    load_cells: LoadCells
+    loop: Loop
+    controller: Controller = Field(default_factory=Controller)
+
+    @property
+    def inertia_mass(self) -> float:
+        """M̂_c used by the controller."""
+        m = self.controller.inertia_mass
+        return self.cylinder.M_c if m is None else m
+
+    @model_validator(mode="after")
+    def _physically_consistent(self) -> Rig:
+        nyq = self.loop.nyquist_hz
+        problems: list[tuple[str, str]] = []
+        for i, r in enumerate(self.controller.rolloff):
+            if r.freq_hz >= nyq:
+                problems.append(
+                    (
+                        f"controller.rolloff[{i}].freq_hz",
+                        f"{r.freq_hz} Hz is at or above the Nyquist frequency; allowed: "
+                        f"0 < freq_hz < {nyq:g} Hz (half of loop.control_rate_hz)",
+                    )
+                )
+        if self.load_cells.filter_cutoff_hz >= nyq:
+            problems.append(
+                (
+                    "load_cells.filter_cutoff_hz",
+                    f"{self.load_cells.filter_cutoff_hz} Hz must lie below the Nyquist "
+                    f"frequency {nyq:g} Hz",
+                )
+            )
+        if self.controller.filter_model_cutoff_hz >= nyq:
+            problems.append(
+                (
+                    "controller.filter_model_cutoff_hz",
+                    f"must lie below the Nyquist frequency {nyq:g} Hz",
+                )
+            )
+        if self.loop.log_rate_hz > self.loop.control_rate_hz:
+            problems.append(
+                (
+                    "loop.log_rate_hz",
+                    f"{self.loop.log_rate_hz} Hz exceeds loop.control_rate_hz "
+                    f"{self.loop.control_rate_hz} Hz; allowed: 0 < log_rate_hz <= control rate",
+                )
+            )
+        half = 0.5 * self.loop.period
+        if self.loop.delay_s < half - 1e-12:
+            problems.append(
+                (
+                    "loop.delay_s",
+                    f"{self.loop.delay_s} s is shorter than the zero-order hold's half period "
+                    f"{half:g} s, which every sampled loop has; allowed: delay_s >= {half:g}",
+                )
+            )
+        if self.structure.Mc1 > self.cylinder.M_c:
+            problems.append(
+                (
+                    "structure.Mc1",
+                    f"modal mass {self.structure.Mc1} kg exceeds the cylinder mass "
+                    f"cylinder.M_c = {self.cylinder.M_c} kg; allowed: 0 < Mc1 <= M_c",
+                )
+            )
+        if problems:
+            raise ValueError("; ".join(f"{k}: {m}" for k, m in problems))
+        return self
+
+
+def _format_validation_error(source: str, err: ValidationError) -> str:
+    lines = [f"{source}: invalid configuration"]
+    for e in err.errors():
+        key = ".".join(str(p) for p in e["loc"])
+        msg = e["msg"].removeprefix("Value error, ")
+        if e["type"] == "missing":
+            lines.append(f"  {key}: missing; this key is required")
+        elif e["type"] == "extra_forbidden":
+            lines.append(f"  {key}: unknown key (check the spelling; see docs/config.md)")
+        elif key:
+            got = e.get("input")
+            got_txt = "" if isinstance(got, dict | list) else f" (got {got!r})"
+            lines.append(f"  {key}: {msg}{got_txt}")
+        else:
+            lines.extend(f"  {part}" for part in msg.split("; "))
+    return "\n".join(lines)
+
+
+def rig_from_dict(data: dict[str, Any], source: str = "<rig>") -> Rig:
+    """Validate a parsed TOML table as a rig, raising ConfigError with every problem named."""
+    try:
+        return Rig.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(_format_validation_error(source, err)) from None
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"{p}: no such file")
+    try:
+        return tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(f"{p}: not valid TOML: {err}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{p}: not a UTF-8 text file") from None
+
+
+def load_rig(path: str | Path) -> Rig:
+    """Read and validate a rig TOML file."""
+    return rig_from_dict(read_toml(path), source=str(path))
+
+
+def reference_rig_path() -> Path:
+    """The built-in VCTA reference rig shipped with the package."""
+    return Path(__file__).parent / "data" / "vcta_rig.toml"
+
+
+def reference_rig() -> Rig:
+    return load_rig(reference_rig_path())

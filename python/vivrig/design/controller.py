@@ -1,0 +1,232 @@
+"""Loopshaping controller of Eq. 29, its compensations, and its Tustin discretization.
+
+    C(s) = s·Q̂(s)⁻¹·Λ(s) / [(M s² + B s + K) r₁(s) r₂(s) − M̂_c s²]
+
+Q̂ is the force-filter model (Eq. 20) the controller inverts, r_i the rolloffs of Eq. 28,
+Λ the optional lead (s + W)/W of Eq. 32. The controller maps the filtered force F_f [N] to
+the velocity command v_c [m/s].
+
+Nothing is ever multiplied out as a polynomial: the denominator's roots are eigenvalues of
+a state-space realisation, the frequency response is evaluated factor by factor, and the
+discrete controller is a cascade of second-order sections.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy import signal
+
+from vivrig.config import Rig
+from vivrig.design.structure import SimulatedStructure
+from vivrig.errors import DesignError
+from vivrig.model.blocks import butterworth_zpk
+from vivrig.model.lti import Complex, cascade, differentiate, ss
+
+
+class Compensation(StrEnum):
+    none = "none"
+    lead = "lead"
+    filter_cutoff = "filter-cutoff"
+
+
+@dataclass(frozen=True)
+class Rolloff:
+    omega: float  # rad/s
+    zeta: float
+
+    def freq(self, s: Complex) -> Complex:
+        """r(s) = s²/ω_r² + 2ζ_r s/ω_r + 1 (Eq. 28)."""
+        return (s / self.omega) ** 2 + 2.0 * self.zeta * s / self.omega + 1.0
+
+    def inverse_ss(self) -> control.StateSpace:
+        w, z = self.omega, self.zeta
+        return ss([[0.0, 1.0], [-(w**2), -2 * z * w]], [[0.0], [1.0]], [[w**2, 0.0]], [[0.0]])
+
+
+@dataclass(frozen=True)
+class ControllerOptions:
+    """Which idealisations to drop; the defaults are the paper's controller."""
+
+    rolloff: bool = True
+    filter_cutoff_hz: float | None = None  # model cut-off; None: the rig's amplifier cut-off
+    lead_W: float | None = None
+
+
+@dataclass
+class Controller:
+    """A designed controller: continuous zpk, and its discrete SOS realisation."""
+
+    structure: SimulatedStructure
+    inertia_mass: float
+    filter_model_hz: float
+    filter_order: int
+    rolloffs: tuple[Rolloff, ...]
+    lead_W: float | None
+    compensation: Compensation
+    zeros: np.ndarray
+    poles: np.ndarray
+    gain: float
+    dt: float
+    prewarp: float
+    sos: np.ndarray = field(repr=False)
+
+    # --- continuous ---------------------------------------------------------------
+    def continuous_freq(self, omega: ArrayLike) -> Complex:
+        """C(jω), evaluated factor by factor from Eq. 29 (valid even when improper)."""
+        s = 1j * np.asarray(omega, dtype=float)
+        st = self.structure
+        _, p, k = butterworth_zpk(self.filter_model_hz, self.filter_order)
+        q_inv = np.prod(s[..., None] - p, axis=-1) / k
+        r = np.ones_like(s)
+        for ro in self.rolloffs:
+            r = r * ro.freq(s)
+        den = (st.M * s**2 + st.B * s + st.K) * r - self.inertia_mass * s**2
+        lead = (s + self.lead_W) / self.lead_W if self.lead_W else 1.0
+        return s * q_inv * lead / den
+
+    def continuous_ss(self) -> control.StateSpace:
+        """python-control StateSpace of C(s), built from its zpk factor pairs."""
+        if len(self.zeros) > len(self.poles):
+            raise DesignError("the controller is improper (no rolloff); it has no state-space form")
+        sos = signal.zpk2sos(self.zeros, self.poles, self.gain, analog=True)
+        return cascade(*(_biquad_ss(row, None) for row in sos))
+
+    # --- discrete -----------------------------------------------------------------
+    def discrete_freq(self, omega: ArrayLike) -> Complex:
+        """C_d(e^{jωT}) from the second-order sections."""
+        w = np.asarray(omega, dtype=float)
+        _, h = signal.sosfreqz(self.sos, worN=w * self.dt)
+        return h
+
+    def discrete_ss(self) -> control.StateSpace:
+        """python-control discrete StateSpace (dt = control period) of the SOS cascade."""
+        return sos_state_space(self.sos, self.dt)
+
+    def discrete_poles(self) -> np.ndarray:
+        return np.concatenate([np.roots(row[3:]) for row in self.sos])
+
+    @property
+    def sample_rate_hz(self) -> float:
+        return 1.0 / self.dt
+
+
+def sos_state_space(sos: np.ndarray, dt: float) -> control.StateSpace:
+    """Discrete StateSpace of a cascade of second-order sections."""
+    return cascade(*(_biquad_ss(row, dt) for row in sos))
+
+
+def _biquad_ss(row: np.ndarray, dt: float | None) -> control.StateSpace:
+    """Controllable-canonical realisation of one section (b0 s²+b1 s+b2)/(a0 s²+a1 s+a2),
+    or its z⁻¹ counterpart when dt is given."""
+    b = np.asarray(row[:3], dtype=float) / row[3]
+    a = np.asarray(row[3:], dtype=float) / row[3]
+    # H = b0 + ((b1 − b0 a1) x + (b2 − b0 a2)) / (x² + a1 x + a2), x = s or z
+    A = np.array([[0.0, 1.0], [-a[2], -a[1]]])
+    B = np.array([[0.0], [1.0]])
+    C = np.array([[b[2] - b[0] * a[2], b[1] - b[0] * a[1]]])
+    D = np.array([[b[0]]])
+    return ss(A, B, C, D, dt)
+
+
+def _denominator_roots(st: SimulatedStructure, rolloffs: tuple[Rolloff, ...], m_hat: float):
+    """Roots of (M s² + B s + K) r₁ r₂ − M̂ s², and its leading coefficient.
+
+    The roots are the closed-loop eigenvalues of G = M̂ s² / (P r₁ r₂) under unit positive
+    feedback (1 − G = 0), computed in state space rather than from the order-6 polynomial.
+    """
+    inv_p = ss([[0.0, 1.0], [-st.K / st.M, -st.B / st.M]], [[0.0], [1.0 / st.M]], [[1.0, 0.0]], [[0.0]])
+    g = cascade(inv_p, *(r.inverse_ss() for r in rolloffs))
+    g = m_hat * differentiate(differentiate(g)) if rolloffs else m_hat * _s2_times_inv_p(st)
+    A, B, C, D = (np.asarray(m) for m in (g.A, g.B, g.C, g.D))
+    d = float(D[0, 0])
+    if abs(1.0 - d) < 1e-12:
+        raise DesignError(
+            "simulated mass M equals the inertia compensation M̂_c and there is no rolloff: "
+            "the controller has no finite poles; raise m* or add rolloff"
+        )
+    Acl = A + B @ C / (1.0 - d)
+    roots = np.linalg.eigvals(Acl)
+    lead_coef = st.M * np.prod([1.0 / r.omega**2 for r in rolloffs]) if rolloffs else st.M - m_hat
+    return roots, lead_coef
+
+
+def _s2_times_inv_p(st: SimulatedStructure) -> control.StateSpace:
+    """s²/P(s) for P = M s² + B s + K (proper, with feed-through 1/M)."""
+    inv_p = ss([[0.0, 1.0], [-st.K / st.M, -st.B / st.M]], [[0.0], [1.0 / st.M]], [[1.0, 0.0]], [[0.0]])
+    sp = differentiate(inv_p)  # s/P, strictly proper
+    A, B, C = (np.asarray(m) for m in (sp.A, sp.B, sp.C))
+    return ss(A, B, C @ A, C @ B)
+
+
+def tustin_prewarped_fs(dt: float, prewarp: float) -> float:
+    """The rate to hand scipy's bilinear transform so that ω = prewarp maps exactly:
+    s = (ω_p / tan(ω_p T / 2)) (z − 1)/(z + 1)."""
+    return prewarp / (2.0 * math.tan(prewarp * dt / 2.0))
+
+
+def build_controller(
+    rig: Rig,
+    structure: SimulatedStructure,
+    compensation: Compensation | str = Compensation.none,
+    *,
+    options: ControllerOptions | None = None,
+    prewarp: float | None = None,
+) -> Controller:
+    """Eq. 29 (+ Eq. 32) for `structure` on `rig`, continuous and discretized.
+
+    Discretization is Tustin pre-warped at `prewarp`, by default the simulated natural
+    frequency ω_n: the band the experiment measures is where the discrete controller must
+    equal the continuous one. (Pre-warping each factor at its own corner was tried: it
+    moves the low-band error from 1e-11 to 1e-4 and still misses 1 % at 100 Hz, because the
+    two Tustin zeros at z = −1 cost cos²(ωT/2); see docs/design.md.)
+    """
+    comp = Compensation(compensation)
+    opts = options or ControllerOptions()
+    rc = rig.controller
+    filter_hz = opts.filter_cutoff_hz or rig.load_cells.filter_cutoff_hz
+    lead_W = opts.lead_W
+    if comp is Compensation.lead:
+        lead_W = lead_W or rc.lead_W
+    elif comp is Compensation.filter_cutoff:
+        filter_hz = rc.filter_model_cutoff_hz
+    rolloffs = (
+        tuple(Rolloff(2.0 * math.pi * r.freq_hz, r.zeta) for r in rc.rolloff) if opts.rolloff else ()
+    )
+    m_hat = rig.inertia_mass
+    order = rig.load_cells.filter_order
+
+    _, q_poles, q_gain = butterworth_zpk(filter_hz, order)
+    zeros = np.concatenate([[0.0], q_poles, [-lead_W] if lead_W else []]).astype(complex)
+    poles, lead_coef = _denominator_roots(structure, rolloffs, m_hat)
+    gain = float(1.0 / (q_gain * lead_coef * (lead_W if lead_W else 1.0)))
+
+    dt = rig.loop.period
+    wp = structure.omega_n if prewarp is None else float(prewarp)
+    if not (0 < wp < math.pi / dt):
+        raise DesignError(f"prewarp frequency {wp} rad/s must lie in (0, π/T) = (0, {math.pi / dt:.4g})")
+    if len(zeros) > len(poles):
+        sos = np.zeros((0, 6))
+    else:
+        zd, pd, kd = signal.bilinear_zpk(zeros, poles, gain, tustin_prewarped_fs(dt, wp))
+        sos = signal.zpk2sos(zd, pd, kd)
+    return Controller(
+        structure=structure,
+        inertia_mass=m_hat,
+        filter_model_hz=filter_hz,
+        filter_order=order,
+        rolloffs=rolloffs,
+        lead_W=lead_W,
+        compensation=comp,
+        zeros=zeros,
+        poles=poles,
+        gain=gain,
+        dt=dt,
+        prewarp=wp,
+        sos=sos,
+    )

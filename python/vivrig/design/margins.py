@@ -1,0 +1,71 @@
+"""Stability margins from frequency-response data of the sampled loop.
+
+The loop of Fig. 2 closes positively through the inertial force; `loop_gain_freq` returns
+it in the negative-feedback convention L = −R_F D K Q, so the usual readings hold: gain
+margin at the phase crossovers, phase margin at the gain crossovers, and the modulus
+margin min |1 + L| (the distance of the Nyquist curve from −1), also reported over the
+structural-mode region 50–300 rad/s where the paper's rig was limited.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import control
+import numpy as np
+
+from vivrig.config import Rig
+from vivrig.design.closed_loop import loop_gain_freq
+from vivrig.design.controller import Controller
+
+STRUCTURAL_BAND = (50.0, 300.0)
+
+
+@dataclass(frozen=True)
+class Margins:
+    gain_margin: float | None  # ratio; None when the phase never crosses −180°
+    gain_margin_db: float | None
+    gain_margin_at_rad_s: float | None  # the phase crossover where the gain margin is read
+    phase_margin_deg: float | None  # None when |L| never crosses 1
+    phase_margin_at_rad_s: float | None  # the gain crossover where the phase margin is read
+    modulus_margin: float  # min over ω of |1 + L|
+    modulus_rad_s: float
+    structural_max_loop_gain: float  # max |L| over 50–300 rad/s
+    structural_modulus_margin: float  # min |1 + L| over 50–300 rad/s
+
+    def as_dict(self) -> dict[str, float | None]:
+        return asdict(self)
+
+
+def _finite(x: float) -> float | None:
+    return None if (x is None or not math.isfinite(x)) else float(x)
+
+
+def loop_margins(rig: Rig, ctrl: Controller, n_points: int = 4000) -> Margins:
+    """Margins of the sampled loop, from its frequency response on a log grid from 10 ω_n
+    up to Nyquist.
+
+    Below that the loop passes |L| ≈ 1 by design: near ω_n the inertia compensation cancels
+    the cylinder's own inertia, so L → −M_c/M̂_c there and the classical readings say
+    nothing about robustness (the sampled closed-loop eigenvalues decide stability).
+    """
+    w_hi = 0.999 * math.pi / ctrl.dt
+    w = np.geomspace(10.0 * ctrl.structure.omega_n, w_hi, n_points)
+    L = loop_gain_freq(rig, ctrl, w)
+    gm, pm, _, wpc, wgc, _ = control.stability_margins(control.FrequencyResponseData(L, w))
+    d = np.abs(1.0 + L)
+    i = int(np.argmin(d))
+    band = (w >= STRUCTURAL_BAND[0]) & (w <= STRUCTURAL_BAND[1])
+    gm_f = _finite(gm)
+    return Margins(
+        gain_margin=gm_f,
+        gain_margin_db=None if gm_f is None else 20.0 * math.log10(gm_f),
+        gain_margin_at_rad_s=_finite(wpc),
+        phase_margin_deg=_finite(pm),
+        phase_margin_at_rad_s=_finite(wgc),
+        modulus_margin=float(d[i]),
+        modulus_rad_s=float(w[i]),
+        structural_max_loop_gain=float(np.abs(L[band]).max()),
+        structural_modulus_margin=float(d[band].min()),
+    )

@@ -1,0 +1,75 @@
+"""State-space helpers: frequency responses without polynomials.
+
+A high-order transfer function multiplied out as polynomials loses its poles (the
+coefficients of the order-15 loop of Eq. 22 span ~16 decades), so every block here is a
+state-space system and every frequency response is evaluated by solving (jωI − A) X = B.
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Complex = NDArray[np.complex128]
+
+
+def ss(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike, dt: float | None = None):
+    """A python-control StateSpace, continuous unless `dt` is given."""
+    args = (np.atleast_2d(A), np.atleast_2d(B), np.atleast_2d(C), np.atleast_2d(D))
+    return control.StateSpace(*args) if dt is None else control.StateSpace(*args, dt)
+
+
+def freqresp(sys: control.StateSpace, omega: ArrayLike) -> Complex:
+    """Frequency response array of shape (n_out, n_in, n_omega).
+
+    Continuous systems are evaluated at s = jω, discrete ones at z = exp(jωT).
+    Solved per frequency (batched), never through a characteristic polynomial.
+    """
+    w = np.atleast_1d(np.asarray(omega, dtype=float))
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    n = A.shape[0]
+    pts = np.exp(1j * w * sys.dt) if sys.isdtime(strict=True) else 1j * w
+    if n == 0:
+        return np.repeat(D[:, :, None].astype(complex), len(w), axis=2)
+    M = pts[:, None, None] * np.eye(n)[None] - A[None]
+    X = np.linalg.solve(M, np.broadcast_to(B, (len(w), *B.shape)))
+    H = np.einsum("ij,wjk->wik", C, X) + D[None]
+    return np.moveaxis(H, 0, 2)
+
+
+def siso_freqresp(sys: control.StateSpace, omega: ArrayLike, out: int = 0, inp: int = 0) -> Complex:
+    return freqresp(sys, omega)[out, inp]
+
+
+def differentiate(sys: control.StateSpace) -> control.StateSpace:
+    """s·G(s) for a strictly proper continuous G: (A, B, CA, CB)."""
+    if np.any(np.asarray(sys.D) != 0):
+        raise ValueError("differentiate needs a strictly proper system (D = 0)")
+    A, B, C = (np.asarray(m) for m in (sys.A, sys.B, sys.C))
+    return ss(A, B, C @ A, C @ B)
+
+
+def cascade(*systems: control.StateSpace) -> control.StateSpace:
+    """Series connection in signal order: cascade(G1, G2) = G2·G1, in state space."""
+    out = systems[0]
+    for s in systems[1:]:
+        out = control.series(out, s)
+    return out
+
+
+def poles_inside_unit_circle(sys: control.StateSpace, margin: float = 0.0) -> bool:
+    p = np.linalg.eigvals(np.asarray(sys.A)) if np.asarray(sys.A).size else np.array([])
+    return bool(np.all(np.abs(p) < 1.0 - margin))
+
+
+def delay_state_space(n_samples: int, dt: float) -> control.StateSpace:
+    """z^-n as a shift register (the exact sampled delay of whole samples)."""
+    if n_samples == 0:
+        return ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[1.0]], dt)
+    A = np.eye(n_samples, k=-1)
+    B = np.zeros((n_samples, 1))
+    B[0, 0] = 1.0
+    C = np.zeros((1, n_samples))
+    C[0, -1] = 1.0
+    return ss(A, B, C, [[0.0]], dt)

@@ -1,0 +1,111 @@
+"""Bode diagrams equivalent to the paper's Figs. 3, 4, 5 and the δζ line of Fig. 7 (right)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from vivrig.config import Rig  # noqa: E402
+from vivrig.design import (  # noqa: E402
+    Compensation,
+    build_controller,
+    closed_loop_freq,
+    desired_freq,
+    from_nondimensional,
+    predict,
+)
+from vivrig.model.plant import VARIANT_LABELS, Variant, plant_freq  # noqa: E402
+
+COLORS = {"a": "tab:blue", "b": "tab:orange", "c": "tab:green", "d": "tab:red", "s": "black"}
+
+
+def _bode(ax_mag, ax_ph, w, H, key, style="-"):
+    ax_mag.semilogx(w, 20 * np.log10(np.abs(H)), style, color=COLORS[key], label=VARIANT_LABELS[key])
+    ax_ph.semilogx(w, np.degrees(np.unwrap(np.angle(H))), style, color=COLORS[key])
+
+
+def _finish(fig, ax_mag, ax_ph, title: str, path: Path) -> Path:
+    ax_mag.set_ylabel("magnitude [dB]")
+    ax_ph.set_ylabel("phase [deg]")
+    ax_ph.set_xlabel("ω [rad/s]")
+    for ax in (ax_mag, ax_ph):
+        ax.grid(True, which="both", alpha=0.3)
+    ax_mag.legend(fontsize=8)
+    ax_mag.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def fig3_plant(rig: Rig, out: Path) -> Path:
+    """Fig. 3: plant F_fi/v_c (Eq. 24), variants a–d."""
+    w = np.geomspace(1.0, 1e5, 1500)
+    fig, (am, ap) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for v in Variant:
+        _bode(am, ap, w, plant_freq(rig, v, w), v.value)
+    return _finish(fig, am, ap, "Fig. 3: plant F_fi / v_c [N s/m]", out / "fig3_plant.png")
+
+
+def _closed_loops(rig: Rig, m_star: float, zeta: float, omega_n: float, w: np.ndarray, out_name: str, title: str, out: Path):
+    st = from_nondimensional(rig, m_star, zeta, omega_n)
+    ctrl = build_controller(rig, st, Compensation.none)
+    fig, (am, ap) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for v in Variant:
+        H = closed_loop_freq(rig, ctrl, w, variant=v, sampled=False, forcing="fluid")
+        _bode(am, ap, w, H, v.value)
+    _bode(am, ap, w, desired_freq(st, w), "s", "--")
+    return _finish(fig, am, ap, title, out / out_name)
+
+
+def fig4_closed_loop(rig: Rig, out: Path) -> Path:
+    """Fig. 4: closed loop y/F_w (Eq. 22), m* = 4, ω_n = 5 rad/s, ζ = 0.05."""
+    w = np.geomspace(0.5, 1e4, 1500)
+    return _closed_loops(rig, 4, 0.05, 5, w, "fig4_closed_loop.png", "Fig. 4: closed loop y / F_w [m/N]", out)
+
+
+def fig5_detail(rig: Rig, out: Path) -> Path:
+    """Fig. 5: detail of the closed loop below the natural frequency."""
+    w = np.linspace(0.5, 5.0, 400)
+    return _closed_loops(rig, 4, 0.05, 5, w, "fig5_detail.png", "Fig. 5: closed loop below ω_n", out)
+
+
+def fig7_delta_zeta(rig: Rig, out: Path) -> Path:
+    """Fig. 7 (right): predicted δζ against ω_mod for the paper's five systems, per compensation."""
+    systems = [(5, 0.05), (5, 0.01), (5, 0.0), (3, 0.01), (7, 0.01)]
+    w = np.linspace(2, 8, 49)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    markers = {Compensation.none: "o", Compensation.lead: "s", Compensation.filter_cutoff: "^"}
+    for comp in Compensation:
+        for i, (wn, z) in enumerate(systems):
+            ctrl = build_controller(rig, from_nondimensional(rig, 4, z, wn), comp)
+            p = predict(rig, ctrl, w)
+            ax.plot(
+                p.omega_mod,
+                p.delta_zeta,
+                markers[comp],
+                ms=3,
+                alpha=0.7,
+                label=f"{comp.value} (slope {p.slope * 1e3:.2f} ms/rad)" if i == 0 else None,
+            )
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("ω_mod = ω_n (ω²/ω_n² − 1) [rad/s]")
+    ax.set_ylabel("δζ = ζ_s − ζ_c")
+    ax.set_title("Fig. 7 (right): predicted damping discrepancy, m* = 4")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = out / "fig7_delta_zeta.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def write_bode_figures(rig: Rig, out: Path) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    return [fig3_plant(rig, out), fig4_closed_loop(rig, out), fig5_detail(rig, out), fig7_delta_zeta(rig, out)]

@@ -48,7 +48,9 @@ def _structure(rig, m_star, zeta, omega_n, M, B, K):
     mbk = [x is not None for x in (M, B, K)]
     nd = [x is not None for x in (m_star, zeta, omega_n)]
     if any(mbk) and any(nd):
-        raise VivrigError("give the structure as --m-star/--zeta/--omega-n or as --M/--B/--K, not both")
+        raise VivrigError(
+            "give the structure as --m-star/--zeta/--omega-n or as --M/--B/--K, not both"
+        )
     if any(mbk):
         if not all(mbk):
             raise VivrigError("--M, --B and --K must be given together")
@@ -71,12 +73,20 @@ def _summary(d: Design) -> None:
         ("sections", f"{len(c.sos)}"),
         ("controller max |z|", f"{d.controller_radius:.8f}"),
         ("closed loop max |z|", f"{d.closed_loop_radius:.8f}"),
-        ("gain margin", "none" if m.gain_margin_db is None else f"{m.gain_margin_db:.2f} dB at {m.gain_margin_at_rad_s:.4g} rad/s"),
+        (
+            "gain margin",
+            "none"
+            if m.gain_margin_db is None
+            else f"{m.gain_margin_db:.2f} dB at {m.gain_margin_at_rad_s:.4g} rad/s",
+        ),
         ("modulus margin", f"{m.modulus_margin:.3f} at {m.modulus_rad_s:.4g} rad/s"),
         ("50–300 rad/s: max |L|", f"{m.structural_max_loop_gain:.3f}"),
         ("δζ slope vs ω_mod", f"{p.slope * 1e3:.4f} ms/rad (intercept {p.intercept:.5f})"),
         ("δζ over 2–8 rad/s", f"{p.delta_zeta.min():+.5f} … {p.delta_zeta.max():+.5f}"),
-        ("achieved natural frequency", "n/a" if p.natural_frequency is None else f"{p.natural_frequency:.5g} rad/s"),
+        (
+            "achieved natural frequency",
+            "n/a" if p.natural_frequency is None else f"{p.natural_frequency:.5g} rad/s",
+        ),
         ("stable", "yes" if d.stable else "no"),
     ]
     for k, v in rows:
@@ -88,22 +98,32 @@ def _summary(d: Design) -> None:
 def design(
     rig_file: RigArg,
     m_star: Annotated[float | None, typer.Option("--m-star", help="mass ratio m* = M/ρ∇")] = None,
-    zeta: Annotated[float | None, typer.Option("--zeta", help="commanded damping ratio ζ_c")] = None,
-    omega_n: Annotated[float | None, typer.Option("--omega-n", help="natural frequency ω_n [rad/s]")] = None,
+    zeta: Annotated[
+        float | None, typer.Option("--zeta", help="commanded damping ratio ζ_c")
+    ] = None,
+    omega_n: Annotated[
+        float | None, typer.Option("--omega-n", help="natural frequency ω_n [rad/s]")
+    ] = None,
     M: Annotated[float | None, typer.Option("--M", help="simulated mass [kg]")] = None,
     B: Annotated[float | None, typer.Option("--B", help="simulated damping [N s/m]")] = None,
     K: Annotated[float | None, typer.Option("--K", help="simulated stiffness [N/m]")] = None,
-    compensation: Annotated[Compensation, typer.Option(help="phase-lag compensation")] = Compensation.none,
+    compensation: Annotated[
+        Compensation, typer.Option(help="phase-lag compensation")
+    ] = Compensation.none,
     allow_unstable_controller: Annotated[
         bool,
-        typer.Option(help="accept a controller pole on/outside |z| = 1 if the closed loop is stable (ζ_c ≈ 0)"),
+        typer.Option(
+            help="accept a controller pole on/outside |z| = 1 if the closed loop is stable"
+        ),
     ] = False,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
 ) -> None:
     """Design the Eq. 29 controller for a simulated structure and predict its fidelity."""
     rig = load_rig(rig_file)
     st = _structure(rig, m_star, zeta, omega_n, M, B, K)
-    d = design_controller(rig, st, compensation, allow_unstable_controller=allow_unstable_controller)
+    d = design_controller(
+        rig, st, compensation, allow_unstable_controller=allow_unstable_controller
+    )
     if as_json:
         typer.echo(json.dumps(d.to_json(), indent=2))
     else:
@@ -113,7 +133,9 @@ def design(
 @app.command()
 def bode(
     rig_file: RigArg,
-    out: Annotated[Path, typer.Option("--out", help="folder for the PNG figures")] = Path("out/bode"),
+    out: Annotated[Path, typer.Option("--out", help="folder for the PNG figures")] = Path(
+        "out/bode"
+    ),
 ) -> None:
     """Write Bode diagrams equivalent to Figs. 3, 4, 5 and the δζ line of Fig. 7."""
     from vivrig.report.bode import write_bode_figures

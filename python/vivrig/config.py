@@ -54,7 +54,9 @@ class Structure(_Section):
     Mc1: Positive = Field(description="cylinder vibrational (modal) mass [kg]")
     Bc1: NonNegative = Field(description="cylinder bending damping [N s/m]")
     Kc1: Positive = Field(description="cylinder bending stiffness [N/m]")
-    Mc1_prime: Positive = Field(description="cylinder vibrational mass seen by the load cells, M'_c1 [kg]")
+    Mc1_prime: Positive = Field(
+        description="cylinder vibrational mass seen by the load cells, M'_c1 [kg]"
+    )
 
 
 class Drive(_Section):
@@ -108,7 +110,7 @@ class Loop(_Section):
     @property
     def delay_samples(self) -> int:
         """Whole control periods in τ once the ZOH's half period is taken out."""
-        return int(math.floor((self.delay_s - 0.5 * self.period) / self.period + 1e-9))
+        return math.floor((self.delay_s - 0.5 * self.period) / self.period + 1e-9)
 
     @property
     def delay_remainder_s(self) -> float:

@@ -125,7 +125,8 @@ impl SosCascade {
     pub fn require_stable(&self) -> Result<(), SosError> {
         for (section, s) in self.sections.iter().enumerate() {
             let pole_radius = s.pole_radius();
-            if !(pole_radius < 1.0) {
+            // written so that a NaN radius also counts as unstable
+            if pole_radius.is_nan() || pole_radius >= 1.0 {
                 return Err(SosError::Unstable {
                     section,
                     pole_radius,
@@ -212,11 +213,16 @@ mod tests {
         let mut c = SosCascade::new(&[s1, s2]).unwrap();
         let b = poly_mul(&s1[..3], &s2[..3]);
         let a = poly_mul(&s1[3..], &s2[3..]);
-        let x: Vec<f64> = (0..200).map(|n| ((n * 37 % 17) as f64 - 8.0) / 3.0).collect();
+        let x: Vec<f64> = (0..200)
+            .map(|n| ((n * 37 % 17) as f64 - 8.0) / 3.0)
+            .collect();
         let want = naive_filter(&b, &a, &x);
         for (n, xn) in x.iter().enumerate() {
             let got = c.step(*xn);
-            assert!((got - want[n]).abs() <= 1e-12 * (1.0 + want[n].abs()), "n={n}");
+            assert!(
+                (got - want[n]).abs() <= 1e-12 * (1.0 + want[n].abs()),
+                "n={n}"
+            );
         }
     }
 
@@ -234,8 +240,11 @@ mod tests {
 
     #[test]
     fn reset_clears_state_and_feedthrough_is_product_of_b0() {
-        let mut c = SosCascade::new(&[[0.5, 0.1, 0.0, 1.0, -0.2, 0.0], [0.0, 1.0, 0.0, 1.0, 0.0, 0.0]])
-            .unwrap();
+        let mut c = SosCascade::new(&[
+            [0.5, 0.1, 0.0, 1.0, -0.2, 0.0],
+            [0.0, 1.0, 0.0, 1.0, 0.0, 0.0],
+        ])
+        .unwrap();
         assert_eq!(c.feedthrough(), 0.0);
         let first = c.step(1.0);
         c.step(3.0);
@@ -250,13 +259,18 @@ mod tests {
             Err(SosError::BadLeadingCoefficient { section: 0, .. })
         ));
         assert!(matches!(
-            SosCascade::new(&[[1.0, 0.0, 0.0, 1.0, 0.0, 0.0], [f64::NAN, 0.0, 0.0, 1.0, 0.0, 0.0]]),
+            SosCascade::new(&[
+                [1.0, 0.0, 0.0, 1.0, 0.0, 0.0],
+                [f64::NAN, 0.0, 0.0, 1.0, 0.0, 0.0]
+            ]),
             Err(SosError::NonFinite { section: 1 })
         ));
         // z² - 2.1 z + 1.1 = (z-1)(z-1.1): pole at 1.1
         let c = SosCascade::new(&[[1.0, 0.0, 0.0, 1.0, -2.1, 1.1]]).unwrap();
         match c.require_stable() {
-            Err(SosError::Unstable { pole_radius, .. }) => assert!((pole_radius - 1.1).abs() < 1e-12),
+            Err(SosError::Unstable { pole_radius, .. }) => {
+                assert!((pole_radius - 1.1).abs() < 1e-12)
+            }
             other => panic!("expected instability, got {other:?}"),
         }
         // complex pair of radius 0.95

@@ -48,7 +48,11 @@ impl PySosCascade {
     }
 
     /// Filter a block, carrying state across calls.
-    fn process<'py>(&mut self, py: Python<'py>, x: PyReadonlyArray1<'py, f64>) -> Bound<'py, PyArray1<f64>> {
+    fn process<'py>(
+        &mut self,
+        py: Python<'py>,
+        x: PyReadonlyArray1<'py, f64>,
+    ) -> Bound<'py, PyArray1<f64>> {
         let mut out = x.as_array().to_vec();
         self.inner.process_in_place(&mut out);
         out.into_pyarray(py)

@@ -70,7 +70,11 @@ def _sampled_delay_freq(rig: Rig, w: np.ndarray) -> Complex:
 
 
 def loop_parts(
-    rig: Rig, ctrl: Controller, omega: ArrayLike, variant: Variant | str = Variant.d, sampled: bool = True
+    rig: Rig,
+    ctrl: Controller,
+    omega: ArrayLike,
+    variant: Variant | str = Variant.d,
+    sampled: bool = True,
 ) -> dict[str, Complex]:
     """Per-frequency blocks of the loop: R_y, R_F, Q (analog), K (controller, incl. ZOH when
     sampled) and D (delay)."""
@@ -108,7 +112,12 @@ def closed_loop_freq(
 
 
 def loop_gain_freq(
-    rig: Rig, ctrl: Controller, omega: ArrayLike, *, variant: Variant | str = Variant.d, sampled: bool = True
+    rig: Rig,
+    ctrl: Controller,
+    omega: ArrayLike,
+    *,
+    variant: Variant | str = Variant.d,
+    sampled: bool = True,
 ) -> Complex:
     """Loop transfer in the negative-feedback convention, L = −R_F D K Q, so that the
     closed loop is stable with the usual Nyquist reading of 1 + L."""
@@ -211,4 +220,36 @@ def dominant_poles(rig: Rig, ctrl: Controller) -> dict[str, float]:
     s = np.log(z[np.abs(z) > 0].astype(complex)) / ctrl.dt
     s = s[s.imag > 0]
     best = s[np.argmin(np.abs(np.abs(s) - ctrl.structure.omega_n))]
-    return {"omega": float(abs(best)), "zeta": float(-best.real / abs(best)), "omega_d": float(best.imag)}
+    return {
+        "omega": float(abs(best)),
+        "zeta": float(-best.real / abs(best)),
+        "omega_d": float(best.imag),
+    }
+
+
+def continuous_closed_loop(
+    rig: Rig, ctrl: Controller, variant: Variant | str = Variant.d
+) -> control.StateSpace:
+    """Eq. 22 as one continuous state-space system F_w → y (Padé delay for variant d).
+
+    Composed block by block in state space; its order is the paper's 15 plus the
+    rolloffs' 4 and the drive's detail.
+    """
+    v = Variant(variant)
+    Q = blocks.force_filter(rig)
+    C = ctrl.continuous_ss()
+    D = blocks.pade_delay(rig.loop.delay_s) if v is Variant.d else None
+    if v in (Variant.a, Variant.b):
+        raise ValueError("variants a and b have an improper inertial path; use closed_loop_freq")
+    path = control.series(
+        blocks.integrator(), blocks.drive_structure(rig)
+    )  # v -> (y, y_b, y_c, F_i)
+    fwd = control.series(Q, C) if D is None else control.series(Q, C, D)
+    plant = control.series(fwd, path)  # F_k -> (y, y_b, y_c, F_i)
+    # positive feedback F_k = F_w + F_i
+    A, B, Cm, Dm = (np.asarray(m) for m in (plant.A, plant.B, plant.C, plant.D))
+    cfi, dfi = Cm[3:4], Dm[3:4]
+    if abs(dfi[0, 0]) > 0:
+        raise ValueError("unexpected feed-through in the inertial path")
+    Acl = A + B @ cfi
+    return ss(Acl, B, Cm[0:1], Dm[0:1])

@@ -83,7 +83,8 @@ def predict(
         return closed_loop_freq(rig, ctrl, x, variant=variant, sampled=sampled, forcing=forcing)
 
     h = H(w)
-    s = desired_freq(st, w)
+    with np.errstate(divide="ignore", invalid="ignore"):  # S is infinite at ω_n when ζ_c = 0
+        s = desired_freq(st, w)
     zeta_s = damping_from_response(h, w, st.omega_n, st.M)
     dz = zeta_s - st.zeta_c
     wm = omega_mod(w, st.omega_n)
@@ -97,12 +98,13 @@ def predict(
     wn = optimize.brentq(re_inv, lo, hi, xtol=1e-12) if re_inv(lo) * re_inv(hi) < 0 else None
     with np.errstate(divide="ignore", invalid="ignore"):
         mag = np.abs(h) / np.abs(s)
+        phase = np.degrees(np.angle(h / s))
     return Prediction(
         omega=w,
         zeta_s=zeta_s,
         delta_zeta=dz,
         magnitude_ratio=mag,
-        phase_error_deg=np.degrees(np.angle(h / s)),
+        phase_error_deg=phase,
         omega_mod=wm,
         slope=float(slope),
         intercept=float(intercept),

@@ -7,11 +7,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from vivrig.config import Rig  # noqa: E402
-from vivrig.design import (  # noqa: E402
+from vivrig.config import Rig
+from vivrig.design import (
     Compensation,
     build_controller,
     closed_loop_freq,
@@ -19,13 +19,15 @@ from vivrig.design import (  # noqa: E402
     from_nondimensional,
     predict,
 )
-from vivrig.model.plant import VARIANT_LABELS, Variant, plant_freq  # noqa: E402
+from vivrig.model.plant import VARIANT_LABELS, Variant, plant_freq
 
 COLORS = {"a": "tab:blue", "b": "tab:orange", "c": "tab:green", "d": "tab:red", "s": "black"}
 
 
 def _bode(ax_mag, ax_ph, w, H, key, style="-"):
-    ax_mag.semilogx(w, 20 * np.log10(np.abs(H)), style, color=COLORS[key], label=VARIANT_LABELS[key])
+    ax_mag.semilogx(
+        w, 20 * np.log10(np.abs(H)), style, color=COLORS[key], label=VARIANT_LABELS[key]
+    )
     ax_ph.semilogx(w, np.degrees(np.unwrap(np.angle(H))), style, color=COLORS[key])
 
 
@@ -52,7 +54,16 @@ def fig3_plant(rig: Rig, out: Path) -> Path:
     return _finish(fig, am, ap, "Fig. 3: plant F_fi / v_c [N s/m]", out / "fig3_plant.png")
 
 
-def _closed_loops(rig: Rig, m_star: float, zeta: float, omega_n: float, w: np.ndarray, out_name: str, title: str, out: Path):
+def _closed_loops(
+    rig: Rig,
+    m_star: float,
+    zeta: float,
+    omega_n: float,
+    w: np.ndarray,
+    out_name: str,
+    title: str,
+    out: Path,
+):
     st = from_nondimensional(rig, m_star, zeta, omega_n)
     ctrl = build_controller(rig, st, Compensation.none)
     fig, (am, ap) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
@@ -66,13 +77,17 @@ def _closed_loops(rig: Rig, m_star: float, zeta: float, omega_n: float, w: np.nd
 def fig4_closed_loop(rig: Rig, out: Path) -> Path:
     """Fig. 4: closed loop y/F_w (Eq. 22), m* = 4, ω_n = 5 rad/s, ζ = 0.05."""
     w = np.geomspace(0.5, 1e4, 1500)
-    return _closed_loops(rig, 4, 0.05, 5, w, "fig4_closed_loop.png", "Fig. 4: closed loop y / F_w [m/N]", out)
+    return _closed_loops(
+        rig, 4, 0.05, 5, w, "fig4_closed_loop.png", "Fig. 4: closed loop y / F_w [m/N]", out
+    )
 
 
 def fig5_detail(rig: Rig, out: Path) -> Path:
     """Fig. 5: detail of the closed loop below the natural frequency."""
     w = np.linspace(0.5, 5.0, 400)
-    return _closed_loops(rig, 4, 0.05, 5, w, "fig5_detail.png", "Fig. 5: closed loop below ω_n", out)
+    return _closed_loops(
+        rig, 4, 0.05, 5, w, "fig5_detail.png", "Fig. 5: closed loop below ω_n", out
+    )
 
 
 def fig7_delta_zeta(rig: Rig, out: Path) -> Path:
@@ -108,4 +123,9 @@ def fig7_delta_zeta(rig: Rig, out: Path) -> Path:
 
 def write_bode_figures(rig: Rig, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
-    return [fig3_plant(rig, out), fig4_closed_loop(rig, out), fig5_detail(rig, out), fig7_delta_zeta(rig, out)]
+    return [
+        fig3_plant(rig, out),
+        fig4_closed_loop(rig, out),
+        fig5_detail(rig, out),
+        fig7_delta_zeta(rig, out),
+    ]

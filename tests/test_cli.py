@@ -1,0 +1,115 @@
+"""The CLI as a user runs it: a real subprocess, real files."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+RIG = ROOT / "examples" / "vcta" / "rig.toml"
+
+
+def vivrig(*args, check=True):
+    p = subprocess.run(
+        [sys.executable, "-m", "vivrig.cli", *args], capture_output=True, text=True, cwd=ROOT
+    )
+    if check:
+        assert p.returncode == 0, p.stderr
+    return p
+
+
+def test_version():
+    from vivrig import __version__
+
+    assert vivrig("--version").stdout.strip() == f"vivrig {__version__}"
+
+
+def test_design_json_has_the_documented_keys():
+    out = json.loads(
+        vivrig(
+            "design", str(RIG), "--m-star", "4", "--zeta", "0.05", "--omega-n", "5", "--json"
+        ).stdout
+    )
+    assert set(out["structure"]) >= {"M", "B", "K", "m_star", "zeta_c", "omega_n"}
+    assert set(out["rig"]) >= {
+        "filter_cutoff_hz",
+        "filter_order",
+        "inertia_mass_kg",
+        "delay_s",
+        "control_rate_hz",
+        "rolloff",
+        "lead_W_rad_s",
+    }
+    assert out["rig"]["lead_W_rad_s"] is None
+    disc = out["controller"]["discrete"]
+    assert disc["sample_rate_hz"] == 1000.0 and disc["prewarp_rad_s"] == 5.0
+    assert all(len(row) == 6 for row in disc["sos"])
+    assert out["stable"] is True and "margins" in out
+    pred = out["prediction"]
+    for k in ("omega_rad_s", "zeta_s", "delta_zeta", "magnitude_ratio", "phase_error_deg"):
+        assert len(pred[k]) == len(pred["omega_rad_s"]) > 10
+    lead = json.loads(
+        vivrig(
+            "design",
+            str(RIG),
+            "--M",
+            "36.48",
+            "--B",
+            "18.24",
+            "--K",
+            "912.1",
+            "--compensation",
+            "lead",
+            "--json",
+        ).stdout
+    )
+    assert lead["rig"]["lead_W_rad_s"] == 180.0
+    assert lead["structure"]["omega_n"] == pytest.approx(5.0, rel=1e-3)
+
+
+def test_design_human_summary():
+    out = vivrig("design", str(RIG), "--m-star", "4", "--zeta", "0.01", "--omega-n", "3").stdout
+    assert "δζ slope" in out and "stable" in out
+
+
+def test_bode_writes_the_four_figures(tmp_path):
+    vivrig("bode", str(RIG), "--out", str(tmp_path))
+    for name in (
+        "fig3_plant.png",
+        "fig4_closed_loop.png",
+        "fig5_detail.png",
+        "fig7_delta_zeta.png",
+    ):
+        f = tmp_path / name
+        assert f.is_file() and f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (
+            ["design", "missing.toml", "--m-star", "4", "--zeta", "0.05", "--omega-n", "5"],
+            "no such file",
+        ),
+        (["design", str(RIG), "--m-star", "4"], "--zeta"),
+        (["design", str(RIG), "--m-star", "-4", "--zeta", "0.05", "--omega-n", "5"], "m_star"),
+        (
+            ["design", str(RIG), "--m-star", "4", "--zeta", "0", "--omega-n", "5"],
+            "allow-unstable-controller",
+        ),
+    ],
+)
+def test_bad_input_is_a_message_not_a_traceback(args, says):
+    p = vivrig(*args, check=False)
+    assert p.returncode == 2
+    assert says in p.stderr
+    assert "Traceback" not in p.stderr
+
+
+def test_malformed_rig_file_names_the_key(tmp_path):
+    bad = tmp_path / "rig.toml"
+    bad.write_text(RIG.read_text().replace("M_c = 8.0", "M_c = 0.0"))
+    p = vivrig("design", str(bad), "--m-star", "4", "--zeta", "0.05", "--omega-n", "5", check=False)
+    assert p.returncode == 2 and "cylinder.M_c" in p.stderr and "Traceback" not in p.stderr

@@ -141,6 +141,11 @@ def design_controller(
     provided the closed loop is stable.
     """
     ctrl = build_controller(rig, structure, compensation, options=options)
+    if len(ctrl.sos) == 0:
+        raise DesignError(
+            f"the controller is improper ({len(ctrl.zeros)} zeros, {len(ctrl.poles)} poles) and "
+            "cannot be discretized; controller.rolloff needs more entries (two, as in the paper)"
+        )
     c_rad = float(np.abs(ctrl.discrete_poles()).max())
     cl_rad = closed_loop_radius(rig, ctrl)
     st = structure

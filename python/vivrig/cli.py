@@ -1,4 +1,4 @@
-"""vivrig command line: `vivrig design`, `vivrig bode`, `vivrig demo`, `vivrig --version`."""
+"""vivrig command line: `design`, `bode`, `analyze`, `demo`, `--version`."""
 
 from __future__ import annotations
 
@@ -161,6 +161,72 @@ def demo(
     (out / "design.json").write_text(json.dumps(d.to_json(), indent=2))
     console.print(f"wrote {out / 'design.json'}")
     bode(reference_rig_path(), out)
+
+
+@app.command()
+def analyze(
+    data: Annotated[
+        Path, typer.Argument(help="run record RUN.h5 or DATA.csv (with DATA.toml beside it)")
+    ],
+    as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    cycles: Annotated[
+        Path | None, typer.Option("--cycles", help="write the per-cycle table (CSV)")
+    ] = None,
+    U: Annotated[float | None, typer.Option("--U", help="towing speed [m/s]")] = None,
+    D: Annotated[float | None, typer.Option("--D", help="diameter [m]")] = None,
+    L: Annotated[float | None, typer.Option("--L", help="length [m]")] = None,
+    rho: Annotated[float | None, typer.Option("--rho", help="density [kg/m³]")] = None,
+    mass_outside: Annotated[
+        float | None, typer.Option("--mass-outside", help="mass outside the load cells [kg]")
+    ] = None,
+    m_star: Annotated[float | None, typer.Option("--m-star", help="mass ratio")] = None,
+    omega_n: Annotated[
+        float | None, typer.Option("--omega-n", help="natural frequency [rad/s]")
+    ] = None,
+    cutoff_hz: Annotated[
+        float | None, typer.Option("--cutoff-hz", help="override the automatic filter cut-off [Hz]")
+    ] = None,
+    min_cycles: Annotated[
+        int, typer.Option("--min-cycles", min=1, help="fewest steady cycles")
+    ] = 5,
+    force_channel: Annotated[
+        str, typer.Option("--force-channel", help="'lift' (load cells) or 'f_ext' (software force)")
+    ] = "lift",
+) -> None:
+    """Force coefficients per oscillation cycle (Eqs. 1–7), mean ± std over the steady part."""
+    from vivrig.analysis import CYCLE_COLUMNS, Options, load_record
+    from vivrig.analysis import analyze as run_analysis
+
+    overrides = {"U": U, "D": D, "L": L, "rho": rho, "mass_outside": mass_outside,
+                 "m_star": m_star, "omega_n": omega_n}  # fmt: skip
+    rec = load_record(data, overrides)
+    res = run_analysis(
+        rec, Options(cutoff_hz=cutoff_hz, min_cycles=min_cycles, force_channel=force_channel)
+    )
+    if cycles is not None:
+        table = np.column_stack([res.cycles[k] for k in CYCLE_COLUMNS])
+        np.savetxt(cycles, table, delimiter=",", header=",".join(CYCLE_COLUMNS), comments="")
+    if as_json:
+        typer.echo(json.dumps(res.summary_json(), indent=2))
+        return
+    t = Table(
+        title=f"vivrig analyze: {data} ({res.n_cycles} of {res.n_cycles_total} cycles steady)"
+    )
+    t.add_column("quantity")
+    t.add_column("mean", justify="right")
+    t.add_column("std", justify="right")
+    for k, (m, sd) in res.summary.items():
+        t.add_row(k, f"{m:.5g}", f"{sd:.3g}")
+    console.print(t)
+    console.print(
+        f"filter cut-off {res.cutoff_hz:.4g} Hz (amplitude distortion "
+        f"{100 * res.amplitude_distortion:.3f} %, corrected); steady window "
+        f"{res.steady_window_s[0]:.2f}–{res.steady_window_s[1]:.2f} s"
+    )
+    for n in res.notes:
+        console.print(f"note: {n}")
+    if cycles is not None:
+        console.print(f"wrote {cycles}")
 
 
 def main() -> None:

@@ -1,0 +1,283 @@
+"""Per-cycle force coefficients (paper Eqs. 1–7) and their run summary.
+
+Conventions, stated and tested:
+- y(t) = y0 sin ωt and C_f(t) = −C_la sin ωt + C_lv cos ωt (Eq. 3); C_lv and C_la are the
+  projections of Eqs. 4–5 on ẏ and ÿ over each cycle.
+- C_lv > 0 when the fluid force does positive work on the cylinder (puts energy in); a pure
+  damping force −c ẏ gives C_lv < 0 (PAPER-NOTES).
+- Inertial correction: the load cells report F_w + F_i with F_i = −M_c ÿ (Eq. 18, rigid part),
+  so F_w = lift + M_c ÿ, using the filtered position twice differentiated; each end cell
+  carries M_c/2 unless `end_mass_fraction` says otherwise.
+- ζ from Eq. 7 in its force form, F_v/(2 y0 ω ω_n ρ∇ m*), which needs no towing speed (air);
+  C_m from Eq. 6 likewise as −F_a'/(ω² y0 ρ∇), F_a' the projection on ÿ in newtons.
+- Filtering: zero-phase 4th-order Butterworth, cut-off by the < 0.5 % rule of
+  `signals.auto_cutoff_hz` (or given); its exactly known gain at each cycle's frequency is
+  then divided out of the amplitudes and force components.
+- Steady state: cycles between the first and the last whose amplitude reaches 90 % of the
+  median amplitude of the middle half of the record, excluding the first and last cycle
+  (filter edges) and, where a carriage-speed channel exists, any cycle outside the span
+  where the speed is within 2 % of its plateau.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vivrig.analysis import signals
+from vivrig.analysis.cycles import CycleIntegrator, upward_crossings
+from vivrig.analysis.record import Record
+from vivrig.errors import DataError
+
+MIN_CYCLES = 5
+SETTLED_FRACTION = 0.9
+SPEED_TOLERANCE = 0.02
+OMEGA_F_WINDOW_CYCLES = 8
+
+SUMMARY_KEYS = (
+    "A_D", "omega", "omega_f", "C_lv", "C_la", "C_l", "phi_deg", "C_m", "zeta",
+    "C_d", "F_c", "Re", "V_rn", "V_rm", "V_f", "omega_a",
+)  # fmt: skip
+
+CYCLE_COLUMNS = (
+    "t_start", "t_end", "omega", "A_D", "y0", "F_v", "F_a", "C_lv", "C_la", "C_l",
+    "phi_deg", "C_m", "zeta", "C_d", "F_c", "V_rm", "omega_a",
+)  # fmt: skip
+
+
+@dataclass
+class Options:
+    cutoff_hz: float | None = None  # None: the automatic rule of signals.auto_cutoff_hz
+    min_cycles: int = MIN_CYCLES
+    force_channel: str = "lift"  # "lift" (load cells, corrected) or "f_ext" (software force)
+    end_mass_fraction: float = 0.5  # share of M_c carried by end cell a
+
+
+@dataclass
+class Analysis:
+    cycles: dict[str, np.ndarray]
+    summary: dict[str, tuple[float, float]]
+    n_cycles: int
+    n_cycles_total: int
+    cutoff_hz: float
+    amplitude_distortion: float
+    steady_window_s: tuple[float, float]
+    notes: list[str] = field(default_factory=list)
+
+    def summary_json(self) -> dict:
+        def clean(x: float) -> float | None:
+            return float(x) if math.isfinite(x) else None
+
+        return {
+            "summary": {
+                k: {"mean": clean(m), "std": clean(s)} for k, (m, s) in self.summary.items()
+            },
+            "n_cycles": self.n_cycles,
+            "n_cycles_total": self.n_cycles_total,
+            "cutoff_hz": self.cutoff_hz,
+            "amplitude_distortion": self.amplitude_distortion,
+            "steady_window_s": list(self.steady_window_s),
+            "notes": self.notes,
+        }
+
+
+def _circular_deg(a: np.ndarray) -> tuple[float, float]:
+    r = np.mean(np.exp(1j * np.radians(a)))
+    mean = float(np.degrees(np.angle(r)))
+    std = float(np.degrees(math.sqrt(max(0.0, -2.0 * math.log(max(abs(r), 1e-300))))))
+    return mean, std
+
+
+def _steady_mask(amp: np.ndarray, t0: np.ndarray, t1: np.ndarray, r: Record) -> np.ndarray:
+    n = len(amp)
+    keep = np.ones(n, dtype=bool)
+    keep[0] = keep[-1] = False
+    if r.u is not None and np.max(np.abs(r.u)) > 0:
+        u = np.abs(r.u)
+        plateau = float(np.median(u[u > 0.5 * u.max()]))
+        ok = np.abs(u - plateau) <= SPEED_TOLERANCE * plateau
+        ok_idx = np.nonzero(ok)[0]
+        lo, hi = r.t[ok_idx[0]], r.t[ok_idx[-1]]
+        keep &= (t0 >= lo) & (t1 <= hi)
+    idx = np.nonzero(keep)[0]
+    if len(idx) < 3:
+        return keep
+    mid = idx[len(idx) // 4 : len(idx) - len(idx) // 4] if len(idx) >= 4 else idx
+    ref = float(np.median(amp[mid]))
+    settled = idx[amp[idx] >= SETTLED_FRACTION * ref]
+    if len(settled):
+        keep &= (np.arange(n) >= settled[0]) & (np.arange(n) <= settled[-1])
+    return keep
+
+
+def _omega_f(
+    force: np.ndarray, t: np.ndarray, dt: float, t_lo: float, t_hi: float, omega: float
+) -> tuple[float, float]:
+    """Spectral peak of the force in windows of 8 motion cycles over the steady part."""
+    span = OMEGA_F_WINDOW_CYCLES * 2 * math.pi / omega
+    edges = np.arange(t_lo, t_hi - 0.999 * span, span)
+    vals = []
+    for a in edges:
+        sel = (t >= a) & (t < a + span)
+        if sel.sum() > 16:
+            vals.append(signals.dominant_frequency(force[sel], dt))
+    if not vals:
+        sel = (t >= t_lo) & (t <= t_hi)
+        vals = [signals.dominant_frequency(force[sel], dt)]
+    return float(np.mean(vals)), float(np.std(vals)) if len(vals) > 1 else float("nan")
+
+
+def analyze(r: Record, opts: Options | None = None) -> Analysis:
+    """Per-cycle coefficients and their mean ± std over the steady part of a record."""
+    o = opts or Options()
+    c = r.constants
+    dt, fs = r.dt, 1.0 / r.dt
+    notes: list[str] = []
+    if o.force_channel not in ("lift", "f_ext"):
+        raise DataError(f"force channel '{o.force_channel}': allowed 'lift' or 'f_ext'")
+    if o.force_channel == "f_ext" and r.f_ext is None:
+        raise DataError(f"{r.source}: force channel 'f_ext' requested but the record has none")
+
+    y_raw = r.y - np.mean(r.y)
+    if np.ptp(y_raw) == 0.0:
+        raise DataError(f"{r.source}: record does not oscillate: the position is constant")
+    w_osc = signals.dominant_frequency(y_raw, dt)
+    frac = signals.oscillation_fraction(y_raw, dt, w_osc)
+    if frac < 0.5:
+        raise DataError(
+            f"{r.source}: record does not oscillate: only {100 * frac:.0f} % of the position "
+            f"variance lies near its spectral peak {w_osc:.3g} rad/s (at least 50 % is needed)"
+        )
+    f_osc = w_osc / (2 * math.pi)
+    cutoff = o.cutoff_hz if o.cutoff_hz is not None else signals.auto_cutoff_hz(f_osc)
+    if o.cutoff_hz is None and cutoff >= 0.45 * fs:
+        raise DataError(
+            f"{r.source}: oscillation at {f_osc:.3g} Hz is too close to the Nyquist frequency "
+            f"{0.5 * fs:.3g} Hz for the < 0.5 % distortion filter rule"
+        )
+    distortion = signals.amplitude_distortion(f_osc, cutoff)
+    if distortion > signals.MAX_DISTORTION:
+        notes.append(
+            f"cut-off {cutoff:.4g} Hz distorts the amplitude at {f_osc:.4g} Hz by "
+            f"{100 * distortion:.2f} % (> 0.5 %)"
+        )
+    sos = signals.lowpass_sos(cutoff, fs)
+    y = signals.zero_phase(sos, y_raw)
+    yd = signals.first_derivative(y, dt)
+    ydd = signals.second_derivative(y, dt)
+
+    if o.force_channel == "f_ext":
+        force = signals.zero_phase(sos, r.f_ext)
+    else:
+        force = signals.zero_phase(sos, r.lift) + c.mass_outside * ydd
+    ends = None
+    if r.lift_a is not None and r.lift_b is not None:
+        fa = signals.zero_phase(sos, r.lift_a) + o.end_mass_fraction * c.mass_outside * ydd
+        fb = signals.zero_phase(sos, r.lift_b) + (1 - o.end_mass_fraction) * c.mass_outside * ydd
+        ends = (fa, fb)
+
+    tc = upward_crossings(r.t, y)
+    if len(tc) < o.min_cycles + 3:
+        raise DataError(
+            f"{r.source}: record does not oscillate enough: {max(len(tc) - 1, 0)} cycles found, "
+            f"at least {o.min_cycles + 2} are needed ({o.min_cycles} steady plus two edge cycles)"
+        )
+    a, b = tc[:-1], tc[1:]
+    T = b - a
+    ci = CycleIntegrator(r.t)
+
+    def integ(p: np.ndarray) -> np.ndarray:
+        return ci.integrate(p, a, b)
+
+    # the zero-phase filter's gain at each cycle's frequency is known exactly; undo it so the
+    # fundamental amplitudes are unbiased (ratios such as ζ and C_m are unaffected either way)
+    gain = 1.0 - signals.amplitude_distortion(1.0 / T, cutoff)
+    yy = integ(y * y)
+    amp = np.sqrt(2.0 * yy / T) / gain
+    keep = _steady_mask(amp, a, b, r)
+    n_keep = int(keep.sum())
+    if n_keep < o.min_cycles:
+        raise DataError(
+            f"{r.source}: only {n_keep} steady cycles of {len(T)} found, at least {o.min_cycles} "
+            "are needed (lower --min-cycles, or record longer)"
+        )
+    a, b, T, amp, gain = a[keep], b[keep], T[keep], amp[keep], gain[keep]
+
+    def integ_k(p: np.ndarray) -> np.ndarray:
+        return ci.integrate(p, a, b)
+
+    omega = 2 * math.pi / T
+    F_v = np.sqrt(2.0 / T) * integ_k(force * yd) / np.sqrt(integ_k(yd * yd)) / gain
+    F_a = np.sqrt(2.0 / T) * integ_k(force * ydd) / np.sqrt(integ_k(ydd * ydd)) / gain
+    m_disp = c.rho * c.volume
+    zeta = F_v / (2.0 * amp * omega * c.omega_n * m_disp * c.m_star)
+    C_m = -F_a / (omega**2 * amp * m_disp)
+    phi = np.degrees(np.arctan2(F_v, -F_a))
+    omega_a = c.omega_n * np.sqrt(c.m_star / (c.m_star + C_m))
+    pd = c.dynamic_pressure_area
+    nan = np.full_like(T, np.nan)
+    if pd > 0:
+        C_lv, C_la = F_v / pd, F_a / pd
+        V_rm = 2 * math.pi * c.U / (omega * c.D)
+    else:
+        C_lv = C_la = V_rm = nan
+        notes.append("U = 0: force coefficients and reduced velocities need a towing speed")
+    C_l = np.hypot(C_lv, C_la)
+    if r.drag is not None and pd > 0:
+        C_d = integ_k(signals.zero_phase(sos, r.drag)) / T / pd
+    else:
+        C_d = nan
+    if ends is not None:
+        fa, fb = ends
+        ma, mb = integ_k(fa) / T, integ_k(fb) / T
+        cov = integ_k(fa * fb) / T - ma * mb
+        va = integ_k(fa * fa) / T - ma**2
+        vb = integ_k(fb * fb) / T - mb**2
+        F_c = cov / np.sqrt(np.maximum(va * vb, 1e-300))
+        sel = (r.t >= a[0]) & (r.t <= b[-1])
+        F_c_run = float(np.corrcoef(fa[sel], fb[sel])[0, 1])
+    else:
+        F_c, F_c_run = nan, float("nan")
+
+    cycles = {
+        "t_start": a, "t_end": b, "omega": omega, "A_D": amp / c.D, "y0": amp,
+        "F_v": F_v, "F_a": F_a, "C_lv": C_lv, "C_la": C_la, "C_l": C_l, "phi_deg": phi,
+        "C_m": C_m, "zeta": zeta, "C_d": C_d, "F_c": F_c, "V_rm": V_rm, "omega_a": omega_a,
+    }  # fmt: skip
+
+    def ms(x: np.ndarray) -> tuple[float, float]:
+        if np.all(np.isnan(x)):
+            return float("nan"), float("nan")
+        return float(np.mean(x)), float(np.std(x, ddof=1)) if len(x) > 1 else 0.0
+
+    w_f, w_f_std = _omega_f(force, r.t, dt, float(a[0]), float(b[-1]), float(np.mean(omega)))
+    re = c.U * c.D / c.nu
+    summary = {
+        k: ms(cycles[k])
+        for k in ("A_D", "omega", "C_lv", "C_la", "C_l", "C_m", "zeta", "C_d", "V_rm", "omega_a")
+    }
+    summary["phi_deg"] = _circular_deg(phi)
+    summary["F_c"] = (F_c_run, ms(F_c)[1])
+    summary["omega_f"] = (w_f, w_f_std)
+    summary["Re"] = (re, 0.0)
+    summary["V_rn"] = (
+        (2 * math.pi * c.U / (c.omega_n * c.D), 0.0) if c.U > 0 else (float("nan"), float("nan"))
+    )
+    vf = 2 * math.pi * c.U / (w_f * c.D) if c.U > 0 else float("nan")
+    summary["V_f"] = (
+        vf,
+        vf * w_f_std / w_f if c.U > 0 and math.isfinite(w_f_std) else float("nan"),
+    )
+    summary = {k: summary[k] for k in SUMMARY_KEYS}
+    return Analysis(
+        cycles=cycles,
+        summary=summary,
+        n_cycles=n_keep,
+        n_cycles_total=len(keep),
+        cutoff_hz=float(cutoff),
+        amplitude_distortion=float(distortion),
+        steady_window_s=(float(a[0]), float(b[-1])),
+        notes=notes,
+    )

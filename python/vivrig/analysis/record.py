@@ -1,0 +1,221 @@
+"""Run data for analysis: arrays plus the physical constants, from HDF5 or CSV.
+
+A CSV from any rig needs columns `t,y,lift` (SI units; `lift` is what the load cells report,
+F_w + F_i) and may add `lift_a,lift_b,drag,f_ext,u`. Constants come from a sidecar
+`DATA.toml` beside `DATA.csv` (keys `U, D, L, rho, mass_outside, m_star, omega_n`, optional
+`nu`), overridden by keyword arguments (the CLI's `--U --D …`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from vivrig.errors import DataError
+
+Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+CHANNELS_REQUIRED = ("t", "y", "lift")
+CHANNELS_OPTIONAL = ("lift_a", "lift_b", "drag", "f_ext", "u")
+
+
+class Constants(BaseModel):
+    """Physical constants of a run, SI."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    U: NonNeg = Field(description="towing speed [m/s]; 0 for tests in still air")
+    D: Pos = Field(description="cylinder diameter [m]")
+    L: Pos = Field(description="cylinder length [m]")
+    rho: Pos = Field(description="fluid density [kg/m³]")
+    mass_outside: NonNeg = Field(description="mass outside the load cells, M_c [kg]")
+    m_star: Pos = Field(description="mass ratio of the simulated structure")
+    omega_n: Pos = Field(description="simulated natural frequency ω_n [rad/s]")
+    nu: Pos = Field(1.0e-6, description="kinematic viscosity [m²/s]")
+
+    @property
+    def volume(self) -> float:
+        return math.pi * self.D**2 * self.L / 4.0
+
+    @property
+    def dynamic_pressure_area(self) -> float:
+        """p_d = ½ ρ L D U² [N]."""
+        return 0.5 * self.rho * self.L * self.D * self.U**2
+
+
+@dataclass
+class Record:
+    """Equal-length channels at a fixed sample rate, and the run's constants."""
+
+    t: np.ndarray
+    y: np.ndarray
+    lift: np.ndarray
+    constants: Constants
+    lift_a: np.ndarray | None = None
+    lift_b: np.ndarray | None = None
+    drag: np.ndarray | None = None
+    f_ext: np.ndarray | None = None
+    u: np.ndarray | None = None
+    source: str = "<arrays>"
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        validate_channels(self)
+
+    @property
+    def dt(self) -> float:
+        return float((self.t[-1] - self.t[0]) / (len(self.t) - 1))
+
+
+MIN_SAMPLES = 64
+
+
+def validate_channels(r: Record) -> None:
+    """Refuse data that would give a silently wrong number."""
+    src = r.source
+    n = len(r.t)
+    for name in ("t", "y", "lift", *CHANNELS_OPTIONAL):
+        a = getattr(r, name)
+        if a is None:
+            continue
+        a = np.asarray(a, dtype=float)
+        setattr(r, name, a)
+        if a.ndim != 1 or len(a) != n:
+            raise DataError(f"{src}: channel '{name}' has {a.size} samples, expected {n} like 't'")
+        bad = ~np.isfinite(a)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise DataError(
+                f"{src}: channel '{name}' has {int(bad.sum())} non-finite values (NaN/inf), "
+                f"first at sample {i}; clean or cut the record"
+            )
+    if n < MIN_SAMPLES:
+        raise DataError(f"{src}: record too short: {n} samples, at least {MIN_SAMPLES} are needed")
+    dt = np.diff(r.t)
+    if np.any(dt <= 0):
+        i = int(np.argmax(dt <= 0))
+        raise DataError(
+            f"{src}: times must increase; t[{i + 1}] = {r.t[i + 1]} <= t[{i}] = {r.t[i]}"
+        )
+    med = float(np.median(dt))
+    gap = dt > 1.5 * med
+    if gap.any() or np.any(dt < 0.5 * med):
+        i = int(np.argmax(gap)) if gap.any() else int(np.argmax(dt < 0.5 * med))
+        raise DataError(
+            f"{src}: uneven sampling: step {dt[i]:.6g} s at t = {r.t[i]:.6g} s against a median "
+            f"step {med:.6g} s (a gap or a duplicate); the analysis needs a fixed sample rate"
+        )
+
+
+def _constants(data: dict[str, Any], source: str) -> Constants:
+    try:
+        return Constants.model_validate(data)
+    except ValidationError as err:
+        lines = [f"{source}: invalid constants"]
+        for e in err.errors():
+            key = ".".join(str(p) for p in e["loc"])
+            if e["type"] == "missing":
+                lines.append(
+                    f"  {key}: missing; give it in the sidecar TOML or as --{key.replace('_', '-')}"
+                )
+            elif e["type"] == "extra_forbidden":
+                lines.append(f"  {key}: unknown key; allowed: {', '.join(Constants.model_fields)}")
+            else:
+                lines.append(f"  {key}: {e['msg']} (got {e.get('input')!r})")
+        raise DataError("\n".join(lines)) from None
+
+
+def load_csv(path: str | Path, overrides: dict[str, float] | None = None) -> Record:
+    import tomllib
+
+    p = Path(path)
+    if not p.is_file():
+        raise DataError(f"{p}: no such file")
+    try:
+        with p.open(encoding="utf-8") as fh:
+            header = fh.readline().strip()
+    except UnicodeDecodeError:
+        raise DataError(f"{p}: not a text CSV file") from None
+    names = [h.strip() for h in header.split(",")]
+    missing = [c for c in CHANNELS_REQUIRED if c not in names]
+    if missing:
+        raise DataError(
+            f"{p}: missing column(s) {', '.join(missing)}; the header must name t,y,lift "
+            f"(optional: {','.join(CHANNELS_OPTIONAL)}), got {header!r}"
+        )
+    unknown = [c for c in names if c not in (*CHANNELS_REQUIRED, *CHANNELS_OPTIONAL)]
+    if unknown:
+        raise DataError(f"{p}: unknown column(s) {', '.join(unknown)}")
+    try:
+        data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
+    except ValueError as err:
+        raise DataError(f"{p}: malformed CSV data: {err}") from None
+    if data.shape[1] != len(names):
+        raise DataError(
+            f"{p}: {data.shape[1]} columns of data but {len(names)} names in the header"
+        )
+    sidecar = p.with_suffix(".toml")
+    consts: dict[str, Any] = {}
+    if sidecar.is_file():
+        try:
+            consts = tomllib.loads(sidecar.read_text(encoding="utf-8"))
+        except tomllib.TOMLDecodeError as err:
+            raise DataError(f"{sidecar}: not valid TOML: {err}") from None
+    consts.update({k: v for k, v in (overrides or {}).items() if v is not None})
+    cols = {n: data[:, i] for i, n in enumerate(names)}
+    return Record(
+        constants=_constants(consts, str(sidecar if sidecar.is_file() else p)),
+        source=str(p),
+        **cols,
+    )
+
+
+def load_h5(path: str | Path, overrides: dict[str, float] | None = None) -> Record:
+    """Read a run record (docs/run-format.md)."""
+    import h5py
+
+    p = Path(path)
+    if not p.is_file():
+        raise DataError(f"{p}: no such file")
+    try:
+        f = h5py.File(p, "r", swmr=True)
+    except OSError as err:
+        raise DataError(f"{p}: not a readable HDF5 run record ({err})") from None
+    with f:
+        if "channels" not in f:
+            raise DataError(f"{p}: no 'channels' group; not a vivrig run record")
+        g = f["channels"]
+        cols: dict[str, np.ndarray] = {}
+        for name in (*CHANNELS_REQUIRED, *CHANNELS_OPTIONAL):
+            if name in g:
+                try:
+                    cols[name] = np.asarray(g[name][...], dtype=float)
+                except (OSError, TypeError, ValueError) as err:
+                    raise DataError(f"{p}: channel '{name}' cannot be read ({err})") from None
+            elif name in CHANNELS_REQUIRED:
+                raise DataError(f"{p}: channel 'channels/{name}' is missing")
+        n = min(len(c) for c in cols.values())
+        cols = {k: v[:n] for k, v in cols.items()}  # a record cut short by a crash: common length
+        try:
+            consts = json.loads(f.attrs.get("constants", "{}"))
+        except (TypeError, json.JSONDecodeError):
+            raise DataError(f"{p}: root attribute 'constants' is not JSON") from None
+        extra = {k: f.attrs[k] for k in ("mode", "verdict", "abort_reason") if k in f.attrs}
+    consts.update({k: v for k, v in (overrides or {}).items() if v is not None})
+    return Record(constants=_constants(consts, str(p)), source=str(p), extra=extra, **cols)
+
+
+def load_record(path: str | Path, overrides: dict[str, float] | None = None) -> Record:
+    p = Path(path)
+    if p.suffix.lower() in (".h5", ".hdf5"):
+        return load_h5(p, overrides)
+    if p.suffix.lower() == ".csv":
+        return load_csv(p, overrides)
+    raise DataError(f"{p}: unknown file type '{p.suffix}'; allowed: .h5, .hdf5, .csv")

@@ -1,0 +1,78 @@
+"""Signal conditioning: dominant frequency, the automatic zero-phase low-pass, derivatives."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import signal
+
+from vivrig.errors import DataError
+
+FILTER_ORDER = 4
+MAX_DISTORTION = 0.005  # the paper: < 0.5 % amplitude distortion at the oscillation frequency
+FREQUENCY_MARGIN = 1.25  # room for cycle-to-cycle variation of the oscillation frequency
+
+
+def dominant_frequency(x: np.ndarray, dt: float) -> float:
+    """Spectral peak [rad/s] of a de-meaned signal: Hann window, ×8 zero padding, parabolic
+    interpolation of the log magnitude."""
+    x = np.asarray(x, dtype=float) - np.mean(x)
+    n = len(x)
+    nfft = 8 * (1 << math.ceil(math.log2(n)))
+    spec = np.abs(np.fft.rfft(x * np.hanning(n), nfft))
+    spec[0] = 0.0
+    k = int(np.argmax(spec))
+    if 0 < k < len(spec) - 1 and spec[k - 1] > 0 and spec[k + 1] > 0:
+        a, b, c = np.log(spec[k - 1 : k + 2])
+        denom = a - 2 * b + c
+        k = k + (0.5 * (a - c) / denom if denom != 0 else 0.0)
+    return 2.0 * math.pi * k / (nfft * dt)
+
+
+def oscillation_fraction(x: np.ndarray, dt: float, omega: float) -> float:
+    """Fraction of the de-meaned variance within ±25 % of `omega`."""
+    x = np.asarray(x, dtype=float) - np.mean(x)
+    p = np.abs(np.fft.rfft(x)) ** 2
+    p[0] = 0.0
+    w = 2 * np.pi * np.fft.rfftfreq(len(x), dt)
+    total = p.sum()
+    return float(p[(w > 0.75 * omega) & (w < 1.25 * omega)].sum() / total) if total > 0 else 0.0
+
+
+def auto_cutoff_hz(f_osc_hz: float) -> float:
+    """The stated rule: the lowest cut-off at which a zero-phase (forward–backward)
+    Butterworth of order 4 distorts the amplitude at the oscillation frequency by less than
+    0.5 %, times 1.25 for frequency variation: |H|² = 1/(1 + (f/f_c)^8) ≥ 0.995 gives
+    f_c ≥ f_osc / 0.005^(1/8) = 1.94 f_osc, so f_c = 2.42 f_osc."""
+    return FREQUENCY_MARGIN * f_osc_hz / MAX_DISTORTION ** (1.0 / (2 * FILTER_ORDER))
+
+
+def amplitude_distortion(f_hz: float, cutoff_hz: float) -> float:
+    """1 − gain of the zero-phase filter at f: 1 − 1/(1 + (f/f_c)^(2n))."""
+    return 1.0 - 1.0 / (1.0 + (f_hz / cutoff_hz) ** (2 * FILTER_ORDER))
+
+
+def lowpass_sos(cutoff_hz: float, fs: float) -> np.ndarray:
+    if not (0 < cutoff_hz < 0.5 * fs):
+        raise DataError(
+            f"filter cut-off {cutoff_hz:.4g} Hz must lie between 0 and the Nyquist frequency "
+            f"{0.5 * fs:.4g} Hz of this record"
+        )
+    return signal.butter(FILTER_ORDER, cutoff_hz, fs=fs, output="sos")
+
+
+def zero_phase(sos: np.ndarray, x: np.ndarray) -> np.ndarray:
+    return signal.sosfiltfilt(sos, x)
+
+
+def first_derivative(x: np.ndarray, dt: float) -> np.ndarray:
+    return np.gradient(x, dt)
+
+
+def second_derivative(x: np.ndarray, dt: float) -> np.ndarray:
+    """Central second difference (error (ωdt)²/12), one-sided at the ends."""
+    d2 = np.empty_like(x)
+    d2[1:-1] = (x[2:] - 2.0 * x[1:-1] + x[:-2]) / dt**2
+    d2[0], d2[-1] = d2[1], d2[-2]
+    return d2

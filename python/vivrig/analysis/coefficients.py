@@ -117,15 +117,17 @@ def _omega_f(
 ) -> tuple[float, float]:
     """Spectral peak of the force in windows of 8 motion cycles over the steady part."""
     span = OMEGA_F_WINDOW_CYCLES * 2 * math.pi / omega
-    edges = np.arange(t_lo, t_hi - 0.999 * span, span)
-    vals = []
-    for a in edges:
-        sel = (t >= a) & (t < a + span)
-        if sel.sum() > 16:
-            vals.append(signals.dominant_frequency(force[sel], dt))
+    starts = np.arange(t_lo, t_hi - 0.999 * span, span)
+    i0 = np.searchsorted(t, starts)
+    i1 = np.searchsorted(t, starts + span)
+    vals = [
+        signals.dominant_frequency(force[i:j], dt)
+        for i, j in zip(i0, i1, strict=True)
+        if j - i > 16
+    ]
     if not vals:
-        sel = (t >= t_lo) & (t <= t_hi)
-        vals = [signals.dominant_frequency(force[sel], dt)]
+        i, j = np.searchsorted(t, [t_lo, t_hi])
+        vals = [signals.dominant_frequency(force[i:j], dt)]
     return float(np.mean(vals)), float(np.std(vals)) if len(vals) > 1 else float("nan")
 
 

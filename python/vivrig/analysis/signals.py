@@ -15,11 +15,12 @@ FREQUENCY_MARGIN = 1.25  # room for cycle-to-cycle variation of the oscillation 
 
 
 def dominant_frequency(x: np.ndarray, dt: float) -> float:
-    """Spectral peak [rad/s] of a de-meaned signal: Hann window, ×8 zero padding, parabolic
-    interpolation of the log magnitude."""
+    """Spectral peak [rad/s] of a de-meaned signal: Hann window, zero padding (×8, up to
+    2²² points), parabolic interpolation of the log magnitude."""
     x = np.asarray(x, dtype=float) - np.mean(x)
     n = len(x)
-    nfft = 8 * (1 << math.ceil(math.log2(n)))
+    n2 = 1 << math.ceil(math.log2(n))
+    nfft = max(n2, min(8 * n2, 1 << 22))
     spec = np.abs(np.fft.rfft(x * np.hanning(n), nfft))
     spec[0] = 0.0
     k = int(np.argmax(spec))
@@ -67,12 +68,20 @@ def zero_phase(sos: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 
 def first_derivative(x: np.ndarray, dt: float) -> np.ndarray:
-    return np.gradient(x, dt)
+    """Fourth-order central difference (error (ωdt)⁴/30); second order at the ends."""
+    d = np.gradient(x, dt)
+    d[2:-2] = (-x[4:] + 8.0 * x[3:-1] - 8.0 * x[1:-3] + x[:-4]) / (12.0 * dt)
+    return d
 
 
 def second_derivative(x: np.ndarray, dt: float) -> np.ndarray:
-    """Central second difference (error (ωdt)²/12), one-sided at the ends."""
+    """Fourth-order central second difference (error (ωdt)⁴/90), second order near the ends.
+
+    The inertial correction adds M_c ÿ, which can exceed the fluid force by orders of
+    magnitude in air, so ÿ must be accurate to far better than the force resolution.
+    """
     d2 = np.empty_like(x)
     d2[1:-1] = (x[2:] - 2.0 * x[1:-1] + x[:-2]) / dt**2
     d2[0], d2[-1] = d2[1], d2[-2]
+    d2[2:-2] = (-x[4:] + 16.0 * x[3:-1] - 30.0 * x[2:-2] + 16.0 * x[1:-3] - x[:-4]) / (12.0 * dt**2)
     return d2

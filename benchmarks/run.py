@@ -10,15 +10,12 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 
-os.environ.setdefault("OMP_NUM_THREADS", "1")
+import numpy as np
+from scipy import signal
 
-import numpy as np  # noqa: E402
-from scipy import signal  # noqa: E402
-
-from vivrig.analysis import Constants, Record, analyze  # noqa: E402
+from vivrig.analysis import Constants, Record, analyze
 
 C = Constants(U=0.25, D=0.0762, L=2.0, rho=1000.0, mass_outside=8.0, m_star=4.0, omega_n=5.0)
 
@@ -28,7 +25,15 @@ def synth(n_samples: int, w: float, fs: float = 400.0, seed: int = 0) -> Record:
     t = np.arange(n_samples) / fs
     y = 0.08 * np.sin(w * t) + 1e-4 * rng.normal(size=n_samples)
     lift = 0.5 * np.sin(w * t + 0.3) + 8.0 * 0.08 * w**2 * np.sin(w * t)
-    return Record(t=t, y=y, lift=lift, lift_a=lift / 2, lift_b=lift / 2, drag=np.full(n_samples, 2.0), constants=C)
+    return Record(
+        t=t,
+        y=y,
+        lift=lift,
+        lift_a=lift / 2,
+        lift_b=lift / 2,
+        drag=np.full(n_samples, 2.0),
+        constants=C,
+    )
 
 
 def best_of(fn, repeats: int = 3) -> float:

@@ -217,7 +217,10 @@ def analyze(r: Record, opts: Options | None = None) -> Analysis:
     zeta = F_v / (2.0 * amp * omega * c.omega_n * m_disp * c.m_star)
     C_m = -F_a / (omega**2 * amp * m_disp)
     phi = np.degrees(np.arctan2(F_v, -F_a))
-    omega_a = c.omega_n * np.sqrt(c.m_star / (c.m_star + C_m))
+    with np.errstate(invalid="ignore", divide="ignore"):  # m* + C_m ≤ 0: no ω_a (Eq. 33)
+        omega_a = c.omega_n * np.sqrt(c.m_star / (c.m_star + C_m))
+    if np.any(~np.isfinite(omega_a)):
+        notes.append("ω_a undefined where m* + C_m <= 0 (Eq. 33); those cycles give NaN")
     pd = c.dynamic_pressure_area
     nan = np.full_like(T, np.nan)
     if pd > 0:

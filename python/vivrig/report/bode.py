@@ -96,6 +96,11 @@ def fig7_delta_zeta(rig: Rig, out: Path) -> Path:
     w = np.linspace(2, 8, 49)
     fig, ax = plt.subplots(figsize=(7, 4.5))
     markers = {Compensation.none: "o", Compensation.lead: "s", Compensation.filter_cutoff: "^"}
+    colors = {
+        Compensation.none: "tab:red",
+        Compensation.lead: "tab:blue",
+        Compensation.filter_cutoff: "tab:green",
+    }
     for comp in Compensation:
         for i, (wn, z) in enumerate(systems):
             ctrl = build_controller(rig, from_nondimensional(rig, 4, z, wn), comp)
@@ -104,6 +109,7 @@ def fig7_delta_zeta(rig: Rig, out: Path) -> Path:
                 p.omega_mod,
                 p.delta_zeta,
                 markers[comp],
+                color=colors[comp],
                 ms=3,
                 alpha=0.7,
                 label=f"{comp.value} (slope {p.slope * 1e3:.2f} ms/rad)" if i == 0 else None,
@@ -111,7 +117,7 @@ def fig7_delta_zeta(rig: Rig, out: Path) -> Path:
     ax.axhline(0, color="k", lw=0.5)
     ax.set_xlabel("ω_mod = ω_n (ω²/ω_n² − 1) [rad/s]")
     ax.set_ylabel("δζ = ζ_s − ζ_c")
-    ax.set_title("Fig. 7 (right): predicted damping discrepancy, m* = 4")
+    ax.set_title("Fig. 7 (right): predicted δζ, m* = 4; the paper's five systems per compensation")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()

@@ -87,12 +87,6 @@ impl Sos {
         y
     }
 
-    /// Output this section would give for input `x`, without advancing its state.
-    #[inline(always)]
-    pub fn peek(&self, x: f64) -> f64 {
-        self.b[0] * x + self.z[0]
-    }
-
     pub fn reset(&mut self) {
         self.z = [0.0; 2];
     }

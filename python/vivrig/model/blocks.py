@@ -90,9 +90,6 @@ def _inertial_force_row(rig: Rig) -> np.ndarray:
     return -np.array([0.0, mc - mcp, mcp])
 
 
-STRUCTURE_OUTPUTS = ("y", "y_b", "y_c", "F_i")
-
-
 def structure(rig: Rig) -> control.StateSpace:
     """The free 3-mass rig on its spring K0 (Eqs. 10–17).
 

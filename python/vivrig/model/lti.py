@@ -58,11 +58,6 @@ def cascade(*systems: control.StateSpace) -> control.StateSpace:
     return out
 
 
-def poles_inside_unit_circle(sys: control.StateSpace, margin: float = 0.0) -> bool:
-    p = np.linalg.eigvals(np.asarray(sys.A)) if np.asarray(sys.A).size else np.array([])
-    return bool(np.all(np.abs(p) < 1.0 - margin))
-
-
 def delay_state_space(n_samples: int, dt: float) -> control.StateSpace:
     """z^-n as a shift register (the exact sampled delay of whole samples)."""
     if n_samples == 0:

@@ -273,3 +273,89 @@ mod tests {
         assert!((c.rows()[0][5] - 0.9025).abs() < 1e-15);
     }
 }
+
+/// A discrete linear system `x ← Φ x + Γ u`, dense and row-major, with fixed sizes chosen
+/// at construction so that stepping never allocates.
+#[derive(Clone, Debug)]
+pub struct DiscreteSs {
+    n: usize,
+    m: usize,
+    phi: Vec<f64>,
+    gamma: Vec<f64>,
+    scratch: Vec<f64>,
+}
+
+impl DiscreteSs {
+    /// `phi` is n×n and `gamma` n×m, both row-major.
+    pub fn new(n: usize, m: usize, phi: Vec<f64>, gamma: Vec<f64>) -> Result<Self, String> {
+        if phi.len() != n * n || gamma.len() != n * m {
+            return Err(format!(
+                "state-space sizes do not agree: Φ has {} entries for n = {n}, Γ {} for n×m = {}",
+                phi.len(),
+                gamma.len(),
+                n * m
+            ));
+        }
+        if phi.iter().chain(gamma.iter()).any(|v| !v.is_finite()) {
+            return Err("state-space matrices must be finite".into());
+        }
+        Ok(DiscreteSs {
+            n,
+            m,
+            phi,
+            gamma,
+            scratch: vec![0.0; n],
+        })
+    }
+
+    pub fn states(&self) -> usize {
+        self.n
+    }
+
+    pub fn inputs(&self) -> usize {
+        self.m
+    }
+
+    #[inline]
+    pub fn step(&mut self, x: &mut [f64], u: &[f64]) {
+        let (n, m) = (self.n, self.m);
+        for i in 0..n {
+            let row = &self.phi[i * n..(i + 1) * n];
+            let mut acc = 0.0;
+            for (a, xv) in row.iter().zip(x.iter()) {
+                acc += a * xv;
+            }
+            let grow = &self.gamma[i * m..(i + 1) * m];
+            for (g, uv) in grow.iter().zip(u.iter()) {
+                acc += g * uv;
+            }
+            self.scratch[i] = acc;
+        }
+        x.copy_from_slice(&self.scratch);
+    }
+}
+
+/// `y = c·x + d·u` for one output row.
+#[inline]
+pub fn output(c: &[f64], x: &[f64], d: &[f64], u: &[f64]) -> f64 {
+    c.iter().zip(x).map(|(a, b)| a * b).sum::<f64>()
+        + d.iter().zip(u).map(|(a, b)| a * b).sum::<f64>()
+}
+
+#[cfg(test)]
+mod ss_tests {
+    use super::*;
+
+    #[test]
+    fn discrete_ss_steps_a_known_system() {
+        // x1' = 0.5 x1 + u, x2' = x1: after u = 1 then 0, x = (1, 0) then (0.5, 1)
+        let mut s = DiscreteSs::new(2, 1, vec![0.5, 0.0, 1.0, 0.0], vec![1.0, 0.0]).unwrap();
+        let mut x = [0.0, 0.0];
+        s.step(&mut x, &[1.0]);
+        assert_eq!(x, [1.0, 0.0]);
+        s.step(&mut x, &[0.0]);
+        assert_eq!(x, [0.5, 1.0]);
+        assert!((output(&[1.0, 2.0], &x, &[3.0], &[1.0]) - 5.5).abs() < 1e-15);
+        assert!(DiscreteSs::new(2, 1, vec![0.0; 3], vec![0.0; 2]).is_err());
+    }
+}

@@ -1,0 +1,97 @@
+//! The backend boundary: sensors in, command out, and the clock.
+//!
+//! The control loop (`runner.rs`) is written against these two traits only, so the same
+//! loop drives the digital twin (`twin.rs`) and, through another implementation of
+//! [`Backend`], real hardware (an A/D board for the load cells and encoder, a motion board
+//! taking velocity commands). A hardware backend must not allocate, lock or block in
+//! `read`/`write`; it reports a monotonically increasing `seq` per fresh A/D sample so the
+//! supervisor can detect stale inputs.
+
+/// One sample of everything the loop reads, in SI units.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sensors {
+    /// Sequence number of the A/D conversion; unchanged means the input is stale.
+    pub seq: u64,
+    /// Encoder position [m].
+    pub y: f64,
+    /// Load-cell forces after amplifier and A/D, one per cylinder end [N].
+    pub lift_a: f64,
+    pub lift_b: f64,
+    /// In-line force [N].
+    pub drag: f64,
+    /// Carriage speed [m/s].
+    pub u: f64,
+}
+
+/// What only a simulation knows: the true state and the true fluid forces.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Truth {
+    pub y: f64,
+    pub y_c: f64,
+    pub fluid_lift: f64,
+    pub fluid_drag: f64,
+}
+
+pub trait Backend {
+    /// Sample the sensors for the tick starting now.
+    fn read(&mut self) -> Sensors;
+    /// Hand the velocity command [m/s] to the motion board.
+    fn write(&mut self, v_cmd: f64);
+    /// Let one control period pass. A simulated backend steps its plant here; a hardware
+    /// backend does nothing (time passes by itself).
+    fn advance(&mut self, carriage_speed: f64);
+    /// True state, where the backend has one (`None` for hardware).
+    fn truth(&self) -> Option<Truth>;
+}
+
+/// Timing of one tick as the clock saw it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TickTiming {
+    /// How late the tick started against its absolute deadline [s] (0 for simulated time).
+    pub lateness: f64,
+    /// Start-to-start interval minus the nominal period [s].
+    pub period_error: f64,
+}
+
+pub trait Clock {
+    /// Wait until the next tick's absolute deadline and report how well it was met.
+    fn wait_next(&mut self) -> TickTiming;
+    /// Seconds since the run started, by this clock.
+    fn now(&self) -> f64;
+}
+
+/// Simulated time: every tick is exactly on time and waiting takes no time.
+#[derive(Clone, Debug)]
+pub struct SimClock {
+    period: f64,
+    ticks: u64,
+    /// Injected lateness from this tick on, for testing the watchdog.
+    pub late_from_tick: Option<(u64, f64)>,
+}
+
+impl SimClock {
+    pub fn new(period: f64) -> Self {
+        SimClock {
+            period,
+            ticks: 0,
+            late_from_tick: None,
+        }
+    }
+}
+
+impl Clock for SimClock {
+    fn wait_next(&mut self) -> TickTiming {
+        self.ticks += 1;
+        match self.late_from_tick {
+            Some((k, late)) if self.ticks >= k => TickTiming {
+                lateness: late,
+                period_error: 0.0,
+            },
+            _ => TickTiming::default(),
+        }
+    }
+
+    fn now(&self) -> f64 {
+        self.ticks as f64 * self.period
+    }
+}

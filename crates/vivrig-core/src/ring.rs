@@ -1,0 +1,190 @@
+//! A wait-free single-producer/single-consumer ring of log records: the control loop
+//! pushes, a logger drains, neither blocks nor allocates.
+
+use std::cell::UnsafeCell;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+
+/// One logged sample; the channels of the run record (docs/run-format.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LogRecord {
+    pub t: f64,
+    pub y: f64,
+    pub y_cmd: f64,
+    pub v_cmd: f64,
+    pub lift_a: f64,
+    pub lift_b: f64,
+    pub drag: f64,
+    pub f_ext: f64,
+    pub f_ext_filtered: f64,
+    pub u: f64,
+    pub y_true: f64,
+    pub y_c_true: f64,
+    pub fluid_lift_true: f64,
+    pub fluid_drag_true: f64,
+}
+
+impl LogRecord {
+    pub const FIELDS: usize = 14;
+
+    pub fn as_array(&self) -> [f64; Self::FIELDS] {
+        [
+            self.t,
+            self.y,
+            self.y_cmd,
+            self.v_cmd,
+            self.lift_a,
+            self.lift_b,
+            self.drag,
+            self.f_ext,
+            self.f_ext_filtered,
+            self.u,
+            self.y_true,
+            self.y_c_true,
+            self.fluid_lift_true,
+            self.fluid_drag_true,
+        ]
+    }
+
+    /// Linear interpolation between two records (for logging at instants between ticks).
+    pub fn lerp(a: &LogRecord, b: &LogRecord, alpha: f64) -> LogRecord {
+        let (x, y) = (a.as_array(), b.as_array());
+        let mut o = [0.0; Self::FIELDS];
+        for i in 0..Self::FIELDS {
+            o[i] = x[i] + alpha * (y[i] - x[i]);
+        }
+        LogRecord {
+            t: o[0],
+            y: o[1],
+            y_cmd: o[2],
+            v_cmd: o[3],
+            lift_a: o[4],
+            lift_b: o[5],
+            drag: o[6],
+            f_ext: o[7],
+            f_ext_filtered: o[8],
+            u: o[9],
+            y_true: o[10],
+            y_c_true: o[11],
+            fluid_lift_true: o[12],
+            fluid_drag_true: o[13],
+        }
+    }
+}
+
+pub struct Ring {
+    buf: Box<[UnsafeCell<LogRecord>]>,
+    mask: usize,
+    head: AtomicUsize, // next write (producer)
+    tail: AtomicUsize, // next read (consumer)
+    dropped: AtomicU64,
+}
+
+// SAFETY: one producer writes slots in [tail, head+cap) it owns; one consumer reads slots in
+// [tail, head) after the Release store of head; indices are published with Acquire/Release.
+unsafe impl Sync for Ring {}
+unsafe impl Send for Ring {}
+
+impl Ring {
+    /// A ring holding at least `capacity` records (rounded up to a power of two).
+    pub fn new(capacity: usize) -> Self {
+        let cap = capacity.max(2).next_power_of_two();
+        let buf = (0..cap)
+            .map(|_| UnsafeCell::new(LogRecord::default()))
+            .collect::<Vec<_>>();
+        Ring {
+            buf: buf.into_boxed_slice(),
+            mask: cap - 1,
+            head: AtomicUsize::new(0),
+            tail: AtomicUsize::new(0),
+            dropped: AtomicU64::new(0),
+        }
+    }
+
+    pub fn capacity(&self) -> usize {
+        self.mask + 1
+    }
+
+    pub fn len(&self) -> usize {
+        self.head
+            .load(Ordering::Acquire)
+            .wrapping_sub(self.tail.load(Ordering::Acquire))
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Producer side. Returns false, and counts the record as dropped, when full.
+    pub fn push(&self, r: LogRecord) -> bool {
+        let head = self.head.load(Ordering::Relaxed);
+        let tail = self.tail.load(Ordering::Acquire);
+        if head.wrapping_sub(tail) == self.capacity() {
+            self.dropped.fetch_add(1, Ordering::Relaxed);
+            return false;
+        }
+        // SAFETY: the slot at head is not visible to the consumer until head is published.
+        unsafe { *self.buf[head & self.mask].get() = r };
+        self.head.store(head.wrapping_add(1), Ordering::Release);
+        true
+    }
+
+    /// Consumer side: move up to `out.len()` records into `out`, returning how many.
+    pub fn pop_into(&self, out: &mut [LogRecord]) -> usize {
+        let tail = self.tail.load(Ordering::Relaxed);
+        let head = self.head.load(Ordering::Acquire);
+        let n = head.wrapping_sub(tail).min(out.len());
+        for (i, o) in out.iter_mut().enumerate().take(n) {
+            // SAFETY: slots in [tail, head) were published by the producer's Release store.
+            *o = unsafe { *self.buf[(tail + i) & self.mask].get() };
+        }
+        self.tail.store(tail.wrapping_add(n), Ordering::Release);
+        n
+    }
+
+    pub fn dropped(&self) -> u64 {
+        self.dropped.load(Ordering::Relaxed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::Arc;
+
+    #[test]
+    fn records_cross_threads_in_order_and_overflow_is_counted() {
+        let ring = Arc::new(Ring::new(1000));
+        assert_eq!(ring.capacity(), 1024);
+        let prod = {
+            let r = ring.clone();
+            std::thread::spawn(move || {
+                let mut k = 0u64;
+                while k < 100_000 {
+                    if r.push(LogRecord {
+                        t: k as f64,
+                        ..Default::default()
+                    }) {
+                        k += 1;
+                    } else {
+                        std::hint::spin_loop();
+                    }
+                }
+            })
+        };
+        let mut out = vec![LogRecord::default(); 256];
+        let mut next = 0u64;
+        while next < 100_000 {
+            let n = ring.pop_into(&mut out);
+            for r in &out[..n] {
+                assert_eq!(r.t, next as f64);
+                next += 1;
+            }
+        }
+        prod.join().unwrap();
+        let small = Ring::new(2);
+        assert!(small.push(LogRecord::default()) && small.push(LogRecord::default()));
+        assert!(!small.push(LogRecord::default()));
+        assert_eq!(small.dropped(), 1);
+        assert_eq!(small.len(), 2);
+    }
+}

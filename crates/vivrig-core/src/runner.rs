@@ -1,0 +1,324 @@
+//! The fixed-rate control loop, the same for simulated and wall-clock time and for any
+//! backend. Each tick: read the sensors, form the controller input (load cells plus any
+//! software force), run the discrete controller, let the supervisor check and possibly
+//! override the command, write it, log, and let the period pass.
+
+use std::f64::consts::PI;
+use std::time::Instant;
+
+use crate::io::{Backend, Clock, TickTiming};
+use crate::lti::SosCascade;
+use crate::ring::{LogRecord, Ring};
+use crate::supervisor::{Limits, Supervisor, Trip};
+use crate::timing::Histogram;
+
+/// Raised-cosine envelope: 0 → 1 over `ramp` seconds from `t0`, 1 → 0 over the last `ramp`
+/// seconds before `t1`.
+pub fn envelope(t: f64, t0: f64, t1: f64, ramp: f64) -> f64 {
+    if ramp <= 0.0 {
+        return if t >= t0 && t <= t1 { 1.0 } else { 0.0 };
+    }
+    if t <= t0 || t >= t1 {
+        0.0
+    } else if t < t0 + ramp {
+        0.5 * (1.0 - (PI * (t - t0) / ramp).cos())
+    } else if t > t1 - ramp {
+        0.5 * (1.0 - (PI * (t1 - t) / ramp).cos())
+    } else {
+        1.0
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mode {
+    /// Free vibration: the measured force drives the controller.
+    Free,
+    /// Prescribed y = A sin(ωt) with raised-cosine ramps over `ramp` seconds, commanded to
+    /// the motion board as velocity; the controller is bypassed.
+    Forced {
+        amplitude: f64,
+        omega: f64,
+        ramp: f64,
+        t_end: f64,
+    },
+    /// Software force F0 sin(ωt) through the digital filter model, added to the measured force.
+    FreqResp {
+        amplitude: f64,
+        omega: f64,
+        ramp: f64,
+    },
+    /// Hold at a displacement with a constant force `hold` (the controller preloaded to rest
+    /// there), release at `t_release` into free vibration.
+    Pluck { hold: f64, t_release: f64 },
+}
+
+/// Carriage speed: accelerate at `accel` to `speed`, hold, decelerate to stop at `t_stop`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpeedProfile {
+    pub speed: f64,
+    pub accel: f64,
+    pub t_stop: f64,
+}
+
+impl SpeedProfile {
+    pub fn still() -> Self {
+        SpeedProfile {
+            speed: 0.0,
+            accel: 1.0,
+            t_stop: f64::INFINITY,
+        }
+    }
+
+    pub fn at(&self, t: f64) -> f64 {
+        if self.speed == 0.0 {
+            return 0.0;
+        }
+        let up = self.accel * t;
+        let down = self.accel * (self.t_stop - t);
+        up.min(down).clamp(0.0, self.speed)
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct RunSpec {
+    pub period: f64,
+    pub duration: f64,
+    pub log_period: f64,
+    pub mode: Mode,
+    pub profile: SpeedProfile,
+    pub limits: Limits,
+    /// Time the loop keeps logging after a trip has stopped the motion [s].
+    pub after_stop: f64,
+    /// Measure compute time on every n-th tick (1 in real time).
+    pub time_every: u64,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Stats {
+    pub ticks: u64,
+    pub compute: Histogram,
+    pub lateness: Histogram,
+    pub period_error: Histogram,
+    pub overruns: u64,
+    pub missed_deadlines: u64,
+}
+
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    pub stats: Stats,
+    pub trip: Option<(Trip, f64, f64)>,
+    pub dropped: u64,
+    pub sim_time: f64,
+}
+
+pub struct Runner<B: Backend, C: Clock> {
+    pub backend: B,
+    pub clock: C,
+    controller: SosCascade,
+    soft_filter: SosCascade,
+    sup: Supervisor,
+    spec: RunSpec,
+    k: u64,
+    y_cmd: f64,
+    prev: Option<LogRecord>,
+    next_log: u64,
+    stop_at: Option<f64>,
+    done: bool,
+    pub stats: Stats,
+}
+
+impl<B: Backend, C: Clock> Runner<B, C> {
+    pub fn new(
+        backend: B,
+        clock: C,
+        controller: SosCascade,
+        soft_filter: SosCascade,
+        spec: RunSpec,
+        y_cmd0: f64,
+    ) -> Self {
+        Runner {
+            backend,
+            clock,
+            controller,
+            soft_filter,
+            sup: Supervisor::new(spec.limits, spec.period),
+            spec,
+            k: 0,
+            y_cmd: y_cmd0,
+            prev: None,
+            next_log: 0,
+            stop_at: None,
+            done: false,
+            stats: Stats::default(),
+        }
+    }
+
+    pub fn done(&self) -> bool {
+        self.done
+    }
+
+    pub fn supervisor(&self) -> &Supervisor {
+        &self.sup
+    }
+
+    fn trajectory(&self, t: f64) -> f64 {
+        match self.spec.mode {
+            Mode::Forced {
+                amplitude,
+                omega,
+                ramp,
+                t_end,
+            } => amplitude * envelope(t, 0.0, t_end, ramp) * (omega * t).sin(),
+            _ => 0.0,
+        }
+    }
+
+    /// One control period. Returns false once the run is over.
+    pub fn tick(&mut self, ring: &Ring) -> bool {
+        if self.done {
+            return false;
+        }
+        let sp = self.spec;
+        let timing = if self.k == 0 {
+            TickTiming::default()
+        } else {
+            self.clock.wait_next()
+        };
+        let t = self.k as f64 * sp.period;
+        let measure = self.k.is_multiple_of(sp.time_every);
+        let start = if measure { Some(Instant::now()) } else { None };
+
+        let s = self.backend.read();
+        let (f_ext, hold) = match sp.mode {
+            Mode::FreqResp {
+                amplitude,
+                omega,
+                ramp,
+            } => (
+                amplitude * envelope(t, 0.0, f64::INFINITY, ramp) * (omega * t).sin(),
+                0.0,
+            ),
+            Mode::Pluck { hold, t_release } if t < t_release => (0.0, hold),
+            _ => (0.0, 0.0),
+        };
+        let f_filt = if matches!(sp.mode, Mode::FreqResp { .. }) {
+            self.soft_filter.step(f_ext)
+        } else {
+            0.0
+        };
+        let u_in = s.lift_a + s.lift_b + f_filt + hold;
+        let v = match sp.mode {
+            Mode::Forced { .. } => {
+                (self.trajectory(t + sp.period) - self.trajectory(t)) / sp.period
+            }
+            _ => self.controller.step(u_in),
+        };
+        let v_out = self.sup.check(t, &s, &timing, v);
+        self.backend.write(v_out);
+        self.y_cmd += v_out * sp.period;
+
+        let truth = self.backend.truth().unwrap_or_default();
+        let rec = LogRecord {
+            t,
+            y: s.y,
+            y_cmd: self.y_cmd,
+            v_cmd: v_out,
+            lift_a: s.lift_a,
+            lift_b: s.lift_b,
+            drag: s.drag,
+            f_ext,
+            f_ext_filtered: f_filt,
+            u: s.u,
+            y_true: truth.y,
+            y_c_true: truth.y_c,
+            fluid_lift_true: truth.fluid_lift,
+            fluid_drag_true: truth.fluid_drag,
+        };
+        self.log(ring, &rec, t);
+
+        if let Some(st) = start {
+            let c = st.elapsed().as_secs_f64();
+            self.stats.compute.record(c);
+            if c > sp.period {
+                self.stats.overruns += 1;
+            }
+        }
+        if self.k > 0 {
+            self.stats.lateness.record(timing.lateness);
+            self.stats.period_error.record(timing.period_error);
+            if timing.lateness > sp.period {
+                self.stats.overruns += 1;
+            }
+        }
+        self.stats.ticks += 1;
+        self.stats.missed_deadlines = self.sup.missed_total;
+
+        self.backend.advance(sp.profile.at(t));
+        self.k += 1;
+        let t_next = self.k as f64 * sp.period;
+        if self.sup.stopped() && self.stop_at.is_none() {
+            self.stop_at = Some(t_next);
+        }
+        let after = self.stop_at.is_some_and(|ts| t_next >= ts + sp.after_stop);
+        if t_next > sp.duration + 1e-12 || after {
+            self.done = true;
+        }
+        !self.done
+    }
+
+    fn log(&mut self, ring: &Ring, rec: &LogRecord, t: f64) {
+        let lp = self.spec.log_period;
+        loop {
+            let tl = self.next_log as f64 * lp;
+            if tl > t + 1e-12 {
+                break;
+            }
+            let out = match &self.prev {
+                Some(p) if tl < t - 1e-12 => LogRecord::lerp(p, rec, (tl - p.t) / (t - p.t)),
+                _ => *rec,
+            };
+            let mut out = out;
+            out.t = tl;
+            ring.push(out);
+            self.next_log += 1;
+        }
+        self.prev = Some(*rec);
+    }
+
+    /// Run in simulated time until done or until `ring` holds `chunk` records.
+    pub fn run_chunk(&mut self, ring: &Ring, chunk: usize) -> bool {
+        while ring.len() < chunk && self.tick(ring) {}
+        !self.done
+    }
+
+    pub fn outcome(&self, ring: &Ring) -> Outcome {
+        Outcome {
+            stats: self.stats.clone(),
+            trip: self.sup.tripped(),
+            dropped: ring.dropped(),
+            sim_time: self.k as f64 * self.spec.period,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn envelope_ramps_smoothly_and_speed_profile_is_trapezoidal() {
+        assert_eq!(envelope(0.0, 0.0, 10.0, 2.0), 0.0);
+        assert!((envelope(1.0, 0.0, 10.0, 2.0) - 0.5).abs() < 1e-12);
+        assert_eq!(envelope(5.0, 0.0, 10.0, 2.0), 1.0);
+        assert!((envelope(9.0, 0.0, 10.0, 2.0) - 0.5).abs() < 1e-12);
+        let p = SpeedProfile {
+            speed: 0.25,
+            accel: 0.5,
+            t_stop: 10.0,
+        };
+        assert_eq!(p.at(0.25), 0.125);
+        assert_eq!(p.at(5.0), 0.25);
+        assert!((p.at(9.75) - 0.125).abs() < 1e-12);
+        assert_eq!(p.at(11.0), 0.0);
+    }
+}

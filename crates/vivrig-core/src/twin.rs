@@ -1,0 +1,258 @@
+//! The digital twin: the continuous rig (motion board, delay, PD servo, motor, gear,
+//! three-mass structure on its spring, inertial pickup, two load cells with analog
+//! Butterworth amplifiers) stepped exactly for held inputs at `substeps` per control period,
+//! with the sensors a real rig has: encoder resolution, backlash, A/D range, resolution
+//! and noise.
+//!
+//! The linear part arrives from Python already discretized (Φ, Γ by the matrix
+//! exponential), with inputs in this order:
+//!   0  v      velocity command reaching the motion board (after the delay) [m/s]
+//!   1  e_enc  encoder error y_enc − y seen by the PD servo (quantization, backlash) [m]
+//!   2  F_a    fluid lift on end a of the cylinder [N]
+//!   3  F_b    fluid lift on end b [N]
+//! and output rows y, y_c, F_k,a (filtered), F_k,b (filtered).
+
+use crate::io::{Backend, Sensors, Truth};
+use crate::lti::{output, DiscreteSs};
+use crate::rng::Rng;
+
+pub const N_INPUTS: usize = 4;
+pub const N_OUTPUTS: usize = 4;
+
+/// Fluid-force interface: cross-flow force on each half of the cylinder and in-line force,
+/// from the cylinder's kinematics and the flow.
+pub trait FluidModel {
+    /// `y`, `ydot` of the cylinder [m, m/s], carriage speed `u` [m/s], time `t` [s], step `h`
+    /// [s]; returns (lift_a, lift_b, drag) [N].
+    fn force(&mut self, t: f64, h: f64, y: f64, ydot: f64, u: f64) -> (f64, f64, f64);
+}
+
+/// Air: no fluid force worth modelling on a cylinder oscillating at a few rad/s.
+pub struct Air;
+
+impl FluidModel for Air {
+    fn force(&mut self, _t: f64, _h: f64, _y: f64, _ydot: f64, _u: f64) -> (f64, f64, f64) {
+        (0.0, 0.0, 0.0)
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct SensorSpec {
+    /// Encoder resolution [m]; 0 for an ideal encoder.
+    pub encoder_step: f64,
+    /// Backlash width [m]; 0 for none.
+    pub backlash: f64,
+    /// A/D full-scale range ± [N]; readings clip there.
+    pub adc_range: f64,
+    /// A/D resolution [N]; 0 for an ideal converter.
+    pub adc_step: f64,
+    /// Gaussian noise at the A/D input, standard deviation [N].
+    pub adc_noise: f64,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Faults {
+    /// From this time, load cell a reads NaN.
+    pub nan_at: Option<f64>,
+    /// From this time, load cell a reads this force [N].
+    pub force_at: Option<(f64, f64)>,
+    /// From this time, the A/D stops delivering new samples.
+    pub stale_at: Option<f64>,
+}
+
+pub struct Twin<F: FluidModel> {
+    plant: DiscreteSs,
+    c: Vec<f64>, // N_OUTPUTS rows × n
+    d: Vec<f64>, // N_OUTPUTS rows × N_INPUTS
+    x: Vec<f64>,
+    u: [f64; N_INPUTS],
+    substeps: usize,
+    h: f64,
+    t: f64,
+    delay: Vec<f64>, // ring of commands, length = delay_substeps + 1
+    delay_pos: usize,
+    v_now: f64,
+    play: f64, // backlash play-operator state
+    y_prev: f64,
+    spec: SensorSpec,
+    rng: Rng,
+    fluid: F,
+    faults: Faults,
+    seq: u64,
+    last: Sensors,
+    truth: Truth,
+}
+
+impl<F: FluidModel> Twin<F> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        plant: DiscreteSs,
+        c: Vec<f64>,
+        d: Vec<f64>,
+        x0: Vec<f64>,
+        substeps: usize,
+        period: f64,
+        delay_substeps: usize,
+        spec: SensorSpec,
+        seed: u64,
+        fluid: F,
+        faults: Faults,
+    ) -> Result<Self, String> {
+        let n = plant.states();
+        if plant.inputs() != N_INPUTS {
+            return Err(format!(
+                "the twin plant needs {N_INPUTS} inputs, got {}",
+                plant.inputs()
+            ));
+        }
+        if c.len() != N_OUTPUTS * n || d.len() != N_OUTPUTS * N_INPUTS || x0.len() != n {
+            return Err("twin output matrices or initial state have the wrong size".into());
+        }
+        if substeps == 0 {
+            return Err("substeps must be at least 1".into());
+        }
+        let mut t = Twin {
+            plant,
+            c,
+            d,
+            x: x0,
+            u: [0.0; N_INPUTS],
+            substeps,
+            h: period / substeps as f64,
+            t: 0.0,
+            delay: vec![0.0; delay_substeps + 1],
+            delay_pos: 0,
+            v_now: 0.0,
+            play: 0.0,
+            y_prev: 0.0,
+            spec,
+            rng: Rng::new(seed),
+            fluid,
+            faults,
+            seq: 0,
+            last: Sensors::default(),
+            truth: Truth::default(),
+        };
+        let y0 = t.out(0);
+        t.play = y0;
+        t.y_prev = y0;
+        t.update_encoder_error(y0);
+        Ok(t)
+    }
+
+    fn out(&self, row: usize) -> f64 {
+        let n = self.x.len();
+        output(
+            &self.c[row * n..(row + 1) * n],
+            &self.x,
+            &self.d[row * N_INPUTS..(row + 1) * N_INPUTS],
+            &self.u,
+        )
+    }
+
+    fn quantize(v: f64, step: f64) -> f64 {
+        if step > 0.0 {
+            (v / step).round() * step
+        } else {
+            v
+        }
+    }
+
+    /// Encoder reading of a true bracket position: the motor leads the slide through the
+    /// backlash (a play operator of width b), then the count is quantized.
+    fn encoder(&mut self, y: f64) -> f64 {
+        let half = 0.5 * self.spec.backlash;
+        self.play = self.play.clamp(y - half, y + half);
+        let motor = y + (y - self.play);
+        Self::quantize(motor, self.spec.encoder_step)
+    }
+
+    fn update_encoder_error(&mut self, y: f64) {
+        let enc = self.encoder(y);
+        self.u[1] = enc - y;
+    }
+
+    fn adc(&mut self, f: f64) -> f64 {
+        let s = self.spec;
+        let noisy = if s.adc_noise > 0.0 {
+            f + s.adc_noise * self.rng.normal()
+        } else {
+            f
+        };
+        Self::quantize(noisy.clamp(-s.adc_range, s.adc_range), s.adc_step)
+    }
+
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+}
+
+impl<F: FluidModel> Backend for Twin<F> {
+    fn read(&mut self) -> Sensors {
+        let stale = matches!(self.faults.stale_at, Some(ts) if self.t >= ts);
+        if stale && self.seq > 0 {
+            return self.last;
+        }
+        let y = self.out(0);
+        let mut la = self.adc(self.out(2));
+        let lb = self.adc(self.out(3));
+        if matches!(self.faults.nan_at, Some(ts) if self.t >= ts) {
+            la = f64::NAN;
+        }
+        if let Some((ts, f)) = self.faults.force_at {
+            if self.t >= ts {
+                la = f;
+            }
+        }
+        self.seq += 1;
+        let y_enc = y + self.u[1];
+        self.last = Sensors {
+            seq: self.seq,
+            y: y_enc,
+            lift_a: la,
+            lift_b: lb,
+            drag: self.truth.fluid_drag,
+            u: self.last.u,
+        };
+        self.last
+    }
+
+    fn write(&mut self, v_cmd: f64) {
+        self.v_now = v_cmd;
+    }
+
+    fn advance(&mut self, carriage_speed: f64) {
+        let len = self.delay.len();
+        for _ in 0..self.substeps {
+            // the command written this tick reaches the board `delay_substeps` later
+            self.delay[self.delay_pos] = self.v_now;
+            let oldest = (self.delay_pos + 1) % len;
+            self.u[0] = self.delay[oldest];
+            self.delay_pos = oldest;
+            let y = self.out(0);
+            let yc = self.out(1);
+            let ydot = (y - self.y_prev) / self.h;
+            self.y_prev = y;
+            let (fa, fb, fd) = self.fluid.force(self.t, self.h, yc, ydot, carriage_speed);
+            self.u[2] = fa;
+            self.u[3] = fb;
+            self.truth = Truth {
+                y,
+                y_c: yc,
+                fluid_lift: fa + fb,
+                fluid_drag: fd,
+            };
+            self.update_encoder_error(y);
+            self.plant.step(&mut self.x, &self.u);
+            self.t += self.h;
+        }
+        self.last.u = carriage_speed;
+        let (y, yc) = (self.out(0), self.out(1));
+        self.truth.y = y;
+        self.truth.y_c = yc;
+    }
+
+    fn truth(&self) -> Option<Truth> {
+        Some(self.truth)
+    }
+}

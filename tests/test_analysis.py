@@ -30,9 +30,7 @@ def synth(
     t = t0 + np.arange(0, dur, 1 / fs)
     e = np.ones_like(t) if env is None else env(t)
     y = y0 * e * np.sin(w * t)
-    Fw = PD * e * (-C_la * np.sin(w * t) + C_lv * np.cos(w * t)) + PD * harm * np.sin(
-        3 * w * t + 0.4
-    )
+    Fw = PD * e * (-C_la * np.sin(w * t) + C_lv * np.cos(w * t)) + PD * harm * np.sin(3 * w * t + 0.4)
     ydd = np.gradient(np.gradient(y, t), t) if env is not None else -y0 * w**2 * np.sin(w * t)
     lift = Fw - C.mass_outside * ydd
     drag = PD * C_d + 0.2 * PD * np.sin(2 * w * t)
@@ -191,11 +189,7 @@ def _rec(**kw):
     ("kw", "says"),
     [
         (
-            {
-                "y": np.where(
-                    np.arange(12000) == 77, np.nan, 0.05 * np.sin(5 * np.arange(12000) / 400)
-                )
-            },
+            {"y": np.where(np.arange(12000) == 77, np.nan, 0.05 * np.sin(5 * np.arange(12000) / 400))},
             "non-finite",
         ),
         (
@@ -221,9 +215,7 @@ def test_records_that_do_not_oscillate_are_refused():
         analyze(Record(t=t, y=noise, lift=noise, constants=C))
 
 
-def _write_csv(
-    tmp_path: Path, r: Record, cols=("t", "y", "lift", "lift_a", "lift_b", "drag")
-) -> Path:
+def _write_csv(tmp_path: Path, r: Record, cols=("t", "y", "lift", "lift_a", "lift_b", "drag")) -> Path:
     p = tmp_path / "DATA.csv"
     np.savetxt(
         p,
@@ -284,9 +276,7 @@ def test_bad_csv_is_a_clear_message_without_traceback(tmp_path, content, sidecar
     out = subprocess.run(
         [sys.executable, "-m", "vivrig.cli", "analyze", str(p)], capture_output=True, text=True
     )
-    assert (
-        out.returncode == 2 and "Traceback" not in out.stderr and says.split(":")[0] in out.stderr
-    )
+    assert out.returncode == 2 and "Traceback" not in out.stderr and says.split(":")[0] in out.stderr
 
 
 def test_hdf5_run_record_is_read_as_documented(tmp_path):

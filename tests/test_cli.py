@@ -12,9 +12,7 @@ RIG = ROOT / "examples" / "vcta" / "rig.toml"
 
 
 def vivrig(*args, check=True):
-    p = subprocess.run(
-        [sys.executable, "-m", "vivrig.cli", *args], capture_output=True, text=True, cwd=ROOT
-    )
+    p = subprocess.run([sys.executable, "-m", "vivrig.cli", *args], capture_output=True, text=True, cwd=ROOT)
     if check:
         assert p.returncode == 0, p.stderr
     return p
@@ -28,9 +26,7 @@ def test_version():
 
 def test_design_json_has_the_documented_keys():
     out = json.loads(
-        vivrig(
-            "design", str(RIG), "--m-star", "4", "--zeta", "0.05", "--omega-n", "5", "--json"
-        ).stdout
+        vivrig("design", str(RIG), "--m-star", "4", "--zeta", "0.05", "--omega-n", "5", "--json").stdout
     )
     assert set(out["structure"]) >= {"M", "B", "K", "m_star", "zeta_c", "omega_n"}
     assert set(out["rig"]) >= {

@@ -132,9 +132,7 @@ def test_discrete_export_is_python_control_and_matches_sos(rig):
     assert np.all(np.abs(c.discrete_poles()) < 1.0)
 
 
-@pytest.mark.parametrize(
-    ("rate", "delay", "f_max_hz"), [(1000.0, 0.0035, 35.0), (5000.0, 0.0035, 100.0)]
-)
+@pytest.mark.parametrize(("rate", "delay", "f_max_hz"), [(1000.0, 0.0035, 35.0), (5000.0, 0.0035, 100.0)])
 def test_discrete_response_matches_continuous(rate, delay, f_max_hz):
     """Tustin (pre-warped at ω_n) within 1 %: through 35 Hz at 1 kHz, and below 100 Hz at
     5 kHz. At 1 kHz, 100 Hz is ωT = 0.63 and Tustin's two zeros at z = −1 alone cost
@@ -182,9 +180,7 @@ def test_polynomial_products_lose_the_sampled_loop(rig):
     assert np.abs(roots).max() > 1.001  # the polynomial route reports a spurious instability
     s_poly = np.log(roots.astype(complex)) / T
     dom = dominant_poles(rig, ctrl)
-    nearest = s_poly[
-        np.argmin(np.abs(s_poly - complex(-dom["zeta"] * dom["omega"], dom["omega_d"])))
-    ]
+    nearest = s_poly[np.argmin(np.abs(s_poly - complex(-dom["zeta"] * dom["omega"], dom["omega_d"])))]
     assert abs(nearest - complex(-dom["zeta"] * dom["omega"], dom["omega_d"])) > 0.1 * dom["omega"]
 
 
@@ -219,12 +215,8 @@ def test_margins_from_frequency_response(rig):
     assert 50 < m.gain_margin_at_rad_s < 300  # the structural region limits the gain
     assert 0.3 < m.structural_modulus_margin <= 1.0
     assert m.structural_max_loop_gain < 1.0
-    fc = design_controller(
-        rig, from_nondimensional(rig, 4.0, 0.05, 5.0), Compensation.filter_cutoff
-    )
-    assert (
-        fc.margins.gain_margin_db < m.gain_margin_db
-    )  # paper: 23.5 Hz erodes stability near the modes
+    fc = design_controller(rig, from_nondimensional(rig, 4.0, 0.05, 5.0), Compensation.filter_cutoff)
+    assert fc.margins.gain_margin_db < m.gain_margin_db  # paper: 23.5 Hz erodes stability near the modes
 
 
 def test_sampled_closed_loop_time_response_matches_the_prediction(rig):

@@ -74,9 +74,7 @@ def test_delay_adds_phase_but_not_magnitude(rig):
 def test_pade_sign_fixed_and_agrees_with_exact_delay_below_omega_tau_1(rig):
     tau = rig.loop.delay_s
     P = pade_delay(tau)
-    assert np.all(
-        np.real(np.linalg.eigvals(np.asarray(P.A))) < 0
-    )  # stable, unlike Eq. 9 as printed
+    assert np.all(np.real(np.linalg.eigvals(np.asarray(P.A))) < 0)  # stable, unlike Eq. 9 as printed
     x = np.linspace(0.01, 1.0, 100)
     h = siso_freqresp(P, x / tau)
     np.testing.assert_allclose(np.abs(h), 1.0, rtol=1e-12)
@@ -133,7 +131,4 @@ def test_structure_changes_plant_only_around_its_modes(rig):
     ratio = plant_freq(rig, "b", w) / plant_freq(rig, "a", w)
     np.testing.assert_allclose(np.abs(ratio), 1.0, atol=0.05)
     w2 = np.geomspace(100, 300, 50)
-    assert (
-        np.max(np.abs(20 * np.log10(np.abs(plant_freq(rig, "b", w2) / plant_freq(rig, "a", w2)))))
-        > 1.0
-    )
+    assert np.max(np.abs(20 * np.log10(np.abs(plant_freq(rig, "b", w2) / plant_freq(rig, "a", w2))))) > 1.0

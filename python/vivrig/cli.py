@@ -48,9 +48,7 @@ def _structure(rig, m_star, zeta, omega_n, M, B, K):
     mbk = [x is not None for x in (M, B, K)]
     nd = [x is not None for x in (m_star, zeta, omega_n)]
     if any(mbk) and any(nd):
-        raise VivrigError(
-            "give the structure as --m-star/--zeta/--omega-n or as --M/--B/--K, not both"
-        )
+        raise VivrigError("give the structure as --m-star/--zeta/--omega-n or as --M/--B/--K, not both")
     if any(mbk):
         if not all(mbk):
             raise VivrigError("--M, --B and --K must be given together")
@@ -98,32 +96,22 @@ def _summary(d: Design) -> None:
 def design(
     rig_file: RigArg,
     m_star: Annotated[float | None, typer.Option("--m-star", help="mass ratio m* = M/ρ∇")] = None,
-    zeta: Annotated[
-        float | None, typer.Option("--zeta", help="commanded damping ratio ζ_c")
-    ] = None,
-    omega_n: Annotated[
-        float | None, typer.Option("--omega-n", help="natural frequency ω_n [rad/s]")
-    ] = None,
+    zeta: Annotated[float | None, typer.Option("--zeta", help="commanded damping ratio ζ_c")] = None,
+    omega_n: Annotated[float | None, typer.Option("--omega-n", help="natural frequency ω_n [rad/s]")] = None,
     M: Annotated[float | None, typer.Option("--M", help="simulated mass [kg]")] = None,
     B: Annotated[float | None, typer.Option("--B", help="simulated damping [N s/m]")] = None,
     K: Annotated[float | None, typer.Option("--K", help="simulated stiffness [N/m]")] = None,
-    compensation: Annotated[
-        Compensation, typer.Option(help="phase-lag compensation")
-    ] = Compensation.none,
+    compensation: Annotated[Compensation, typer.Option(help="phase-lag compensation")] = Compensation.none,
     allow_unstable_controller: Annotated[
         bool,
-        typer.Option(
-            help="accept a controller pole on/outside |z| = 1 if the closed loop is stable"
-        ),
+        typer.Option(help="accept a controller pole on/outside |z| = 1 if the closed loop is stable"),
     ] = False,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
 ) -> None:
     """Design the Eq. 29 controller for a simulated structure and predict its fidelity."""
     rig = load_rig(rig_file)
     st = _structure(rig, m_star, zeta, omega_n, M, B, K)
-    d = design_controller(
-        rig, st, compensation, allow_unstable_controller=allow_unstable_controller
-    )
+    d = design_controller(rig, st, compensation, allow_unstable_controller=allow_unstable_controller)
     if as_json:
         typer.echo(json.dumps(d.to_json(), indent=2))
     else:
@@ -133,9 +121,7 @@ def design(
 @app.command()
 def bode(
     rig_file: RigArg,
-    out: Annotated[Path, typer.Option("--out", help="folder for the PNG figures")] = Path(
-        "out/bode"
-    ),
+    out: Annotated[Path, typer.Option("--out", help="folder for the PNG figures")] = Path("out/bode"),
 ) -> None:
     """Write Bode diagrams equivalent to Figs. 3, 4, 5 and the δζ line of Fig. 7."""
     from vivrig.report.bode import write_bode_figures
@@ -165,13 +151,9 @@ def demo(
 
 @app.command()
 def analyze(
-    data: Annotated[
-        Path, typer.Argument(help="run record RUN.h5 or DATA.csv (with DATA.toml beside it)")
-    ],
+    data: Annotated[Path, typer.Argument(help="run record RUN.h5 or DATA.csv (with DATA.toml beside it)")],
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
-    cycles: Annotated[
-        Path | None, typer.Option("--cycles", help="write the per-cycle table (CSV)")
-    ] = None,
+    cycles: Annotated[Path | None, typer.Option("--cycles", help="write the per-cycle table (CSV)")] = None,
     U: Annotated[float | None, typer.Option("--U", help="towing speed [m/s]")] = None,
     D: Annotated[float | None, typer.Option("--D", help="diameter [m]")] = None,
     L: Annotated[float | None, typer.Option("--L", help="length [m]")] = None,
@@ -180,15 +162,11 @@ def analyze(
         float | None, typer.Option("--mass-outside", help="mass outside the load cells [kg]")
     ] = None,
     m_star: Annotated[float | None, typer.Option("--m-star", help="mass ratio")] = None,
-    omega_n: Annotated[
-        float | None, typer.Option("--omega-n", help="natural frequency [rad/s]")
-    ] = None,
+    omega_n: Annotated[float | None, typer.Option("--omega-n", help="natural frequency [rad/s]")] = None,
     cutoff_hz: Annotated[
         float | None, typer.Option("--cutoff-hz", help="override the automatic filter cut-off [Hz]")
     ] = None,
-    min_cycles: Annotated[
-        int, typer.Option("--min-cycles", min=1, help="fewest steady cycles")
-    ] = 5,
+    min_cycles: Annotated[int, typer.Option("--min-cycles", min=1, help="fewest steady cycles")] = 5,
     force_channel: Annotated[
         str, typer.Option("--force-channel", help="'lift' (load cells) or 'f_ext' (software force)")
     ] = "lift",
@@ -200,18 +178,14 @@ def analyze(
     overrides = {"U": U, "D": D, "L": L, "rho": rho, "mass_outside": mass_outside,
                  "m_star": m_star, "omega_n": omega_n}  # fmt: skip
     rec = load_record(data, overrides)
-    res = run_analysis(
-        rec, Options(cutoff_hz=cutoff_hz, min_cycles=min_cycles, force_channel=force_channel)
-    )
+    res = run_analysis(rec, Options(cutoff_hz=cutoff_hz, min_cycles=min_cycles, force_channel=force_channel))
     if cycles is not None:
         table = np.column_stack([res.cycles[k] for k in CYCLE_COLUMNS])
         np.savetxt(cycles, table, delimiter=",", header=",".join(CYCLE_COLUMNS), comments="")
     if as_json:
         typer.echo(json.dumps(res.summary_json(), indent=2))
         return
-    t = Table(
-        title=f"vivrig analyze: {data} ({res.n_cycles} of {res.n_cycles_total} cycles steady)"
-    )
+    t = Table(title=f"vivrig analyze: {data} ({res.n_cycles} of {res.n_cycles_total} cycles steady)")
     t.add_column("quantity")
     t.add_column("mean", justify="right")
     t.add_column("std", justify="right")
@@ -227,6 +201,99 @@ def analyze(
         console.print(f"note: {n}")
     if cycles is not None:
         console.print(f"wrote {cycles}")
+
+
+@app.command()
+def run(
+    experiment: Annotated[Path, typer.Argument(help="experiment TOML, e.g. examples/vcta/freqresp.toml")],
+    out: Annotated[Path, typer.Option("--out", help="run record to write (HDF5)")] = Path("run.h5"),
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="override a dotted key: --set structure.zeta_c=0.02"),
+    ] = None,
+    realtime: Annotated[
+        bool, typer.Option("--realtime", help="wall-clock real time instead of simulated")
+    ] = False,
+) -> None:
+    """Run an experiment through the fixed-rate loop on the digital twin and record it."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from vivrig.runtime.experiment import load_experiment
+    from vivrig.runtime.run import execute
+
+    L = load_experiment(experiment, set_ or [])
+    total = L.exp.duration_s
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed:.1f}/{task.total:.0f} s"),
+        TimeRemainingColumn(), console=console, transient=True,
+    ) as bar:  # fmt: skip
+        task = bar.add_task(f"{L.exp.mode} ({'real time' if realtime else 'simulated'})", total=total)
+        res = execute(L, out, realtime=realtime, progress=lambda t: bar.update(task, completed=min(t, total)))
+    colour = {"valid": "green", "invalid": "yellow", "aborted": "red"}[res.verdict]
+    console.print(
+        f"wrote {res.path}: {res.n_samples} samples, verdict [{colour}]{res.verdict}[/]",
+        highlight=False,
+    )
+    if res.abort_reason:
+        console.print(f"  {res.abort_reason}", highlight=False)
+    c = res.timing["compute_s"]
+    console.print(
+        f"  compute per tick p50 {c['p50'] * 1e6:.2f} µs, p99 {c['p99'] * 1e6:.2f} µs, "
+        f"max {c['max'] * 1e6:.1f} µs"
+    )
+    if realtime:
+        j = res.timing["period_jitter_s"]
+        console.print(
+            f"  period jitter p50 {j['p50'] * 1e6:.1f} µs, p99 {j['p99'] * 1e6:.1f} µs, "
+            f"p99.9 {j['p999'] * 1e6:.1f} µs,"
+            f" max {j['max'] * 1e6:.1f} µs; overruns {res.timing['overruns']}; SCHED_FIFO "
+            f"{'yes' if res.timing.get('sched_fifo') else 'no'}, "
+            f"mlockall {'yes' if res.timing.get('mlockall') else 'no'}"
+        )
+
+
+@app.command()
+def info(record: Annotated[Path, typer.Argument(help="run record (HDF5)")]) -> None:
+    """Summarise a run record: mode, verdict, length, timing, channel ranges."""
+    import h5py
+
+    if not record.is_file():
+        raise VivrigError(f"{record}: no such file")
+    try:
+        f = h5py.File(record, "r", swmr=True)
+    except OSError as e:
+        raise VivrigError(f"{record}: not a readable HDF5 run record ({e})") from None
+    with f:
+        if "channels" not in f:
+            raise VivrigError(f"{record}: no 'channels' group; not a vivrig run record")
+        a = f.attrs
+        t = f["channels/t"][...]
+        table = Table(title=f"{record}")
+        table.add_column("")
+        table.add_column("", justify="left")
+        for k in (
+            "mode",
+            "clock",
+            "verdict",
+            "abort_reason",
+            "seed",
+            "sample_rate_hz",
+            "control_rate_hz",
+            "software_version",
+        ):
+            if k in a:
+                table.add_row(k, str(a[k]))
+        table.add_row("samples", f"{len(t)} ({t[-1] if len(t) else 0:.3f} s)")
+        timing = json.loads(a.get("timing", "{}") or "{}")
+        if timing.get("compute_s"):
+            table.add_row("compute p99", f"{timing['compute_s']['p99'] * 1e6:.2f} µs")
+        for name in ("y", "lift", "v_cmd", "f_ext"):
+            if name in f["channels"] and len(t):
+                v = f["channels"][name][...]
+                table.add_row(name, f"{v.min():.4g} … {v.max():.4g}")
+        console.print(table)
 
 
 def main() -> None:

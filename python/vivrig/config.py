@@ -54,9 +54,7 @@ class Structure(_Section):
     Mc1: Positive = Field(description="cylinder vibrational (modal) mass [kg]")
     Bc1: NonNegative = Field(description="cylinder bending damping [N s/m]")
     Kc1: Positive = Field(description="cylinder bending stiffness [N/m]")
-    Mc1_prime: Positive = Field(
-        description="cylinder vibrational mass seen by the load cells, M'_c1 [kg]"
-    )
+    Mc1_prime: Positive = Field(description="cylinder vibrational mass seen by the load cells, M'_c1 [kg]")
 
 
 class Drive(_Section):
@@ -175,8 +173,7 @@ class Rig(_Section):
             problems.append(
                 (
                     "load_cells.filter_cutoff_hz",
-                    f"{self.load_cells.filter_cutoff_hz} Hz must lie below the Nyquist "
-                    f"frequency {nyq:g} Hz",
+                    f"{self.load_cells.filter_cutoff_hz} Hz must lie below the Nyquist frequency {nyq:g} Hz",
                 )
             )
         if self.controller.filter_model_cutoff_hz >= nyq:

@@ -91,6 +91,21 @@ impl Sos {
         self.z = [0.0; 2];
     }
 
+    /// Put the section at rest under a constant input `x`; returns its steady output.
+    /// A pole at z = 1 has no steady state for a non-zero input; the output is then
+    /// taken as 0 (a zero at z = 1 upstream makes that input zero in practice).
+    pub fn settle(&mut self, x: f64) -> f64 {
+        let den = 1.0 + self.a[0] + self.a[1];
+        let y = if den.abs() > 1e-300 {
+            (self.b[0] + self.b[1] + self.b[2]) * x / den
+        } else {
+            0.0
+        };
+        self.z[1] = self.b[2] * x - self.a[1] * y;
+        self.z[0] = y - self.b[0] * x;
+        y
+    }
+
     pub fn coefficients(&self) -> [f64; 6] {
         [self.b[0], self.b[1], self.b[2], 1.0, self.a[0], self.a[1]]
     }
@@ -152,6 +167,12 @@ impl SosCascade {
 
     pub fn reset(&mut self) {
         self.sections.iter_mut().for_each(Sos::reset);
+    }
+
+    /// Put the whole cascade at rest under a constant input `x` (e.g. a pluck's hold force),
+    /// so that stepping with `x` leaves it unchanged.
+    pub fn settle(&mut self, x: f64) -> f64 {
+        self.sections.iter_mut().fold(x, |v, s| s.settle(v))
     }
 
     /// Direct feed-through of the whole cascade: the product of the sections' `b0`.
@@ -244,6 +265,20 @@ mod tests {
         c.step(3.0);
         c.reset();
         assert_eq!(c.step(1.0), first);
+    }
+
+    #[test]
+    fn settled_cascade_stays_at_rest() {
+        let mut c = SosCascade::new(&[
+            [0.3, 0.2, 0.1, 1.0, -0.5, 0.2],
+            [1.0, -1.0, 0.0, 1.0, -1.2, 0.5],
+        ])
+        .unwrap();
+        let y = c.settle(2.0);
+        assert!(y.abs() < 1e-15); // the zero at z = 1 in section 2 blocks DC
+        for _ in 0..10 {
+            assert!((c.step(2.0) - y).abs() < 1e-14);
+        }
     }
 
     #[test]

@@ -91,6 +91,10 @@ pub struct RunSpec {
     pub after_stop: f64,
     /// Measure compute time on every n-th tick (1 in real time).
     pub time_every: u64,
+    /// Injected faults for supervisor tests: a load-cell offset drifting from a time at a
+    /// rate [N/s], and a velocity offset growing at a rate [m/s per s].
+    pub bias_force: Option<(f64, f64)>,
+    pub velocity_ramp: Option<(f64, f64)>,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -206,13 +210,22 @@ impl<B: Backend, C: Clock> Runner<B, C> {
         } else {
             0.0
         };
-        let u_in = s.lift_a + s.lift_b + f_filt + hold;
-        let v = match sp.mode {
+        let bias = match sp.bias_force {
+            Some((t0, rate)) if t >= t0 => rate * (t - t0),
+            _ => 0.0,
+        };
+        let u_in = s.lift_a + s.lift_b + f_filt + hold + bias;
+        let mut v = match sp.mode {
             Mode::Forced { .. } => {
                 (self.trajectory(t + sp.period) - self.trajectory(t)) / sp.period
             }
             _ => self.controller.step(u_in),
         };
+        if let Some((t0, rate)) = sp.velocity_ramp {
+            if t >= t0 {
+                v += rate * (t - t0);
+            }
+        }
         let v_out = self.sup.check(t, &s, &timing, v);
         self.backend.write(v_out);
         self.y_cmd += v_out * sp.period;

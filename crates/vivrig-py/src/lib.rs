@@ -1,12 +1,25 @@
 //! Python bindings: `vivrig._core`.
 //!
 //! Only plain numbers cross this boundary (ARCHITECTURE.md): Python hands over
-//! second-order sections and sample blocks, Rust hands back arrays.
+//! second-order sections, discretized matrices, limits and schedules; Rust hands back
+//! arrays and timing figures. No Python runs inside the loop.
 
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2};
-use pyo3::exceptions::PyValueError;
+use std::sync::Arc;
+use std::thread::JoinHandle;
+
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use vivrig_core::SosCascade;
+use pyo3::types::PyDict;
+use vivrig_core::io::SimClock;
+use vivrig_core::ring::{LogRecord, Ring};
+use vivrig_core::rt::{request_realtime, RtClock, RtGrant};
+use vivrig_core::runner::{Mode, Outcome, RunSpec, Runner, SpeedProfile};
+use vivrig_core::supervisor::Limits;
+use vivrig_core::timing::Histogram;
+use vivrig_core::twin::{Air, Faults, SensorSpec, Twin};
+use vivrig_core::{DiscreteSs, SosCascade};
 
 fn rows_from(sos: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[f64; 6]>> {
     let view = sos.as_array();
@@ -62,6 +75,11 @@ impl PySosCascade {
         self.inner.reset();
     }
 
+    /// Put the cascade at rest under a constant input; returns the steady output.
+    fn settle(&mut self, x: f64) -> f64 {
+        self.inner.settle(x)
+    }
+
     /// Raise ValueError unless every pole is strictly inside the unit circle.
     fn require_stable(&self) -> PyResult<()> {
         self.inner
@@ -93,10 +111,365 @@ fn sosfilt<'py>(
     Ok(out.into_pyarray(py))
 }
 
+fn get(d: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
+    d.get_item(key)?
+        .ok_or_else(|| PyValueError::new_err(format!("missing key '{key}'")))?
+        .extract::<f64>()
+}
+
+fn get_opt(d: &Bound<'_, PyDict>, key: &str) -> PyResult<Option<f64>> {
+    match d.get_item(key)? {
+        None => Ok(None),
+        Some(v) if v.is_none() => Ok(None),
+        Some(v) => Ok(Some(v.extract::<f64>()?)),
+    }
+}
+
+fn matrix(a: &PyReadonlyArray2<'_, f64>) -> (usize, usize, Vec<f64>) {
+    let v = a.as_array();
+    (v.nrows(), v.ncols(), v.iter().copied().collect())
+}
+
+type SimRunner = Runner<Twin<Air>, SimClock>;
+
+struct Parts {
+    twin: Twin<Air>,
+    controller: SosCascade,
+    soft: SosCascade,
+    spec: RunSpec,
+    y_cmd0: f64,
+    late: Option<(u64, f64)>,
+}
+
+enum State {
+    Ready(Box<Parts>),
+    Sim(Box<SimRunner>),
+    Realtime(JoinHandle<(Outcome, RtGrant)>),
+    Finished(Box<Outcome>, Option<RtGrant>),
+    Taken,
+}
+
+/// One run of the digital twin through the fixed-rate loop, in simulated or wall-clock time.
+#[pyclass(name = "TwinRun", module = "vivrig._core")]
+struct PyTwinRun {
+    ring: Arc<Ring>,
+    state: State,
+    period: f64,
+}
+
+fn mode_from(spec: &Bound<'_, PyDict>) -> PyResult<Mode> {
+    let name: String = spec
+        .get_item("mode")?
+        .ok_or_else(|| PyValueError::new_err("missing key 'mode'"))?
+        .extract()?;
+    Ok(match name.as_str() {
+        "free" | "tow" => Mode::Free,
+        "forced" => Mode::Forced {
+            amplitude: get(spec, "amplitude")?,
+            omega: get(spec, "omega")?,
+            ramp: get(spec, "ramp")?,
+            t_end: get(spec, "t_end")?,
+        },
+        "freqresp" => Mode::FreqResp {
+            amplitude: get(spec, "amplitude")?,
+            omega: get(spec, "omega")?,
+            ramp: get(spec, "ramp")?,
+        },
+        "pluck" => Mode::Pluck {
+            hold: get(spec, "hold")?,
+            t_release: get(spec, "t_release")?,
+        },
+        other => return Err(PyValueError::new_err(format!("unknown mode '{other}'"))),
+    })
+}
+
+fn hist_dict<'py>(py: Python<'py>, h: &Histogram) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("count", h.count())?;
+    d.set_item("p50", h.quantile(0.5))?;
+    d.set_item("p99", h.quantile(0.99))?;
+    d.set_item("p999", h.quantile(0.999))?;
+    d.set_item("max", h.max())?;
+    d.set_item("mean", h.mean())?;
+    Ok(d)
+}
+
+#[pymethods]
+impl PyTwinRun {
+    #[new]
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (phi, gamma, c, d, x0, substeps, period, delay_substeps, sensors, seed, faults, controller_sos, soft_filter_sos, hold_input, spec, limits, y_cmd0, ring_capacity))]
+    fn new(
+        phi: PyReadonlyArray2<'_, f64>,
+        gamma: PyReadonlyArray2<'_, f64>,
+        c: PyReadonlyArray2<'_, f64>,
+        d: PyReadonlyArray2<'_, f64>,
+        x0: PyReadonlyArray1<'_, f64>,
+        substeps: usize,
+        period: f64,
+        delay_substeps: usize,
+        sensors: &Bound<'_, PyDict>,
+        seed: u64,
+        faults: &Bound<'_, PyDict>,
+        controller_sos: PyReadonlyArray2<'_, f64>,
+        soft_filter_sos: PyReadonlyArray2<'_, f64>,
+        hold_input: f64,
+        spec: &Bound<'_, PyDict>,
+        limits: &Bound<'_, PyDict>,
+        y_cmd0: f64,
+        ring_capacity: usize,
+    ) -> PyResult<Self> {
+        let (n, n2, phi_v) = matrix(&phi);
+        let (gn, m, gamma_v) = matrix(&gamma);
+        if n != n2 || gn != n {
+            return Err(PyValueError::new_err("phi must be n×n and gamma n×m"));
+        }
+        let plant = DiscreteSs::new(n, m, phi_v, gamma_v).map_err(PyValueError::new_err)?;
+        let spec_s = SensorSpec {
+            encoder_step: get(sensors, "encoder_step")?,
+            backlash: get(sensors, "backlash")?,
+            adc_range: get(sensors, "adc_range")?,
+            adc_step: get(sensors, "adc_step")?,
+            adc_noise: get(sensors, "adc_noise")?,
+        };
+        let fl = Faults {
+            nan_at: get_opt(faults, "nan_at")?,
+            force_at: match (
+                get_opt(faults, "force_at")?,
+                get_opt(faults, "force_value")?,
+            ) {
+                (Some(t), Some(f)) => Some((t, f)),
+                _ => None,
+            },
+            stale_at: get_opt(faults, "stale_at")?,
+        };
+        let late = match (get_opt(faults, "late_at")?, get_opt(faults, "late_s")?) {
+            (Some(t), Some(l)) => Some(((t / period).round() as u64, l)),
+            _ => None,
+        };
+        let twin = Twin::new(
+            plant,
+            matrix(&c).2,
+            matrix(&d).2,
+            x0.as_array().to_vec(),
+            substeps,
+            period,
+            delay_substeps,
+            spec_s,
+            seed,
+            Air,
+            fl,
+        )
+        .map_err(PyValueError::new_err)?;
+        let mut controller = cascade_from(&controller_sos)?;
+        if hold_input != 0.0 {
+            controller.settle(hold_input);
+        }
+        let soft = cascade_from(&soft_filter_sos)?;
+        let lim = Limits {
+            soft_travel: get(limits, "soft_travel")?,
+            hard_travel: get(limits, "hard_travel")?,
+            max_velocity: get(limits, "max_velocity")?,
+            max_accel: get(limits, "max_accel")?,
+            max_force: get(limits, "max_force")?,
+            deadline_tolerance: get(limits, "deadline_tolerance")?,
+            max_missed: get(limits, "max_missed")? as u32,
+            max_stale: get(limits, "max_stale")? as u32,
+            stop_time: get(limits, "stop_time")?,
+        };
+        let run_spec = RunSpec {
+            period,
+            duration: get(spec, "duration")?,
+            log_period: get(spec, "log_period")?,
+            mode: mode_from(spec)?,
+            profile: match get_opt(spec, "speed")? {
+                Some(s) if s > 0.0 => SpeedProfile {
+                    speed: s,
+                    accel: get(spec, "accel")?,
+                    t_stop: get(spec, "t_stop")?,
+                },
+                _ => SpeedProfile::still(),
+            },
+            limits: lim,
+            after_stop: get(spec, "after_stop")?,
+            time_every: get(spec, "time_every")? as u64,
+            bias_force: match (get_opt(faults, "bias_at")?, get_opt(faults, "bias_force")?) {
+                (Some(t), Some(f)) => Some((t, f)),
+                _ => None,
+            },
+            velocity_ramp: match (get_opt(faults, "ramp_at")?, get_opt(faults, "ramp_rate")?) {
+                (Some(t), Some(r)) => Some((t, r)),
+                _ => None,
+            },
+        };
+        Ok(PyTwinRun {
+            ring: Arc::new(Ring::new(ring_capacity)),
+            state: State::Ready(Box::new(Parts {
+                twin,
+                controller,
+                soft,
+                spec: run_spec,
+                y_cmd0,
+                late,
+            })),
+            period,
+        })
+    }
+
+    /// Simulated time: run until done or until `chunk` log records wait in the ring.
+    /// Returns True while the run goes on.
+    fn run_chunk(&mut self, py: Python<'_>, chunk: usize) -> PyResult<bool> {
+        if let State::Ready(_) = self.state {
+            let State::Ready(p) = std::mem::replace(&mut self.state, State::Taken) else {
+                unreachable!()
+            };
+            let mut clock = SimClock::new(self.period);
+            clock.late_from_tick = p.late;
+            self.state = State::Sim(Box::new(Runner::new(
+                p.twin,
+                clock,
+                p.controller,
+                p.soft,
+                p.spec,
+                p.y_cmd0,
+            )));
+        }
+        let ring = self.ring.clone();
+        match &mut self.state {
+            State::Sim(r) => {
+                let more = py.allow_threads(|| r.run_chunk(&ring, chunk));
+                if !more {
+                    let out = r.outcome(&ring);
+                    self.state = State::Finished(Box::new(out), None);
+                }
+                Ok(more)
+            }
+            State::Finished(..) => Ok(false),
+            _ => Err(PyRuntimeError::new_err(
+                "run_chunk: this run is a real-time run",
+            )),
+        }
+    }
+
+    /// Wall-clock real time: start the loop on its own thread (SCHED_FIFO and mlockall where
+    /// permitted). Drain the ring with `drain` while it runs.
+    fn start_realtime(&mut self, priority: i32) -> PyResult<()> {
+        let State::Ready(_) = self.state else {
+            return Err(PyRuntimeError::new_err(
+                "start_realtime: the run has already started",
+            ));
+        };
+        let State::Ready(p) = std::mem::replace(&mut self.state, State::Taken) else {
+            unreachable!()
+        };
+        let ring = self.ring.clone();
+        let period = self.period;
+        let handle = std::thread::Builder::new()
+            .name("vivrig-rt".into())
+            .spawn(move || {
+                let grant = request_realtime(priority);
+                let mut r = Runner::new(
+                    p.twin,
+                    RtClock::new(period),
+                    p.controller,
+                    p.soft,
+                    p.spec,
+                    p.y_cmd0,
+                );
+                while r.tick(&ring) {}
+                (r.outcome(&ring), grant)
+            })
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        self.state = State::Realtime(handle);
+        Ok(())
+    }
+
+    /// True once the loop has finished (simulated or real time).
+    fn is_done(&mut self) -> bool {
+        match &self.state {
+            State::Finished(..) => true,
+            State::Realtime(h) => h.is_finished(),
+            _ => false,
+        }
+    }
+
+    /// Move up to `max_records` log records out of the ring, as an array (k, 14).
+    fn drain<'py>(&self, py: Python<'py>, max_records: usize) -> Bound<'py, PyArray2<f64>> {
+        let mut buf = vec![LogRecord::default(); max_records.max(1)];
+        let n = self.ring.pop_into(&mut buf);
+        let mut arr = Array2::<f64>::zeros((n, LogRecord::FIELDS));
+        for (i, r) in buf[..n].iter().enumerate() {
+            for (j, v) in r.as_array().iter().enumerate() {
+                arr[[i, j]] = *v;
+            }
+        }
+        arr.into_pyarray(py)
+    }
+
+    /// Timing, trip and counts once the run is done.
+    fn outcome<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        if let State::Realtime(_) = self.state {
+            let State::Realtime(h) = std::mem::replace(&mut self.state, State::Taken) else {
+                unreachable!()
+            };
+            let (out, grant) = py
+                .allow_threads(|| h.join())
+                .map_err(|_| PyRuntimeError::new_err("real-time thread panicked"))?;
+            self.state = State::Finished(Box::new(out), Some(grant));
+        }
+        let State::Finished(out, grant) = &self.state else {
+            return Err(PyRuntimeError::new_err("outcome: the run has not finished"));
+        };
+        let d = PyDict::new(py);
+        d.set_item("ticks", out.stats.ticks)?;
+        d.set_item("sim_time", out.sim_time)?;
+        d.set_item("overruns", out.stats.overruns)?;
+        d.set_item("missed_deadlines", out.stats.missed_deadlines)?;
+        d.set_item("dropped_records", out.dropped)?;
+        d.set_item("compute_s", hist_dict(py, &out.stats.compute)?)?;
+        d.set_item("lateness_s", hist_dict(py, &out.stats.lateness)?)?;
+        d.set_item("period_jitter_s", hist_dict(py, &out.stats.period_error)?)?;
+        match out.trip {
+            Some((why, t, v)) => {
+                d.set_item("trip", why.name())?;
+                d.set_item("trip_time", t)?;
+                d.set_item("trip_value", v)?;
+            }
+            None => d.set_item("trip", py.None())?,
+        }
+        if let Some(g) = grant {
+            d.set_item("sched_fifo", g.sched_fifo)?;
+            d.set_item("priority", g.priority)?;
+            d.set_item("mlockall", g.mlockall)?;
+        }
+        Ok(d)
+    }
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add(
+        "LOG_FIELDS",
+        [
+            "t",
+            "y",
+            "y_cmd",
+            "v_cmd",
+            "lift_a",
+            "lift_b",
+            "drag",
+            "f_ext",
+            "f_ext_filtered",
+            "u",
+            "y_true",
+            "y_c_true",
+            "fluid_lift_true",
+            "fluid_drag_true",
+        ],
+    )?;
     m.add_class::<PySosCascade>()?;
+    m.add_class::<PyTwinRun>()?;
     m.add_function(wrap_pyfunction!(sosfilt, m)?)?;
     Ok(())
 }

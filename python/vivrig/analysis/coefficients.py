@@ -71,9 +71,7 @@ class Analysis:
             return float(x) if math.isfinite(x) else None
 
         return {
-            "summary": {
-                k: {"mean": clean(m), "std": clean(s)} for k, (m, s) in self.summary.items()
-            },
+            "summary": {k: {"mean": clean(m), "std": clean(s)} for k, (m, s) in self.summary.items()},
             "n_cycles": self.n_cycles,
             "n_cycles_total": self.n_cycles_total,
             "cutoff_hz": self.cutoff_hz,
@@ -120,11 +118,7 @@ def _omega_f(
     starts = np.arange(t_lo, t_hi - 0.999 * span, span)
     i0 = np.searchsorted(t, starts)
     i1 = np.searchsorted(t, starts + span)
-    vals = [
-        signals.dominant_frequency(force[i:j], dt)
-        for i, j in zip(i0, i1, strict=True)
-        if j - i > 16
-    ]
+    vals = [signals.dominant_frequency(force[i:j], dt) for i, j in zip(i0, i1, strict=True) if j - i > 16]
     if not vals:
         i, j = np.searchsorted(t, [t_lo, t_hi])
         vals = [signals.dominant_frequency(force[i:j], dt)]
@@ -230,10 +224,7 @@ def analyze(r: Record, opts: Options | None = None) -> Analysis:
         C_lv = C_la = V_rm = nan
         notes.append("U = 0: force coefficients and reduced velocities need a towing speed")
     C_l = np.hypot(C_lv, C_la)
-    if r.drag is not None and pd > 0:
-        C_d = integ_k(signals.zero_phase(sos, r.drag)) / T / pd
-    else:
-        C_d = nan
+    C_d = integ_k(signals.zero_phase(sos, r.drag)) / T / pd if r.drag is not None and pd > 0 else nan
     if ends is not None:
         fa, fb = ends
         ma, mb = integ_k(fa) / T, integ_k(fb) / T

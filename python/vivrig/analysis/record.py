@@ -101,9 +101,7 @@ def validate_channels(r: Record) -> None:
     dt = np.diff(r.t)
     if np.any(dt <= 0):
         i = int(np.argmax(dt <= 0))
-        raise DataError(
-            f"{src}: times must increase; t[{i + 1}] = {r.t[i + 1]} <= t[{i}] = {r.t[i]}"
-        )
+        raise DataError(f"{src}: times must increase; t[{i + 1}] = {r.t[i + 1]} <= t[{i}] = {r.t[i]}")
     med = float(np.median(dt))
     gap = dt > 1.5 * med
     if gap.any() or np.any(dt < 0.5 * med):
@@ -122,9 +120,7 @@ def _constants(data: dict[str, Any], source: str) -> Constants:
         for e in err.errors():
             key = ".".join(str(p) for p in e["loc"])
             if e["type"] == "missing":
-                lines.append(
-                    f"  {key}: missing; give it in the sidecar TOML or as --{key.replace('_', '-')}"
-                )
+                lines.append(f"  {key}: missing; give it in the sidecar TOML or as --{key.replace('_', '-')}")
             elif e["type"] == "extra_forbidden":
                 lines.append(f"  {key}: unknown key; allowed: {', '.join(Constants.model_fields)}")
             else:
@@ -158,9 +154,7 @@ def load_csv(path: str | Path, overrides: dict[str, float] | None = None) -> Rec
     except ValueError as err:
         raise DataError(f"{p}: malformed CSV data: {err}") from None
     if data.shape[1] != len(names):
-        raise DataError(
-            f"{p}: {data.shape[1]} columns of data but {len(names)} names in the header"
-        )
+        raise DataError(f"{p}: {data.shape[1]} columns of data but {len(names)} names in the header")
     sidecar = p.with_suffix(".toml")
     consts: dict[str, Any] = {}
     if sidecar.is_file():

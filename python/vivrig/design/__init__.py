@@ -55,9 +55,7 @@ class Design:
                 "delay_s": rig.loop.delay_s,
                 "delay_samples": rig.loop.delay_samples,
                 "control_rate_hz": rig.loop.control_rate_hz,
-                "rolloff": [
-                    {"freq_hz": r.omega / (2 * math.pi), "zeta": r.zeta} for r in c.rolloffs
-                ],
+                "rolloff": [{"freq_hz": r.omega / (2 * math.pi), "zeta": r.zeta} for r in c.rolloffs],
                 "lead_W_rad_s": c.lead_W,
             },
             "compensation": c.compensation.value,

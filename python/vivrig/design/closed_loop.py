@@ -241,9 +241,7 @@ def continuous_closed_loop(
     D = blocks.pade_delay(rig.loop.delay_s) if v is Variant.d else None
     if v in (Variant.a, Variant.b):
         raise ValueError("variants a and b have an improper inertial path; use closed_loop_freq")
-    path = control.series(
-        blocks.integrator(), blocks.drive_structure(rig)
-    )  # v -> (y, y_b, y_c, F_i)
+    path = control.series(blocks.integrator(), blocks.drive_structure(rig))  # v -> (y, y_b, y_c, F_i)
     fwd = control.series(Q, C) if D is None else control.series(Q, C, D)
     plant = control.series(fwd, path)  # F_k -> (y, y_b, y_c, F_i)
     # positive feedback F_k = F_w + F_i

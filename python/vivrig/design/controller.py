@@ -140,9 +140,7 @@ def _denominator_roots(st: SimulatedStructure, rolloffs: tuple[Rolloff, ...], m_
     The roots are the closed-loop eigenvalues of G = M̂ s² / (P r₁ r₂) under unit positive
     feedback (1 − G = 0), computed in state space rather than from the order-6 polynomial.
     """
-    inv_p = ss(
-        [[0.0, 1.0], [-st.K / st.M, -st.B / st.M]], [[0.0], [1.0 / st.M]], [[1.0, 0.0]], [[0.0]]
-    )
+    inv_p = ss([[0.0, 1.0], [-st.K / st.M, -st.B / st.M]], [[0.0], [1.0 / st.M]], [[1.0, 0.0]], [[0.0]])
     g = cascade(inv_p, *(r.inverse_ss() for r in rolloffs))
     g = m_hat * differentiate(differentiate(g)) if rolloffs else m_hat * _s2_times_inv_p(st)
     A, B, C, D = (np.asarray(m) for m in (g.A, g.B, g.C, g.D))
@@ -160,9 +158,7 @@ def _denominator_roots(st: SimulatedStructure, rolloffs: tuple[Rolloff, ...], m_
 
 def _s2_times_inv_p(st: SimulatedStructure) -> control.StateSpace:
     """s²/P(s) for P = M s² + B s + K (proper, with feed-through 1/M)."""
-    inv_p = ss(
-        [[0.0, 1.0], [-st.K / st.M, -st.B / st.M]], [[0.0], [1.0 / st.M]], [[1.0, 0.0]], [[0.0]]
-    )
+    inv_p = ss([[0.0, 1.0], [-st.K / st.M, -st.B / st.M]], [[0.0], [1.0 / st.M]], [[1.0, 0.0]], [[0.0]])
     sp = differentiate(inv_p)  # s/P, strictly proper
     A, B, C = (np.asarray(m) for m in (sp.A, sp.B, sp.C))
     return ss(A, B, C @ A, C @ B)
@@ -199,11 +195,7 @@ def build_controller(
         lead_W = lead_W or rc.lead_W
     elif comp is Compensation.filter_cutoff:
         filter_hz = rc.filter_model_cutoff_hz
-    rolloffs = (
-        tuple(Rolloff(2.0 * math.pi * r.freq_hz, r.zeta) for r in rc.rolloff)
-        if opts.rolloff
-        else ()
-    )
+    rolloffs = tuple(Rolloff(2.0 * math.pi * r.freq_hz, r.zeta) for r in rc.rolloff) if opts.rolloff else ()
     m_hat = rig.inertia_mass
     order = rig.load_cells.filter_order
 
@@ -215,9 +207,7 @@ def build_controller(
     dt = rig.loop.period
     wp = structure.omega_n if prewarp is None else float(prewarp)
     if not (0 < wp < math.pi / dt):
-        raise DesignError(
-            f"prewarp frequency {wp} rad/s must lie in (0, π/T) = (0, {math.pi / dt:.4g})"
-        )
+        raise DesignError(f"prewarp frequency {wp} rad/s must lie in (0, π/T) = (0, {math.pi / dt:.4g})")
     if len(zeros) > len(poles):
         sos = np.zeros((0, 6))
     else:

@@ -88,8 +88,11 @@ def predict(
     zeta_s = damping_from_response(h, w, st.omega_n, st.M)
     dz = zeta_s - st.zeta_c
     wm = omega_mod(w, st.omega_n)
-    slope, intercept = np.polyfit(wm, dz, 1)
-    resid = float(np.max(np.abs(dz - (slope * wm + intercept))))
+    if np.ptp(wm) > 0:
+        slope, intercept = np.polyfit(wm, dz, 1)
+        resid = float(np.max(np.abs(dz - (slope * wm + intercept))))
+    else:  # one forcing frequency: no line to fit
+        slope, intercept, resid = float("nan"), float("nan"), float("nan")
 
     def re_inv(x: float) -> float:
         return float(np.real(1.0 / H(np.array([x])))[0])

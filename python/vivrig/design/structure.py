@@ -45,23 +45,17 @@ def _check(name: str, value: float, low: float, low_inclusive: bool, hint: str) 
     ok = math.isfinite(value) and (value >= low if low_inclusive else value > low)
     if not ok:
         op = ">=" if low_inclusive else ">"
-        raise ConfigError(
-            f"{name}: {value!r} is not allowed; {name} must be finite and {op} {low} {hint}"
-        )
+        raise ConfigError(f"{name}: {value!r} is not allowed; {name} must be finite and {op} {low} {hint}")
 
 
-def from_nondimensional(
-    rig: Rig, m_star: float, zeta_c: float, omega_n: float
-) -> SimulatedStructure:
+def from_nondimensional(rig: Rig, m_star: float, zeta_c: float, omega_n: float) -> SimulatedStructure:
     """Structure from the paper's parameters (m*, ζ_c, ω_n)."""
     _check("m_star", m_star, 0.0, False, "(mass ratio M / ρ∇)")
     _check("zeta_c", zeta_c, 0.0, True, "(commanded damping ratio)")
     _check("omega_n", omega_n, 0.0, False, "[rad/s]")
     md = rig.cylinder.rho * rig.cylinder.volume
     M = m_star * md
-    return SimulatedStructure(
-        M=M, B=2.0 * zeta_c * omega_n * M, K=omega_n**2 * M, displaced_mass=md
-    )
+    return SimulatedStructure(M=M, B=2.0 * zeta_c * omega_n * M, K=omega_n**2 * M, displaced_mass=md)
 
 
 def from_mbk(rig: Rig, M: float, B: float, K: float) -> SimulatedStructure:

@@ -162,9 +162,7 @@ def structural_modes(rig: Rig) -> dict[str, list[tuple[float, float]]]:
     def modes(A: np.ndarray) -> list[tuple[float, float]]:
         ev = np.linalg.eigvals(A)
         ev = ev[ev.imag >= -1e-9]
-        out = sorted(
-            (float(abs(e)), float(min(1.0, -e.real / abs(e)))) for e in ev if abs(e) > 1e-9
-        )
+        out = sorted((float(abs(e)), float(min(1.0, -e.real / abs(e)))) for e in ev if abs(e) > 1e-9)
         return out
 
     return {

@@ -25,9 +25,7 @@ COLORS = {"a": "tab:blue", "b": "tab:orange", "c": "tab:green", "d": "tab:red", 
 
 
 def _bode(ax_mag, ax_ph, w, H, key, style="-"):
-    ax_mag.semilogx(
-        w, 20 * np.log10(np.abs(H)), style, color=COLORS[key], label=VARIANT_LABELS[key]
-    )
+    ax_mag.semilogx(w, 20 * np.log10(np.abs(H)), style, color=COLORS[key], label=VARIANT_LABELS[key])
     ax_ph.semilogx(w, np.degrees(np.unwrap(np.angle(H))), style, color=COLORS[key])
 
 
@@ -77,17 +75,13 @@ def _closed_loops(
 def fig4_closed_loop(rig: Rig, out: Path) -> Path:
     """Fig. 4: closed loop y/F_w (Eq. 22), m* = 4, ω_n = 5 rad/s, ζ = 0.05."""
     w = np.geomspace(0.5, 1e4, 1500)
-    return _closed_loops(
-        rig, 4, 0.05, 5, w, "fig4_closed_loop.png", "Fig. 4: closed loop y / F_w [m/N]", out
-    )
+    return _closed_loops(rig, 4, 0.05, 5, w, "fig4_closed_loop.png", "Fig. 4: closed loop y / F_w [m/N]", out)
 
 
 def fig5_detail(rig: Rig, out: Path) -> Path:
     """Fig. 5: detail of the closed loop below the natural frequency."""
     w = np.linspace(0.5, 5.0, 400)
-    return _closed_loops(
-        rig, 4, 0.05, 5, w, "fig5_detail.png", "Fig. 5: closed loop below ω_n", out
-    )
+    return _closed_loops(rig, 4, 0.05, 5, w, "fig5_detail.png", "Fig. 5: closed loop below ω_n", out)
 
 
 def fig7_delta_zeta(rig: Rig, out: Path) -> Path:

@@ -1,0 +1,223 @@
+"""Experiment configuration: what to run on the rig (or its twin), validated.
+
+An experiment TOML names its rig file and the mode; `--set key=value` overrides any dotted
+key. See docs/experiments.md for every key.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from vivrig.config import Rig, _format_validation_error, read_toml, rig_from_dict
+from vivrig.errors import ConfigError
+
+Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+FLUIDS = ("air",)
+
+
+class _S(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class StructureSpec(_S):
+    m_star: Pos = 4.0
+    zeta_c: NonNeg = 0.01
+    omega_n: Pos = 5.0
+
+
+class DesignSpec(_S):
+    compensation: Literal["none", "lead", "filter-cutoff"] = "none"
+    allow_unstable_controller: bool = False
+
+
+class Forcing(_S):
+    omega_rad_s: Pos = 5.0
+    amplitude: Pos = Field(0.5, description="N for freqresp, m for forced")
+    ramp_cycles: NonNeg = 3.0
+
+
+class Pluck(_S):
+    displacement_m: float = Field(0.02, allow_inf_nan=False)
+    hold_s: NonNeg = 2.0
+
+
+class Tow(_S):
+    speed_m_s: NonNeg = 0.0
+    accel_m_s2: Pos = 0.5
+    tank_length_m: Pos = 30.0
+
+
+class TwinSpec(_S):
+    ideal: bool = False
+    substeps: Annotated[int, Field(ge=1, le=64)] = 2
+    adc_range_N: Pos = 100.0
+    adc_bits: Annotated[int, Field(ge=8, le=32)] = 16
+    adc_noise_N: NonNeg = 0.02
+    encoder_step_m: NonNeg | None = None  # default 1/kenc of the rig
+    backlash_m: NonNeg | None = None  # default drive.backlash of the rig
+    truth: dict[str, Any] = Field(
+        default_factory=dict, description="dotted rig keys the twin's truth overrides"
+    )
+
+
+class SupervisorSpec(_S):
+    soft_travel_m: Pos = 0.25
+    hard_travel_m: Pos = 0.30
+    max_velocity_m_s: Pos = 1.5
+    max_accel_m_s2: Pos = 30.0
+    max_force_N: Pos = 400.0
+    stop_time_s: Pos = 0.25
+    deadline_tolerance_periods: Pos = 0.5
+    max_missed_deadlines: Annotated[int, Field(ge=0)] = 20
+    max_stale_ticks: Annotated[int, Field(ge=0)] = 10
+
+    @model_validator(mode="after")
+    def _order(self) -> SupervisorSpec:
+        if self.hard_travel_m <= self.soft_travel_m:
+            raise ValueError(
+                f"supervisor.hard_travel_m: {self.hard_travel_m} must exceed supervisor.soft_travel_m "
+                f"= {self.soft_travel_m}"
+            )
+        return self
+
+
+class TimingSpec(_S):
+    """Validity thresholds for real-time runs (simulated time is valid by construction)."""
+
+    max_period_jitter_p99_s: Pos = 2e-4
+    max_overruns: Annotated[int, Field(ge=0)] = 0
+    max_missed_deadlines: Annotated[int, Field(ge=0)] = 0
+
+
+class Fault(_S):
+    kind: Literal["nan_force", "force_spike", "stale_input", "deadline", "travel", "velocity"]
+    at_s: NonNeg
+
+
+class Experiment(_S):
+    rig: str
+    mode: Literal["free", "forced", "freqresp", "pluck", "tow"]
+    duration_s: Pos = 60.0
+    seed: Annotated[int, Field(ge=0, lt=2**63)] = 1
+    fluid: str = "air"
+    structure: StructureSpec = Field(default_factory=StructureSpec)
+    design: DesignSpec = Field(default_factory=DesignSpec)
+    forcing: Forcing = Field(default_factory=Forcing)
+    pluck: Pluck = Field(default_factory=Pluck)
+    tow: Tow = Field(default_factory=Tow)
+    twin: TwinSpec = Field(default_factory=TwinSpec)
+    supervisor: SupervisorSpec = Field(default_factory=SupervisorSpec)
+    timing: TimingSpec = Field(default_factory=TimingSpec)
+    faults: list[Fault] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Experiment:
+        if self.fluid not in FLUIDS:
+            raise ValueError(f"fluid: '{self.fluid}' is not available; allowed: {', '.join(FLUIDS)}")
+        if self.mode == "tow" and self.tow.speed_m_s <= 0:
+            raise ValueError("tow.speed_m_s: a tow needs a speed > 0")
+        u = self.tow.speed_m_s
+        if u > 0:
+            t_max = self.tow.tank_length_m / u + u / self.tow.accel_m_s2
+            if self.duration_s > t_max + 1e-9:
+                raise ValueError(
+                    f"duration_s: {self.duration_s} s exceeds what the {self.tow.tank_length_m} m tank "
+                    f"allows at {u} m/s with {self.tow.accel_m_s2} m/s² ramps; allowed: "
+                    f"duration_s <= {t_max:.4g}"
+                )
+        if self.mode == "forced":
+            period = 2 * math.pi / self.forcing.omega_rad_s
+            need = (2 * self.forcing.ramp_cycles + 1) * period
+            if self.duration_s < need:
+                raise ValueError(
+                    f"duration_s: {self.duration_s} s is too short for forced motion with "
+                    f"{self.forcing.ramp_cycles} ramp cycles in and out at {self.forcing.omega_rad_s} rad/s; "
+                    f"allowed: duration_s >= {need:.4g}"
+                )
+        if self.mode == "pluck" and self.pluck.hold_s >= self.duration_s:
+            raise ValueError("pluck.hold_s: the hold must end before duration_s")
+        return self
+
+    @property
+    def tow_stop_s(self) -> float:
+        u = self.tow.speed_m_s
+        return self.tow.tank_length_m / u + u / self.tow.accel_m_s2 if u > 0 else math.inf
+
+
+def _parse_value(text: str) -> Any:
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text  # a bare word such as lead or air
+
+
+def apply_sets(data: dict[str, Any], sets: list[str]) -> dict[str, Any]:
+    """Apply `key=value` overrides on dotted keys (TOML values; bare words as strings)."""
+    out = copy.deepcopy(data)
+    for item in sets:
+        if "=" not in item:
+            raise ConfigError(f"--set {item!r}: expected key=value, e.g. structure.zeta_c=0.02")
+        key, text = item.split("=", 1)
+        parts = key.strip().split(".")
+        node = out
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"--set {key}: '{p}' is not a table")
+        node[parts[-1]] = _parse_value(text.strip())
+    return out
+
+
+def _set_dotted(d: dict[str, Any], key: str, value: Any) -> None:
+    parts = key.split(".")
+    node = d
+    for p in parts[:-1]:
+        if p not in node or not isinstance(node[p], dict):
+            raise ConfigError(f"twin.truth.{key}: no rig table '{p}'")
+        node = node[p]
+    if parts[-1] not in node:
+        raise ConfigError(f"twin.truth.{key}: the rig has no key '{parts[-1]}' in '{'.'.join(parts[:-1])}'")
+    node[parts[-1]] = value
+
+
+class Loaded:
+    """An experiment with its resolved rig (nominal, for the design) and the twin's truth."""
+
+    def __init__(self, exp: Experiment, rig: Rig, truth: Rig, source: str, resolved: dict[str, Any]):
+        self.exp, self.rig, self.truth, self.source, self.resolved = (
+            exp,
+            rig,
+            truth,
+            source,
+            resolved,
+        )
+
+
+def load_experiment(path: str | Path, sets: list[str] | None = None) -> Loaded:
+    p = Path(path)
+    data = apply_sets(read_toml(p), sets or [])
+    try:
+        exp = Experiment.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(_format_validation_error(str(p), err)) from None
+    rig_path = (p.parent / exp.rig).resolve()
+    rig_data = read_toml(rig_path)
+    rig = rig_from_dict(rig_data, source=str(rig_path))
+    truth_data = copy.deepcopy(rig_data)
+    if not exp.twin.ideal:
+        for k, v in exp.twin.truth.items():
+            _set_dotted(truth_data, k, v)
+    truth = rig_from_dict(truth_data, source=f"{rig_path} with twin.truth")
+    resolved = {
+        "experiment": exp.model_dump(),
+        "rig": rig.model_dump(),
+        "truth": truth.model_dump(),
+    }
+    return Loaded(exp, rig, truth, str(p), resolved)

@@ -1,0 +1,217 @@
+"""Run an experiment through the fixed-rate loop on the digital twin and record it."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vivrig import _core
+from vivrig.design import design_controller, from_nondimensional
+from vivrig.design.closed_loop import software_filter_sos
+from vivrig.errors import ConfigError
+from vivrig.runtime.experiment import Loaded
+from vivrig.runtime.recorder import RunRecorder
+from vivrig.twin import build_twin_plant, static_state
+
+CHUNK = 4000  # log records per hand-over from the loop (10 s at 400 Hz)
+
+
+@dataclass
+class RunResult:
+    path: Path
+    verdict: str
+    abort_reason: str
+    timing: dict[str, Any]
+    n_samples: int
+
+
+def _sensor_spec(L: Loaded) -> dict[str, float]:
+    tw, truth = L.exp.twin, L.truth
+    if tw.ideal:
+        return {
+            "encoder_step": 0.0,
+            "backlash": 0.0,
+            "adc_range": 1e12,
+            "adc_step": 0.0,
+            "adc_noise": 0.0,
+        }
+    return {
+        "encoder_step": tw.encoder_step_m if tw.encoder_step_m is not None else 1.0 / truth.drive.kenc,
+        "backlash": tw.backlash_m if tw.backlash_m is not None else truth.drive.backlash,
+        "adc_range": tw.adc_range_N,
+        "adc_step": 2.0 * tw.adc_range_N / 2**tw.adc_bits,
+        "adc_noise": tw.adc_noise_N,
+    }
+
+
+def _delay_substeps(L: Loaded, h: float) -> int:
+    T = L.truth.loop.period
+    q = (L.truth.loop.delay_s - 0.5 * T) / h
+    k = round(q)
+    if abs(q - k) > 1e-6:
+        raise ConfigError(
+            f"loop.delay_s = {L.truth.loop.delay_s} of the twin's truth is not a whole number of "
+            f"internal steps ({h:g} s) after the ZOH's half period; allowed: T/2 + k·{h:g} s "
+            "(change twin.substeps or the delay)"
+        )
+    return k
+
+
+def _faults(L: Loaded, K: float) -> dict[str, float | None]:
+    """Injected faults, each the kind of failure one supervisor check exists for."""
+    f: dict[str, float | None] = dict.fromkeys(
+        ("nan_at", "force_at", "force_value", "stale_at", "late_at", "late_s", "bias_at", "bias_force",
+         "ramp_at", "ramp_rate")
+    )  # fmt: skip
+    sv = L.exp.supervisor
+    for flt in L.exp.faults:
+        if flt.kind == "nan_force":
+            f["nan_at"] = flt.at_s
+        elif flt.kind == "force_spike":
+            f["force_at"], f["force_value"] = flt.at_s, 2.0 * sv.max_force_N
+        elif flt.kind == "stale_input":
+            f["stale_at"] = flt.at_s
+        elif flt.kind == "deadline":
+            f["late_at"], f["late_s"] = flt.at_s, 2.0 * L.rig.loop.period
+        elif flt.kind == "travel":  # a drifting load-cell offset pulling the virtual spring past the limit
+            f["bias_at"], f["bias_force"] = flt.at_s, K * sv.hard_travel_m
+        elif flt.kind == "velocity":  # a command drifting faster, slowly enough not to trip acceleration
+            f["ramp_at"], f["ramp_rate"] = flt.at_s, 0.5 * sv.max_accel_m_s2
+    return f
+
+
+def build_run(L: Loaded) -> tuple[Any, dict[str, Any]]:
+    """The `_core.TwinRun` for an experiment, and the metadata for its record."""
+    exp, rig, truth = L.exp, L.rig, L.truth
+    st = from_nondimensional(rig, exp.structure.m_star, exp.structure.zeta_c, exp.structure.omega_n)
+    design = design_controller(
+        rig,
+        st,
+        exp.design.compensation,
+        allow_unstable_controller=exp.design.allow_unstable_controller,
+    )
+    T = rig.loop.period
+    if abs(truth.loop.period - T) > 1e-15:
+        raise ConfigError("twin.truth cannot change loop.control_rate_hz: the loop runs at the rig's rate")
+    h = T / exp.twin.substeps
+    plant = build_twin_plant(truth)
+    phi, gamma = plant.discretize(h)
+    x0 = np.zeros(plant.n)
+    y_cmd0, hold = 0.0, 0.0
+    mode = exp.mode
+    spec: dict[str, Any] = {"mode": mode, "duration": exp.duration_s,
+                            "log_period": 1.0 / rig.loop.log_rate_hz,
+                            "after_stop": 0.5, "time_every": 16}  # fmt: skip
+    fr = exp.forcing
+    if mode in ("freqresp", "forced"):
+        ramp = fr.ramp_cycles * 2 * math.pi / fr.omega_rad_s
+        spec.update(amplitude=fr.amplitude, omega=fr.omega_rad_s, ramp=ramp, t_end=exp.duration_s)
+    if mode == "pluck":
+        y0 = exp.pluck.displacement_m
+        x0 = static_state(plant, y0)
+        y_cmd0, hold = y0, st.K * y0
+        spec.update(hold=hold, t_release=exp.pluck.hold_s)
+    if exp.tow.speed_m_s > 0:
+        spec.update(speed=exp.tow.speed_m_s, accel=exp.tow.accel_m_s2, t_stop=exp.tow_stop_s)
+    faults = _faults(L, st.K)
+    sv = exp.supervisor
+    limits = {
+        "soft_travel": sv.soft_travel_m, "hard_travel": sv.hard_travel_m, "max_velocity": sv.max_velocity_m_s,
+        "max_accel": sv.max_accel_m_s2, "max_force": sv.max_force_N,
+        "deadline_tolerance": sv.deadline_tolerance_periods * T, "max_missed": sv.max_missed_deadlines,
+        "max_stale": sv.max_stale_ticks, "stop_time": sv.stop_time_s,
+    }  # fmt: skip
+    run = _core.TwinRun(
+        phi, gamma, plant.C, plant.D, x0, exp.twin.substeps, T, _delay_substeps(L, h), _sensor_spec(L),
+        exp.seed, faults, design.controller.sos, software_filter_sos(rig), hold if mode == "pluck" else 0.0,
+        spec, limits, y_cmd0, 4 * CHUNK,
+    )  # fmt: skip
+    constants = {
+        "U": exp.tow.speed_m_s, "D": rig.cylinder.D, "L": rig.cylinder.L, "rho": rig.cylinder.rho,
+        "mass_outside": rig.cylinder.M_c, "m_star": exp.structure.m_star, "omega_n": exp.structure.omega_n,
+        "nu": rig.cylinder.nu,
+    }  # fmt: skip
+    attrs = {
+        "config": json.dumps(L.resolved, default=str),
+        "mode": mode,
+        "sample_rate_hz": rig.loop.log_rate_hz,
+        "control_rate_hz": rig.loop.control_rate_hz,
+        "seed": exp.seed,
+        "constants": json.dumps(constants),
+        "design": json.dumps(
+            {"sos": design.controller.sos.tolist(), "prewarp_rad_s": design.controller.prewarp}
+        ),
+    }
+    return run, attrs
+
+
+def verdict_for(outcome: dict[str, Any], realtime: bool, L: Loaded) -> tuple[str, str]:
+    if outcome["trip"] is not None:
+        return (
+            "aborted",
+            f"{outcome['trip']} at t = {outcome['trip_time']:.4f} s (value {outcome['trip_value']:.6g})",
+        )
+    problems = []
+    if outcome["dropped_records"]:
+        problems.append(f"{outcome['dropped_records']} log records dropped")
+    if realtime:
+        tm = L.exp.timing
+        if outcome["period_jitter_s"]["p99"] > tm.max_period_jitter_p99_s:
+            problems.append(
+                f"period jitter p99 {outcome['period_jitter_s']['p99']:.3g} s "
+                f"> {tm.max_period_jitter_p99_s:g} s"
+            )
+        if outcome["overruns"] > tm.max_overruns:
+            problems.append(f"{outcome['overruns']} overruns > {tm.max_overruns}")
+        if outcome["missed_deadlines"] > tm.max_missed_deadlines:
+            problems.append(f"{outcome['missed_deadlines']} missed deadlines > {tm.max_missed_deadlines}")
+    return ("invalid", "; ".join(problems)) if problems else ("valid", "")
+
+
+def execute(
+    L: Loaded,
+    out: str | Path,
+    *,
+    realtime: bool = False,
+    progress: Callable[[float], None] | None = None,
+) -> RunResult:
+    """Run the experiment and write its record; data are flushed as they arrive."""
+    run, attrs = build_run(L)
+    attrs["clock"] = "realtime" if realtime else "simulated"
+    rec = RunRecorder(out, attrs, list(_core.LOG_FIELDS))
+    try:
+        if realtime:
+            run.start_realtime(80)
+            while not run.is_done():
+                time.sleep(0.05)
+                _drain(run, rec, progress)
+        else:
+            more = True
+            while more:
+                more = run.run_chunk(CHUNK)
+                _drain(run, rec, progress)
+        _drain(run, rec, progress)
+        outcome = dict(run.outcome())
+        verdict, reason = verdict_for(outcome, realtime, L)
+        outcome["clock"] = attrs["clock"]
+        rec.finish(verdict, reason, outcome)
+    finally:
+        rec.close()
+    return RunResult(Path(out), verdict, reason, outcome, rec.n)
+
+
+def _drain(run, rec: RunRecorder, progress) -> None:
+    while True:
+        block = run.drain(CHUNK)
+        if block.shape[0] == 0:
+            return
+        rec.append(block)
+        if progress is not None:
+            progress(float(block[-1, 0]))

@@ -1,0 +1,290 @@
+"""The digital twin through the fixed-rate loop, against the design's predictions."""
+
+import json
+import math
+import os
+import signal as sig
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from vivrig.analysis import Options, analyze, load_record
+from vivrig.design import design_controller, dominant_poles, from_nondimensional, predict
+from vivrig.errors import ConfigError
+from vivrig.runtime.experiment import load_experiment
+from vivrig.runtime.run import execute
+
+ROOT = Path(__file__).resolve().parents[1]
+EX = ROOT / "examples" / "vcta"
+
+
+def run(tmp_path, name, *sets, realtime=False):
+    L = load_experiment(EX / f"{name}.toml", list(sets))
+    out = tmp_path / f"{name}-{abs(hash(sets))}.h5"
+    return L, execute(L, out, realtime=realtime), out
+
+
+def channels(path):
+    with h5py.File(path, "r") as f:
+        return {k: f["channels"][k][...] for k in f["channels"]}, dict(f.attrs)
+
+
+def test_frequency_response_on_the_twin_matches_the_design_prediction(tmp_path):
+    """Ideal twin, ω_n = 5, ζ_c = 0.01: measured ζ_s (Eq. 7 from C_lv) within 5e-4 of the
+    sampled-loop prediction at 2…8 rad/s, and the paper's pattern: δζ linear in ω_mod."""
+    omegas = [2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]
+    L0 = load_experiment(EX / "freqresp.toml")
+    st = from_nondimensional(L0.rig, 4.0, 0.01, 5.0)
+    d = design_controller(L0.rig, st)
+    pred = predict(L0.rig, d.controller, omegas)
+    zs, mags = [], []
+    for w in omegas:
+        _, res, out = run(
+            tmp_path,
+            "freqresp",
+            f"forcing.omega_rad_s={w}",
+            "twin.ideal=true",
+            "duration_s=160",
+            "forcing.ramp_cycles=10",
+        )
+        assert res.verdict == "valid"
+        a = analyze(load_record(out), Options(force_channel="f_ext"))
+        steady = a.cycles["t_start"] > 100.0  # past the start-up transient (1/(ζ ω_n) ≈ 17 s)
+        zs.append(a.cycles["zeta"][steady].mean())
+        y0 = a.cycles["y0"][steady].mean()
+        mags.append(y0 / 0.5 * abs(st.K - st.M * w**2 + 1j * st.B * w))
+    zs = np.array(zs)
+    np.testing.assert_allclose(zs, pred.zeta_s, atol=5e-4)
+    dz = zs - 0.01
+    wm = pred.omega_mod
+    slope, icpt = np.polyfit(wm, dz, 1)
+    assert slope < 0 and np.max(np.abs(dz - (slope * wm + icpt))) < 1e-3
+    off = np.abs(np.array(omegas) - 5.0) > 0.5  # magnitude accurate away from resonance
+    np.testing.assert_allclose(np.array(mags)[off], 1.0, atol=0.02)
+
+
+def test_pluck_decay_matches_the_dominant_closed_loop_poles(tmp_path):
+    L, res, out = run(tmp_path, "pluck", "twin.ideal=true", "duration_s=40")
+    assert res.verdict == "valid"
+    ch, _ = channels(out)
+    t, y = ch["t"], ch["y"]
+    # hold: at rest at the displacement
+    hold = (t > 0.5) & (t < 1.9)
+    assert np.ptp(y[hold]) < 1e-9 and y[hold].mean() == pytest.approx(0.03, rel=1e-6)
+    after = t > 2.5
+    ta, ya = t[after], y[after]
+    pk = np.nonzero((ya[1:-1] > ya[:-2]) & (ya[1:-1] >= ya[2:]) & (ya[1:-1] > 0))[0] + 1
+    peaks = ya[pk]
+    n = len(peaks) - 1
+    delta = math.log(peaks[0] / peaks[-1]) / n
+    zeta_meas = delta / math.sqrt(4 * math.pi**2 + delta**2)
+    st = from_nondimensional(L.rig, 4.0, 0.02, 5.0)
+    dom = dominant_poles(L.rig, design_controller(L.rig, st).controller)
+    assert zeta_meas == pytest.approx(dom["zeta"], rel=0.02)
+    w_d = 2 * math.pi * n / (ta[pk[-1]] - ta[pk[0]])
+    assert w_d == pytest.approx(dom["omega_d"], rel=2e-3)
+
+
+def test_forced_motion_reaches_the_commanded_amplitude_and_frequency(tmp_path):
+    _, res, out = run(tmp_path, "forced", "duration_s=40", "forcing.ramp_cycles=2")
+    assert res.verdict == "valid"
+    rec = load_record(out)
+    a = analyze(rec)
+    steady = (a.cycles["t_start"] > 8) & (a.cycles["t_end"] < 32)
+    assert a.cycles["y0"][steady].mean() == pytest.approx(0.05, rel=0.01)
+    assert a.cycles["omega"][steady].mean() == pytest.approx(4.0, rel=1e-4)
+
+
+FAULTS = [
+    ("nan_force", "non-finite value"),
+    ("force_spike", "force overload"),
+    ("stale_input", "stale input"),
+    ("deadline", "missed deadlines"),
+    ("travel", "soft travel limit"),
+    ("velocity", "velocity limit"),
+]
+
+
+@pytest.mark.parametrize(("kind", "trip"), FAULTS)
+def test_each_injected_fault_trips_its_check_and_stops_safely(tmp_path, kind, trip):
+    L, res, out = run(tmp_path, "freqresp", "duration_s=30", f'faults=[{{kind="{kind}", at_s=10.0}}]')
+    assert res.verdict == "aborted"
+    assert res.abort_reason.startswith(trip)
+    t_trip = res.timing["trip_time"]
+    assert 10.0 <= t_trip < 12.0
+    ch, attrs = channels(out)
+    assert attrs["verdict"] == "aborted" and attrs["abort_reason"].startswith(trip)
+    t, v = ch["t"], ch["v_cmd"]
+    assert t[-1] >= t_trip  # all data up to the trip, and the stop after it
+    stop = L.exp.supervisor.stop_time_s
+    assert np.all(np.abs(v[t > t_trip + stop + 0.01]) == 0.0)  # velocity ramped to zero in time
+    before = (t > 9.0) & (t < 10.0)
+    assert np.all(np.isfinite(ch["y"][before]))
+
+
+def test_same_seed_gives_bit_identical_channels_and_another_seed_does_not(tmp_path):
+    _, _, a = run(tmp_path, "tow", "duration_s=20", "seed=7")
+    _, _, b = run(tmp_path, "tow", "duration_s=20", "seed=7", "twin.adc_noise_N=0.02")
+    _, _, c = run(tmp_path, "tow", "duration_s=20", "seed=8")
+    ca, cb, cc = channels(a)[0], channels(b)[0], channels(c)[0]
+    for k in ca:
+        np.testing.assert_array_equal(ca[k], cb[k])
+    assert not np.array_equal(ca["lift_a"], cc["lift_a"])
+
+
+def test_truth_may_differ_from_the_design_model(tmp_path):
+    """A twin whose delay is 10 % longer than the design assumed: the measured ζ_s follows
+    the truth, not the nominal prediction."""
+    L, _, out = run(
+        tmp_path,
+        "freqresp",
+        "twin.ideal=false",
+        "twin.adc_noise_N=0",
+        "twin.backlash_m=0",
+        "twin.encoder_step_m=0",
+        "twin.adc_bits=32",
+        "forcing.omega_rad_s=3",
+        "duration_s=160",
+        "forcing.ramp_cycles=10",
+        'twin.truth={"loop.delay_s"=0.004}',
+    )
+    a = analyze(load_record(out), Options(force_channel="f_ext"))
+    z = a.cycles["zeta"][a.cycles["t_start"] > 100].mean()
+    st = from_nondimensional(L.rig, 4.0, 0.01, 5.0)
+    nominal = predict(L.rig, design_controller(L.rig, st).controller, [3.0]).zeta_s[0]
+    ctrl = design_controller(L.rig, st).controller
+    true_pred = predict(L.truth, ctrl, [3.0]).zeta_s[0]
+    assert abs(z - true_pred) < 5e-4
+    # ∂δζ/∂τ = −(1 − μ)/2 · ω_mod + μ/2 · ω_n (docs/reference-rig.md), μ = M_c/M
+    mu, wm = 8.0 / st.M, 5.0 * (9 / 25 - 1)
+    assert z - nominal == pytest.approx(0.5e-3 * (-(1 - mu) / 2 * wm + mu / 2 * 5.0), rel=0.03)
+
+
+def test_record_has_the_documented_layout(tmp_path):
+    _, _, out = run(tmp_path, "freqresp", "duration_s=5")
+    with h5py.File(out, "r") as f:
+        assert set(f["channels"]) == {
+            "t",
+            "y",
+            "y_cmd",
+            "v_cmd",
+            "lift_a",
+            "lift_b",
+            "lift",
+            "drag",
+            "f_ext",
+            "f_ext_filtered",
+            "u",
+        }
+        assert set(f["truth"]) >= {"y", "y_c", "fluid_lift", "fluid_drag"}
+        n = len(f["channels/t"])
+        assert n == 5 * 400 + 1 and all(len(f["channels"][k]) == n for k in f["channels"])
+        for k in (
+            "config",
+            "mode",
+            "sample_rate_hz",
+            "control_rate_hz",
+            "seed",
+            "verdict",
+            "abort_reason",
+            "timing",
+            "software_version",
+            "constants",
+        ):
+            assert k in f.attrs
+        cfg = json.loads(f.attrs["config"])
+        assert cfg["experiment"]["mode"] == "freqresp"
+        assert json.loads(f.attrs["timing"])["compute_s"]["count"] > 0
+        np.testing.assert_allclose(np.diff(f["channels/t"][...]), 1 / 400, rtol=1e-9)
+        np.testing.assert_allclose(
+            f["channels/lift"][...], f["channels/lift_a"][...] + f["channels/lift_b"][...]
+        )
+
+
+def test_record_survives_a_real_kill(tmp_path):
+    out = tmp_path / "killed.h5"
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "vivrig.cli",
+            "run",
+            str(EX / "forced.toml"),
+            "--out",
+            str(out),
+            "--realtime",
+            "--set",
+            "duration_s=30",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    deadline = time.time() + 20
+    n = 0
+    while time.time() < deadline and n < 800:  # wait for ≥ 2 s of data to be flushed
+        time.sleep(0.2)
+        try:
+            with h5py.File(out, "r", swmr=True) as f:
+                n = len(f["channels/t"])
+        except (OSError, KeyError):
+            n = 0
+    os.kill(p.pid, sig.SIGKILL)
+    p.wait()
+    assert n >= 800
+    rec = load_record(out)  # intact, readable, and analysable up to the kill
+    assert len(rec.t) >= n and rec.t[-1] > 1.9
+    with h5py.File(out, "r", swmr=True) as f:  # a killed writer leaves the SWMR flag: read as SWMR
+        assert f.attrs["verdict"] == "running"  # never finished: the reader can tell
+
+
+@pytest.mark.parametrize(
+    ("sets", "says"),
+    [
+        (["mode=swim"], "mode"),
+        (["fluid=water"], "fluid"),
+        (["duration_s=500", "tow.speed_m_s=0.25"], "tank"),
+        (["structure.m_star=-1"], "structure.m_star"),
+        (["supervisor.hard_travel_m=0.1"], "hard_travel_m"),
+        (['twin.truth={"loop.nope"=1}'], "twin.truth.loop.nope"),
+        (["forcing"], "key=value"),
+    ],
+)
+def test_bad_experiments_are_refused_naming_the_key(sets, says):
+    with pytest.raises(ConfigError, match=says):
+        L = load_experiment(EX / "freqresp.toml", sets)
+        execute(L, "/nonexistent/never.h5")
+
+
+def test_run_and_info_cli(tmp_path):
+    out = tmp_path / "cli.h5"
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "vivrig.cli",
+            "run",
+            str(EX / "pluck.toml"),
+            "--out",
+            str(out),
+            "--set",
+            "duration_s=10",
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert p.returncode == 0 and "verdict valid" in p.stdout
+    info = subprocess.run(
+        [sys.executable, "-m", "vivrig.cli", "info", str(out)], capture_output=True, text=True
+    )
+    assert info.returncode == 0 and "pluck" in info.stdout and "4001" in info.stdout
+    bad = subprocess.run(
+        [sys.executable, "-m", "vivrig.cli", "run", str(EX / "pluck.toml"), "--set", "mode=x"],
+        capture_output=True,
+        text=True,
+    )
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr and "mode" in bad.stderr

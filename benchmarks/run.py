@@ -1,4 +1,10 @@
-"""Benchmarks (not timed tests). Run: `.venv/bin/python benchmarks/run.py` (or `make bench`).
+"""Benchmarks (not timed tests). Run: `.venv/bin/python benchmarks/run.py [analysis|twin|realtime]`
+(or `make bench` for all).
+
+twin      simulated-time throughput of a 600 s free-vibration run with the full twin (noise,
+          quantization, backlash), in simulated seconds per wall second, against
+          scipy.signal.dlsim on the identical sampled closed-loop LTI system in the same process.
+realtime  the loop at 1 kHz for 60 s on the wall clock: period jitter and compute per tick.
 
 analysis  cycles analysed per second on a 100 000-cycle record, and the time for a whole
           campaign's records (200 runs × 100 s at 400 Hz) on one core, with a baseline in
@@ -67,5 +73,75 @@ def bench_analysis() -> dict:
     }
 
 
+def bench_twin(duration: float = 600.0) -> dict:
+    from scipy import signal as sg
+
+    from vivrig.design import design_controller, from_nondimensional, sampled_closed_loop
+    from vivrig.runtime.experiment import load_experiment
+    from vivrig.runtime.run import CHUNK, build_run
+
+    sets = [f"duration_s={duration}", "mode=free"]
+    L = load_experiment("examples/vcta/pluck.toml", sets)
+
+    def twin() -> float:
+        run, _ = build_run(L)
+        t0 = time.perf_counter()
+        more = True
+        while more:
+            more = run.run_chunk(CHUNK)
+            while run.drain(CHUNK).shape[0]:
+                pass
+        return time.perf_counter() - t0
+
+    t_twin = min(twin() for _ in range(3))
+    st = from_nondimensional(L.rig, 4.0, 0.02, 5.0)
+    cl = sampled_closed_loop(L.rig, design_controller(L.rig, st).controller)
+    n = round(duration / L.rig.loop.period)
+    u = np.random.default_rng(0).normal(size=(n, 2)) * 0.01
+    sys_d = (np.asarray(cl.A), np.asarray(cl.B), np.asarray(cl.C), np.asarray(cl.D), cl.dt)
+    t0 = time.perf_counter()
+    sg.dlsim(sys_d, u)
+    t_dlsim = time.perf_counter() - t0
+    return {
+        "sim_seconds": duration,
+        "twin_wall_s": t_twin,
+        "twin_x_realtime": duration / t_twin,
+        "dlsim_wall_s": t_dlsim,
+        "dlsim_x_realtime": duration / t_dlsim,
+        "twin_speedup_over_dlsim": t_dlsim / t_twin,
+        "closed_loop_states_dlsim": int(np.asarray(cl.A).shape[0]),
+        "targets": {"x_realtime": 5000, "speedup_over_dlsim": 50},
+    }
+
+
+def bench_realtime(duration: float = 60.0) -> dict:
+    from vivrig.runtime.experiment import load_experiment
+    from vivrig.runtime.run import CHUNK, build_run
+
+    L = load_experiment("examples/vcta/forced.toml", [f"duration_s={duration}", "forcing.ramp_cycles=1"])
+    run, _ = build_run(L)
+    run.start_realtime(80)
+    while not run.is_done():
+        time.sleep(0.05)
+        while run.drain(CHUNK).shape[0]:
+            pass
+    o = dict(run.outcome())
+    return {
+        "ticks": o["ticks"],
+        "compute_us": {k: o["compute_s"][k] * 1e6 for k in ("p50", "p99", "p999", "max")},
+        "period_jitter_us": {k: o["period_jitter_s"][k] * 1e6 for k in ("p50", "p99", "p999", "max")},
+        "lateness_us": {k: o["lateness_s"][k] * 1e6 for k in ("p50", "p99", "p999", "max")},
+        "overruns": o["overruns"],
+        "missed_deadlines": o["missed_deadlines"],
+        "sched_fifo": o.get("sched_fifo"),
+        "mlockall": o.get("mlockall"),
+        "target_compute_p99_us": 10.0,
+    }
+
+
 if __name__ == "__main__":
-    print(json.dumps({"analysis": bench_analysis()}, indent=2))
+    import sys
+
+    which = sys.argv[1:] or ["analysis", "twin", "realtime"]
+    benches = {"analysis": bench_analysis, "twin": bench_twin, "realtime": bench_realtime}
+    print(json.dumps({k: benches[k]() for k in which}, indent=2))

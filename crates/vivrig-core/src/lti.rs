@@ -309,16 +309,24 @@ mod tests {
     }
 }
 
-/// A discrete linear system `x ← Φ x + Γ u`, dense and row-major, with fixed sizes chosen
-/// at construction so that stepping never allocates.
+/// A discrete linear system `x ← Φ x + Γ u`, with fixed sizes chosen at construction so
+/// that stepping never allocates.
+///
+/// Stored column-major, each column padded to a multiple of [`LANES`], and stepped as a sum
+/// of scaled columns into an accumulator that lives in registers: a row-by-row dot product
+/// would be one long dependent chain of floating-point additions, and an accumulator in
+/// memory a chain of store-to-load forwards.
 #[derive(Clone, Debug)]
 pub struct DiscreteSs {
     n: usize,
     m: usize,
-    phi: Vec<f64>,
-    gamma: Vec<f64>,
-    scratch: Vec<f64>,
+    phi_cols: Vec<[f64; LANES]>, // blocks of LANES rows, column after column
+    gamma_cols: Vec<[f64; LANES]>,
+    blocks: usize,
 }
+
+/// Rows handled together; sixteen f64 fill four AVX2 registers.
+pub const LANES: usize = 16;
 
 impl DiscreteSs {
     /// `phi` is n×n and `gamma` n×m, both row-major.
@@ -334,12 +342,27 @@ impl DiscreteSs {
         if phi.iter().chain(gamma.iter()).any(|v| !v.is_finite()) {
             return Err("state-space matrices must be finite".into());
         }
+        let blocks = n.div_ceil(LANES).max(1);
+        let pack = |a: &[f64], cols: usize| -> Vec<[f64; LANES]> {
+            let mut out = vec![[0.0; LANES]; blocks * cols];
+            for b in 0..blocks {
+                for j in 0..cols {
+                    for (r, slot) in out[b * cols + j].iter_mut().enumerate() {
+                        let i = b * LANES + r;
+                        if i < n {
+                            *slot = a[i * cols + j];
+                        }
+                    }
+                }
+            }
+            out
+        };
         Ok(DiscreteSs {
             n,
             m,
-            phi,
-            gamma,
-            scratch: vec![0.0; n],
+            phi_cols: pack(&phi, n),
+            gamma_cols: pack(&gamma, m),
+            blocks,
         })
     }
 
@@ -354,27 +377,23 @@ impl DiscreteSs {
     #[inline]
     pub fn step(&mut self, x: &mut [f64], u: &[f64]) {
         let (n, m) = (self.n, self.m);
-        for i in 0..n {
-            let row = &self.phi[i * n..(i + 1) * n];
-            let mut acc = 0.0;
-            for (a, xv) in row.iter().zip(x.iter()) {
-                acc += a * xv;
+        let mut next = [[0.0f64; LANES]; 4];
+        debug_assert!(self.blocks <= 4, "more than 64 states");
+        for (b, out) in next.iter_mut().enumerate().take(self.blocks) {
+            let mut acc = [0.0f64; LANES];
+            let cols = self.phi_cols[b * n..(b + 1) * n].iter().zip(x.iter());
+            let inputs = self.gamma_cols[b * m..(b + 1) * m].iter().zip(u.iter());
+            for (col, v) in cols.chain(inputs) {
+                for (a, c) in acc.iter_mut().zip(col.iter()) {
+                    *a += c * v;
+                }
             }
-            let grow = &self.gamma[i * m..(i + 1) * m];
-            for (g, uv) in grow.iter().zip(u.iter()) {
-                acc += g * uv;
-            }
-            self.scratch[i] = acc;
+            *out = acc;
         }
-        x.copy_from_slice(&self.scratch);
+        for (i, xi) in x.iter_mut().enumerate().take(n) {
+            *xi = next[i / LANES][i % LANES];
+        }
     }
-}
-
-/// `y = c·x + d·u` for one output row.
-#[inline]
-pub fn output(c: &[f64], x: &[f64], d: &[f64], u: &[f64]) -> f64 {
-    c.iter().zip(x).map(|(a, b)| a * b).sum::<f64>()
-        + d.iter().zip(u).map(|(a, b)| a * b).sum::<f64>()
 }
 
 #[cfg(test)]
@@ -390,7 +409,6 @@ mod ss_tests {
         assert_eq!(x, [1.0, 0.0]);
         s.step(&mut x, &[0.0]);
         assert_eq!(x, [0.5, 1.0]);
-        assert!((output(&[1.0, 2.0], &x, &[3.0], &[1.0]) - 5.5).abs() < 1e-15);
         assert!(DiscreteSs::new(2, 1, vec![0.0; 3], vec![0.0; 2]).is_err());
     }
 }

@@ -1,4 +1,4 @@
-//! A small deterministic random source (SplitMix64 with Box–Muller normals): the same seed
+//! A small deterministic random source (SplitMix64 with polar-method normals): the same seed
 //! gives the same noise on every machine, with no dependency.
 
 #[derive(Clone, Debug)]
@@ -28,16 +28,46 @@ impl Rng {
         ((self.next_u64() >> 11) as f64 + 0.5) * (1.0 / (1u64 << 53) as f64)
     }
 
-    /// Standard normal.
+    /// Standard normal, by Marsaglia's polar method (no trigonometry in the loop).
     pub fn normal(&mut self) -> f64 {
         if let Some(s) = self.spare.take() {
             return s;
         }
-        let (u1, u2) = (self.uniform(), self.uniform());
-        let r = (-2.0 * u1.ln()).sqrt();
-        let th = 2.0 * std::f64::consts::PI * u2;
-        self.spare = Some(r * th.sin());
-        r * th.cos()
+        loop {
+            let a = 2.0 * self.uniform() - 1.0;
+            let b = 2.0 * self.uniform() - 1.0;
+            let s = a * a + b * b;
+            if s > 0.0 && s < 1.0 {
+                let f = (-2.0 * s.ln() / s).sqrt();
+                self.spare = Some(b * f);
+                return a * f;
+            }
+        }
+    }
+}
+
+/// Normal variates drawn from a table of exact normals chosen by the uniform stream: the
+/// A/D noise needs a white, Gaussian-distributed sequence cheaply in the loop, and a
+/// 65 536-entry table filled once at start (by the polar method above) gives that at the
+/// cost of one integer draw per sample, with no allocation while stepping.
+#[derive(Clone, Debug)]
+pub struct NormalTable {
+    rng: Rng,
+    table: Vec<f64>,
+}
+
+impl NormalTable {
+    const SIZE: usize = 1 << 16;
+
+    pub fn new(seed: u64) -> Self {
+        let mut rng = Rng::new(seed);
+        let table = (0..Self::SIZE).map(|_| rng.normal()).collect();
+        NormalTable { rng, table }
+    }
+
+    #[inline]
+    pub fn normal(&mut self) -> f64 {
+        self.table[(self.rng.next_u64() >> 48) as usize]
     }
 }
 
@@ -55,5 +85,21 @@ mod tests {
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64;
         assert!(mean.abs() < 0.03 && (var - 1.0).abs() < 0.03);
         assert_ne!(Rng::new(8).next_u64(), Rng::new(7).next_u64());
+    }
+
+    #[test]
+    fn table_normals_are_white_and_unit_variance() {
+        let mut t = NormalTable::new(3);
+        let xs: Vec<f64> = (0..200_000).map(|_| t.normal()).collect();
+        let n = xs.len() as f64;
+        let mean = xs.iter().sum::<f64>() / n;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+        let lag1 = xs
+            .windows(2)
+            .map(|w| (w[0] - mean) * (w[1] - mean))
+            .sum::<f64>()
+            / n
+            / var;
+        assert!(mean.abs() < 0.01 && (var - 1.0).abs() < 0.02 && lag1.abs() < 0.01);
     }
 }

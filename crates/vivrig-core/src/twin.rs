@@ -10,11 +10,12 @@
 //!   1  e_enc  encoder error y_enc − y seen by the PD servo (quantization, backlash) [m]
 //!   2  F_a    fluid lift on end a of the cylinder [N]
 //!   3  F_b    fluid lift on end b [N]
-//! and output rows y, y_c, F_k,a (filtered), F_k,b (filtered).
+//! and output rows y, y_c, F_k,a (filtered), F_k,b (filtered), all functions of the state
+//! alone (D = 0).
 
 use crate::io::{Backend, Sensors, Truth};
-use crate::lti::{output, DiscreteSs};
-use crate::rng::Rng;
+use crate::lti::DiscreteSs;
+use crate::rng::NormalTable;
 
 pub const N_INPUTS: usize = 4;
 pub const N_OUTPUTS: usize = 4;
@@ -62,12 +63,16 @@ pub struct Faults {
 
 pub struct Twin<F: FluidModel> {
     plant: DiscreteSs,
-    c: Vec<f64>, // N_OUTPUTS rows × n
-    d: Vec<f64>, // N_OUTPUTS rows × N_INPUTS
+    c_cols: Vec<f64>, // column-major N_OUTPUTS × n
+    /// Where every output row of C has a single non-zero entry (the twin's do), its index
+    /// and weight, so that outputs cost one multiply each instead of a dot product.
+    c_sparse: Option<[(usize, f64); N_OUTPUTS]>,
+    y_out: [f64; N_OUTPUTS],
     x: Vec<f64>,
     u: [f64; N_INPUTS],
     substeps: usize,
     h: f64,
+    inv_h: f64,
     t: f64,
     delay: Vec<f64>, // ring of commands, length = delay_substeps + 1
     delay_pos: usize,
@@ -75,7 +80,7 @@ pub struct Twin<F: FluidModel> {
     play: f64, // backlash play-operator state
     y_prev: f64,
     spec: SensorSpec,
-    rng: Rng,
+    rng: NormalTable,
     fluid: F,
     faults: Faults,
     seq: u64,
@@ -108,17 +113,38 @@ impl<F: FluidModel> Twin<F> {
         if c.len() != N_OUTPUTS * n || d.len() != N_OUTPUTS * N_INPUTS || x0.len() != n {
             return Err("twin output matrices or initial state have the wrong size".into());
         }
+        if d.iter().any(|v| *v != 0.0) {
+            // the rig's outputs (positions, filtered forces) are states: no feed-through
+            return Err("the twin plant must be strictly proper (D = 0)".into());
+        }
+        let mut sparse = [(0usize, 0.0f64); N_OUTPUTS];
+        let mut is_sparse = true;
+        for (i, slot) in sparse.iter_mut().enumerate() {
+            let nz: Vec<usize> = (0..n).filter(|&j| c[i * n + j] != 0.0).collect();
+            match nz.as_slice() {
+                [j] => *slot = (*j, c[i * n + j]),
+                _ => is_sparse = false,
+            }
+        }
+        let mut c_cols = vec![0.0; N_OUTPUTS * n];
+        for i in 0..N_OUTPUTS {
+            for j in 0..n {
+                c_cols[j * N_OUTPUTS + i] = c[i * n + j];
+            }
+        }
         if substeps == 0 {
             return Err("substeps must be at least 1".into());
         }
         let mut t = Twin {
             plant,
-            c,
-            d,
+            c_cols,
+            c_sparse: if is_sparse { Some(sparse) } else { None },
+            y_out: [0.0; N_OUTPUTS],
             x: x0,
             u: [0.0; N_INPUTS],
             substeps,
             h: period / substeps as f64,
+            inv_h: substeps as f64 / period,
             t: 0.0,
             delay: vec![0.0; delay_substeps + 1],
             delay_pos: 0,
@@ -126,13 +152,14 @@ impl<F: FluidModel> Twin<F> {
             play: 0.0,
             y_prev: 0.0,
             spec,
-            rng: Rng::new(seed),
+            rng: NormalTable::new(seed),
             fluid,
             faults,
             seq: 0,
             last: Sensors::default(),
             truth: Truth::default(),
         };
+        t.update_outputs();
         let y0 = t.out(0);
         t.play = y0;
         t.y_prev = y0;
@@ -140,14 +167,28 @@ impl<F: FluidModel> Twin<F> {
         Ok(t)
     }
 
+    #[inline]
     fn out(&self, row: usize) -> f64 {
-        let n = self.x.len();
-        output(
-            &self.c[row * n..(row + 1) * n],
-            &self.x,
-            &self.d[row * N_INPUTS..(row + 1) * N_INPUTS],
-            &self.u,
-        )
+        self.y_out[row]
+    }
+
+    /// Outputs C x for the current state, all four at once (one vector multiply-add per
+    /// state), cached until the state changes.
+    #[inline]
+    fn update_outputs(&mut self) {
+        if let Some(sp) = &self.c_sparse {
+            for (y, (j, w)) in self.y_out.iter_mut().zip(sp) {
+                *y = w * self.x[*j];
+            }
+            return;
+        }
+        let mut y = [0.0; N_OUTPUTS];
+        for (col, xj) in self.c_cols.chunks_exact(N_OUTPUTS).zip(self.x.iter()) {
+            for (a, c) in y.iter_mut().zip(col) {
+                *a += c * xj;
+            }
+        }
+        self.y_out = y;
     }
 
     fn quantize(v: f64, step: f64) -> f64 {
@@ -226,12 +267,16 @@ impl<F: FluidModel> Backend for Twin<F> {
         for _ in 0..self.substeps {
             // the command written this tick reaches the board `delay_substeps` later
             self.delay[self.delay_pos] = self.v_now;
-            let oldest = (self.delay_pos + 1) % len;
+            let oldest = if self.delay_pos + 1 == len {
+                0
+            } else {
+                self.delay_pos + 1
+            };
             self.u[0] = self.delay[oldest];
             self.delay_pos = oldest;
             let y = self.out(0);
             let yc = self.out(1);
-            let ydot = (y - self.y_prev) / self.h;
+            let ydot = (y - self.y_prev) * self.inv_h;
             self.y_prev = y;
             let (fa, fb, fd) = self.fluid.force(self.t, self.h, yc, ydot, carriage_speed);
             self.u[2] = fa;
@@ -244,6 +289,7 @@ impl<F: FluidModel> Backend for Twin<F> {
             };
             self.update_encoder_error(y);
             self.plant.step(&mut self.x, &self.u);
+            self.update_outputs();
             self.t += self.h;
         }
         self.last.u = carriage_speed;

@@ -73,6 +73,8 @@ pub struct Twin<F: FluidModel> {
     substeps: usize,
     h: f64,
     inv_h: f64,
+    inv_enc: f64,
+    inv_adc: f64,
     t: f64,
     delay: Vec<f64>, // ring of commands, length = delay_substeps + 1
     delay_pos: usize,
@@ -145,6 +147,16 @@ impl<F: FluidModel> Twin<F> {
             substeps,
             h: period / substeps as f64,
             inv_h: substeps as f64 / period,
+            inv_enc: if spec.encoder_step > 0.0 {
+                1.0 / spec.encoder_step
+            } else {
+                0.0
+            },
+            inv_adc: if spec.adc_step > 0.0 {
+                1.0 / spec.adc_step
+            } else {
+                0.0
+            },
             t: 0.0,
             delay: vec![0.0; delay_substeps + 1],
             delay_pos: 0,
@@ -191,9 +203,11 @@ impl<F: FluidModel> Twin<F> {
         self.y_out = y;
     }
 
-    fn quantize(v: f64, step: f64) -> f64 {
+    /// Round to a multiple of `step`, given also 1/step (no division in the loop).
+    #[inline]
+    fn quantize(v: f64, step: f64, inv_step: f64) -> f64 {
         if step > 0.0 {
-            (v / step).round() * step
+            (v * inv_step).round() * step
         } else {
             v
         }
@@ -205,7 +219,7 @@ impl<F: FluidModel> Twin<F> {
         let half = 0.5 * self.spec.backlash;
         self.play = self.play.clamp(y - half, y + half);
         let motor = y + (y - self.play);
-        Self::quantize(motor, self.spec.encoder_step)
+        Self::quantize(motor, self.spec.encoder_step, self.inv_enc)
     }
 
     fn update_encoder_error(&mut self, y: f64) {
@@ -220,7 +234,11 @@ impl<F: FluidModel> Twin<F> {
         } else {
             f
         };
-        Self::quantize(noisy.clamp(-s.adc_range, s.adc_range), s.adc_step)
+        Self::quantize(
+            noisy.clamp(-s.adc_range, s.adc_range),
+            s.adc_step,
+            self.inv_adc,
+        )
     }
 
     pub fn time(&self) -> f64 {

@@ -48,8 +48,10 @@ impl Rng {
 
 /// Normal variates drawn from a table of exact normals chosen by the uniform stream: the
 /// A/D noise needs a white, Gaussian-distributed sequence cheaply in the loop, and a
-/// 65 536-entry table filled once at start (by the polar method above) gives that at the
-/// cost of one integer draw per sample, with no allocation while stepping.
+/// 4 096-entry table filled once at start (by the polar method above, then scaled to zero
+/// mean and unit variance) gives that at the cost of one integer draw per sample, with no
+/// allocation while stepping. At 32 KiB the table stays in the L1 cache, which a larger one
+/// would not: the lookup's latency was most of the A/D model's cost. Its tails end near 3.5 σ.
 #[derive(Clone, Debug)]
 pub struct NormalTable {
     rng: Rng,
@@ -57,17 +59,21 @@ pub struct NormalTable {
 }
 
 impl NormalTable {
-    const SIZE: usize = 1 << 16;
+    const BITS: u32 = 12;
 
     pub fn new(seed: u64) -> Self {
         let mut rng = Rng::new(seed);
-        let table = (0..Self::SIZE).map(|_| rng.normal()).collect();
+        let mut table: Vec<f64> = (0..1usize << Self::BITS).map(|_| rng.normal()).collect();
+        let n = table.len() as f64;
+        let mean = table.iter().sum::<f64>() / n;
+        let sd = (table.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n).sqrt();
+        table.iter_mut().for_each(|x| *x = (*x - mean) / sd);
         NormalTable { rng, table }
     }
 
     #[inline]
     pub fn normal(&mut self) -> f64 {
-        self.table[(self.rng.next_u64() >> 48) as usize]
+        self.table[(self.rng.next_u64() >> (64 - Self::BITS)) as usize]
     }
 }
 

@@ -239,3 +239,38 @@ def test_sampled_closed_loop_time_response_matches_the_prediction(rig):
     H_sim = y_c / f_c
     H_pred = closed_loop_freq(rig, ctrl, [w0])[0]
     assert abs(H_sim / H_pred - 1) < 2e-3
+
+
+@pytest.mark.parametrize("omega_n", [3.0, 5.0, 7.0])
+@pytest.mark.parametrize("zeta_c", [0.0, 0.01, 0.05])
+def test_auto_compensation_meets_the_fidelity_targets_in_prediction(rig, omega_n, zeta_c):
+    """|ζ_s − ζ_c| ≤ 3e-4 over 2–8 rad/s, natural frequency within 0.2 %, magnitude within
+    0.5 % away from the resonance peak, gain margin ≥ 6 dB (m* = 4)."""
+    st = from_nondimensional(rig, 4.0, zeta_c, omega_n)
+    d = design_controller(rig, st, Compensation.auto, allow_unstable_controller=zeta_c == 0.0)
+    w = np.linspace(2.0, 8.0, 24)
+    p = predict(rig, d.controller, w)
+    assert np.max(np.abs(p.delta_zeta)) <= 3e-4
+    assert abs(p.natural_frequency / omega_n - 1) <= 2e-3
+    away = np.abs(w / omega_n - 1) > 0.1
+    assert np.max(np.abs(p.magnitude_ratio[away] - 1)) <= 5e-3
+    assert d.margins.gain_margin_db >= 6.0
+    paper = predict(rig, build_controller(rig, st), w)
+    assert np.max(np.abs(p.delta_zeta)) < 0.05 * np.max(np.abs(paper.delta_zeta))
+
+
+def test_auto_is_robust_to_a_wrong_delay_and_mass(rig):
+    from vivrig.design import robustness
+
+    st = from_nondimensional(rig, 4.0, 0.01, 5.0)
+    auto = robustness(rig, design_controller(rig, st, Compensation.auto).controller)
+    paper = robustness(rig, design_controller(rig, st).controller)
+    for case in ("delay -20%", "delay +20%", "M_c -10%", "M_c +10%"):
+        assert auto[case]["max_abs_delta_zeta"] < 0.2 * paper[case]["max_abs_delta_zeta"]
+    assert auto["M_c +10%"]["max_abs_delta_zeta"] < 3e-4
+    assert auto["delay +20%"]["max_abs_delta_zeta"] < 3e-3
+
+
+def test_auto_refuses_a_structure_lighter_than_the_inertia_compensation(rig):
+    with pytest.raises(DesignError, match="exceed the inertia"):
+        design_controller(rig, from_nondimensional(rig, 0.8, 0.05, 5.0), Compensation.auto)

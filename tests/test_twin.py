@@ -288,3 +288,36 @@ def test_run_and_info_cli(tmp_path):
         text=True,
     )
     assert bad.returncode == 2 and "Traceback" not in bad.stderr and "mode" in bad.stderr
+
+
+def test_auto_compensation_measured_on_the_twin(tmp_path):
+    """Ideal twin, truth = model: the measured δζ with `auto` stays within 3e-4 over 2–8 rad/s,
+    and the ζ_c = 0 pluck decays with almost no damping (the paper's controller: 0.002)."""
+    for w in (2.0, 5.0, 8.0):
+        _, _, out = run(
+            tmp_path,
+            "freqresp",
+            f"forcing.omega_rad_s={w}",
+            "twin.ideal=true",
+            "duration_s=160",
+            "forcing.ramp_cycles=10",
+            "design.compensation=auto",
+        )
+        a = analyze(load_record(out), Options(force_channel="f_ext"))
+        z = a.cycles["zeta"][a.cycles["t_start"] > 100.0].mean()
+        assert abs(z - 0.01) <= 3e-4, (w, z)
+    _, _, out = run(
+        tmp_path,
+        "pluck",
+        "twin.ideal=true",
+        "duration_s=40",
+        "structure.zeta_c=0",
+        "design.compensation=auto",
+        "design.allow_unstable_controller=true",
+    )
+    ch, _ = channels(out)
+    t, y = ch["t"], ch["y"]
+    ya = y[t > 2.5]
+    pk = np.nonzero((ya[1:-1] > ya[:-2]) & (ya[1:-1] >= ya[2:]) & (ya[1:-1] > 0))[0] + 1
+    delta = math.log(ya[pk[0]] / ya[pk[-1]]) / (len(pk) - 1)
+    assert abs(delta / (2 * math.pi)) < 3e-4

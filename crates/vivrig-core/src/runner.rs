@@ -48,8 +48,14 @@ pub enum Mode {
         ramp: f64,
     },
     /// Hold at a displacement with a constant force `hold` (the controller preloaded to rest
-    /// there), release at `t_release` into free vibration.
-    Pluck { hold: f64, t_release: f64 },
+    /// there), release from `t_release` into free vibration, the force falling to zero as a
+    /// half cosine over `release` seconds (a step would ask a biproper controller for an
+    /// instant jump in velocity).
+    Pluck {
+        hold: f64,
+        t_release: f64,
+        release: f64,
+    },
 }
 
 /// Carriage speed: accelerate at `accel` to `speed`, hold, decelerate to stop at `t_stop`.
@@ -202,7 +208,18 @@ impl<B: Backend, C: Clock> Runner<B, C> {
                 amplitude * envelope(t, 0.0, f64::INFINITY, ramp) * (omega * t).sin(),
                 0.0,
             ),
-            Mode::Pluck { hold, t_release } if t < t_release => (0.0, hold),
+            Mode::Pluck {
+                hold,
+                t_release,
+                release,
+            } if t < t_release + release => {
+                let fall = if t <= t_release {
+                    1.0
+                } else {
+                    0.5 * (1.0 + (PI * (t - t_release) / release).cos())
+                };
+                (0.0, hold * fall)
+            }
             _ => (0.0, 0.0),
         };
         let f_filt = if matches!(sp.mode, Mode::FreqResp { .. }) {

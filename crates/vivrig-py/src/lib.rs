@@ -178,6 +178,7 @@ fn mode_from(spec: &Bound<'_, PyDict>) -> PyResult<Mode> {
         "pluck" => Mode::Pluck {
             hold: get(spec, "hold")?,
             t_release: get(spec, "t_release")?,
+            release: get(spec, "release")?,
         },
         other => return Err(PyValueError::new_err(format!("unknown mode '{other}'"))),
     })

@@ -18,7 +18,7 @@ from vivrig.design.closed_loop import (
     sampled_closed_loop,
 )
 from vivrig.design.controller import Compensation, Controller, ControllerOptions, build_controller
-from vivrig.design.fidelity import Prediction, omega_mod, predict
+from vivrig.design.fidelity import Prediction, omega_mod, predict, robustness
 from vivrig.design.margins import Margins, loop_margins
 from vivrig.design.structure import SimulatedStructure, from_mbk, from_nondimensional
 from vivrig.errors import DesignError
@@ -160,10 +160,19 @@ def design_controller(
             f"(|z| max {cl_rad:.6f}). Raise zeta_c, or pass --allow-unstable-controller to "
             "run it as the paper did."
         )
+    margins = loop_margins(rig, ctrl)
+    if ctrl.compensation is Compensation.auto:
+        from vivrig.design.auto import MIN_GAIN_MARGIN_DB
+
+        if margins.gain_margin_db is not None and margins.gain_margin_db < MIN_GAIN_MARGIN_DB:
+            raise DesignError(
+                f"compensation 'auto' leaves a gain margin of {margins.gain_margin_db:.2f} dB at "
+                f"{margins.gain_margin_at_rad_s:.4g} rad/s, below the stated minimum {MIN_GAIN_MARGIN_DB} dB"
+            )
     return Design(
         rig=rig,
         controller=ctrl,
-        margins=loop_margins(rig, ctrl),
+        margins=margins,
         prediction=predict(rig, ctrl, omega),
         closed_loop_radius=cl_rad,
         controller_radius=c_rad,
@@ -192,5 +201,6 @@ __all__ = [
     "loop_margins",
     "omega_mod",
     "predict",
+    "robustness",
     "sampled_closed_loop",
 ]

@@ -33,6 +33,7 @@ class Compensation(StrEnum):
     none = "none"
     lead = "lead"
     filter_cutoff = "filter-cutoff"
+    auto = "auto"
 
 
 @dataclass(frozen=True)
@@ -75,6 +76,8 @@ class Controller:
     dt: float
     prewarp: float
     sos: np.ndarray = field(repr=False)
+    # `auto` only: Λ(s) = 1 + λ₁ s + λ₂ s² over (M − M̂_c) s² + B s + K, all times the rolloffs
+    shaping: tuple[float, float] | None = None
 
     # --- continuous ---------------------------------------------------------------
     def continuous_freq(self, omega: ArrayLike) -> Complex:
@@ -86,6 +89,10 @@ class Controller:
         r = np.ones_like(s)
         for ro in self.rolloffs:
             r = r * ro.freq(s)
+        if self.shaping is not None:
+            l1, l2 = self.shaping
+            den = ((st.M - self.inertia_mass) * s**2 + st.B * s + st.K) * r
+            return s * q_inv * (1.0 + l1 * s + l2 * s**2) / den
         den = (st.M * s**2 + st.B * s + st.K) * r - self.inertia_mass * s**2
         lead = (s + self.lead_W) / self.lead_W if self.lead_W else 1.0
         return s * q_inv * lead / den
@@ -187,6 +194,10 @@ def build_controller(
     two Tustin zeros at z = −1 cost cos²(ωT/2); see docs/design.md.)
     """
     comp = Compensation(compensation)
+    if comp is Compensation.auto:
+        from vivrig.design.auto import tune_auto  # it evaluates the closed loop, built on this module
+
+        return tune_auto(rig, structure, prewarp=prewarp)
     opts = options or ControllerOptions()
     rc = rig.controller
     filter_hz = opts.filter_cutoff_hz or rig.load_cells.filter_cutoff_hz
@@ -227,4 +238,58 @@ def build_controller(
         dt=dt,
         prewarp=wp,
         sos=sos,
+    )
+
+
+def discretize(zeros: np.ndarray, poles: np.ndarray, gain: float, dt: float, prewarp: float) -> np.ndarray:
+    """Tustin, pre-warped at `prewarp`, realised as second-order sections."""
+    if not (0 < prewarp < math.pi / dt):
+        raise DesignError(f"prewarp frequency {prewarp} rad/s must lie in (0, π/T) = (0, {math.pi / dt:.4g})")
+    zd, pd, kd = signal.bilinear_zpk(zeros, poles, gain, tustin_prewarped_fs(dt, prewarp))
+    return signal.zpk2sos(zd, pd, kd)
+
+
+def shaped_controller(
+    rig: Rig, structure: SimulatedStructure, l1: float, l2: float, prewarp: float | None = None
+) -> Controller:
+    """C(s) = s Q̂⁻¹ (1 + λ₁s + λ₂s²) / {[(M − M̂_c) s² + B s + K] r₁ r₂}: the `auto` form.
+
+    Moving the rolloffs to multiply the whole denominator, inertia term included, makes the
+    closed loop (rigid rig, exact filter model) D Λ / ((P − M_c s²) r + M_c s² D Λ); with
+    D Λ = r in band it is exactly 1/P. Λ is the causal, band-limited stand-in for r e^{sτ}.
+    """
+    st, m_hat = structure, rig.inertia_mass
+    m_eff = st.M - m_hat
+    if m_eff <= 0:
+        raise DesignError(
+            f"compensation 'auto' needs the simulated mass M = {st.M:.4g} kg to exceed the inertia "
+            f"compensation M̂_c = {m_hat:.4g} kg (m* > {m_hat / st.displaced_mass:.3g})"
+        )
+    rolloffs = tuple(Rolloff(2.0 * math.pi * r.freq_hz, r.zeta) for r in rig.controller.rolloff)
+    if len(rolloffs) < 2:
+        raise DesignError("compensation 'auto' needs the two rolloffs of controller.rolloff to stay proper")
+    _, q_poles, q_gain = butterworth_zpk(rig.load_cells.filter_cutoff_hz, rig.load_cells.filter_order)
+    lam_zeros = np.roots([l2, l1, 1.0]) if l2 != 0 else np.array([-1.0 / l1])
+    zeros = np.concatenate([[0.0], q_poles, lam_zeros]).astype(complex)
+    rp = [np.roots([1.0 / r.omega**2, 2.0 * r.zeta / r.omega, 1.0]) for r in rolloffs]
+    poles = np.concatenate([np.roots([m_eff, st.B, st.K]), *rp]).astype(complex)
+    lead_coef = l2 if l2 != 0 else l1
+    gain = float(lead_coef / (q_gain * m_eff * np.prod([1.0 / r.omega**2 for r in rolloffs])))
+    dt = rig.loop.period
+    wp = st.omega_n if prewarp is None else float(prewarp)
+    return Controller(
+        structure=st,
+        inertia_mass=m_hat,
+        filter_model_hz=rig.load_cells.filter_cutoff_hz,
+        filter_order=rig.load_cells.filter_order,
+        rolloffs=rolloffs,
+        lead_W=None,
+        compensation=Compensation.auto,
+        zeros=zeros,
+        poles=poles,
+        gain=gain,
+        dt=dt,
+        prewarp=wp,
+        sos=discretize(zeros, poles, gain, dt, wp),
+        shaping=(float(l1), float(l2)),
     )

@@ -114,3 +114,37 @@ def predict(
         linear_residual=resid,
         natural_frequency=wn,
     )
+
+
+def robustness(rig: Rig, ctrl: Controller, omega: ArrayLike | None = None) -> dict[str, dict[str, float]]:
+    """Predicted error when the rig's truth differs from the design model: loop delay ±20 %
+    and the mass outside the load cells ±10 % (the controller keeps its M̂_c)."""
+    from vivrig.config import rig_from_dict
+
+    base = rig.model_dump()
+    cases = {
+        "delay -20%": ("loop", "delay_s", 0.8),
+        "delay +20%": ("loop", "delay_s", 1.2),
+        "M_c -10%": ("cylinder", "M_c", 0.9),
+        "M_c +10%": ("cylinder", "M_c", 1.1),
+    }
+    out: dict[str, dict[str, float]] = {}
+    w = np.linspace(*DEFAULT_BAND, 25) if omega is None else np.asarray(omega, dtype=float)
+    w = w[np.abs(w / ctrl.structure.omega_n - 1) > 1e-3]
+    for name, (section, key, factor) in cases.items():
+        d = {k: (dict(v) if isinstance(v, dict) else v) for k, v in base.items()}
+        d[section][key] = base[section][key] * factor
+        if section == "cylinder":
+            d["controller"]["inertia_mass"] = rig.inertia_mass  # the controller keeps its model
+            d["structure"]["Mc1"] = min(base["structure"]["Mc1"], d["cylinder"]["M_c"])
+        truth = rig_from_dict(d, source=f"robustness case {name}")
+        p = predict(truth, ctrl, w)
+        out[name] = {
+            "max_abs_delta_zeta": float(np.max(np.abs(p.delta_zeta))),
+            "natural_frequency_error": (
+                float(p.natural_frequency / ctrl.structure.omega_n - 1)
+                if p.natural_frequency
+                else float("nan")
+            ),
+        }
+    return out

@@ -89,11 +89,17 @@ def fig7_delta_zeta(rig: Rig, out: Path) -> Path:
     systems = [(5, 0.05), (5, 0.01), (5, 0.0), (3, 0.01), (7, 0.01)]
     w = np.linspace(2, 8, 49)
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    markers = {Compensation.none: "o", Compensation.lead: "s", Compensation.filter_cutoff: "^"}
+    markers = {
+        Compensation.none: "o",
+        Compensation.lead: "s",
+        Compensation.filter_cutoff: "^",
+        Compensation.auto: "D",
+    }
     colors = {
         Compensation.none: "tab:red",
         Compensation.lead: "tab:blue",
         Compensation.filter_cutoff: "tab:green",
+        Compensation.auto: "black",
     }
     for comp in Compensation:
         for i, (wn, z) in enumerate(systems):
@@ -111,7 +117,7 @@ def fig7_delta_zeta(rig: Rig, out: Path) -> Path:
     ax.axhline(0, color="k", lw=0.5)
     ax.set_xlabel("ω_mod = ω_n (ω²/ω_n² − 1) [rad/s]")
     ax.set_ylabel("δζ = ζ_s − ζ_c")
-    ax.set_title("Fig. 7 (right): predicted δζ, m* = 4; the paper's five systems per compensation")
+    ax.set_title("Fig. 7 (right): predicted δζ, the paper's five systems, m* = 4")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()

@@ -33,7 +33,7 @@ class StructureSpec(_S):
 
 
 class DesignSpec(_S):
-    compensation: Literal["none", "lead", "filter-cutoff"] = "none"
+    compensation: Literal["none", "lead", "filter-cutoff", "auto"] = "none"
     allow_unstable_controller: bool = False
 
 
@@ -46,6 +46,7 @@ class Forcing(_S):
 class Pluck(_S):
     displacement_m: float = Field(0.02, allow_inf_nan=False)
     hold_s: NonNeg = 2.0
+    release_s: Pos = Field(0.05, description="time the hold force takes to fall to zero")
 
 
 class Tow(_S):

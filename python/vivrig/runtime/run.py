@@ -117,7 +117,7 @@ def build_run(L: Loaded) -> tuple[Any, dict[str, Any]]:
         y0 = exp.pluck.displacement_m
         x0 = static_state(plant, y0)
         y_cmd0, hold = y0, st.K * y0
-        spec.update(hold=hold, t_release=exp.pluck.hold_s)
+        spec.update(hold=hold, t_release=exp.pluck.hold_s, release=exp.pluck.release_s)
     if exp.tow.speed_m_s > 0:
         spec.update(speed=exp.tow.speed_m_s, accel=exp.tow.accel_m_s2, t_stop=exp.tow_stop_s)
     faults = _faults(L, st.K)

@@ -255,6 +255,42 @@ def run(
 
 
 @app.command()
+def calibrate(
+    rig_file: RigArg,
+    out: Annotated[Path, typer.Option("--out", help="identified rig TOML to write")] = Path(
+        "identified.toml"
+    ),
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="override a key of the sweep experiment, e.g. a twin.truth"),
+    ] = None,
+) -> None:
+    """Identify loop delay, filter cut-off and order, inertia mass and structural mode from an
+    in-air forced-motion sweep on the rig's twin; write the identified rig."""
+    from rich.progress import Progress
+
+    from vivrig.identify import calibrate as run_calibration
+
+    n = 16
+    with Progress(console=console, transient=True) as bar:
+        task = bar.add_task("in-air sweep", total=n)
+        ident, toml = run_calibration(rig_file, set_ or [], progress=lambda k: bar.update(task, completed=k))
+    out.write_text(toml)
+    t = Table(title=f"identified from {rig_file} (95 % intervals)")
+    t.add_column("parameter")
+    t.add_column("estimate", justify="right")
+    t.add_row("loop delay τ [s]", str(ident.delay_s))
+    t.add_row("mass outside the load cells M_c [kg]", str(ident.inertia_mass_kg))
+    t.add_row("filter cut-off [Hz]", str(ident.filter_cutoff_hz))
+    t.add_row("filter order", str(ident.filter_order))
+    t.add_row("first held structural mode [rad/s]", str(ident.mode_rad_s))
+    t.add_row("structural damping scale", str(ident.mode_zeta))
+    t.add_row("relative residual rms", f"{ident.residual_rms:.3g}")
+    console.print(t)
+    console.print(f"wrote {out}")
+
+
+@app.command()
 def info(record: Annotated[Path, typer.Argument(help="run record (HDF5)")]) -> None:
     """Summarise a run record: mode, verdict, length, timing, channel ranges."""
     import h5py

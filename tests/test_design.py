@@ -274,3 +274,15 @@ def test_auto_is_robust_to_a_wrong_delay_and_mass(rig):
 def test_auto_refuses_a_structure_lighter_than_the_inertia_compensation(rig):
     with pytest.raises(DesignError, match="exceed the inertia"):
         design_controller(rig, from_nondimensional(rig, 0.8, 0.05, 5.0), Compensation.auto)
+
+
+def test_papers_damping_correction_is_exact_only_at_the_forcing_frequency(rig):
+    """Baseline: the paper's correction for ζ_s = 0.018 (its own target) hits it at ω_f and
+    misses it elsewhere in 2–8 rad/s by about the δζ line's slope; `auto` holds it across."""
+    from vivrig.design.correction import compare
+
+    for wf in (3.0, 7.0):
+        c = compare(rig, 4.0, 5.0, 0.018, wf)
+        assert c["paper_error_at_omega_f"] < 1e-4
+        assert c["paper_max_error_band"] > 0.01
+        assert c["auto_max_error_band"] < 3e-4

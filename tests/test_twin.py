@@ -321,3 +321,32 @@ def test_auto_compensation_measured_on_the_twin(tmp_path):
     pk = np.nonzero((ya[1:-1] > ya[:-2]) & (ya[1:-1] >= ya[2:]) & (ya[1:-1] > 0))[0] + 1
     delta = math.log(ya[pk[0]] / ya[pk[-1]]) / (len(pk) - 1)
     assert abs(delta / (2 * math.pi)) < 3e-4
+
+
+def test_papers_correction_and_auto_on_the_twin(tmp_path):
+    """Target ζ_s = 0.018 at ω_f = 3 rad/s (the paper reached 0.018 ± 0.003): both reach it
+    within 3e-4 on the ideal twin; only `auto` keeps it at 7 rad/s."""
+    from vivrig.design.correction import corrected_zeta_c, fit_line
+
+    L0 = load_experiment(EX / "freqresp.toml")
+    zc = corrected_zeta_c(fit_line(L0.rig, 4.0, 5.0), 0.018, 3.0, 5.0)
+    measured = {}
+    for label, sets in (
+        ("paper", [f"structure.zeta_c={zc}"]),
+        ("auto", ["structure.zeta_c=0.018", "design.compensation=auto"]),
+    ):
+        for w in (3.0, 7.0):
+            _, _, out = run(
+                tmp_path,
+                "freqresp",
+                *sets,
+                f"forcing.omega_rad_s={w}",
+                "twin.ideal=true",
+                "duration_s=160",
+                "forcing.ramp_cycles=10",
+            )
+            a = analyze(load_record(out), Options(force_channel="f_ext"))
+            measured[label, w] = a.cycles["zeta"][a.cycles["t_start"] > 100.0].mean()
+    assert abs(measured["paper", 3.0] - 0.018) < 3e-4
+    assert abs(measured["paper", 7.0] - 0.018) > 5e-3
+    assert abs(measured["auto", 3.0] - 0.018) < 3e-4 and abs(measured["auto", 7.0] - 0.018) < 3e-4

@@ -93,15 +93,13 @@ def bench_twin(duration: float = 600.0) -> dict:
                 pass
         return time.perf_counter() - t0
 
-    t_twin = min(twin() for _ in range(3))
+    t_twin = min(twin() for _ in range(5))
     st = from_nondimensional(L.rig, 4.0, 0.02, 5.0)
     cl = sampled_closed_loop(L.rig, design_controller(L.rig, st).controller)
     n = round(duration / L.rig.loop.period)
     u = np.random.default_rng(0).normal(size=(n, 2)) * 0.01
     sys_d = (np.asarray(cl.A), np.asarray(cl.B), np.asarray(cl.C), np.asarray(cl.D), cl.dt)
-    t0 = time.perf_counter()
-    sg.dlsim(sys_d, u)
-    t_dlsim = time.perf_counter() - t0
+    t_dlsim = best_of(lambda: sg.dlsim(sys_d, u), 3)
     return {
         "sim_seconds": duration,
         "twin_wall_s": t_twin,

@@ -81,6 +81,7 @@ impl Sos {
 
     #[inline(always)]
     pub fn step(&mut self, x: f64) -> f64 {
+        // the same operations as scipy's sosfilt, in its order, so the two agree to rounding
         let y = self.b[0] * x + self.z[0];
         self.z[0] = self.b[1] * x - self.a[0] * y + self.z[1];
         self.z[1] = self.b[2] * x - self.a[1] * y;
@@ -385,7 +386,8 @@ impl DiscreteSs {
             let inputs = self.gamma_cols[b * m..(b + 1) * m].iter().zip(u.iter());
             for (col, v) in cols.chain(inputs) {
                 for (a, c) in acc.iter_mut().zip(col.iter()) {
-                    *a += c * v;
+                    // fused: one rounding, and half the latency of a multiply then an add
+                    *a = c.mul_add(*v, *a);
                 }
             }
             *out = acc;

@@ -305,3 +305,10 @@ def test_corrupt_or_incomplete_hdf5_is_refused(tmp_path):
         load_record(p)
     with pytest.raises(DataError, match="unknown file type"):
         load_record(tmp_path / "x.txt")
+
+
+def test_skip_s_drops_a_known_start_up_transient():
+    a = analyze(synth(), Options(skip_s=30.0))
+    assert a.cycles["t_start"].min() >= 30.0
+    assert a.n_cycles < analyze(synth()).n_cycles
+    assert a.summary["C_lv"][0] == pytest.approx(0.3, rel=1e-3)

@@ -170,6 +170,9 @@ def analyze(
     force_channel: Annotated[
         str, typer.Option("--force-channel", help="'lift' (load cells) or 'f_ext' (software force)")
     ] = "lift",
+    skip_s: Annotated[
+        float, typer.Option("--skip-s", min=0.0, help="ignore cycles starting in the first SKIP_S seconds")
+    ] = 0.0,
 ) -> None:
     """Force coefficients per oscillation cycle (Eqs. 1–7), mean ± std over the steady part."""
     from vivrig.analysis import CYCLE_COLUMNS, Options, load_record
@@ -178,7 +181,8 @@ def analyze(
     overrides = {"U": U, "D": D, "L": L, "rho": rho, "mass_outside": mass_outside,
                  "m_star": m_star, "omega_n": omega_n}  # fmt: skip
     rec = load_record(data, overrides)
-    res = run_analysis(rec, Options(cutoff_hz=cutoff_hz, min_cycles=min_cycles, force_channel=force_channel))
+    opts = Options(cutoff_hz=cutoff_hz, min_cycles=min_cycles, force_channel=force_channel, skip_s=skip_s)
+    res = run_analysis(rec, opts)
     if cycles is not None:
         table = np.column_stack([res.cycles[k] for k in CYCLE_COLUMNS])
         np.savetxt(cycles, table, delimiter=",", header=",".join(CYCLE_COLUMNS), comments="")

@@ -16,7 +16,9 @@ Conventions, stated and tested:
 - Steady state: cycles between the first and the last whose amplitude reaches 90 % of the
   median amplitude of the middle half of the record, excluding the first and last cycle
   (filter edges) and, where a carriage-speed channel exists, any cycle outside the span
-  where the speed is within 2 % of its plateau.
+  where the speed is within 2 % of its plateau. A slowly decaying start-up transient (a
+  lightly damped structure beating with its forcing) passes this rule; `skip_s` drops the
+  cycles that start before a stated time.
 """
 
 from __future__ import annotations
@@ -53,6 +55,7 @@ class Options:
     min_cycles: int = MIN_CYCLES
     force_channel: str = "lift"  # "lift" (load cells, corrected) or "f_ext" (software force)
     end_mass_fraction: float = 0.5  # share of M_c carried by end cell a
+    skip_s: float = 0.0  # ignore cycles starting before this time (a known start-up transient)
 
 
 @dataclass
@@ -192,7 +195,7 @@ def analyze(r: Record, opts: Options | None = None) -> Analysis:
     gain = 1.0 - signals.amplitude_distortion(1.0 / T, cutoff)
     yy = integ(y * y)
     amp = np.sqrt(2.0 * yy / T) / gain
-    keep = _steady_mask(amp, a, b, r)
+    keep = _steady_mask(amp, a, b, r) & (a >= r.t[0] + o.skip_s)
     n_keep = int(keep.sum())
     if n_keep < o.min_cycles:
         raise DataError(

@@ -258,6 +258,43 @@ def run(
         )
 
 
+@app.command("freqresp-series")
+def freqresp_series(
+    experiment: Annotated[Path, typer.Argument(help="frequency-response experiment TOML")] = Path(
+        "examples/vcta/freqresp.toml"
+    ),
+    out: Annotated[Path, typer.Option("--out", help="folder for table, summary and figure")] = Path(
+        "out/freqresp"
+    ),
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override a key of every run")] = None,
+    quick: Annotated[bool, typer.Option("--quick", help="one system, three frequencies, 20 cycles")] = False,
+) -> None:
+    """The paper's frequency-response series in air: ζ_s and δζ against ω_mod (Figs. 7–8)."""
+    from rich.progress import Progress
+
+    from vivrig.experiments.freqresp import PAPER_OMEGAS, PAPER_SYSTEMS, run_series, write_results
+
+    systems = ((5.0, 0.01),) if quick else PAPER_SYSTEMS
+    omegas = (2.0, 5.0, 8.0) if quick else PAPER_OMEGAS
+    with Progress(console=console, transient=True) as bar:
+        task = bar.add_task("frequency-response runs", total=len(systems) * len(omegas))
+        pts = run_series(experiment, set_ or [], systems, omegas, min_cycles=20 if quick else 50,
+                         progress=lambda k, n: bar.update(task, completed=k))  # fmt: skip
+    summary = write_results(pts, out)
+    t = Table(title=f"frequency-response series ({len(pts)} runs)")
+    for col in ("ω_n", "ζ_c", "ω", "ζ_s measured", "ζ_s model", "cycles"):
+        t.add_column(col, justify="right")
+    for p in pts:
+        row = (p.omega_n, p.zeta_c, p.omega)
+        t.add_row(*(f"{v:g}" for v in row), f"{p.zeta_s:.5f}", f"{p.zeta_s_model:.5f}", str(p.n_cycles))
+    console.print(t)
+    f = summary["fit"]
+    console.print(
+        f"δζ = {f['slope_s_per_rad'] * 1e3:.3f} ms/rad · ω_mod + {f['intercept']:.5f}; "
+        f"max |measured − model| {summary['max_abs_measured_minus_model']:.2e}; wrote {out}"
+    )
+
+
 @app.command()
 def calibrate(
     rig_file: RigArg,

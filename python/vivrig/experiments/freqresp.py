@@ -1,0 +1,153 @@
+"""Frequency-response series in air (paper, "Frequency response"; Figs. 6–8).
+
+For each simulated system (ω_n, ζ_c) and forcing frequency, a software force F0 sin(ωt) is
+run through the loop, F0 chosen for a motion of about `motion_m` (20 mm: large against the
+backlash and the sensors' resolution); ζ_s comes from C_lv (Eq. 7) over at least `min_cycles` steady cycles
+after the start-up transient; δζ = ζ_s − ζ_c is fitted against ω_mod and compared with the
+design's prediction (the model line of Figs. 7–8).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import tempfile
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from vivrig.analysis import Options, analyze, load_record
+from vivrig.design import build_controller, from_nondimensional, omega_mod, predict
+from vivrig.runtime.experiment import load_experiment
+from vivrig.runtime.run import execute
+
+PAPER_SYSTEMS = ((5.0, 0.05), (5.0, 0.01), (5.0, 0.00), (3.0, 0.01), (7.0, 0.01))
+PAPER_OMEGAS = (2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0)
+
+
+@dataclass(frozen=True)
+class Point:
+    omega_n: float
+    zeta_c: float
+    omega: float
+    zeta_s: float
+    zeta_s_std: float
+    zeta_s_model: float
+    magnitude_ratio: float
+    phase_deg: float
+    n_cycles: int
+
+
+def _settle_time(omega_n: float, zeta_c: float) -> float:
+    """Start-up transient to skip: five time constants of the closed loop's own mode, using
+    the lag's extra damping (≈ 0.002 on the reference rig) when ζ_c is near zero."""
+    return 5.0 / (max(zeta_c, 0.0) + 0.004) / omega_n
+
+
+def run_series(
+    experiment: str | Path,
+    sets: list[str] | None = None,
+    systems: tuple[tuple[float, float], ...] = PAPER_SYSTEMS,
+    omegas: tuple[float, ...] = PAPER_OMEGAS,
+    *,
+    min_cycles: int = 50,
+    m_star: float = 4.0,
+    motion_m: float = 0.02,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Point]:
+    sets = list(sets or [])
+    L0 = load_experiment(experiment, sets)
+    rig = L0.rig
+    points: list[Point] = []
+    total, done = len(systems) * len(omegas), 0
+    with tempfile.TemporaryDirectory() as tmp:
+        for wn, zc in systems:
+            st = from_nondimensional(rig, m_star, zc, wn)
+            allow = zc == 0.0
+            ctrl = build_controller(rig, st, L0.exp.design.compensation)
+            model = predict(rig, ctrl, np.array(omegas)).zeta_s
+            skip = _settle_time(wn, zc)
+            for w, zm in zip(omegas, model, strict=True):
+                dur = skip + (min_cycles + 6) * 2 * math.pi / w
+                # force for a motion of `motion_m`, large against backlash and sensor resolution
+                # (with the lag's ≈ 0.002 extra damping at resonance)
+                f0 = motion_m * abs(st.K - st.M * w**2 + 2j * (zc + 0.002) * wn * st.M * w)
+                run_sets = [*sets, "mode=freqresp", f"structure.m_star={m_star}", f"structure.omega_n={wn}",
+                            f"structure.zeta_c={zc}", f"forcing.omega_rad_s={w}", f"duration_s={dur:.3f}",
+                            f"forcing.amplitude={f0:.6g}",
+                            f"design.allow_unstable_controller={'true' if allow else 'false'}"]  # fmt: skip
+                L = load_experiment(experiment, run_sets)
+                out = Path(tmp) / f"fr_{wn}_{zc}_{w}.h5"
+                execute(L, out)
+                a = analyze(
+                    load_record(out), Options(force_channel="f_ext", skip_s=skip, min_cycles=min_cycles)
+                )
+                y0 = a.summary["A_D"][0] * rig.cylinder.D
+                inv_s = abs(st.K - st.M * w**2 + 1j * st.B * w)  # 1/|S|: finite at ω_n when ζ_c = 0
+                points.append(
+                    Point(wn, zc, w, a.summary["zeta"][0], a.summary["zeta"][1], float(zm),
+                          y0 / L.exp.forcing.amplitude * inv_s, a.summary["phi_deg"][0], a.n_cycles)
+                )  # fmt: skip
+                done += 1
+                if progress:
+                    progress(done, total)
+    return points
+
+
+def fit_delta_zeta(points: list[Point]) -> dict[str, float]:
+    """δζ = slope·ω_mod + intercept over every point (the paper's Fig. 7, right)."""
+    wm = np.array([float(omega_mod(p.omega, p.omega_n)) for p in points])
+    dz = np.array([p.zeta_s - p.zeta_c for p in points])
+    slope, icpt = np.polyfit(wm, dz, 1)
+    return {"slope_s_per_rad": float(slope), "intercept": float(icpt),
+            "max_residual": float(np.max(np.abs(dz - (slope * wm + icpt))))}  # fmt: skip
+
+
+def write_results(points: list[Point], out: Path) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    with (out / "freqresp.csv").open("w", newline="") as fh:
+        wr = csv.DictWriter(fh, fieldnames=list(asdict(points[0])))
+        wr.writeheader()
+        for p in points:
+            wr.writerow(asdict(p))
+    fit = fit_delta_zeta(points)
+    model_err = max(abs(p.zeta_s - p.zeta_s_model) for p in points)
+    summary = {"fit": fit, "max_abs_measured_minus_model": model_err, "n_runs": len(points)}
+    (out / "freqresp.json").write_text(json.dumps(summary, indent=2))
+    _figures(points, out)
+    return summary
+
+
+def _figures(points: list[Point], out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    systems = sorted({(p.omega_n, p.zeta_c) for p in points})
+    for wn, zc in systems:
+        ps = [p for p in points if (p.omega_n, p.zeta_c) == (wn, zc)]
+        w = [p.omega for p in ps]
+        a1.plot(w, [p.zeta_s for p in ps], "o", label=f"ω_n={wn:g}, ζ_c={zc:g}")
+        a1.plot(w, [p.zeta_s_model for p in ps], "-", color=a1.lines[-1].get_color(), lw=0.8)
+        a2.plot([float(omega_mod(p.omega, wn)) for p in ps], [p.zeta_s - zc for p in ps], "o")
+    fit = fit_delta_zeta(points)
+    x = np.linspace(*a2.get_xlim(), 10)
+    a2.plot(x, fit["slope_s_per_rad"] * x + fit["intercept"], "k-", lw=0.8,
+            label=f"fit: {fit['slope_s_per_rad'] * 1e3:.2f} ms/rad")  # fmt: skip
+    a1.set_xlabel("forcing ω [rad/s]")
+    a1.set_ylabel("ζ_s (points: twin; lines: model)")
+    a2.set_xlabel("ω_mod [rad/s]")
+    a2.set_ylabel("δζ = ζ_s − ζ_c")
+    a1.legend(fontsize=7)
+    a2.legend(fontsize=8)
+    for a in (a1, a2):
+        a.grid(True, alpha=0.3)
+    fig.suptitle("Fig. 7: system damping ratio from frequency-response runs in air")
+    fig.tight_layout()
+    fig.savefig(out / "fig7_freqresp.png", dpi=120)
+    plt.close(fig)

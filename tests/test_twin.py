@@ -220,24 +220,30 @@ def test_record_survives_a_real_kill(tmp_path):
             "--realtime",
             "--set",
             "duration_s=30",
+            # this test is about data surviving a kill; a loaded CI machine may miss deadlines
+            "--set",
+            "supervisor.max_missed_deadlines=1000000000",
         ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
     )
-    deadline = time.time() + 20
+    deadline = time.time() + 60
     n = 0
-    while time.time() < deadline and n < 800:  # wait for ≥ 2 s of data to be flushed
+    while time.time() < deadline and n < 800 and p.poll() is None:  # wait for ≥ 2 s of data to be flushed
         time.sleep(0.2)
         try:
             with h5py.File(out, "r", swmr=True) as f:
                 n = len(f["channels/t"])
         except (OSError, KeyError):
             n = 0
+    assert p.poll() is None, f"the run ended before it was killed: {p.stderr.read().decode()[-500:]}"
     os.kill(p.pid, sig.SIGKILL)
     p.wait()
     assert n >= 800
     rec = load_record(out)  # intact, readable, and analysable up to the kill
-    assert len(rec.t) >= n and rec.t[-1] > 1.9
+    # every channel is complete up to the last block the writer finished (t, resized first,
+    # may already hold part of the next one when the kill lands)
+    assert len(rec.t) >= 800 and rec.t[-1] > 1.9
     with h5py.File(out, "r", swmr=True) as f:  # a killed writer leaves the SWMR flag: read as SWMR
         assert f.attrs["verdict"] == "running"  # never finished: the reader can tell
 

@@ -29,6 +29,14 @@ def run(tmp_path, name, *sets, realtime=False):
     return L, execute(L, out, realtime=realtime), out
 
 
+def decay(t, y):
+    """Log-decrement damping ratio and damped frequency from the positive peaks of y(t)."""
+    pk = np.nonzero((y[1:-1] > y[:-2]) & (y[1:-1] >= y[2:]) & (y[1:-1] > 0))[0] + 1
+    n = len(pk) - 1
+    delta = math.log(y[pk[0]] / y[pk[-1]]) / n
+    return delta / math.sqrt(4 * math.pi**2 + delta**2), 2 * math.pi * n / (t[pk[-1]] - t[pk[0]])
+
+
 def channels(path):
     with h5py.File(path, "r") as f:
         return {k: f["channels"][k][...] for k in f["channels"]}, dict(f.attrs)
@@ -77,16 +85,10 @@ def test_pluck_decay_matches_the_dominant_closed_loop_poles(tmp_path):
     hold = (t > 0.5) & (t < 1.9)
     assert np.ptp(y[hold]) < 1e-9 and y[hold].mean() == pytest.approx(0.03, rel=1e-6)
     after = t > 2.5
-    ta, ya = t[after], y[after]
-    pk = np.nonzero((ya[1:-1] > ya[:-2]) & (ya[1:-1] >= ya[2:]) & (ya[1:-1] > 0))[0] + 1
-    peaks = ya[pk]
-    n = len(peaks) - 1
-    delta = math.log(peaks[0] / peaks[-1]) / n
-    zeta_meas = delta / math.sqrt(4 * math.pi**2 + delta**2)
+    zeta_meas, w_d = decay(t[after], y[after])
     st = from_nondimensional(L.rig, 4.0, 0.02, 5.0)
     dom = dominant_poles(L.rig, design_controller(L.rig, st).controller)
     assert zeta_meas == pytest.approx(dom["zeta"], rel=0.02)
-    w_d = 2 * math.pi * n / (ta[pk[-1]] - ta[pk[0]])
     assert w_d == pytest.approx(dom["omega_d"], rel=2e-3)
 
 
@@ -323,10 +325,8 @@ def test_auto_compensation_measured_on_the_twin(tmp_path):
     )
     ch, _ = channels(out)
     t, y = ch["t"], ch["y"]
-    ya = y[t > 2.5]
-    pk = np.nonzero((ya[1:-1] > ya[:-2]) & (ya[1:-1] >= ya[2:]) & (ya[1:-1] > 0))[0] + 1
-    delta = math.log(ya[pk[0]] / ya[pk[-1]]) / (len(pk) - 1)
-    assert abs(delta / (2 * math.pi)) < 3e-4
+    zeta_auto, _ = decay(t[t > 2.5], y[t > 2.5])
+    assert abs(zeta_auto) < 3e-4
 
 
 def test_papers_correction_and_auto_on_the_twin(tmp_path):

@@ -334,17 +334,9 @@ def calibrate(
 @app.command()
 def info(record: Annotated[Path, typer.Argument(help="run record (HDF5)")]) -> None:
     """Summarise a run record: mode, verdict, length, timing, channel ranges."""
-    import h5py
+    from vivrig.analysis.record import open_h5
 
-    if not record.is_file():
-        raise VivrigError(f"{record}: no such file")
-    try:
-        f = h5py.File(record, "r", swmr=True)
-    except OSError as e:
-        raise VivrigError(f"{record}: not a readable HDF5 run record ({e})") from None
-    with f:
-        if "channels" not in f:
-            raise VivrigError(f"{record}: no 'channels' group; not a vivrig run record")
+    with open_h5(record) as f:
         a = f.attrs
         t = f["channels/t"][...]
         table = Table(title=f"{record}")

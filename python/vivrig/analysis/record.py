@@ -171,8 +171,9 @@ def load_csv(path: str | Path, overrides: dict[str, float] | None = None) -> Rec
     )
 
 
-def load_h5(path: str | Path, overrides: dict[str, float] | None = None) -> Record:
-    """Read a run record (docs/run-format.md)."""
+def open_h5(path: str | Path):
+    """Open a run record for reading (SWMR, so a record being written or left by a killed
+    writer opens too), refusing files that are not vivrig run records."""
     import h5py
 
     p = Path(path)
@@ -182,9 +183,16 @@ def load_h5(path: str | Path, overrides: dict[str, float] | None = None) -> Reco
         f = h5py.File(p, "r", swmr=True)
     except OSError as err:
         raise DataError(f"{p}: not a readable HDF5 run record ({err})") from None
-    with f:
-        if "channels" not in f:
-            raise DataError(f"{p}: no 'channels' group; not a vivrig run record")
+    if "channels" not in f:
+        f.close()
+        raise DataError(f"{p}: no 'channels' group; not a vivrig run record")
+    return f
+
+
+def load_h5(path: str | Path, overrides: dict[str, float] | None = None) -> Record:
+    """Read a run record (docs/run-format.md)."""
+    p = Path(path)
+    with open_h5(p) as f:
         g = f["channels"]
         cols: dict[str, np.ndarray] = {}
         for name in (*CHANNELS_REQUIRED, *CHANNELS_OPTIONAL):

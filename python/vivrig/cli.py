@@ -137,7 +137,11 @@ def bode(
 def demo(
     out: Annotated[Path, typer.Option("--out", help="output folder")] = Path("out/demo"),
 ) -> None:
-    """Main job on the built-in reference rig: design its controller and draw its figures."""
+    """Main job on the built-in reference rig: design its controller, draw its figures, and
+    run a short frequency-response series on its digital twin with the paper's controller and
+    with `auto`."""
+    from vivrig.experiments.freqresp import run_series, write_results
+
     rig = load_rig(reference_rig_path())
     st = from_nondimensional(rig, 4.0, 0.05, 5.0)
     for comp in Compensation:
@@ -147,6 +151,20 @@ def demo(
     (out / "design.json").write_text(json.dumps(d.to_json(), indent=2))
     console.print(f"wrote {out / 'design.json'}")
     bode(reference_rig_path(), out)
+    exp = out / "freqresp.toml"
+    exp.write_text(f'rig = "{reference_rig_path()}"\nmode = "freqresp"\n')
+    t = Table(title="frequency response on the twin, ω_n = 5 rad/s, ζ_c = 0.01 (ideal twin)")
+    for col in ("compensation", "ω [rad/s]", "ζ_s measured", "ζ_s model"):
+        t.add_column(col, justify="right")
+    with console.status("frequency-response runs on the twin"):
+        for comp in (Compensation.none, Compensation.auto):
+            pts = run_series(exp, ["twin.ideal=true", f"design.compensation={comp.value}"], ((5.0, 0.01),),
+                             (2.0, 5.0, 8.0), min_cycles=20)  # fmt: skip
+            write_results(pts, out / f"freqresp-{comp.value}")
+            for p in pts:
+                t.add_row(comp.value, f"{p.omega:g}", f"{p.zeta_s:.5f}", f"{p.zeta_s_model:.5f}")
+    console.print(t)
+    console.print(f"wrote {out / 'freqresp-none'} and {out / 'freqresp-auto'}")
 
 
 @app.command()

@@ -29,6 +29,14 @@ def run(tmp_path, name, *sets, realtime=False):
     return L, execute(L, out, realtime=realtime), out
 
 
+def steady_zeta(tmp_path, *sets):
+    """ζ_s (Eq. 7 from C_lv of the software force) of a 160 s frequency-response run, over the
+    cycles after the start-up transient (100 s); also returns the loaded experiment."""
+    L, _, out = run(tmp_path, "freqresp", "duration_s=160", "forcing.ramp_cycles=10", *sets)
+    a = analyze(load_record(out), Options(force_channel="f_ext"))
+    return a.cycles["zeta"][a.cycles["t_start"] > 100.0].mean(), L
+
+
 def decay(t, y):
     """Log-decrement damping ratio and damped frequency from the positive peaks of y(t)."""
     pk = np.nonzero((y[1:-1] > y[:-2]) & (y[1:-1] >= y[2:]) & (y[1:-1] > 0))[0] + 1
@@ -142,21 +150,16 @@ def test_same_seed_gives_bit_identical_channels_and_another_seed_does_not(tmp_pa
 def test_truth_may_differ_from_the_design_model(tmp_path):
     """A twin whose delay is 10 % longer than the design assumed: the measured ζ_s follows
     the truth, not the nominal prediction."""
-    L, _, out = run(
+    z, L = steady_zeta(
         tmp_path,
-        "freqresp",
         "twin.ideal=false",
         "twin.adc_noise_N=0",
         "twin.backlash_m=0",
         "twin.encoder_step_m=0",
         "twin.adc_bits=32",
         "forcing.omega_rad_s=3",
-        "duration_s=160",
-        "forcing.ramp_cycles=10",
         'twin.truth={"loop.delay_s"=0.004}',
     )
-    a = analyze(load_record(out), Options(force_channel="f_ext"))
-    z = a.cycles["zeta"][a.cycles["t_start"] > 100].mean()
     st = from_nondimensional(L.rig, 4.0, 0.01, 5.0)
     nominal = predict(L.rig, design_controller(L.rig, st).controller, [3.0]).zeta_s[0]
     ctrl = design_controller(L.rig, st).controller
@@ -302,17 +305,9 @@ def test_auto_compensation_measured_on_the_twin(tmp_path):
     """Ideal twin, truth = model: the measured δζ with `auto` stays within 3e-4 over 2–8 rad/s,
     and the ζ_c = 0 pluck decays with almost no damping (the paper's controller: 0.002)."""
     for w in (2.0, 5.0, 8.0):
-        _, _, out = run(
-            tmp_path,
-            "freqresp",
-            f"forcing.omega_rad_s={w}",
-            "twin.ideal=true",
-            "duration_s=160",
-            "forcing.ramp_cycles=10",
-            "design.compensation=auto",
+        z, _ = steady_zeta(
+            tmp_path, f"forcing.omega_rad_s={w}", "twin.ideal=true", "design.compensation=auto"
         )
-        a = analyze(load_record(out), Options(force_channel="f_ext"))
-        z = a.cycles["zeta"][a.cycles["t_start"] > 100.0].mean()
         assert abs(z - 0.01) <= 3e-4, (w, z)
     _, _, out = run(
         tmp_path,
@@ -342,17 +337,9 @@ def test_papers_correction_and_auto_on_the_twin(tmp_path):
         ("auto", ["structure.zeta_c=0.018", "design.compensation=auto"]),
     ):
         for w in (3.0, 7.0):
-            _, _, out = run(
-                tmp_path,
-                "freqresp",
-                *sets,
-                f"forcing.omega_rad_s={w}",
-                "twin.ideal=true",
-                "duration_s=160",
-                "forcing.ramp_cycles=10",
+            measured[label, w], _ = steady_zeta(
+                tmp_path, *sets, f"forcing.omega_rad_s={w}", "twin.ideal=true"
             )
-            a = analyze(load_record(out), Options(force_channel="f_ext"))
-            measured[label, w] = a.cycles["zeta"][a.cycles["t_start"] > 100.0].mean()
     assert abs(measured["paper", 3.0] - 0.018) < 3e-4
     assert abs(measured["paper", 7.0] - 0.018) > 5e-3
     assert abs(measured["auto", 3.0] - 0.018) < 3e-4 and abs(measured["auto", 7.0] - 0.018) < 3e-4

@@ -152,7 +152,7 @@ def demo(
     console.print(f"wrote {out / 'design.json'}")
     bode(reference_rig_path(), out)
     exp = out / "freqresp.toml"
-    exp.write_text(f'rig = "{reference_rig_path()}"\nmode = "freqresp"\n')
+    exp.write_text(f'rig = {json.dumps(str(reference_rig_path()))}\nmode = "freqresp"\n')
     t = Table(title="frequency response on the twin, ω_n = 5 rad/s, ζ_c = 0.01 (ideal twin)")
     for col in ("compensation", "ω [rad/s]", "ζ_s measured", "ζ_s model"):
         t.add_column(col, justify="right")

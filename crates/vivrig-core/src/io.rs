@@ -56,23 +56,19 @@ pub struct TickTiming {
 pub trait Clock {
     /// Wait until the next tick's absolute deadline and report how well it was met.
     fn wait_next(&mut self) -> TickTiming;
-    /// Seconds since the run started, by this clock.
-    fn now(&self) -> f64;
 }
 
 /// Simulated time: every tick is exactly on time and waiting takes no time.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct SimClock {
-    period: f64,
     ticks: u64,
     /// Injected lateness from this tick on, for testing the watchdog.
     pub late_from_tick: Option<(u64, f64)>,
 }
 
 impl SimClock {
-    pub fn new(period: f64) -> Self {
+    pub fn new() -> Self {
         SimClock {
-            period,
             ticks: 0,
             late_from_tick: None,
         }
@@ -89,9 +85,5 @@ impl Clock for SimClock {
             },
             _ => TickTiming::default(),
         }
-    }
-
-    fn now(&self) -> f64 {
-        self.ticks as f64 * self.period
     }
 }

@@ -1,8 +1,6 @@
 //! Wall-clock real time: absolute deadlines on CLOCK_MONOTONIC, SCHED_FIFO and mlockall
 //! where permitted, and an honest report of what was obtained.
 
-use std::time::Instant;
-
 use crate::io::{Clock, TickTiming};
 
 /// What the process obtained when it asked for real-time treatment.
@@ -58,7 +56,6 @@ pub struct RtClock {
     period: f64,
     deadline: libc::timespec,
     last_wake: libc::timespec,
-    start: Instant,
 }
 
 impl RtClock {
@@ -69,7 +66,6 @@ impl RtClock {
             period,
             deadline: now,
             last_wake: now,
-            start: Instant::now(),
         }
     }
 }
@@ -95,10 +91,6 @@ impl Clock for RtClock {
         self.last_wake = woke;
         t
     }
-
-    fn now(&self) -> f64 {
-        self.start.elapsed().as_secs_f64()
-    }
 }
 
 #[cfg(test)]
@@ -109,7 +101,7 @@ mod tests {
     fn absolute_deadlines_keep_the_average_period() {
         // no jitter bound is asserted (shared machines); only that time advances at the rate
         let mut c = RtClock::new(1e-3);
-        let t0 = Instant::now();
+        let t0 = std::time::Instant::now();
         for _ in 0..50 {
             c.wait_next();
         }

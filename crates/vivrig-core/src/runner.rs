@@ -163,14 +163,6 @@ impl<B: Backend, C: Clock> Runner<B, C> {
         }
     }
 
-    pub fn done(&self) -> bool {
-        self.done
-    }
-
-    pub fn supervisor(&self) -> &Supervisor {
-        &self.sup
-    }
-
     fn trajectory(&self, t: f64) -> f64 {
         match self.spec.mode {
             Mode::Forced {

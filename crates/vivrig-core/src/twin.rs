@@ -240,10 +240,6 @@ impl<F: FluidModel> Twin<F> {
             self.inv_adc,
         )
     }
-
-    pub fn time(&self) -> f64 {
-        self.t
-    }
 }
 
 impl<F: FluidModel> Backend for Twin<F> {

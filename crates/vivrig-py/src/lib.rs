@@ -324,7 +324,7 @@ impl PyTwinRun {
             let State::Ready(p) = std::mem::replace(&mut self.state, State::Taken) else {
                 unreachable!()
             };
-            let mut clock = SimClock::new(self.period);
+            let mut clock = SimClock::new();
             clock.late_from_tick = p.late;
             self.state = State::Sim(Box::new(Runner::new(
                 p.twin,

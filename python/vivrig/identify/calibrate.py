@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import math
+import tempfile
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -283,12 +284,10 @@ def calibrate(
     from vivrig.config import load_rig
 
     rig = load_rig(rig_path)
-    exp = Path(rig_path).with_name(".calibration.toml")
-    exp.write_text(f'rig = "{Path(rig_path).name}"\nmode = "forced"\n')
-    try:
-        w = np.geomspace(5.0, 400.0, 16) if omegas is None else np.asarray(omegas, dtype=float)
+    w = np.geomspace(5.0, 400.0, 16) if omegas is None else np.asarray(omegas, dtype=float)
+    with tempfile.TemporaryDirectory() as tmp:  # never write beside the user's rig file
+        exp = Path(tmp) / "calibration.toml"
+        exp.write_text(f'rig = {json.dumps(str(Path(rig_path).resolve()))}\nmode = "forced"\n')
         pts = run_sweep(exp, sets or [], w, progress=progress)
-    finally:
-        exp.unlink(missing_ok=True)
     ident = fit_sweep(pts, rig.loop.period, rig)
     return ident, identified_rig_toml(rig_path, ident)

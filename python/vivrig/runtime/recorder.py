@@ -30,17 +30,8 @@ CHANNELS = (
     "u",
 )
 TRUTH = ("y", "y_c", "fluid_lift", "fluid_drag")
-# columns of the Rust log record (vivrig._core.LOG_FIELDS) feeding each dataset
-_FROM_LOG = {
-    "t": "t", "y": "y", "y_cmd": "y_cmd", "v_cmd": "v_cmd", "lift_a": "lift_a", "lift_b": "lift_b",
-    "drag": "drag", "f_ext": "f_ext", "f_ext_filtered": "f_ext_filtered", "u": "u",
-}  # fmt: skip
-_TRUTH_FROM_LOG = {
-    "y": "y_true",
-    "y_c": "y_c_true",
-    "fluid_lift": "fluid_lift_true",
-    "fluid_drag": "fluid_drag_true",
-}
+# Each channel is the Rust log record's field of the same name (vivrig._core.LOG_FIELDS), but
+# `lift`, the sum of the two cells; each truth dataset is the field with the suffix `_true`.
 
 
 class RunRecorder:
@@ -73,7 +64,7 @@ class RunRecorder:
         k = block.shape[0]
         if k == 0:
             return
-        cols = {n: block[:, self.col[src]] for n, src in _FROM_LOG.items()}
+        cols = {n: block[:, self.col[n]] for n in CHANNELS if n != "lift"}
         cols["lift"] = cols["lift_a"] + cols["lift_b"]
         for n, d in self.ds.items():
             d.resize((self.n + k,))
@@ -81,7 +72,7 @@ class RunRecorder:
             d.flush()
         for n, d in self.truth.items():
             d.resize((self.n + k,))
-            d[self.n :] = block[:, self.col[_TRUTH_FROM_LOG[n]]]
+            d[self.n :] = block[:, self.col[f"{n}_true"]]
             d.flush()
         self.n += k
 

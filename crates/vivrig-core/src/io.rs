@@ -58,32 +58,13 @@ pub trait Clock {
     fn wait_next(&mut self) -> TickTiming;
 }
 
-/// Simulated time: every tick is exactly on time and waiting takes no time.
-#[derive(Clone, Debug, Default)]
-pub struct SimClock {
-    ticks: u64,
-    /// Injected lateness from this tick on, for testing the watchdog.
-    pub late_from_tick: Option<(u64, f64)>,
-}
-
-impl SimClock {
-    pub fn new() -> Self {
-        SimClock {
-            ticks: 0,
-            late_from_tick: None,
-        }
-    }
-}
+/// Simulated time: every tick is exactly on time and waiting takes no time. (Late ticks
+/// for testing the watchdog come from `faults::FaultyClock` around it.)
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SimClock;
 
 impl Clock for SimClock {
     fn wait_next(&mut self) -> TickTiming {
-        self.ticks += 1;
-        match self.late_from_tick {
-            Some((k, late)) if self.ticks >= k => TickTiming {
-                lateness: late,
-                period_error: 0.0,
-            },
-            _ => TickTiming::default(),
-        }
+        TickTiming::default()
     }
 }

@@ -6,12 +6,14 @@
 //! - `lti`: second-order-section cascades and dense discrete state space
 //! - `io`: the backend and clock traits the loop is written against
 //! - `twin`: the digital twin backend (rig, sensors, fluid-force interface)
-//! - `supervisor`: limits, trips, controlled stop
+//! - `supervisor`: limits, trips, the planned stop inside the hard travel
+//! - `faults`: fault-injecting wrappers around any backend and clock
 //! - `runner`: the fixed-rate loop and its modes
 //! - `ring`: the wait-free log ring; `timing`: allocation-free histograms
 //! - `rt`: the wall-clock real-time thread
 //! - `water`: the wake-synchronization fluid model for towed runs
 
+pub mod faults;
 pub mod io;
 pub mod lti;
 pub mod ring;

@@ -9,7 +9,8 @@ use std::time::Instant;
 use crate::io::{Backend, Clock, TickTiming};
 use crate::lti::SosCascade;
 use crate::ring::{LogRecord, Ring};
-use crate::supervisor::{Limits, Supervisor, Trip};
+use crate::faults::FaultList;
+use crate::supervisor::{Event, Limits, Supervisor, Trip};
 use crate::timing::Histogram;
 
 /// Raised-cosine envelope: 0 → 1 over `ramp` seconds from `t0`, 1 → 0 over the last `ramp`
@@ -118,10 +119,9 @@ pub struct RunSpec {
     pub after_stop: f64,
     /// Measure compute time on every n-th tick (1 in real time).
     pub time_every: u64,
-    /// Injected faults for supervisor tests: a load-cell offset drifting from a time at a
-    /// rate [N/s], and a velocity offset growing at a rate [m/s per s].
-    pub bias_force: Option<(f64, f64)>,
-    pub velocity_ramp: Option<(f64, f64)>,
+    /// Runaways added to the command before the supervisor sees it (supervisor tests);
+    /// sensor and clock faults wrap the backend and clock instead (`faults.rs`).
+    pub command_faults: FaultList,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -138,6 +138,7 @@ pub struct Stats {
 pub struct Outcome {
     pub stats: Stats,
     pub trip: Option<(Trip, f64, f64)>,
+    pub events: Vec<Event>,
     pub dropped: u64,
     pub sim_time: f64,
 }
@@ -147,8 +148,6 @@ struct TickSpec {
     period: f64,
     mode: Mode,
     time_every: u64,
-    bias_force: Option<(f64, f64)>,
-    velocity_ramp: Option<(f64, f64)>,
 }
 
 pub struct Runner<B: Backend, C: Clock> {
@@ -223,8 +222,6 @@ impl<B: Backend, C: Clock> Runner<B, C> {
             period: self.spec.period,
             mode: self.spec.mode,
             time_every: self.spec.time_every,
-            bias_force: self.spec.bias_force,
-            velocity_ramp: self.spec.velocity_ramp,
         };
         let timing = if self.k == 0 {
             TickTiming::default()
@@ -264,23 +261,19 @@ impl<B: Backend, C: Clock> Runner<B, C> {
         } else {
             0.0
         };
-        let bias = match sp.bias_force {
-            Some((t0, rate)) if t >= t0 => rate * (t - t0),
-            _ => 0.0,
-        };
-        let u_in = s.lift_a + s.lift_b + f_filt + hold + bias;
+        let u_in = s.lift_a + s.lift_b + f_filt + hold;
         let mut v = match sp.mode {
             Mode::Forced { .. } => {
                 (self.trajectory(t + sp.period) - self.trajectory(t)) / sp.period
             }
             _ => self.controller.step(u_in),
         };
-        if let Some((t0, rate)) = sp.velocity_ramp {
-            if t >= t0 {
-                v += rate * (t - t0);
-            }
+        if !self.spec.command_faults.is_empty() {
+            v = self.spec.command_faults.command(t, v);
         }
-        let v_out = self.sup.check(t, &s, &timing, v);
+        // the speed the carriage was given over the last period, which is what it reads now
+        let u_plan = self.spec.profile.at(t - sp.period);
+        let v_out = self.sup.check(t, &s, &timing, v, u_plan);
         self.backend.write(v_out);
         self.y_cmd += v_out * sp.period;
 
@@ -326,10 +319,12 @@ impl<B: Backend, C: Clock> Runner<B, C> {
         if self.sup.stopped() && self.stop_at.is_none() {
             self.stop_at = Some(t_next);
         }
+        // a run never ends in the middle of a stop: the supervisor finishes it first
+        let stopping = self.sup.tripped().is_some() && !self.sup.stopped();
         let after = self
             .stop_at
             .is_some_and(|ts| t_next >= ts + self.spec.after_stop);
-        if t_next > self.spec.duration + 1e-12 || after {
+        if (t_next > self.spec.duration + 1e-12 && !stopping && self.stop_at.is_none()) || after {
             self.done = true;
         }
         !self.done
@@ -365,6 +360,7 @@ impl<B: Backend, C: Clock> Runner<B, C> {
         Outcome {
             stats: self.stats.clone(),
             trip: self.sup.tripped(),
+            events: self.sup.events().copied().collect(),
             dropped: ring.dropped(),
             sim_time: self.k as f64 * self.spec.period,
         }

@@ -68,16 +68,6 @@ pub struct SensorSpec {
     pub adc_noise: f64,
 }
 
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Faults {
-    /// From this time, load cell a reads NaN.
-    pub nan_at: Option<f64>,
-    /// From this time, load cell a reads this force [N].
-    pub force_at: Option<(f64, f64)>,
-    /// From this time, the A/D stops delivering new samples.
-    pub stale_at: Option<f64>,
-}
-
 pub struct Twin<F: FluidModel> {
     plant: DiscreteSs,
     c_cols: Vec<f64>, // column-major N_OUTPUTS × n
@@ -102,7 +92,6 @@ pub struct Twin<F: FluidModel> {
     spec: SensorSpec,
     rng: NormalTable,
     fluid: F,
-    faults: Faults,
     seq: u64,
     last: Sensors,
     truth: Truth,
@@ -121,7 +110,6 @@ impl<F: FluidModel> Twin<F> {
         spec: SensorSpec,
         seed: u64,
         fluid: F,
-        faults: Faults,
     ) -> Result<Self, String> {
         let n = plant.states();
         if plant.inputs() != N_INPUTS {
@@ -185,7 +173,6 @@ impl<F: FluidModel> Twin<F> {
             spec,
             rng: NormalTable::new(seed),
             fluid,
-            faults,
             seq: 0,
             last: Sensors::default(),
             truth: Truth::default(),
@@ -264,20 +251,8 @@ impl<F: FluidModel> Twin<F> {
 
 impl<F: FluidModel> Backend for Twin<F> {
     fn read(&mut self) -> Sensors {
-        let stale = matches!(self.faults.stale_at, Some(ts) if self.t >= ts);
-        if stale && self.seq > 0 {
-            return self.last;
-        }
         let y = self.out(0);
-        let (mut la, lb) = self.adc_pair(self.out(2), self.out(3));
-        if matches!(self.faults.nan_at, Some(ts) if self.t >= ts) {
-            la = f64::NAN;
-        }
-        if let Some((ts, f)) = self.faults.force_at {
-            if self.t >= ts {
-                la = f;
-            }
-        }
+        let (la, lb) = self.adc_pair(self.out(2), self.out(3));
         self.seq += 1;
         let y_enc = y + self.u[1];
         self.last = Sensors {

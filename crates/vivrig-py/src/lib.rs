@@ -12,13 +12,15 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2}
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use pyo3::types::PyList;
+use vivrig_core::faults::{Channel, Fault, FaultList, FaultyBackend, FaultyClock, Kind};
 use vivrig_core::io::SimClock;
 use vivrig_core::ring::{LogRecord, Ring};
 use vivrig_core::rt::{request_realtime, RtClock, RtGrant};
 use vivrig_core::runner::{Mode, Outcome, RunSpec, Runner, SpeedProfile};
 use vivrig_core::supervisor::Limits;
 use vivrig_core::timing::Histogram;
-use vivrig_core::twin::{Air, Faults, Fluid, SensorSpec, Twin};
+use vivrig_core::twin::{Air, Fluid, SensorSpec, Twin};
 use vivrig_core::water::{Water, WaterParams};
 use vivrig_core::{DiscreteSs, SosCascade};
 
@@ -112,6 +114,14 @@ fn sosfilt<'py>(
     Ok(out.into_pyarray(py))
 }
 
+/// Travel a stop from velocity `v` [m/s] at deceleration `decel` [m/s²] needs beyond the
+/// soft limit, with `lag` [s] of motion in flight and loop period `period` [s]: the
+/// supervisor's own rule, so that the set check of the limits and the planner agree.
+#[pyfunction]
+fn stop_distance(v: f64, decel: f64, lag: f64, period: f64) -> f64 {
+    vivrig_core::supervisor::stop_distance(v, decel, lag, period)
+}
+
 fn get(d: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
     d.get_item(key)?
         .ok_or_else(|| PyValueError::new_err(format!("missing key '{key}'")))?
@@ -131,15 +141,15 @@ fn matrix(a: &PyReadonlyArray2<'_, f64>) -> (usize, usize, Vec<f64>) {
     (v.nrows(), v.ncols(), v.iter().copied().collect())
 }
 
-type SimRunner = Runner<Twin<Fluid>, SimClock>;
+type SimRunner = Runner<FaultyBackend<Twin<Fluid>>, FaultyClock<SimClock>>;
 
 struct Parts {
-    twin: Twin<Fluid>,
+    twin: FaultyBackend<Twin<Fluid>>,
     controller: SosCascade,
     soft: SosCascade,
     spec: RunSpec,
     y_cmd0: f64,
-    late: Option<(u64, f64)>,
+    faults: FaultList,
 }
 
 enum State {
@@ -232,6 +242,61 @@ fn fluid_from(d: &Bound<'_, PyDict>) -> PyResult<Fluid> {
     }
 }
 
+fn get_str(d: &Bound<'_, PyDict>, key: &str) -> PyResult<String> {
+    d.get_item(key)?
+        .ok_or_else(|| PyValueError::new_err(format!("missing key '{key}'")))?
+        .extract::<String>()
+}
+
+fn fault_from(d: &Bound<'_, PyDict>) -> PyResult<Fault> {
+    let channel = || -> PyResult<Channel> {
+        Channel::from_name(&get_str(d, "channel")?).map_err(PyValueError::new_err)
+    };
+    let kind = match get_str(d, "kind")?.as_str() {
+        "nan" => Kind::Nan(channel()?),
+        "spike" => Kind::Spike {
+            channel: channel()?,
+            value: get(d, "value")?,
+            until: get(d, "until")?,
+        },
+        "drift" => Kind::Drift {
+            channel: channel()?,
+            rate: get(d, "rate")?,
+        },
+        "stale" => Kind::Stale,
+        "late" => Kind::Late {
+            lateness: get(d, "lateness")?,
+        },
+        "command" => Kind::Command {
+            rate: get(d, "rate")?,
+        },
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "unknown fault kind '{other}'; allowed: nan, spike, drift, stale, late, command"
+            )))
+        }
+    };
+    Ok(Fault {
+        at: get(d, "at")?,
+        kind,
+    })
+}
+
+fn faults_from(list: &Bound<'_, PyList>) -> PyResult<(FaultList, FaultList)> {
+    // sensor and clock faults wrap the backend and clock; command runaways go to the loop
+    let (mut outer, mut command) = (Vec::new(), Vec::new());
+    for item in list.iter() {
+        let f = fault_from(item.downcast::<PyDict>()?)?;
+        if matches!(f.kind, Kind::Command { .. }) {
+            command.push(f);
+        } else {
+            outer.push(f);
+        }
+    }
+    let mk = |v: &[Fault]| FaultList::new(v).map_err(PyValueError::new_err);
+    Ok((mk(&outer)?, mk(&command)?))
+}
+
 fn hist_dict<'py>(py: Python<'py>, h: &Histogram) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("count", h.count())?;
@@ -259,7 +324,7 @@ impl PyTwinRun {
         delay_substeps: usize,
         sensors: &Bound<'_, PyDict>,
         seed: u64,
-        faults: &Bound<'_, PyDict>,
+        faults: &Bound<'_, PyList>,
         controller_sos: PyReadonlyArray2<'_, f64>,
         soft_filter_sos: PyReadonlyArray2<'_, f64>,
         hold_input: f64,
@@ -282,21 +347,7 @@ impl PyTwinRun {
             adc_step: get(sensors, "adc_step")?,
             adc_noise: get(sensors, "adc_noise")?,
         };
-        let fl = Faults {
-            nan_at: get_opt(faults, "nan_at")?,
-            force_at: match (
-                get_opt(faults, "force_at")?,
-                get_opt(faults, "force_value")?,
-            ) {
-                (Some(t), Some(f)) => Some((t, f)),
-                _ => None,
-            },
-            stale_at: get_opt(faults, "stale_at")?,
-        };
-        let late = match (get_opt(faults, "late_at")?, get_opt(faults, "late_s")?) {
-            (Some(t), Some(l)) => Some(((t / period).round() as u64, l)),
-            _ => None,
-        };
+        let (sensor_faults, command_faults) = faults_from(faults)?;
         let twin = Twin::new(
             plant,
             matrix(&c).2,
@@ -308,9 +359,9 @@ impl PyTwinRun {
             spec_s,
             seed,
             fluid_from(fluid)?,
-            fl,
         )
         .map_err(PyValueError::new_err)?;
+        let twin = FaultyBackend::new(twin, sensor_faults, period);
         let mut controller = cascade_from(&controller_sos)?;
         if hold_input != 0.0 {
             controller.settle(hold_input);
@@ -321,11 +372,14 @@ impl PyTwinRun {
             hard_travel: get(limits, "hard_travel")?,
             max_velocity: get(limits, "max_velocity")?,
             max_accel: get(limits, "max_accel")?,
+            emergency_decel: get(limits, "emergency_decel")?,
             max_force: get(limits, "max_force")?,
+            max_speed_error: get(limits, "max_speed_error")?,
             deadline_tolerance: get(limits, "deadline_tolerance")?,
             max_missed: get(limits, "max_missed")? as u32,
             max_stale: get(limits, "max_stale")? as u32,
             stop_time: get(limits, "stop_time")?,
+            lag: get(limits, "lag")?,
         };
         let run_spec = RunSpec {
             period,
@@ -343,14 +397,7 @@ impl PyTwinRun {
             limits: lim,
             after_stop: get(spec, "after_stop")?,
             time_every: get(spec, "time_every")? as u64,
-            bias_force: match (get_opt(faults, "bias_at")?, get_opt(faults, "bias_force")?) {
-                (Some(t), Some(f)) => Some((t, f)),
-                _ => None,
-            },
-            velocity_ramp: match (get_opt(faults, "ramp_at")?, get_opt(faults, "ramp_rate")?) {
-                (Some(t), Some(r)) => Some((t, r)),
-                _ => None,
-            },
+            command_faults,
         };
         Ok(PyTwinRun {
             ring: Arc::new(Ring::new(ring_capacity)),
@@ -360,7 +407,7 @@ impl PyTwinRun {
                 soft,
                 spec: run_spec,
                 y_cmd0,
-                late,
+                faults: sensor_faults,
             })),
             period,
         })
@@ -373,8 +420,7 @@ impl PyTwinRun {
             let State::Ready(p) = std::mem::replace(&mut self.state, State::Taken) else {
                 unreachable!()
             };
-            let mut clock = SimClock::new();
-            clock.late_from_tick = p.late;
+            let clock = FaultyClock::new(SimClock, p.faults, self.period);
             self.state = State::Sim(Box::new(Runner::new(
                 p.twin,
                 clock,
@@ -422,7 +468,7 @@ impl PyTwinRun {
                 let grant = request_realtime(priority);
                 let mut r = Runner::new(
                     p.twin,
-                    RtClock::new(period),
+                    FaultyClock::new(RtClock::new(period), p.faults, period),
                     p.controller,
                     p.soft,
                     p.spec,
@@ -487,6 +533,16 @@ impl PyTwinRun {
             }
             None => d.set_item("trip", py.None())?,
         }
+        let events = PyList::empty(py);
+        for e in &out.events {
+            let ed = PyDict::new(py);
+            ed.set_item("t", e.t)?;
+            ed.set_item("cause", e.cause.name())?;
+            ed.set_item("action", e.action.name())?;
+            ed.set_item("value", e.value)?;
+            events.append(ed)?;
+        }
+        d.set_item("supervisor_events", events)?;
         if let Some(g) = grant {
             d.set_item("sched_fifo", g.sched_fifo)?;
             d.set_item("priority", g.priority)?;
@@ -521,5 +577,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySosCascade>()?;
     m.add_class::<PyTwinRun>()?;
     m.add_function(wrap_pyfunction!(sosfilt, m)?)?;
+    m.add_function(wrap_pyfunction!(stop_distance, m)?)?;
     Ok(())
 }

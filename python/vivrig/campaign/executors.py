@@ -7,11 +7,33 @@ by one process only.
 
 from __future__ import annotations
 
+import os
+import threading
+import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, Protocol
 
 from vivrig.errors import ConfigError
+
+PARENT_POLL_S = 0.25
+
+
+def die_with_parent() -> None:
+    """In a worker process: exit as soon as the process that started it is gone.
+
+    A campaign killed with SIGKILL gets no chance to stop its workers, and a worker blocked
+    on its task pipe would wait forever. When the parent dies the worker is re-parented, so
+    its parent pid changes: a daemon thread watches for that (portable, and immune to the
+    thread-exit pitfalls of Linux's PR_SET_PDEATHSIG)."""
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="vivrig-parent-watch", daemon=True).start()
 
 
 class Executor(Protocol):
@@ -41,7 +63,7 @@ class ProcessExecutor:
         self.workers = workers
 
     def map(self, fn, batches, on_result) -> None:
-        with ProcessPoolExecutor(max_workers=self.workers) as pool:
+        with ProcessPoolExecutor(max_workers=self.workers, initializer=die_with_parent) as pool:
             futures = [pool.submit(fn, b) for b in batches]
             for f in as_completed(futures):
                 on_result(f.result())
@@ -59,6 +81,8 @@ class DaskExecutor:
     def map(self, fn, batches, on_result) -> None:
         from distributed import Client, LocalCluster, as_completed
 
+        from vivrig.campaign.dask_plugin import DieWithParent
+
         if self.scheduler:
             try:
                 client = Client(self.scheduler, timeout=10)
@@ -70,6 +94,7 @@ class DaskExecutor:
                 n_workers=self.workers, threads_per_worker=1, processes=True, dashboard_address=None
             )
             client = Client(cluster)
+            client.register_plugin(DieWithParent())
         try:
             futures = client.map(fn, list(batches), pure=False)
             for f in as_completed(futures):

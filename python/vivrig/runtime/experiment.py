@@ -16,6 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from vivrig.config import Rig, _format_validation_error, read_toml, rig_from_dict
 from vivrig.errors import ConfigError
+from vivrig.runtime.limits import SENSOR_CHANNELS, check_experiment
 
 Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
@@ -115,9 +116,11 @@ class SupervisorSpec(_S):
     soft_travel_m: Pos = 0.25
     hard_travel_m: Pos = 0.30
     max_velocity_m_s: Pos = 1.5
-    max_accel_m_s2: Pos = 30.0
+    max_accel_m_s2: Pos = Field(30.0, description="the drive's acceleration limit; stops brake within it")
+    emergency_decel_m_s2: Pos = Field(60.0, description="hardest braking when the margin needs it")
     max_force_N: Pos = 400.0
-    stop_time_s: Pos = 0.25
+    max_speed_error_m_s: Pos = Field(0.05, description="carriage speed against its planned profile")
+    stop_time_s: Annotated[float, Field(gt=0, le=2.0, allow_inf_nan=False)] = 0.25
     deadline_tolerance_periods: Pos = 0.5
     max_missed_deadlines: Annotated[int, Field(ge=0)] = 20
     max_stale_ticks: Annotated[int, Field(ge=0)] = 10
@@ -141,8 +144,13 @@ class TimingSpec(_S):
 
 
 class Fault(_S):
-    kind: Literal["nan_force", "force_spike", "stale_input", "deadline", "travel", "velocity"]
+    """One injected fault; each kind trips the check it exists to test (docs/runtime.md)."""
+
+    kind: Literal["nan", "spike", "stale", "deadline", "travel", "velocity"]
     at_s: NonNeg
+    channel: Literal[SENSOR_CHANNELS] | None = Field(  # type: ignore[valid-type]
+        None, description="sensor channel: nan and spike default to lift_a, travel to lift_a (position if forced)"
+    )
 
 
 class Experiment(_S):
@@ -168,14 +176,26 @@ class Experiment(_S):
             raise ValueError(f"fluid: '{self.fluid}' is not available; allowed: {', '.join(FLUIDS)}")
         if self.mode == "tow" and self.tow.speed_m_s <= 0:
             raise ValueError("tow.speed_m_s: a tow needs a speed > 0")
-        u = self.tow.speed_m_s
+        u, a, tank = self.tow.speed_m_s, self.tow.accel_m_s2, self.tow.tank_length_m
         if u > 0:
-            t_max = self.tow.tank_length_m / u + u / self.tow.accel_m_s2
+            if u * u / a > tank:
+                raise ValueError(
+                    f"tow.speed_m_s: {u} m/s with {a} m/s² ramps needs {u * u / a:.4g} m of tank to "
+                    f"accelerate and brake, more than tow.tank_length_m = {tank} m; allowed: "
+                    f"speed_m_s <= {math.sqrt(a * tank):.4g} m/s at this acceleration, or "
+                    f"accel_m_s2 >= {u * u / tank:.4g} m/s² at this speed"
+                )
+            t_max = tank / u + u / a
             if self.duration_s > t_max + 1e-9:
                 raise ValueError(
-                    f"duration_s: {self.duration_s} s exceeds what the {self.tow.tank_length_m} m tank "
-                    f"allows at {u} m/s with {self.tow.accel_m_s2} m/s² ramps; allowed: "
+                    f"duration_s: {self.duration_s} s exceeds what the {tank} m tank "
+                    f"allows at {u} m/s with {a} m/s² ramps; allowed: "
                     f"duration_s <= {t_max:.4g}"
+                )
+            if self.duration_s <= u / a:
+                raise ValueError(
+                    f"duration_s: {self.duration_s} s ends before the carriage reaches tow.speed_m_s = "
+                    f"{u} m/s ({u / a:.4g} s at {a} m/s²); allowed: duration_s > {u / a:.4g}"
                 )
         if self.mode == "forced":
             period = 2 * math.pi / self.forcing.omega_rad_s
@@ -204,6 +224,23 @@ class Experiment(_S):
     def tow_stop_s(self) -> float:
         u = self.tow.speed_m_s
         return self.tow.tank_length_m / u + u / self.tow.accel_m_s2 if u > 0 else math.inf
+
+    def carriage_profile(self) -> dict[str, float]:
+        """The carriage's speed over the run as it is driven: accelerate, steady, brake."""
+        u, a = self.tow.speed_m_s, self.tow.accel_m_s2
+        if u <= 0:
+            return {"speed_m_s": 0.0}
+        t_up, t_stop, end = u / a, self.tow_stop_s, self.duration_s
+        t_down = t_stop - t_up
+        if end <= t_down:
+            dist = u * (end - 0.5 * t_up)
+        else:
+            left = t_stop - end
+            dist = u * (t_stop - t_up) - 0.5 * a * left * left
+        return {
+            "speed_m_s": u, "accel_m_s2": a, "steady_from_s": t_up, "steady_until_s": min(t_down, end),
+            "brake_done_s": t_stop, "distance_m": dist, "tank_length_m": self.tow.tank_length_m,
+        }  # fmt: skip
 
 
 def _parse_value(text: str) -> Any:
@@ -265,6 +302,7 @@ def load_experiment(path: str | Path, sets: list[str] | None = None) -> Loaded:
     rig_path = (p.parent / exp.rig).resolve()
     rig_data = read_toml(rig_path)
     rig = rig_from_dict(rig_data, source=str(rig_path))
+    check_experiment(exp, rig)
     truth_data = copy.deepcopy(rig_data)
     if not exp.twin.ideal:
         for k, v in exp.twin.truth.items():

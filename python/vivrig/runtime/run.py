@@ -17,6 +17,7 @@ from vivrig.design import design_controller, from_nondimensional
 from vivrig.design.closed_loop import software_filter_sos
 from vivrig.errors import ConfigError
 from vivrig.runtime.experiment import Loaded
+from vivrig.runtime.limits import default_channel, stop_lag_s
 from vivrig.runtime.recorder import RunRecorder
 from vivrig.twin import build_twin_plant, static_state, with_added_mass
 
@@ -69,27 +70,36 @@ def _steps(L: Loaded) -> tuple[int, int]:
     )
 
 
-def _faults(L: Loaded, K: float) -> dict[str, float | None]:
-    """Injected faults, each the kind of failure one supervisor check exists for."""
-    f: dict[str, float | None] = dict.fromkeys(
-        ("nan_at", "force_at", "force_value", "stale_at", "late_at", "late_s", "bias_at", "bias_force",
-         "ramp_at", "ramp_rate")
-    )  # fmt: skip
-    sv = L.exp.supervisor
-    for flt in L.exp.faults:
-        if flt.kind == "nan_force":
-            f["nan_at"] = flt.at_s
-        elif flt.kind == "force_spike":
-            f["force_at"], f["force_value"] = flt.at_s, 2.0 * sv.max_force_N
-        elif flt.kind == "stale_input":
-            f["stale_at"] = flt.at_s
+SPIKE_S = 0.01  # a spike holds its reading for ten ticks at 1 kHz
+
+
+def _faults(L: Loaded, K: float) -> list[dict[str, Any]]:
+    """The experiment's faults as the core's fault list: each the kind of failure one
+    supervisor check exists for (docs/runtime.md has the table)."""
+    exp, sv = L.exp, L.exp.supervisor
+    out: list[dict[str, Any]] = []
+    for flt in exp.faults:
+        ch = flt.channel or default_channel(flt.kind, exp.mode)
+        f: dict[str, Any] = {"at": flt.at_s, "channel": ch}
+        if flt.kind == "nan":
+            f["kind"] = "nan"
+        elif flt.kind == "spike":  # the channel reads past its own limit
+            value = {
+                "position": 1.2 * sv.hard_travel_m,
+                "speed": exp.tow.speed_m_s + 4.0 * sv.max_speed_error_m_s,
+            }.get(ch, 2.0 * sv.max_force_N)
+            f.update(kind="spike", value=value, until=flt.at_s + SPIKE_S)
+        elif flt.kind == "stale":
+            f["kind"] = "stale"
         elif flt.kind == "deadline":
-            f["late_at"], f["late_s"] = flt.at_s, 2.0 * L.rig.loop.period
-        elif flt.kind == "travel":  # a drifting load-cell offset pulling the virtual spring past the limit
-            f["bias_at"], f["bias_force"] = flt.at_s, K * sv.hard_travel_m
+            f.update(kind="late", lateness=2.0 * L.rig.loop.period)
+        elif flt.kind == "travel":  # a drifting encoder, or a drifting load cell pulling the virtual spring
+            rate = sv.hard_travel_m if ch == "position" else K * sv.hard_travel_m
+            f.update(kind="drift", rate=rate)
         elif flt.kind == "velocity":  # a command drifting faster, slowly enough not to trip acceleration
-            f["ramp_at"], f["ramp_rate"] = flt.at_s, 0.5 * sv.max_accel_m_s2
-    return f
+            f.update(kind="command", rate=0.3 * sv.max_accel_m_s2)
+        out.append(f)
+    return out
 
 
 def added_mass(L: Loaded) -> float:
@@ -148,9 +158,10 @@ def build_run(L: Loaded) -> tuple[Any, dict[str, Any]]:
     sv = exp.supervisor
     limits = {
         "soft_travel": sv.soft_travel_m, "hard_travel": sv.hard_travel_m, "max_velocity": sv.max_velocity_m_s,
-        "max_accel": sv.max_accel_m_s2, "max_force": sv.max_force_N,
+        "max_accel": sv.max_accel_m_s2, "emergency_decel": sv.emergency_decel_m_s2, "max_force": sv.max_force_N,
+        "max_speed_error": sv.max_speed_error_m_s,
         "deadline_tolerance": sv.deadline_tolerance_periods * T, "max_missed": sv.max_missed_deadlines,
-        "max_stale": sv.max_stale_ticks, "stop_time": sv.stop_time_s,
+        "max_stale": sv.max_stale_ticks, "stop_time": sv.stop_time_s, "lag": stop_lag_s(rig),
     }  # fmt: skip
     run = _core.TwinRun(
         phi, gamma, plant.C, plant.D, x0, substeps, T, delay_steps, _sensor_spec(L),
@@ -167,6 +178,7 @@ def build_run(L: Loaded) -> tuple[Any, dict[str, Any]]:
     attrs = {
         "config": json.dumps(L.resolved, default=str),
         "mode": mode,
+        "carriage": json.dumps(exp.carriage_profile()),
         "sample_rate_hz": rig.loop.log_rate_hz,
         "control_rate_hz": rig.loop.control_rate_hz,
         "twin_internal_rate_hz": rig.loop.control_rate_hz * substeps,
@@ -181,10 +193,10 @@ def build_run(L: Loaded) -> tuple[Any, dict[str, Any]]:
 
 def verdict_for(outcome: dict[str, Any], realtime: bool, L: Loaded) -> tuple[str, str]:
     if outcome["trip"] is not None:
-        return (
-            "aborted",
-            f"{outcome['trip']} at t = {outcome['trip_time']:.4f} s (value {outcome['trip_value']:.6g})",
-        )
+        reason = f"{outcome['trip']} at t = {outcome['trip_time']:.4f} s (value {outcome['trip_value']:.6g})"
+        then = [f"{e['action']} ({e['cause']}) at t = {e['t']:.4f} s" for e in outcome["supervisor_events"][1:]]
+        first = outcome["supervisor_events"][0]["action"]
+        return "aborted", f"{reason}; {first}" + "".join(f"; then {x}" for x in then)
     problems = []
     if outcome["dropped_records"]:
         problems.append(f"{outcome['dropped_records']} log records dropped")

@@ -1,0 +1,159 @@
+"""What is refused before a run starts, because the stop could not be made safe.
+
+- The supervisor's limits as a set: a stop from the velocity limit, tripped at the soft travel,
+  must come to rest inside the hard travel at the drive's acceleration limit, and the stated
+  stop time must be reachable within that limit.
+- Forced motion must stay inside the soft travel and the velocity and acceleration limits.
+- Every fault must fall inside the run and act on a channel where it has an effect.
+
+The stop rule is the supervisor's own (`vivrig._core.stop_distance`), so the check and the
+loop cannot disagree. docs/runtime.md states the rules with the reference rig's numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from vivrig import _core
+from vivrig.config import Rig
+from vivrig.errors import ConfigError
+from vivrig.model.plant import rig_path_freq
+
+if TYPE_CHECKING:
+    from vivrig.runtime.experiment import Experiment
+
+SENSOR_CHANNELS = ("position", "lift_a", "lift_b", "drag", "speed")
+CONTROLLER_MODES = ("free", "freqresp", "pluck", "tow")
+
+
+def servo_lag_s(rig: Rig) -> float:
+    """Low-frequency lag of the drive's position behind its integrated command, y/y_d [s]."""
+    w = 1.0
+    yv, _ = rig_path_freq(rig, "c", [w])
+    return float(max(-np.angle(yv[0] * 1j * w) / w, 0.0))
+
+
+def stop_lag_s(rig: Rig) -> float:
+    """Time from a command to the motion it makes, as the supervisor plans with it: the loop
+    delay τ, one period of measurement age, one period of command hold, the servo's lag."""
+    T = rig.loop.period
+    return rig.loop.delay_s + 2.0 * T + servo_lag_s(rig)
+
+
+def max_velocity_for(margin: float, decel: float, lag: float, period: float) -> float:
+    """The largest velocity a stop at `decel` absorbs within `margin` (inverse of the rule)."""
+    b = 1.5 * period + lag
+    c = 0.5 * decel * lag * lag - margin
+    if c >= 0:
+        return 0.0
+    return decel * (-b + math.sqrt(b * b - 2.0 * c / decel))
+
+
+def check_supervisor(exp: Experiment, rig: Rig) -> None:
+    sv = exp.supervisor
+    T = rig.loop.period
+    if sv.stop_time_s < T:
+        raise ConfigError(f"supervisor.stop_time_s: {sv.stop_time_s} s is shorter than one loop period ({T} s)")
+    t_min = sv.max_velocity_m_s / sv.max_accel_m_s2
+    if sv.stop_time_s < t_min - 1e-12:
+        raise ConfigError(
+            f"supervisor.stop_time_s: {sv.stop_time_s} s cannot stop {sv.max_velocity_m_s} m/s "
+            f"(supervisor.max_velocity_m_s) within the drive's limit supervisor.max_accel_m_s2 = "
+            f"{sv.max_accel_m_s2} m/s²; allowed: stop_time_s >= {t_min:.4g} s"
+        )
+    if sv.emergency_decel_m_s2 < sv.max_accel_m_s2:
+        raise ConfigError(
+            f"supervisor.emergency_decel_m_s2: {sv.emergency_decel_m_s2} m/s² is below the drive's "
+            f"limit supervisor.max_accel_m_s2 = {sv.max_accel_m_s2} m/s²; allowed: >= max_accel_m_s2"
+        )
+    lag = stop_lag_s(rig)
+    margin = sv.hard_travel_m - sv.soft_travel_m
+    need = _core.stop_distance(sv.max_velocity_m_s, sv.max_accel_m_s2, lag, T)
+    if need > margin:
+        v_ok = max_velocity_for(margin, sv.max_accel_m_s2, lag, T)
+        raise ConfigError(
+            "supervisor: a stop from max_velocity_m_s = "
+            f"{sv.max_velocity_m_s} m/s tripped at soft_travel_m = {sv.soft_travel_m} m needs "
+            f"{need * 1e3:.1f} mm at max_accel_m_s2 = {sv.max_accel_m_s2} m/s² (with {lag * 1e3:.2f} ms of "
+            f"motion in flight), but hard_travel_m − soft_travel_m is {margin * 1e3:.1f} mm; allowed: "
+            f"a margin of at least {need * 1e3:.1f} mm, or max_velocity_m_s <= {v_ok:.4g} m/s, "
+            "or a higher max_accel_m_s2"
+        )
+
+
+def forced_peaks(exp: Experiment) -> tuple[float, float, float]:
+    """Upper bounds of |y|, |ẏ|, |ÿ| for the forced trajectory A·e(t)·sin ωt + drift, with
+    e the raised-cosine envelope over `ramp` seconds (|e'| ≤ π/2r, |e''| ≤ π²/2r²)."""
+    f = exp.forcing
+    A, w = f.amplitude, f.omega_rad_s
+    r = f.ramp_cycles * 2 * math.pi / w
+    e1, e2 = (math.pi / (2 * r), math.pi**2 / (2 * r * r)) if r > 0 else (0.0, 0.0)
+    drift = abs(f.drift_m_s)
+    y = A + drift * exp.duration_s
+    v = A * (w + e1) + drift
+    a = A * (w * w + 2 * w * e1 + e2) + drift * e1
+    return y, v, a
+
+
+def check_forced(exp: Experiment) -> None:
+    if exp.mode != "forced":
+        return
+    sv = exp.supervisor
+    y, v, a = forced_peaks(exp)
+    for what, got, lim, key in (
+        ("travel", y, sv.soft_travel_m, "soft_travel_m"),
+        ("velocity", v, sv.max_velocity_m_s, "max_velocity_m_s"),
+        ("acceleration", a, sv.max_accel_m_s2, "max_accel_m_s2"),
+    ):
+        if got > lim:
+            raise ConfigError(
+                f"forcing.amplitude: forced motion of {exp.forcing.amplitude} m at {exp.forcing.omega_rad_s} "
+                f"rad/s reaches a {what} of {got:.4g}, beyond supervisor.{key} = {lim}; allowed: a "
+                f"trajectory inside the supervisor's limits (peak {what} <= {lim})"
+            )
+
+
+def default_channel(kind: str, mode: str) -> str | None:
+    if kind in ("nan", "spike"):
+        return "lift_a"
+    if kind == "travel":
+        return "position" if mode == "forced" else "lift_a"
+    return None
+
+
+def check_faults(exp: Experiment) -> None:
+    for i, f in enumerate(exp.faults):
+        key = f"faults[{i}]"
+        if f.at_s >= exp.duration_s:
+            raise ConfigError(
+                f"{key}.at_s: {f.at_s} s is not inside the run (duration_s = {exp.duration_s} s); "
+                "allowed: 0 <= at_s < duration_s"
+            )
+        if f.kind in ("stale", "deadline", "velocity") and f.channel is not None:
+            raise ConfigError(
+                f"{key}.channel: a '{f.kind}' fault acts on the whole "
+                f"{'A/D frame' if f.kind == 'stale' else 'loop'}, not on one channel; leave channel unset"
+            )
+        if f.kind == "travel":
+            ch = f.channel or default_channel("travel", exp.mode)
+            allowed = ("position",) if exp.mode == "forced" else ("position", "lift_a", "lift_b")
+            if ch not in allowed:
+                why = (
+                    "in forced mode the controller is bypassed, so a load-cell drift moves nothing"
+                    if exp.mode == "forced" and ch in ("lift_a", "lift_b")
+                    else f"a drift of '{ch}' does not move the cylinder"
+                )
+                raise ConfigError(
+                    f"{key}.channel: a travel fault on '{ch}' has no effect in mode {exp.mode}: {why}; "
+                    f"allowed: {', '.join(allowed)}"
+                )
+
+
+def check_experiment(exp: Experiment, rig: Rig) -> None:
+    """Every load-time refusal that keeps a stop inside the hard limits."""
+    check_supervisor(exp, rig)
+    check_forced(exp)
+    check_faults(exp)

@@ -81,9 +81,8 @@ def assert_safe_stop(L, res, ch, timing, expected, t_fault, window, position_fau
         assert [e["action"] for e in timing["supervisor_events"]] == ["controlled stop"]
     # the command only falls after the trip, from no more than it was, and is zero in time
     after = t >= t_trip
-    before = (t < t_trip) & (t >= t_trip - 0.003)
     assert np.all(np.diff(v[after]) <= 1e-12)
-    assert v[after][0] <= v[before].max() + 1e-12
+    assert v[after].max() <= abs(timing["supervisor_events"][0]["v_cmd"]) + 1e-12
     assert np.all(v[t >= t_trip + sv.stop_time_s + 0.0025] == 0.0)
     assert t[-1] >= t_trip + sv.stop_time_s  # the run did not end inside its stop
     return t_trip
@@ -131,7 +130,8 @@ def test_faults_on_every_sensor_channel(tmp_path, kind, channel, expected, actio
 def test_a_hard_travel_breach_during_a_stop_is_an_e_stop_of_its_own(tmp_path):
     """A force trip, then the encoder drifting past the hard limit while the supervisor stops:
     it keeps watching, and the breach is an e-stop with its own reason."""
-    faults = [{"kind": "spike", "at_s": T1}, {"kind": "travel", "at_s": T1, "channel": "position"}]
+    # the encoder drifts at 0.3 m/s from 2.5 s: past the soft limit at 3.33 s, the hard at 3.5 s
+    faults = [{"kind": "spike", "at_s": 3.2}, {"kind": "travel", "at_s": 2.5, "channel": "position"}]
     _, res, _, timing = run(tmp_path, "freqresp", faults)
     ev = timing["supervisor_events"]
     assert (ev[0]["cause"], ev[0]["action"]) == ("force overload", "controlled stop")
@@ -140,12 +140,13 @@ def test_a_hard_travel_breach_during_a_stop_is_an_e_stop_of_its_own(tmp_path):
 
 
 def test_a_truth_slower_than_the_design_brakes_harder_and_stays_inside(tmp_path):
-    """The planner knows the rig's nominal 3.5 ms delay; a twin whose drive lags 12 ms more
-    runs out of margin at the soft limit. The stop brakes beyond the drive's limit (recorded as
-    emergency braking) and still rests inside the hard travel."""
+    """The rig file says 3.5 ms of delay; the twin's drive lags 12 ms more, so at the soft
+    limit more motion is in flight than the model allows for. The planner sees it in the
+    following error, brakes beyond the drive's limit (recorded as emergency braking) and still
+    rests inside the hard travel."""
     L, res, ch, timing = run(
         tmp_path, "forced", [{"kind": "velocity", "at_s": T1}],
-        'twin.truth={"loop.delay_s"=0.0155}', "supervisor.soft_travel_m=0.15",
+        'twin.truth={"loop.delay_s"=0.0155}', "supervisor.soft_travel_m=0.07", "supervisor.hard_travel_m=0.12",
     )  # fmt: skip
     actions = [e["action"] for e in timing["supervisor_events"]]
     assert res.abort_reason.startswith("soft travel limit")
@@ -161,11 +162,11 @@ def test_a_truth_slower_than_the_design_brakes_harder_and_stays_inside(tmp_path)
         (["supervisor.max_velocity_m_s=3"], r"needs 171\.5 mm.*max_velocity_m_s <= 1\.5"),
         (["supervisor.soft_travel_m=0.27"], r"hard_travel_m − soft_travel_m is 30\.0 mm"),
         (["supervisor.emergency_decel_m_s2=10"], "emergency_decel_m_s2.*below"),
-        (["mode=forced", "forcing.amplitude=1.0"], "forcing.amplitude.*travel"),
-        (["mode=forced", "forcing.amplitude=0.2", "forcing.omega_rad_s=10"], "forcing.amplitude.*velocity"),
+        (["mode=forced", "forcing.ramp_cycles=1", "forcing.amplitude=1.0"], "forcing.amplitude.*travel"),
+        (["mode=forced", "forcing.ramp_cycles=1", "forcing.amplitude=0.2", "forcing.omega_rad_s=10"], "forcing.amplitude.*velocity"),
         (['faults=[{kind="nan", at_s=9.0}]'], r"faults\[0\]\.at_s.*not inside the run"),
         (['faults=[{kind="nan", at_s=1.0}, {kind="nan", at_s=8.0}]'], r"faults\[1\]\.at_s"),
-        (["mode=forced", 'faults=[{kind="travel", at_s=1.0, channel="lift_a"}]'], "forced mode the controller is bypassed"),
+        (["mode=forced", "forcing.ramp_cycles=1", "forcing.amplitude=0.05", 'faults=[{kind="travel", at_s=1.0, channel="lift_a"}]'], "forced mode the controller is bypassed"),
         (['faults=[{kind="travel", at_s=1.0, channel="drag"}]'], "does not move the cylinder"),
         (['faults=[{kind="stale", at_s=1.0, channel="lift_a"}]'], "whole A/D frame"),
         (['faults=[{kind="nan", at_s=1.0, channel="pressure"}]'], "faults.0.channel"),
@@ -186,25 +187,33 @@ def test_the_default_limits_pass_their_own_rule_with_the_stated_margin():
     assert _core.stop_distance(max_velocity_for(0.05, 30.0, lag, T), 30.0, lag, T) == pytest.approx(0.05)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+LAG, PERIOD = 0.0055, 1e-3  # the reference rig's stop lag (checked above) and loop period
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(
     soft=st.floats(0.05, 0.28),
-    margin=st.floats(0.002, 0.12),
     v_max=st.floats(0.2, 3.0),
     a_max=st.floats(5.0, 120.0),
-    stop_time=st.floats(0.01, 2.0),
+    margin_factor=st.floats(0.9, 2.0),
+    stop_factor=st.floats(0.9, 20.0),
     emergency=st.floats(1.0, 3.0),
     kind=st.sampled_from(["velocity", "travel", "spike", "nan"]),
     at=st.floats(0.0, 5.0),
-    amp=st.floats(0.001, 0.2),
-    omega=st.floats(1.0, 20.0),
+    amp_factor=st.floats(0.01, 1.0),
+    omega_factor=st.floats(0.1, 1.1),
     forced=st.booleans(),
 )
 def test_property_refused_or_the_stop_stays_inside_the_hard_travel(
-    tmp_path, soft, margin, v_max, a_max, stop_time, emergency, kind, at, amp, omega, forced
+    tmp_path, soft, v_max, a_max, margin_factor, stop_factor, emergency, kind, at, amp_factor, omega_factor, forced
 ):
-    """Random limits, motions and faults: either the configuration is refused, or no true or
-    measured position passes the hard limit and the command is zero by the stop time."""
+    """Random limits, motions and faults, drawn around the edge of what the rules allow (the
+    margin from 0.9 to 2 times a stop from the velocity limit, the stop time from 0.9 to 20
+    times the shortest the drive can make, forced motion up to 1.1 times the limits): either
+    the configuration is refused, or no true or measured position passes the hard limit and
+    the command is zero by the stop time."""
+    margin = margin_factor * _core.stop_distance(v_max, a_max, LAG, PERIOD)
+    stop_time = min(stop_factor * v_max / a_max, 2.0)
     sets = [
         f"supervisor.soft_travel_m={soft}", f"supervisor.hard_travel_m={soft + margin}",
         f"supervisor.max_velocity_m_s={v_max}", f"supervisor.max_accel_m_s2={a_max}",
@@ -212,10 +221,13 @@ def test_property_refused_or_the_stop_stays_inside_the_hard_travel(
         f"duration_s={DURATION}", f'faults=[{{kind="{kind}", at_s={at}}}]',
     ]  # fmt: skip
     if forced:
+        amp = amp_factor * soft
+        omega = max(omega_factor * min(v_max / amp, math.sqrt(a_max / amp)), 1.5)
         sets += ["mode=forced", f"forcing.amplitude={amp}", f"forcing.omega_rad_s={omega}", "forcing.ramp_cycles=1"]
     try:
         L = load_experiment(EX / "freqresp.toml", sets)
     except ConfigError:
+        assert margin_factor < 1.0 or stop_factor < 1.0 or forced
         return
     out = tmp_path / "prop.h5"
     res = execute(L, out)

@@ -124,33 +124,6 @@ def test_forced_motion_reaches_the_commanded_amplitude_and_frequency(tmp_path):
     assert a.cycles["omega"][steady].mean() == pytest.approx(4.0, rel=1e-4)
 
 
-FAULTS = [
-    ("nan_force", "non-finite value"),
-    ("force_spike", "force overload"),
-    ("stale_input", "stale input"),
-    ("deadline", "missed deadlines"),
-    ("travel", "soft travel limit"),
-    ("velocity", "velocity limit"),
-]
-
-
-@pytest.mark.parametrize(("kind", "trip"), FAULTS)
-def test_each_injected_fault_trips_its_check_and_stops_safely(tmp_path, kind, trip):
-    L, res, out = run(tmp_path, "freqresp", "duration_s=30", f'faults=[{{kind="{kind}", at_s=10.0}}]')
-    assert res.verdict == "aborted"
-    assert res.abort_reason.startswith(trip)
-    t_trip = res.timing["trip_time"]
-    assert 10.0 <= t_trip < 12.0
-    ch, attrs = channels(out)
-    assert attrs["verdict"] == "aborted" and attrs["abort_reason"].startswith(trip)
-    t, v = ch["t"], ch["v_cmd"]
-    assert t[-1] >= t_trip  # all data up to the trip, and the stop after it
-    stop = L.exp.supervisor.stop_time_s
-    assert np.all(np.abs(v[t > t_trip + stop + 0.01]) == 0.0)  # velocity ramped to zero in time
-    before = (t > 9.0) & (t < 10.0)
-    assert np.all(np.isfinite(ch["y"][before]))
-
-
 def test_same_seed_gives_bit_identical_channels_and_another_seed_does_not(tmp_path):
     _, _, a = run(tmp_path, "tow", "duration_s=20", "seed=7")
     _, _, b = run(tmp_path, "tow", "duration_s=20", "seed=7", "twin.adc_noise_N=0.02")

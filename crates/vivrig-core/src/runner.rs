@@ -183,7 +183,7 @@ impl<B: Backend, C: Clock> Runner<B, C> {
             clock,
             controller,
             soft_filter,
-            sup: Supervisor::new(spec.limits, spec.period),
+            sup: Supervisor::new(spec.limits, spec.period, y_cmd0),
             spec,
             k: 0,
             y_cmd: y_cmd0,

@@ -9,8 +9,11 @@
 //! - a hard-travel breach, or a position it can no longer read, is an e-stop (command zero at
 //!   once) with its own reason;
 //! - every tick the planner predicts where the drive will come to rest: the measured position,
-//!   plus the motion already commanded but not yet made (`lag` seconds at the present speed),
-//!   plus the braking distance of a discrete ramp, v²/(2a) + vT/2. It decelerates at
+//!   plus the motion already commanded but not yet made, plus the braking distance of a
+//!   discrete ramp, v²/(2a) + vT/2. The motion in flight is the larger of what the rig model
+//!   says (`lag` seconds of commands) and what the drive shows (the integrated command ahead
+//!   of the measured position), so a drive slower than its model is braked for as it is,
+//!   not as it was designed. It decelerates at
 //!   max(|v₀|/stop_time, what the room left needs); beyond the drive's limit `max_accel` it
 //!   brakes harder, up to `emergency_decel` (recorded as emergency braking); if even that
 //!   cannot hold inside the hard travel it e-stops (recorded as such).
@@ -107,6 +110,8 @@ pub struct Event {
     pub action: Action,
     /// The reading or quantity that caused it (position, force, speed, count, deceleration).
     pub value: f64,
+    /// The command when it happened [m/s]: after it, the command's magnitude never exceeds this.
+    pub v_cmd: f64,
 }
 
 /// The supervisor's state, as a small code for logs and monitors.
@@ -130,7 +135,8 @@ pub struct Supervisor {
     missed: u32,
     pub missed_total: u64,
     last_v: f64,
-    last_y: f64,
+    /// The integrated command: where the drive has been told to be [m].
+    y_cmd: f64,
     events: [Option<Event>; MAX_EVENTS],
     n_events: usize,
     /// Commanded velocity during the stop; its magnitude only falls.
@@ -142,7 +148,8 @@ pub struct Supervisor {
 }
 
 impl Supervisor {
-    pub fn new(lim: Limits, period: f64) -> Self {
+    /// `y_cmd0` is where the drive's integrated command starts (its position at rest).
+    pub fn new(lim: Limits, period: f64, y_cmd0: f64) -> Self {
         Supervisor {
             lim,
             period,
@@ -151,7 +158,7 @@ impl Supervisor {
             missed: 0,
             missed_total: 0,
             last_v: 0.0,
-            last_y: 0.0,
+            y_cmd: y_cmd0,
             events: [None; MAX_EVENTS],
             n_events: 0,
             v_stop: 0.0,
@@ -200,12 +207,14 @@ impl Supervisor {
     fn estop(&mut self, t: f64, cause: Trip, value: f64) {
         if !self.estopped {
             self.estopped = true;
+            let v_cmd = if self.n_events == 0 { self.last_v } else { self.v_stop };
             self.v_stop = 0.0;
             self.record(Event {
                 t,
                 cause,
                 action: Action::EStop,
                 value,
+                v_cmd,
             });
         }
     }
@@ -224,6 +233,7 @@ impl Supervisor {
             cause,
             action: Action::ControlledStop,
             value,
+            v_cmd: self.v_stop,
         });
     }
 
@@ -247,10 +257,8 @@ impl Supervisor {
             self.watch_stop(t, s);
             self.v_stop
         };
-        if s.y.is_finite() {
-            self.last_y = s.y;
-        }
         self.last_v = v;
+        self.y_cmd += v * self.period;
         v
     }
 
@@ -265,7 +273,11 @@ impl Supervisor {
 
     fn check_running(&mut self, t: f64, s: &Sensors, _timing: &TickTiming, v: f64, u_plan: f64) {
         let l = self.lim;
-        for val in [s.y, s.lift_a, s.lift_b, s.drag, s.u, v] {
+        if !s.y.is_finite() {
+            // no position, no planned stop: stop at once
+            return self.estop(t, Trip::NonFinite, s.y);
+        }
+        for val in [s.lift_a, s.lift_b, s.drag, s.u, v] {
             if !val.is_finite() {
                 return self.trip(t, Trip::NonFinite, val);
             }
@@ -319,7 +331,7 @@ impl Supervisor {
         if v == 0.0 {
             return;
         }
-        let need = self.decel_needed(s.y, v);
+        let need = self.decel_needed(s.y, v, self.y_cmd - s.y);
         if need > self.decel {
             self.decel = need;
         }
@@ -333,6 +345,7 @@ impl Supervisor {
                 cause: self.events[0].map_or(Trip::StopOverrun, |e| e.cause),
                 action: Action::EmergencyBraking,
                 value: self.decel,
+                v_cmd: v,
             });
         }
         let step = self.decel * self.period;
@@ -346,23 +359,27 @@ impl Supervisor {
     }
 
     /// Deceleration that brings the drive to rest inside the hard travel from position `y`
-    /// at commanded velocity `v`; infinite if no deceleration can.
+    /// at commanded velocity `v`, with the integrated command `following` ahead of `y`;
+    /// infinite if no deceleration can.
     ///
-    /// The motion still in flight after a tick is the last `lag` seconds of commands, which,
-    /// braking at `a`, is v·lag + a·lag²/2; the braking itself takes v²/(2a) + vT/2. The
-    /// least `a` with v²/(2a) + a·lag²/2 ≤ R = room − v·lag − vT/2 is the smaller root,
-    /// written so that it stays exact as lag → 0.
-    pub fn decel_needed(&self, y: f64, v: f64) -> f64 {
+    /// By the model, the motion still in flight after a tick is the last `lag` seconds of
+    /// commands, which, braking at `a`, is v·lag + a·lag²/2; the least `a` with
+    /// v²/(2a) + a·lag²/2 ≤ R = room − v·lag − vT/2 is the smaller root, written so that it
+    /// stays exact as lag → 0. As observed, it is the following error plus this tick's
+    /// command. The braking itself takes v²/(2a) + vT/2. The larger need wins.
+    pub fn decel_needed(&self, y: f64, v: f64, following: f64) -> f64 {
         let speed = v.abs();
         let lag = self.lim.lag;
         let ahead = self.lim.hard_travel - v.signum() * y;
         let r = ahead - speed * lag - 0.5 * speed * self.period;
         let disc = r * r - (speed * lag) * (speed * lag);
-        if r <= 0.0 || disc < 0.0 {
-            f64::INFINITY
-        } else {
-            speed * speed / (r + disc.sqrt())
+        let r_seen = ahead - v.signum() * following - 1.5 * speed * self.period;
+        if r <= 0.0 || disc < 0.0 || r_seen <= 0.0 {
+            return f64::INFINITY;
         }
+        let by_model = speed * speed / (r + disc.sqrt());
+        let seen = speed * speed / (2.0 * r_seen);
+        by_model.max(seen)
     }
 }
 
@@ -412,7 +429,7 @@ mod tests {
 
     #[test]
     fn soft_travel_trip_ramps_velocity_to_zero_within_stop_time() {
-        let mut s = Supervisor::new(lim(), 1e-3);
+        let mut s = Supervisor::new(lim(), 1e-3, 0.0);
         assert_eq!(check(&mut s, 0.0, &sensors(1, 0.0, 0.0), 0.04), 0.04);
         let mut v = check(&mut s, 0.001, &sensors(2, 0.11, 0.0), 0.05);
         assert_eq!(s.tripped().unwrap().0, Trip::SoftTravel);
@@ -510,7 +527,7 @@ mod tests {
             ),
         ];
         for (want, action, f) in cases {
-            let mut s = Supervisor::new(lim(), 1e-3);
+            let mut s = Supervisor::new(lim(), 1e-3, 0.0);
             f(&mut s);
             assert_eq!(s.tripped().map(|t| t.0), Some(want));
             assert_eq!(s.events().next().unwrap().action, action, "{want:?}");
@@ -559,7 +576,7 @@ mod tests {
             let margin = stop_distance(l.max_velocity, l.max_accel, l.lag, period);
             l.hard_travel = l.soft_travel + margin * (1.0 + 0.2 * rng.uniform());
             let v_run = l.max_velocity * (0.2 + 0.8 * rng.uniform());
-            let mut sup = Supervisor::new(l, period);
+            let mut sup = Supervisor::new(l, period, 0.0);
             let mut drive = LaggedDrive::new(lag_ticks, 0.0);
             let (mut peak_y, mut v_at_trip, mut t_trip) = (0.0f64, 0.0, None);
             for k in 0..20_000u64 {
@@ -597,7 +614,7 @@ mod tests {
     fn too_little_margin_brakes_harder_then_e_stops() {
         let period = 1e-3;
         // a trip at 0.145 m at 1 m/s: 5 mm to go needs far more than the drive's 50 m/s²
-        let mut s = Supervisor::new(lim(), period);
+        let mut s = Supervisor::new(lim(), period, 0.0);
         for k in 0..40 {
             check(&mut s, 0.0, &sensors(k + 1, 0.0, 0.0), 0.025 * k as f64);
         }
@@ -612,7 +629,7 @@ mod tests {
         assert_eq!(s.events().last().unwrap().cause, Trip::StopOverrun);
         assert_eq!(s.state(), State::EStopped);
         // emergency braking between the two
-        let mut s = Supervisor::new(lim(), period);
+        let mut s = Supervisor::new(lim(), period, 0.0);
         for k in 0..30 {
             check(&mut s, 0.0, &sensors(k + 1, 0.0, 0.0), 0.025 * k as f64);
         }
@@ -627,13 +644,13 @@ mod tests {
 
     #[test]
     fn the_supervisor_keeps_watching_after_a_trip() {
-        let mut s = Supervisor::new(lim(), 1e-3);
+        let mut s = Supervisor::new(lim(), 1e-3, 0.0);
         check(&mut s, 0.0, &sensors(1, 0.0, 150.0), 0.0); // force trip at rest
         assert_eq!(s.tripped().unwrap().0, Trip::Force);
         check(&mut s, 0.001, &sensors(2, 0.16, 0.0), 0.0); // then past the hard travel
         let last = *s.events().last().unwrap();
         assert_eq!((last.cause, last.action), (Trip::HardTravel, Action::EStop));
-        let mut s = Supervisor::new(lim(), 1e-3);
+        let mut s = Supervisor::new(lim(), 1e-3, 0.0);
         check(&mut s, 0.0, &sensors(1, 0.0, 150.0), 0.0);
         check(&mut s, 0.001, &sensors(2, f64::NAN, 0.0), 0.0); // position lost during the stop
         let last = *s.events().last().unwrap();

@@ -540,6 +540,7 @@ impl PyTwinRun {
             ed.set_item("cause", e.cause.name())?;
             ed.set_item("action", e.action.name())?;
             ed.set_item("value", e.value)?;
+            ed.set_item("v_cmd", e.v_cmd)?;
             events.append(ed)?;
         }
         d.set_item("supervisor_events", events)?;

@@ -401,6 +401,11 @@ def info(record: Annotated[Path, typer.Argument(help="run record (HDF5)")]) -> N
         timing = json.loads(a.get("timing", "{}") or "{}")
         if timing.get("compute_s"):
             table.add_row("compute p99", f"{timing['compute_s']['p99'] * 1e6:.2f} µs")
+        for e in timing.get("supervisor_events", []):
+            table.add_row(
+                "supervisor",
+                f"t = {e['t']:.4f} s: {e['action']} ({e['cause']}, value {e['value']:.4g})",
+            )
         for name in ("y", "lift", "v_cmd", "f_ext"):
             if name in f["channels"] and len(t):
                 v = f["channels"][name][...]

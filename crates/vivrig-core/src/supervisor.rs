@@ -13,10 +13,11 @@
 //!   discrete ramp, v²/(2a) + vT/2. The motion in flight is the larger of what the rig model
 //!   says (`lag` seconds of commands) and what the drive shows (the integrated command ahead
 //!   of the measured position), so a drive slower than its model is braked for as it is,
-//!   not as it was designed. It decelerates at
-//!   max(|v₀|/stop_time, what the room left needs); beyond the drive's limit `max_accel` it
-//!   brakes harder, up to `emergency_decel` (recorded as emergency braking); if even that
-//!   cannot hold inside the hard travel it e-stops (recorded as such).
+//!   not as it was designed. It decelerates at the largest of |v₀|/stop_time, what resting
+//!   in the middle of the soft-to-hard margin needs (up to the drive's limit `max_accel`),
+//!   and what resting inside the hard travel needs; beyond `max_accel` it is recorded as
+//!   emergency braking, allowed up to `emergency_decel`; if even that cannot hold inside the
+//!   hard travel it e-stops (recorded as such).
 //!
 //! The command's magnitude never grows after a trip, and the planned deceleration never falls,
 //! so zero velocity comes within `stop_time` of the trip. Each event (trip, emergency braking,
@@ -331,10 +332,13 @@ impl Supervisor {
         if v == 0.0 {
             return;
         }
-        let need = self.decel_needed(s.y, v, self.y_cmd - s.y);
-        if need > self.decel {
-            self.decel = need;
-        }
+        // aim to rest in the middle of the soft-to-hard margin where the drive's limit allows,
+        // and brake harder only for what the hard travel itself demands
+        let following = self.y_cmd - s.y;
+        let middle = 0.5 * (self.lim.soft_travel + self.lim.hard_travel);
+        let want = self.decel_needed(s.y, v, following, middle).min(self.lim.max_accel);
+        let need = self.decel_needed(s.y, v, following, self.lim.hard_travel);
+        self.decel = self.decel.max(want).max(need);
         if self.decel > self.lim.emergency_decel {
             return self.estop(t, Trip::StopOverrun, self.decel);
         }
@@ -358,8 +362,8 @@ impl Supervisor {
         };
     }
 
-    /// Deceleration that brings the drive to rest inside the hard travel from position `y`
-    /// at commanded velocity `v`, with the integrated command `following` ahead of `y`;
+    /// Deceleration that brings the drive to rest inside |y| ≤ `wall` from position `y` at
+    /// commanded velocity `v`, with the integrated command `following` ahead of `y`;
     /// infinite if no deceleration can.
     ///
     /// By the model, the motion still in flight after a tick is the last `lag` seconds of
@@ -367,10 +371,10 @@ impl Supervisor {
     /// v²/(2a) + a·lag²/2 ≤ R = room − v·lag − vT/2 is the smaller root, written so that it
     /// stays exact as lag → 0. As observed, it is the following error plus this tick's
     /// command. The braking itself takes v²/(2a) + vT/2. The larger need wins.
-    pub fn decel_needed(&self, y: f64, v: f64, following: f64) -> f64 {
+    pub fn decel_needed(&self, y: f64, v: f64, following: f64, wall: f64) -> f64 {
         let speed = v.abs();
         let lag = self.lim.lag;
-        let ahead = self.lim.hard_travel - v.signum() * y;
+        let ahead = wall - v.signum() * y;
         let r = ahead - speed * lag - 0.5 * speed * self.period;
         let disc = r * r - (speed * lag) * (speed * lag);
         let r_seen = ahead - v.signum() * following - 1.5 * speed * self.period;

@@ -48,7 +48,7 @@ KINDS = {
 def run(tmp_path, mode, faults, *extra):
     sets = [*MODES[mode], f"duration_s={DURATION}", *extra]
     if faults:
-        items = ", ".join("{" + ", ".join(f'{k}={json.dumps(v)}' for k, v in f.items()) + "}" for f in faults)
+        items = ", ".join("{" + ", ".join(f"{k}={json.dumps(v)}" for k, v in f.items()) + "}" for f in faults)
         sets.append(f"faults=[{items}]")
     L = load_experiment(EX / "freqresp.toml", sets)
     out = tmp_path / f"{mode}-{abs(hash(tuple(sets)))}.h5"
@@ -95,10 +95,16 @@ def test_fault_matrix(tmp_path, reference, mode, kind, n_faults):
     """Every fault kind × every mode × {one, two faults}: the expected trip, inside the hard
     travel, a falling command, zero by the stop time, and the record identical to the no-fault
     run up to the fault. Two faults are listed latest first: the earlier one must trip."""
-    faults = [{"kind": kind, "at_s": T1}] if n_faults == 1 else [{"kind": kind, "at_s": T2}, {"kind": kind, "at_s": T1}]
+    faults = (
+        [{"kind": kind, "at_s": T1}]
+        if n_faults == 1
+        else [{"kind": kind, "at_s": T2}, {"kind": kind, "at_s": T1}]
+    )
     L, res, ch, timing = run(tmp_path, mode, faults)
     expected, window = KINDS[kind]
-    assert_safe_stop(L, res, ch, timing, expected, T1, window, position_fault=(mode == "forced" and kind == "travel"))
+    assert_safe_stop(
+        L, res, ch, timing, expected, T1, window, position_fault=(mode == "forced" and kind == "travel")
+    )
     ref = reference[mode][2]
     pre = ch["t"] < T1
     for k in ch:
@@ -163,10 +169,21 @@ def test_a_truth_slower_than_the_design_brakes_harder_and_stays_inside(tmp_path)
         (["supervisor.soft_travel_m=0.27"], r"hard_travel_m − soft_travel_m is 30\.0 mm"),
         (["supervisor.emergency_decel_m_s2=10"], "emergency_decel_m_s2.*below"),
         (["mode=forced", "forcing.ramp_cycles=1", "forcing.amplitude=1.0"], "forcing.amplitude.*travel"),
-        (["mode=forced", "forcing.ramp_cycles=1", "forcing.amplitude=0.2", "forcing.omega_rad_s=10"], "forcing.amplitude.*velocity"),
+        (
+            ["mode=forced", "forcing.ramp_cycles=1", "forcing.amplitude=0.2", "forcing.omega_rad_s=10"],
+            "forcing.amplitude.*velocity",
+        ),
         (['faults=[{kind="nan", at_s=9.0}]'], r"faults\[0\]\.at_s.*not inside the run"),
         (['faults=[{kind="nan", at_s=1.0}, {kind="nan", at_s=8.0}]'], r"faults\[1\]\.at_s"),
-        (["mode=forced", "forcing.ramp_cycles=1", "forcing.amplitude=0.05", 'faults=[{kind="travel", at_s=1.0, channel="lift_a"}]'], "forced mode the controller is bypassed"),
+        (
+            [
+                "mode=forced",
+                "forcing.ramp_cycles=1",
+                "forcing.amplitude=0.05",
+                'faults=[{kind="travel", at_s=1.0, channel="lift_a"}]',
+            ],
+            "forced mode the controller is bypassed",
+        ),
         (['faults=[{kind="travel", at_s=1.0, channel="drag"}]'], "does not move the cylinder"),
         (['faults=[{kind="stale", at_s=1.0, channel="lift_a"}]'], "whole A/D frame"),
         (['faults=[{kind="nan", at_s=1.0, channel="pressure"}]'], "faults.0.channel"),
@@ -205,7 +222,18 @@ LAG, PERIOD = 0.0055, 1e-3  # the reference rig's stop lag (checked above) and l
     forced=st.booleans(),
 )
 def test_property_refused_or_the_stop_stays_inside_the_hard_travel(
-    tmp_path, soft, v_max, a_max, margin_factor, stop_factor, emergency, kind, at, amp_factor, omega_factor, forced
+    tmp_path,
+    soft,
+    v_max,
+    a_max,
+    margin_factor,
+    stop_factor,
+    emergency,
+    kind,
+    at,
+    amp_factor,
+    omega_factor,
+    forced,
 ):
     """Random limits, motions and faults, drawn around the edge of what the rules allow (the
     margin from 0.9 to 2 times a stop from the velocity limit, the stop time from 0.9 to 20
@@ -223,7 +251,12 @@ def test_property_refused_or_the_stop_stays_inside_the_hard_travel(
     if forced:
         amp = amp_factor * soft
         omega = max(omega_factor * min(v_max / amp, math.sqrt(a_max / amp)), 1.5)
-        sets += ["mode=forced", f"forcing.amplitude={amp}", f"forcing.omega_rad_s={omega}", "forcing.ramp_cycles=1"]
+        sets += [
+            "mode=forced",
+            f"forcing.amplitude={amp}",
+            f"forcing.omega_rad_s={omega}",
+            "forcing.ramp_cycles=1",
+        ]
     try:
         L = load_experiment(EX / "freqresp.toml", sets)
     except ConfigError:

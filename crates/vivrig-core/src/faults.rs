@@ -25,11 +25,9 @@ impl Channel {
             "lift_b" => Channel::LiftB,
             "drag" => Channel::Drag,
             "speed" => Channel::Speed,
-            other => {
-                return Err(format!(
-                    "unknown fault channel '{other}'; allowed: position, lift_a, lift_b, drag, speed"
-                ))
-            }
+            other => return Err(format!(
+                "unknown fault channel '{other}'; allowed: position, lift_a, lift_b, drag, speed"
+            )),
         })
     }
 
@@ -99,7 +97,10 @@ impl FaultList {
     }
 
     fn active(&self, t: f64) -> impl Iterator<Item = &Fault> {
-        self.faults[..self.n].iter().flatten().filter(move |f| t >= f.at)
+        self.faults[..self.n]
+            .iter()
+            .flatten()
+            .filter(move |f| t >= f.at)
     }
 
     /// Corrupt one tick's readings; returns true if the A/D frame is stale.
@@ -214,7 +215,9 @@ impl<C: Clock> Clock for FaultyClock<C> {
             return tm;
         }
         self.k += 1;
-        tm.lateness = tm.lateness.max(self.faults.lateness(self.k as f64 * self.period));
+        tm.lateness = tm
+            .lateness
+            .max(self.faults.lateness(self.k as f64 * self.period));
         tm
     }
 }

@@ -6,10 +6,10 @@
 use std::f64::consts::PI;
 use std::time::Instant;
 
+use crate::faults::FaultList;
 use crate::io::{Backend, Clock, TickTiming};
 use crate::lti::SosCascade;
 use crate::ring::{LogRecord, Ring};
-use crate::faults::FaultList;
 use crate::supervisor::{Event, Limits, Supervisor, Trip};
 use crate::timing::Histogram;
 

@@ -208,7 +208,11 @@ impl Supervisor {
     fn estop(&mut self, t: f64, cause: Trip, value: f64) {
         if !self.estopped {
             self.estopped = true;
-            let v_cmd = if self.n_events == 0 { self.last_v } else { self.v_stop };
+            let v_cmd = if self.n_events == 0 {
+                self.last_v
+            } else {
+                self.v_stop
+            };
             self.v_stop = 0.0;
             self.record(Event {
                 t,
@@ -336,7 +340,9 @@ impl Supervisor {
         // and brake harder only for what the hard travel itself demands
         let following = self.y_cmd - s.y;
         let middle = 0.5 * (self.lim.soft_travel + self.lim.hard_travel);
-        let want = self.decel_needed(s.y, v, following, middle).min(self.lim.max_accel);
+        let want = self
+            .decel_needed(s.y, v, following, middle)
+            .min(self.lim.max_accel);
         let need = self.decel_needed(s.y, v, following, self.lim.hard_travel);
         self.decel = self.decel.max(want).max(need);
         if self.decel > self.lim.emergency_decel {

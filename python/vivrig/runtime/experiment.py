@@ -16,7 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from vivrig.config import Rig, _format_validation_error, read_toml, rig_from_dict
 from vivrig.errors import ConfigError
-from vivrig.runtime.limits import SENSOR_CHANNELS, check_experiment
+from vivrig.runtime.limits import SensorChannel, check_experiment
 
 Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
@@ -148,8 +148,8 @@ class Fault(_S):
 
     kind: Literal["nan", "spike", "stale", "deadline", "travel", "velocity"]
     at_s: NonNeg
-    channel: Literal[SENSOR_CHANNELS] | None = Field(  # type: ignore[valid-type]
-        None, description="sensor channel: nan and spike default to lift_a, travel to lift_a (position if forced)"
+    channel: SensorChannel | None = Field(
+        None, description="nan and spike default to lift_a; travel to lift_a, or position if forced"
     )
 
 

@@ -13,7 +13,7 @@ loop cannot disagree. docs/runtime.md states the rules with the reference rig's 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -25,8 +25,7 @@ from vivrig.model.plant import rig_path_freq
 if TYPE_CHECKING:
     from vivrig.runtime.experiment import Experiment
 
-SENSOR_CHANNELS = ("position", "lift_a", "lift_b", "drag", "speed")
-CONTROLLER_MODES = ("free", "freqresp", "pluck", "tow")
+SensorChannel = Literal["position", "lift_a", "lift_b", "drag", "speed"]
 
 
 def servo_lag_s(rig: Rig) -> float:
@@ -56,7 +55,10 @@ def check_supervisor(exp: Experiment, rig: Rig) -> None:
     sv = exp.supervisor
     T = rig.loop.period
     if sv.stop_time_s < T:
-        raise ConfigError(f"supervisor.stop_time_s: {sv.stop_time_s} s is shorter than one loop period ({T} s)")
+        raise ConfigError(
+            f"supervisor.stop_time_s: {sv.stop_time_s} s is shorter than one loop period ({T} s); "
+            f"allowed: stop_time_s >= {T}"
+        )
     t_min = sv.max_velocity_m_s / sv.max_accel_m_s2
     if sv.stop_time_s < t_min - 1e-12:
         raise ConfigError(

@@ -158,8 +158,8 @@ def build_run(L: Loaded) -> tuple[Any, dict[str, Any]]:
     sv = exp.supervisor
     limits = {
         "soft_travel": sv.soft_travel_m, "hard_travel": sv.hard_travel_m, "max_velocity": sv.max_velocity_m_s,
-        "max_accel": sv.max_accel_m_s2, "emergency_decel": sv.emergency_decel_m_s2, "max_force": sv.max_force_N,
-        "max_speed_error": sv.max_speed_error_m_s,
+        "max_accel": sv.max_accel_m_s2, "emergency_decel": sv.emergency_decel_m_s2,
+        "max_force": sv.max_force_N, "max_speed_error": sv.max_speed_error_m_s,
         "deadline_tolerance": sv.deadline_tolerance_periods * T, "max_missed": sv.max_missed_deadlines,
         "max_stale": sv.max_stale_ticks, "stop_time": sv.stop_time_s, "lag": stop_lag_s(rig),
     }  # fmt: skip
@@ -194,9 +194,9 @@ def build_run(L: Loaded) -> tuple[Any, dict[str, Any]]:
 def verdict_for(outcome: dict[str, Any], realtime: bool, L: Loaded) -> tuple[str, str]:
     if outcome["trip"] is not None:
         reason = f"{outcome['trip']} at t = {outcome['trip_time']:.4f} s (value {outcome['trip_value']:.6g})"
-        then = [f"{e['action']} ({e['cause']}) at t = {e['t']:.4f} s" for e in outcome["supervisor_events"][1:]]
-        first = outcome["supervisor_events"][0]["action"]
-        return "aborted", f"{reason}; {first}" + "".join(f"; then {x}" for x in then)
+        events = outcome["supervisor_events"]
+        then = "".join(f"; then {e['action']} ({e['cause']}) at t = {e['t']:.4f} s" for e in events[1:])
+        return "aborted", f"{reason}; {events[0]['action']}{then}"
     problems = []
     if outcome["dropped_records"]:
         problems.append(f"{outcome['dropped_records']} log records dropped")

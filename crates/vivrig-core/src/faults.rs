@@ -17,6 +17,8 @@ pub enum Channel {
     Speed,
 }
 
+const CHANNELS: &str = "position, lift_a, lift_b, drag, speed";
+
 impl Channel {
     pub fn from_name(name: &str) -> Result<Self, String> {
         Ok(match name {
@@ -25,9 +27,11 @@ impl Channel {
             "lift_b" => Channel::LiftB,
             "drag" => Channel::Drag,
             "speed" => Channel::Speed,
-            other => return Err(format!(
-                "unknown fault channel '{other}'; allowed: position, lift_a, lift_b, drag, speed"
-            )),
+            other => {
+                return Err(format!(
+                    "unknown fault channel '{other}'; allowed: {CHANNELS}"
+                ))
+            }
         })
     }
 

@@ -173,6 +173,7 @@ def test_a_truth_slower_than_the_design_brakes_harder_and_stays_inside(tmp_path)
             ["mode=forced", "forcing.ramp_cycles=1", "forcing.amplitude=0.2", "forcing.omega_rad_s=10"],
             "forcing.amplitude.*velocity",
         ),
+        (["mode=pluck", "pluck.displacement_m=-0.26"], "pluck.displacement_m.*soft travel"),
         (['faults=[{kind="nan", at_s=9.0}]'], r"faults\[0\]\.at_s.*not inside the run"),
         (['faults=[{kind="nan", at_s=1.0}, {kind="nan", at_s=8.0}]'], r"faults\[1\]\.at_s"),
         (
@@ -204,7 +205,8 @@ def test_the_default_limits_pass_their_own_rule_with_the_stated_margin():
     assert _core.stop_distance(max_velocity_for(0.05, 30.0, lag, T), 30.0, lag, T) == pytest.approx(0.05)
 
 
-LAG, PERIOD = 0.0055, 1e-3  # the reference rig's stop lag (checked above) and loop period
+_RIG = load_experiment(EX / "freqresp.toml").rig
+LAG, PERIOD = stop_lag_s(_RIG), _RIG.loop.period
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -260,7 +262,9 @@ def test_property_refused_or_the_stop_stays_inside_the_hard_travel(
     try:
         L = load_experiment(EX / "freqresp.toml", sets)
     except ConfigError:
-        assert margin_factor < 1.0 or stop_factor < 1.0 or forced
+        assert (
+            margin_factor < 1.0 + 1e-9 or stop_factor < 1.0 + 1e-9 or forced
+        )  # at the edge, rounding decides
         return
     out = tmp_path / "prop.h5"
     res = execute(L, out)

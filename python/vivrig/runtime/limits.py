@@ -3,7 +3,8 @@
 - The supervisor's limits as a set: a stop from the velocity limit, tripped at the soft travel,
   must come to rest inside the hard travel at the drive's acceleration limit, and the stated
   stop time must be reachable within that limit.
-- Forced motion must stay inside the soft travel and the velocity and acceleration limits.
+- Forced motion must stay inside the soft travel and the velocity and acceleration limits, and
+  a pluck must start inside the soft travel.
 - Every fault must fall inside the run and act on a channel where it has an effect.
 
 The stop rule is the supervisor's own (`vivrig._core.stop_distance`), so the check and the
@@ -118,6 +119,15 @@ def check_forced(exp: Experiment) -> None:
             )
 
 
+def check_pluck(exp: Experiment) -> None:
+    if exp.mode == "pluck" and abs(exp.pluck.displacement_m) >= exp.supervisor.soft_travel_m:
+        raise ConfigError(
+            f"pluck.displacement_m: {exp.pluck.displacement_m} m is not inside the soft travel "
+            f"(supervisor.soft_travel_m = {exp.supervisor.soft_travel_m} m); allowed: "
+            f"|displacement_m| < {exp.supervisor.soft_travel_m}"
+        )
+
+
 def default_channel(kind: str, mode: str) -> str | None:
     if kind in ("nan", "spike"):
         return "lift_a"
@@ -158,4 +168,5 @@ def check_experiment(exp: Experiment, rig: Rig) -> None:
     """Every load-time refusal that keeps a stop inside the hard limits."""
     check_supervisor(exp, rig)
     check_forced(exp)
+    check_pluck(exp)
     check_faults(exp)

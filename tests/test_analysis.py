@@ -230,9 +230,18 @@ def _write_csv(tmp_path: Path, r: Record, cols=("t", "y", "lift", "lift_a", "lif
 def test_csv_with_sidecar_and_cli_overrides(tmp_path):
     r = synth(dur=40.0)
     p = _write_csv(tmp_path, r)
-    (tmp_path / "DATA.toml").write_text(
-        "U = 0.25\nD = 0.0762\nL = 2.0\nrho = 1000.0\nmass_outside = 8.0\nm_star = 4.0\nomega_n = 5.0\n"
-    )
+    sidecar = "U = 0.25\nD = 0.0762\nL = 2.0\nrho = 1000.0\nmass_outside = 8.0\nm_star = 4.0\nomega_n = 5.0\n"
+    (tmp_path / "DATA.toml").write_text(sidecar)
+    # the synthetic forces went through no amplifier, and a CSV must say so
+    with pytest.raises(DataError, match="say how the load-cell forces were filtered"):
+        load_csv(p)
+    assert load_csv(p, {"amplifier": "none"}).constants.amplifier == "none"
+    flagged = subprocess.run(
+        [sys.executable, "-m", "vivrig.cli", "analyze", str(p), "--json", "--amplifier", "none"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert flagged.returncode == 0 and json.loads(flagged.stdout)["n_cycles"] > 20
+    (tmp_path / "DATA.toml").write_text(sidecar + 'amplifier = "none"\n')
     rec = load_csv(p)
     assert rec.constants.U == 0.25
     assert load_csv(p, {"U": 0.3}).constants.U == 0.3
@@ -267,6 +276,16 @@ def test_csv_with_sidecar_and_cli_overrides(tmp_path):
         ("t,y,lift\n" + "".join(f"{i / 400},{math.sin(i / 80)},{math.cos(i / 80)}\n" for i in range(400)),
          "U = 0.25\nD = 0.0762\nL = 2\nrho = 1000\nmass_outside = 8\nm_star = 4\nomega_n = 5\namplifier_cutoff_hz = 33\n",
          "amplifier_cutoff_hz and amplifier_order go together"),
+        ("t,y,lift\n" + "".join(f"{i / 400},{math.sin(i / 80)},{math.cos(i / 80)}\n" for i in range(400)),
+         "U = 0.25\nD = 0.0762\nL = 2\nrho = 1000\nmass_outside = 8\nm_star = 4\nomega_n = 5\n", "say how the load-cell forces were filtered"),
+        ("t,y,lift\n" + "".join(f"{i / 400},{math.sin(i / 80)},{math.cos(i / 80)}\n" for i in range(400)),
+         "U = 0.25\nD = 0.0762\nL = 2\nrho = 1000\nmass_outside = 8\nm_star = 4\nomega_n = 5\namplifier = \"none\"\namplifier_cutoff_hz = 33\namplifier_order = 3\n",
+         "contradicts amplifier_cutoff_hz"),
+        ("t,y,lift,lift\n0,1,2,3\n", None, "lift appear more than once"),
+        ("t,y,lift\n" + "".join(f"{i / 400},{math.sin(i / 80)},{math.cos(i / 80)}\n" for i in range(400)),
+         "U = 0.25\nD = true\nL = 2\nrho = 1000\nmass_outside = 8\nm_star = 4\nomega_n = 5\namplifier = \"none\"\n", "D: Input should be a valid number"),
+        ("t,y,lift\n" + "".join(f"{i / 400},{math.sin(i / 80)},{math.cos(i / 80)}\n" for i in range(400)),
+         "U = \"0.25\"\nD = 0.0762\nL = 2\nrho = 1000\nmass_outside = 8\nm_star = 4\nomega_n = 5\namplifier = \"none\"\n", "U: Input should be a valid number"),
     ],
 )  # fmt: skip
 def test_bad_csv_is_a_clear_message_without_traceback(tmp_path, content, sidecar, says):

@@ -26,8 +26,8 @@ def _with(path: str, value):
 _DELETE = object()
 
 MALFORMED = [
-    ("cylinder.M_c", 0.0, "cylinder.M_c", "greater than 0"),
-    ("structure.M0", -1.0, "structure.M0", "greater than 0"),
+    ("cylinder.M_c", 0.0, "cylinder.M_c", "greater than or equal to 0.001"),
+    ("structure.M0", -1.0, "structure.M0", "greater than or equal to 0.001"),
     ("structure.Kb1", float("nan"), "structure.Kb1", "finite"),
     ("structure.B0", float("inf"), "structure.B0", "finite"),
     ("cylinder.D", _DELETE, "cylinder.D", "missing"),
@@ -38,7 +38,18 @@ MALFORMED = [
     ("load_cells.filter_cutoff_hz", 600.0, "load_cells.filter_cutoff_hz", "Nyquist"),
     ("structure.Mc1", 9.0, "structure.Mc1", "Mc1 <= M_c"),
     ("structure.Mass0", 1.0, "structure.Mass0", "unknown key"),
-    ("drive.Tm", 0.0, "drive.Tm", "greater than 0"),
+    ("drive.Tm", 0.0, "drive.Tm", "greater than or equal to 0.000000001"),
+    # physically meaningless values, each refused with its range before the design sees them
+    ("drive.kenc", 1e-300, "drive.kenc", "greater than or equal to 100"),
+    ("structure.Kb1", 1e300, "structure.Kb1", "less than or equal to 1000000000000"),
+    ("cylinder.L", 5e-324, "cylinder.L", "greater than or equal to 0.001"),
+    ("loop.log_rate_hz", 1e-9, "loop.log_rate_hz", "greater than or equal to 1"),
+    ("loop.control_rate_hz", 1e7, "loop.control_rate_hz", "less than or equal to 100000"),
+    ("loop.delay_s", 2.0, "loop.delay_s", "less than or equal to 1"),
+    # a boolean or a quoted number is never a number
+    ("cylinder.D", True, "cylinder.D", "valid number"),
+    ("cylinder.rho", "1000", "cylinder.rho", "valid number"),
+    ("load_cells.filter_order", 3.0, "load_cells.filter_order", "valid integer"),
 ]
 
 

@@ -206,6 +206,15 @@ def analyze(
     ] = None,
     m_star: Annotated[float | None, typer.Option("--m-star", help="mass ratio")] = None,
     omega_n: Annotated[float | None, typer.Option("--omega-n", help="natural frequency [rad/s]")] = None,
+    amplifier_cutoff_hz: Annotated[
+        float | None, typer.Option("--amplifier-cutoff-hz", help="load-cell amplifier cut-off [Hz]")
+    ] = None,
+    amplifier_order: Annotated[
+        int | None, typer.Option("--amplifier-order", help="load-cell amplifier Butterworth order")
+    ] = None,
+    amplifier: Annotated[
+        str | None, typer.Option("--amplifier", help="'none': the forces were not low-passed")
+    ] = None,
     cutoff_hz: Annotated[
         float | None, typer.Option("--cutoff-hz", help="override the automatic filter cut-off [Hz]")
     ] = None,
@@ -222,7 +231,8 @@ def analyze(
     from vivrig.analysis import analyze as run_analysis
 
     overrides = {"U": U, "D": D, "L": L, "rho": rho, "mass_outside": mass_outside,
-                 "m_star": m_star, "omega_n": omega_n}  # fmt: skip
+                 "m_star": m_star, "omega_n": omega_n, "amplifier_cutoff_hz": amplifier_cutoff_hz,
+                 "amplifier_order": amplifier_order, "amplifier": amplifier}  # fmt: skip
     rec = load_record(data, overrides)
     opts = Options(cutoff_hz=cutoff_hz, min_cycles=min_cycles, force_channel=force_channel, skip_s=skip_s)
     res = run_analysis(rec, opts)

@@ -23,18 +23,32 @@ Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 
 
+def Ranged(lo: float, hi: float, *, lo_open: bool = False) -> Any:
+    """A float in a physically sensible range: outside it, the model and design lose meaning
+    (a 1e-300 encoder gain, a 5e-324 m cylinder) before they lose precision."""
+    low = {"gt": lo} if lo_open else {"ge": lo}
+    return Annotated[float, Field(le=hi, allow_inf_nan=False, **low)]
+
+
+# masses, stiffnesses and damping of a towing-tank rig, with orders of magnitude to spare
+Mass = Ranged(1e-3, 1e5)
+Stiffness = Ranged(0.0, 1e12)
+Damping = Ranged(0.0, 1e9)
+
+
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # strict: a boolean or a string is never a number (TOML `D = true` is no 1 m cylinder)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 class Cylinder(_Section):
     """The test cylinder and the fluid it displaces (∇ = π D² L / 4)."""
 
-    D: Positive = Field(description="diameter [m]")
-    L: Positive = Field(description="wetted length between the end plates [m]")
-    M_c: Positive = Field(description="rigid-body mass outside the load cells, M_c [kg]")
-    rho: Positive = Field(1000.0, description="fluid density used for m* and ∇ [kg/m³]")
-    nu: Positive = Field(1.0e-6, description="kinematic viscosity [m²/s]")
+    D: Ranged(1e-3, 10.0) = Field(description="diameter [m]")
+    L: Ranged(1e-3, 100.0) = Field(description="wetted length between the end plates [m]")
+    M_c: Mass = Field(description="rigid-body mass outside the load cells, M_c [kg]")
+    rho: Ranged(0.1, 2e4) = Field(1000.0, description="fluid density used for m* and ∇ [kg/m³]")
+    nu: Ranged(1e-8, 1e-2) = Field(1.0e-6, description="kinematic viscosity [m²/s]")
 
     @property
     def volume(self) -> float:
@@ -45,28 +59,28 @@ class Cylinder(_Section):
 class Structure(_Section):
     """Three-mass equivalent of the rig (paper Fig. 1, Eqs. 10–17)."""
 
-    M0: Positive = Field(description="bracket and slide mass [kg]")
-    B0: NonNegative = Field(description="slide damping [N s/m]")
-    K0: NonNegative = Field(description="support spring, F_s + G = K0 y [N/m]")
-    Mb1: Positive = Field(description="supporting-beam end mass, one side [kg]")
-    Bb1: NonNegative = Field(description="supporting-beam damping, one side [N s/m]")
-    Kb1: Positive = Field(description="supporting-beam stiffness, one side [N/m]")
-    Mc1: Positive = Field(description="cylinder vibrational (modal) mass [kg]")
-    Bc1: NonNegative = Field(description="cylinder bending damping [N s/m]")
-    Kc1: Positive = Field(description="cylinder bending stiffness [N/m]")
-    Mc1_prime: Positive = Field(description="cylinder vibrational mass seen by the load cells, M'_c1 [kg]")
+    M0: Mass = Field(description="bracket and slide mass [kg]")
+    B0: Damping = Field(description="slide damping [N s/m]")
+    K0: Stiffness = Field(description="support spring, F_s + G = K0 y [N/m]")
+    Mb1: Mass = Field(description="supporting-beam end mass, one side [kg]")
+    Bb1: Damping = Field(description="supporting-beam damping, one side [N s/m]")
+    Kb1: Ranged(1.0, 1e12) = Field(description="supporting-beam stiffness, one side [N/m]")
+    Mc1: Mass = Field(description="cylinder vibrational (modal) mass [kg]")
+    Bc1: Damping = Field(description="cylinder bending damping [N s/m]")
+    Kc1: Ranged(1.0, 1e12) = Field(description="cylinder bending stiffness [N/m]")
+    Mc1_prime: Mass = Field(description="cylinder vibrational mass seen by the load cells, M'_c1 [kg]")
 
 
 class Drive(_Section):
     """MEI PD servo, motor and linear drive (Eq. 8)."""
 
-    kv: Positive = Field(description="torque per servo volt [N m/V]")
-    kenc: Positive = Field(description="encoder counts per metre of travel [1/m]")
-    km: Positive = Field(description="gear ratio, travel per motor radian [m/rad]")
-    Kp: Positive = Field(description="MEI proportional gain [V/count]")
-    Kd_dt: NonNegative = Field(description="MEI derivative gain K_d δt [V s/count]")
-    Tm: Positive = Field(description="motor/amplifier time constant T_m [s]")
-    backlash: NonNegative = Field(1.0e-3, description="linear-drive backlash [m]")
+    kv: Ranged(1e-6, 1e6) = Field(description="torque per servo volt [N m/V]")
+    kenc: Ranged(1e2, 1e10) = Field(description="encoder counts per metre of travel [1/m]")
+    km: Ranged(1e-6, 1.0) = Field(description="gear ratio, travel per motor radian [m/rad]")
+    Kp: Ranged(1e-9, 1e6, lo_open=True) = Field(description="MEI proportional gain [V/count]")
+    Kd_dt: Ranged(0.0, 1e6) = Field(description="MEI derivative gain K_d δt [V s/count]")
+    Tm: Ranged(1e-9, 10.0) = Field(description="motor/amplifier time constant T_m [s]")
+    backlash: Ranged(0.0, 0.05) = Field(1.0e-3, description="linear-drive backlash [m]")
 
     @property
     def stiffness(self) -> float:
@@ -90,9 +104,9 @@ class LoadCells(_Section):
 class Loop(_Section):
     """The real-time control loop and its lag."""
 
-    control_rate_hz: Positive = Field(description="control-loop rate [Hz]")
-    log_rate_hz: Positive = Field(400.0, description="logging rate [Hz]")
-    delay_s: NonNegative = Field(
+    control_rate_hz: Ranged(10.0, 1e5) = Field(description="control-loop rate [Hz]")
+    log_rate_hz: Ranged(1.0, 1e5) = Field(400.0, description="logging rate [Hz]")
+    delay_s: Ranged(0.0, 1.0) = Field(
         description="τ of Eq. 9: all lag from force sample to motion command, including the "
         "zero-order hold's half sample [s]"
     )

@@ -12,7 +12,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -29,7 +29,8 @@ CHANNELS_OPTIONAL = ("lift_a", "lift_b", "drag", "f_ext", "u")
 class Constants(BaseModel):
     """Physical constants of a run, SI."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # strict: a boolean or a quoted number in a sidecar is refused, not read as a number
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
     U: NonNeg = Field(description="towing speed [m/s]; 0 for tests in still air")
     D: Pos = Field(description="cylinder diameter [m]")
@@ -45,12 +46,21 @@ class Constants(BaseModel):
     amplifier_order: Annotated[int, Field(ge=1, le=8)] | None = Field(
         None, description="order of the amplifier's Butterworth low-pass"
     )
+    amplifier: Literal["none"] | None = Field(
+        None, description='"none": the forces were not low-passed (or their lag is already corrected)'
+    )
 
     @model_validator(mode="after")
     def _amplifier_whole(self) -> Constants:
         if (self.amplifier_cutoff_hz is None) != (self.amplifier_order is None):
             raise ValueError("amplifier_cutoff_hz and amplifier_order go together: give both or neither")
+        if self.amplifier == "none" and self.amplifier_cutoff_hz is not None:
+            raise ValueError('amplifier = "none" contradicts amplifier_cutoff_hz: give one or the other')
         return self
+
+    @property
+    def amplifier_stated(self) -> bool:
+        return self.amplifier == "none" or self.amplifier_cutoff_hz is not None
 
     @property
     def volume(self) -> float:
@@ -154,6 +164,9 @@ def load_csv(path: str | Path, overrides: dict[str, float] | None = None) -> Rec
     except UnicodeDecodeError:
         raise DataError(f"{p}: not a text CSV file") from None
     names = [h.strip() for h in header.split(",")]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise DataError(f"{p}: column(s) {', '.join(twice)} appear more than once in the header {header!r}")
     missing = [c for c in CHANNELS_REQUIRED if c not in names]
     if missing:
         raise DataError(
@@ -178,11 +191,18 @@ def load_csv(path: str | Path, overrides: dict[str, float] | None = None) -> Rec
             raise DataError(f"{sidecar}: not valid TOML: {err}") from None
     consts.update({k: v for k, v in (overrides or {}).items() if v is not None})
     cols = {n: data[:, i] for i, n in enumerate(names)}
-    return Record(
-        constants=_constants(consts, str(sidecar if sidecar.is_file() else p)),
-        source=str(p),
-        **cols,
-    )
+    where = str(sidecar if sidecar.is_file() else p)
+    constants = _constants(consts, where)
+    if not constants.amplifier_stated:
+        raise DataError(
+            f"{where}: say how the load-cell forces were filtered. A charge amplifier's low-pass "
+            "lags the force behind the motion, and that lag moves force from C_la into C_lv: at "
+            "C_la ≈ −3, a 33 Hz 3rd-order amplifier at 0.5 Hz puts about 0.06 into C_lv, a quarter "
+            "of its value at ζ = 0.01. Give amplifier_cutoff_hz and amplifier_order (the analysis "
+            'then matches the lag), or amplifier = "none" if the forces were not low-passed or '
+            "are already corrected (CLI: --amplifier-cutoff-hz and --amplifier-order, or --amplifier none)"
+        )
+    return Record(constants=constants, source=str(p), **cols)
 
 
 def open_h5(path: str | Path):

@@ -24,13 +24,14 @@ FLUIDS = ("air", "water")
 
 
 class _S(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # strict: a boolean or a string is never a number (`seed = true` is no seed 1)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 class StructureSpec(_S):
-    m_star: Pos = 4.0
-    zeta_c: NonNeg = 0.01
-    omega_n: Pos = 5.0
+    m_star: Annotated[float, Field(ge=0.01, le=1e4, allow_inf_nan=False)] = 4.0
+    zeta_c: Annotated[float, Field(ge=0, le=10, allow_inf_nan=False)] = 0.01
+    omega_n: Annotated[float, Field(gt=0, le=1e4, allow_inf_nan=False)] = 5.0
 
 
 class DesignSpec(_S):

@@ -15,6 +15,8 @@ from hypothesis import strategies as st
 from vivrig.analysis import Constants, Options, Record, analyze, load_csv, load_record
 from vivrig.errors import DataError
 
+ROOT = Path(__file__).resolve().parents[1]
+
 C = Constants(U=0.25, D=0.0762, L=2.0, rho=1000.0, mass_outside=8.0, m_star=4.0, omega_n=5.0)
 PD = C.dynamic_pressure_area
 MD = C.rho * C.volume
@@ -334,3 +336,68 @@ def test_skip_s_drops_a_known_start_up_transient():
     assert a.cycles["t_start"].min() >= 30.0
     assert a.n_cycles < analyze(synth()).n_cycles
     assert a.summary["C_lv"][0] == pytest.approx(0.3, rel=1e-3)
+
+
+def _twin_record(tmp_path, name, *sets):
+    from vivrig.runtime.experiment import load_experiment
+    from vivrig.runtime.run import execute
+
+    out = tmp_path / f"{name}.h5"
+    execute(load_experiment(ROOT / "examples" / "vcta" / f"{name}.toml", list(sets)), out)
+    return out
+
+
+def test_the_analysis_follows_the_records_mode(tmp_path):
+    """A frequency-response record is analysed on its software force by default, and 'lift'
+    is refused with the reason (it read ζ = 1.9e-5, φ = 180°); a free record has no f_ext; a
+    pluck record gets its logarithmic decrement and backbone instead of Eq. 7."""
+    fr = _twin_record(tmp_path, "freqresp", "duration_s=60", "twin.ideal=true")
+    default = analyze(load_record(fr))
+    explicit = analyze(load_record(fr), Options(force_channel="f_ext"))
+    assert default.summary["zeta"] == explicit.summary["zeta"]
+    assert default.summary["zeta"][0] == pytest.approx(0.02, abs=2e-3)  # ζ_c 0.01 + the line's δζ at 3 rad/s
+    with pytest.raises(DataError, match="driven by its software force"):
+        analyze(load_record(fr), Options(force_channel="lift"))
+    tow = _twin_record(tmp_path, "tow", "duration_s=20")
+    with pytest.raises(DataError, match="tow record has no software force"):
+        analyze(load_record(tow), Options(force_channel="f_ext"))
+    pl = _twin_record(tmp_path, "pluck", "duration_s=30", "twin.ideal=true")
+    with pytest.raises(DataError, match="logarithmic decrement"):
+        analyze(load_record(pl))
+    out = subprocess.run(
+        [sys.executable, "-m", "vivrig.cli", "analyze", str(pl), "--json"], capture_output=True, text=True
+    )
+    j = json.loads(out.stdout)
+    assert j["mode"] == "pluck" and j["cycles"] > 10
+    from vivrig.design import design_controller, dominant_poles, from_nondimensional
+    from vivrig.runtime.experiment import load_experiment
+
+    rig = load_experiment(ROOT / "examples" / "vcta" / "pluck.toml").rig
+    dom = dominant_poles(rig, design_controller(rig, from_nondimensional(rig, 4.0, 0.02, 5.0)).controller)
+    assert j["zeta"] == pytest.approx(dom["zeta"], rel=0.02)
+    backbone = np.array([b["omega_rad_s"] for b in j["backbone"]])
+    assert np.ptp(backbone) / backbone.mean() < 2e-3  # linear structure: a flat backbone
+
+
+def test_a_csv_and_the_hdf5_record_of_one_run_give_the_same_coefficients(tmp_path):
+    """A free-vibration run in water, exported as CSV with its amplifier stated in the sidecar,
+    analyses as its HDF5 record does (within 1 %). Stated as "none", the 33 Hz amplifier's lag
+    is left in, and C_lv moves by far more: the bias the sidecar rule exists to stop."""
+    rec_path = _twin_record(tmp_path, "free", "duration_s=90")
+    with h5py.File(rec_path, "r") as f:
+        cols = ("t", "y", "lift", "lift_a", "lift_b", "drag", "u")
+        data = np.column_stack([f["channels"][c][...] for c in cols])
+        consts = json.loads(f.attrs["constants"])
+    csv = tmp_path / "RUN.csv"
+    np.savetxt(csv, data, delimiter=",", header=",".join(cols), comments="", fmt="%.17g")
+    sidecar = "".join(f"{k} = {v!r}\n" for k, v in consts.items())
+    (tmp_path / "RUN.toml").write_text(sidecar)
+    opts = Options(skip_s=30.0)
+    h5 = analyze(load_record(rec_path), opts).summary
+    from_csv = analyze(load_record(csv), opts).summary
+    for k in ("A_D", "C_lv", "C_la", "zeta", "C_d", "F_c"):
+        assert from_csv[k][0] == pytest.approx(h5[k][0], rel=0.01), k
+    unstated = {k: v for k, v in consts.items() if not k.startswith("amplifier")}
+    (tmp_path / "RUN.toml").write_text("".join(f"{k} = {v!r}\n" for k, v in unstated.items()) + 'amplifier = "none"\n')
+    biased = analyze(load_record(csv), opts).summary
+    assert abs(biased["C_lv"][0] - h5["C_lv"][0]) > 0.2 * abs(h5["C_lv"][0])

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from vivrig.analysis.decay import log_decrement
 from vivrig.design.correction import DeltaZetaLine
 from vivrig.experiments import correction, forced, pluck
 
@@ -33,7 +34,7 @@ def test_log_decrement_of_an_exact_decay():
     z, wn = 0.015, 4.0
     wd = wn * np.sqrt(1 - z * z)
     y = np.exp(-z * wn * t) * np.cos(wd * t)
-    zm, wdm, n = pluck.log_decrement(t, y)
+    zm, wdm, n = log_decrement(t, y)
     assert zm == pytest.approx(z, rel=2e-3) and wdm == pytest.approx(wd, rel=2e-3) and n > 20
 
 

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from vivrig.analysis import Options, analyze, load_record
+from vivrig.analysis.decay import log_decrement
 from vivrig.design import design_controller, dominant_poles, from_nondimensional, predict
 from vivrig.errors import ConfigError
-from vivrig.experiments.pluck import log_decrement
 from vivrig.runtime.experiment import load_experiment
 from vivrig.runtime.run import execute
 

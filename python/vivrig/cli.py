@@ -10,6 +10,7 @@ from typing import Annotated
 import numpy as np
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from vivrig import __version__
@@ -220,8 +221,12 @@ def analyze(
     ] = None,
     min_cycles: Annotated[int, typer.Option("--min-cycles", min=1, help="fewest steady cycles")] = 5,
     force_channel: Annotated[
-        str, typer.Option("--force-channel", help="'lift' (load cells) or 'f_ext' (software force)")
-    ] = "lift",
+        str | None,
+        typer.Option(
+            "--force-channel",
+            help="'lift' (load cells) or 'f_ext' (software force); default from the record's mode",
+        ),
+    ] = None,
     skip_s: Annotated[
         float, typer.Option("--skip-s", min=0.0, help="ignore cycles starting in the first SKIP_S seconds")
     ] = 0.0,
@@ -234,6 +239,9 @@ def analyze(
                  "m_star": m_star, "omega_n": omega_n, "amplifier_cutoff_hz": amplifier_cutoff_hz,
                  "amplifier_order": amplifier_order, "amplifier": amplifier}  # fmt: skip
     rec = load_record(data, overrides)
+    if rec.extra.get("mode") == "pluck":
+        _print_decay(data, rec, as_json, skip_s)
+        return
     opts = Options(cutoff_hz=cutoff_hz, min_cycles=min_cycles, force_channel=force_channel, skip_s=skip_s)
     res = run_analysis(rec, opts)
     if cycles is not None:
@@ -421,6 +429,28 @@ def info(record: Annotated[Path, typer.Argument(help="run record (HDF5)")]) -> N
                 v = f["channels"][name][...]
                 table.add_row(name, f"{v.min():.4g} … {v.max():.4g}")
         console.print(table)
+
+
+def _print_decay(data: Path, rec, as_json: bool, skip_s: float) -> None:
+    """A pluck record: ζ by logarithmic decrement and the backbone ω(A), per cycle."""
+    from vivrig.analysis import analyze_decay
+
+    d = analyze_decay(rec, after_s=max(rec.extra["release_s"], skip_s))
+    if as_json:
+        typer.echo(json.dumps({"mode": "pluck", **d.to_json()}, indent=2))
+        return
+    console.print(
+        f"{escape(str(data))}: pluck, {d.cycles} cycles: ζ = {d.zeta:.5g} (logarithmic decrement), "
+        f"ω_d = {d.omega_d:.5g} rad/s",
+        highlight=False,
+    )
+    t = Table(title="backbone")
+    t.add_column(escape("amplitude [mm]"), justify="right")
+    t.add_column(escape("ω [rad/s]"), justify="right")
+    step = max(len(d.amplitude) // 12, 1)
+    for a, w in zip(d.amplitude[::step], d.omega[::step], strict=True):
+        t.add_row(f"{a * 1e3:.4g}", f"{w:.5g}")
+    console.print(t)
 
 
 def main() -> None:

@@ -58,7 +58,9 @@ CYCLE_COLUMNS = (
 class Options:
     cutoff_hz: float | None = None  # None: the automatic rule of signals.auto_cutoff_hz
     min_cycles: int = MIN_CYCLES
-    force_channel: str = "lift"  # "lift" (load cells, corrected) or "f_ext" (software force)
+    # "lift" (load cells, corrected) or "f_ext" (software force); None: from the record's mode,
+    # f_ext for a frequency-response record, lift otherwise
+    force_channel: str | None = None
     end_mass_fraction: float = 0.5  # share of M_c carried by end cell a
     skip_s: float = 0.0  # ignore cycles starting before this time (a known start-up transient)
 
@@ -133,16 +135,41 @@ def _omega_f(
     return float(np.mean(vals)), float(np.std(vals)) if len(vals) > 1 else float("nan")
 
 
+def force_channel_for(r: Record, asked: str | None) -> str:
+    """The force the coefficients are taken from, checked against the record's mode."""
+    mode = r.extra.get("mode")
+    if asked not in (None, "lift", "f_ext"):
+        raise DataError(f"force channel '{asked}': allowed 'lift' or 'f_ext'")
+    if mode == "pluck":
+        raise DataError(
+            f"{r.source}: a pluck record is a free decay, with no steady forcing for Eq. 7 to read "
+            "the damping from; its damping is the logarithmic decrement (`vivrig analyze` gives it "
+            "for pluck records, vivrig.analysis.analyze_decay in Python)"
+        )
+    channel = asked or ("f_ext" if mode == "freqresp" else "lift")
+    if mode == "freqresp" and channel == "lift":
+        raise DataError(
+            f"{r.source}: a frequency-response record is driven by its software force: analyse it "
+            "on f_ext (the default for this mode). The load cells carry the cylinder's inertia, "
+            "which the correction removes, so Eq. 7 on 'lift' reads noise (ζ ≈ 0, φ ≈ 180°)"
+        )
+    if channel == "f_ext":
+        if r.f_ext is None:
+            raise DataError(f"{r.source}: force channel 'f_ext' requested but the record has none")
+        if mode is not None and mode != "freqresp":
+            raise DataError(
+                f"{r.source}: a {mode} record has no software force (f_ext is zero); allowed: 'lift'"
+            )
+    return channel
+
+
 def analyze(r: Record, opts: Options | None = None) -> Analysis:
     """Per-cycle coefficients and their mean ± std over the steady part of a record."""
     o = opts or Options()
     c = r.constants
     dt, fs = r.dt, 1.0 / r.dt
     notes: list[str] = []
-    if o.force_channel not in ("lift", "f_ext"):
-        raise DataError(f"force channel '{o.force_channel}': allowed 'lift' or 'f_ext'")
-    if o.force_channel == "f_ext" and r.f_ext is None:
-        raise DataError(f"{r.source}: force channel 'f_ext' requested but the record has none")
+    channel = force_channel_for(r, o.force_channel)
 
     y_raw = r.y - np.mean(r.y)
     if np.ptp(y_raw) == 0.0:
@@ -172,7 +199,7 @@ def analyze(r: Record, opts: Options | None = None) -> Analysis:
     yd = signals.first_derivative(y, dt)
     ydd = signals.second_derivative(y, dt)
 
-    if o.force_channel == "lift" and c.amplifier_cutoff_hz is not None:
+    if channel == "lift" and c.amplifier_cutoff_hz is not None:
         # the motion as the load cells' amplifier would delay it, for the force projections
         y_q = signals.zero_phase(
             sos, signals.through_amplifier(y_raw, c.amplifier_cutoff_hz, c.amplifier_order, fs)
@@ -180,7 +207,7 @@ def analyze(r: Record, opts: Options | None = None) -> Analysis:
         yd_f, ydd_f = signals.first_derivative(y_q, dt), signals.second_derivative(y_q, dt)
     else:
         yd_f, ydd_f = yd, ydd
-    if o.force_channel == "f_ext":
+    if channel == "f_ext":
         force = signals.zero_phase(sos, r.f_ext)
     else:
         force = signals.zero_phase(sos, r.lift) + c.mass_outside * ydd_f

@@ -223,6 +223,15 @@ def open_h5(path: str | Path):
     return f
 
 
+def _pluck_release_s(config: Any, p: Path) -> float:
+    """When a pluck record's hold force is gone: hold plus release, from its configuration."""
+    try:
+        pl = json.loads(config)["experiment"]["pluck"]
+        return float(pl["hold_s"]) + float(pl["release_s"])
+    except (TypeError, KeyError, ValueError, json.JSONDecodeError):
+        raise DataError(f"{p}: a pluck record whose 'config' lacks pluck.hold_s and release_s") from None
+
+
 def load_h5(path: str | Path, overrides: dict[str, float] | None = None) -> Record:
     """Read a run record (docs/run-format.md)."""
     p = Path(path)
@@ -244,6 +253,8 @@ def load_h5(path: str | Path, overrides: dict[str, float] | None = None) -> Reco
         except (TypeError, json.JSONDecodeError):
             raise DataError(f"{p}: root attribute 'constants' is not JSON") from None
         extra = {k: f.attrs[k] for k in ("mode", "verdict", "abort_reason") if k in f.attrs}
+        if extra.get("mode") == "pluck":
+            extra["release_s"] = _pluck_release_s(f.attrs.get("config"), p)
     consts.update({k: v for k, v in (overrides or {}).items() if v is not None})
     return Record(constants=_constants(consts, str(p)), source=str(p), extra=extra, **cols)
 

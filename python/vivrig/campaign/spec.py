@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import itertools
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
@@ -29,7 +29,7 @@ class AnalysisSpec(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
     skip_s: Annotated[float, Field(ge=0)] = 0.0
     min_cycles: Annotated[int, Field(ge=1)] = 5
-    force_channel: str = "lift"
+    force_channel: Literal["lift", "f_ext"] | None = None  # None: from each record's mode
     cutoff_hz: Annotated[float, Field(gt=0)] | None = None
 
 

@@ -4,43 +4,18 @@ commanded value and with the damping of the sampled closed loop's dominant poles
 
 from __future__ import annotations
 
-import itertools
 import math
 import tempfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import numpy as np
-
+from vivrig.analysis.decay import log_decrement
 from vivrig.analysis.record import open_h5
 from vivrig.design import design_controller, dominant_poles, from_nondimensional
-from vivrig.errors import DataError
 from vivrig.runtime.experiment import load_experiment
 from vivrig.runtime.run import execute
 
 PAPER_ZETA_AT_ZERO = 0.002  # the paper's pluck at ζ_c = 0 (its frequency response suggested 0.003)
-
-
-def log_decrement(t: np.ndarray, y: np.ndarray, floor: float = 0.0) -> tuple[float, float, int]:
-    """ζ and the damped frequency ω_d of a free decay y(t) about zero.
-
-    One peak per cycle (the largest sample between successive upward zero crossings, so
-    quantization and noise cannot make two), peaks above `floor`; δ is the least-squares slope
-    of ln(peak) against the cycle number, ζ = δ/√(4π² + δ²). Returns (ζ, ω_d, cycles used).
-    """
-    up = np.nonzero((y[:-1] < 0) & (y[1:] >= 0))[0]
-    if len(up) < 4:
-        raise DataError(f"decay too short: {max(len(up) - 1, 0)} cycles, at least 3 are needed")
-    pk_i = np.array([a + int(np.argmax(y[a:b])) for a, b in itertools.pairwise(up)])
-    pk = y[pk_i]
-    keep = pk > floor
-    if keep.sum() < 3:
-        raise DataError(f"decay falls below {floor:g} within {int(keep.sum())} cycles; at least 3 are needed")
-    pk_i, pk = pk_i[keep], pk[keep]
-    n = np.arange(len(pk))
-    delta = -np.polyfit(n, np.log(pk), 1)[0]
-    w_d = 2 * math.pi * (len(pk) - 1) / (t[pk_i[-1]] - t[pk_i[0]])
-    return float(delta / math.sqrt(4 * math.pi**2 + delta**2)), float(w_d), len(pk)
 
 
 @dataclass(frozen=True)

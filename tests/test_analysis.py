@@ -398,6 +398,8 @@ def test_a_csv_and_the_hdf5_record_of_one_run_give_the_same_coefficients(tmp_pat
     for k in ("A_D", "C_lv", "C_la", "zeta", "C_d", "F_c"):
         assert from_csv[k][0] == pytest.approx(h5[k][0], rel=0.01), k
     unstated = {k: v for k, v in consts.items() if not k.startswith("amplifier")}
-    (tmp_path / "RUN.toml").write_text("".join(f"{k} = {v!r}\n" for k, v in unstated.items()) + 'amplifier = "none"\n')
+    (tmp_path / "RUN.toml").write_text(
+        "".join(f"{k} = {v!r}\n" for k, v in unstated.items()) + 'amplifier = "none"\n'
+    )
     biased = analyze(load_record(csv), opts).summary
     assert abs(biased["C_lv"][0] - h5["C_lv"][0]) > 0.2 * abs(h5["C_lv"][0])

@@ -53,7 +53,7 @@ def test_an_existing_dask_scheduler_by_address(tmp_path):
 
 def test_rerun_skips_complete_runs_and_redoes_a_lost_one(tmp_path):
     first = run_jobs(jobs(), tmp_path)
-    Path(first[1]["path"]).unlink()  # a lost record
+    (tmp_path / first[1]["path"]).unlink()  # a lost record (paths are relative to the campaign folder)
     seen = []
     again = run_jobs(jobs(), tmp_path, progress=lambda k, n, row: seen.append((k, n, row["name"])))
     assert seen == [(1, 1, "w=4.0")]

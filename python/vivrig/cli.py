@@ -10,21 +10,23 @@ from typing import Annotated
 import numpy as np
 import typer
 from rich.console import Console
-from rich.markup import escape
 from rich.table import Table
+from rich.text import Text
 
 from vivrig import __version__
 from vivrig.config import load_rig, reference_rig_path
 from vivrig.design import Compensation, Design, design_controller, from_mbk, from_nondimensional
-from vivrig.errors import VivrigError
+from vivrig.errors import DataError, VivrigError
 
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     help="vivrig: a virtual mass–spring–damper for VIV experiments.",
 )
-console = Console()
-err_console = Console(stderr=True)
+# no markup anywhere: paths, reasons and names are the user's text, and `[/x]` in one must
+# print as typed, not be parsed (styles are given as styles instead)
+console = Console(markup=False)
+err_console = Console(stderr=True, markup=False)
 
 
 def _register_subcommands() -> None:
@@ -279,6 +281,9 @@ def run(
     realtime: Annotated[
         bool, typer.Option("--realtime", help="wall-clock real time instead of simulated")
     ] = False,
+    force: Annotated[
+        bool, typer.Option("--force", help="replace --out even if it is not a vivrig run record")
+    ] = False,
 ) -> None:
     """Run an experiment through the fixed-rate loop on the digital twin and record it."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
@@ -289,16 +294,18 @@ def run(
     L = load_experiment(experiment, set_ or [])
     total = L.exp.duration_s
     with Progress(
-        TextColumn("[bold]{task.description}"),
+        TextColumn("{task.description}", style="bold", markup=False),
         BarColumn(),
         TextColumn("{task.completed:.1f}/{task.total:.0f} s"),
         TimeRemainingColumn(), console=console, transient=True,
     ) as bar:  # fmt: skip
         task = bar.add_task(f"{L.exp.mode} ({'real time' if realtime else 'simulated'})", total=total)
-        res = execute(L, out, realtime=realtime, progress=lambda t: bar.update(task, completed=min(t, total)))
+        res = execute(
+            L, out, realtime=realtime, force=force, progress=lambda t: bar.update(task, completed=min(t, total))
+        )
     colour = {"valid": "green", "invalid": "yellow", "aborted": "red"}[res.verdict]
     console.print(
-        f"wrote {res.path}: {res.n_samples} samples, verdict [{colour}]{res.verdict}[/]",
+        Text.assemble(f"wrote {res.path}: {res.n_samples} samples, verdict ", (res.verdict, colour)),
         highlight=False,
     )
     if res.abort_reason:
@@ -395,6 +402,16 @@ def calibrate(
 @app.command()
 def info(record: Annotated[Path, typer.Argument(help="run record (HDF5)")]) -> None:
     """Summarise a run record: mode, verdict, length, timing, channel ranges."""
+    from vivrig.analysis.record import H5_ERRORS
+
+    try:
+        table = _info_table(record)
+    except H5_ERRORS as err:
+        raise DataError(f"{record}: damaged HDF5 record ({type(err).__name__}: {err})") from None
+    console.print(table)
+
+
+def _info_table(record: Path) -> Table:
     from vivrig.analysis.record import open_h5
 
     with open_h5(record) as f:
@@ -416,7 +433,13 @@ def info(record: Annotated[Path, typer.Argument(help="run record (HDF5)")]) -> N
             if k in a:
                 table.add_row(k, str(a[k]))
         table.add_row("samples", f"{len(t)} ({t[-1] if len(t) else 0:.3f} s)")
-        timing = json.loads(a.get("timing", "{}") or "{}")
+        for k in ("git_commit", "date_utc", "rig_sha256"):
+            if "provenance" in f and k in f["provenance"].attrs:
+                table.add_row(k, str(f["provenance"].attrs[k]))
+        try:
+            timing = json.loads(a.get("timing", "{}") or "{}")
+        except json.JSONDecodeError:
+            raise DataError(f"{record}: root attribute 'timing' is not JSON") from None
         if timing.get("compute_s"):
             table.add_row("compute p99", f"{timing['compute_s']['p99'] * 1e6:.2f} µs")
         for e in timing.get("supervisor_events", []):
@@ -428,7 +451,7 @@ def info(record: Annotated[Path, typer.Argument(help="run record (HDF5)")]) -> N
             if name in f["channels"] and len(t):
                 v = f["channels"][name][...]
                 table.add_row(name, f"{v.min():.4g} … {v.max():.4g}")
-        console.print(table)
+    return table
 
 
 def _print_decay(data: Path, rec, as_json: bool, skip_s: float) -> None:
@@ -440,13 +463,13 @@ def _print_decay(data: Path, rec, as_json: bool, skip_s: float) -> None:
         typer.echo(json.dumps({"mode": "pluck", **d.to_json()}, indent=2))
         return
     console.print(
-        f"{escape(str(data))}: pluck, {d.cycles} cycles: ζ = {d.zeta:.5g} (logarithmic decrement), "
+        f"{data}: pluck, {d.cycles} cycles: ζ = {d.zeta:.5g} (logarithmic decrement), "
         f"ω_d = {d.omega_d:.5g} rad/s",
         highlight=False,
     )
     t = Table(title="backbone")
-    t.add_column(escape("amplitude [mm]"), justify="right")
-    t.add_column(escape("ω [rad/s]"), justify="right")
+    t.add_column("amplitude [mm]", justify="right")
+    t.add_column("ω [rad/s]", justify="right")
     step = max(len(d.amplitude) // 12, 1)
     for a, w in zip(d.amplitude[::step], d.omega[::step], strict=True):
         t.add_row(f"{a * 1e3:.4g}", f"{w:.5g}")
@@ -459,7 +482,7 @@ def main() -> None:
     try:
         app()
     except VivrigError as e:
-        err_console.print(f"[bold red]error:[/] {e}", highlight=False)
+        err_console.print(Text.assemble(("error:", "bold red"), f" {e}"), highlight=False)
         raise SystemExit(2) from None
 
 

@@ -46,6 +46,7 @@ class Constants(BaseModel):
     amplifier_order: Annotated[int, Field(ge=1, le=8)] | None = Field(
         None, description="order of the amplifier's Butterworth low-pass"
     )
+    Re: NonNeg | None = Field(None, description="Reynolds number of the flow run, U D/ν (records state it)")
     amplifier: Literal["none"] | None = Field(
         None, description='"none": the forces were not low-passed (or their lag is already corrected)'
     )
@@ -54,6 +55,11 @@ class Constants(BaseModel):
     def _amplifier_whole(self) -> Constants:
         if (self.amplifier_cutoff_hz is None) != (self.amplifier_order is None):
             raise ValueError("amplifier_cutoff_hz and amplifier_order go together: give both or neither")
+        if self.Re is not None and abs(self.Re - self.U * self.D / self.nu) > 1e-6 * max(self.Re, 1.0):
+            raise ValueError(
+                f"Re = {self.Re:.6g} disagrees with U D/ν = {self.U * self.D / self.nu:.6g}: "
+                "the constants contradict each other"
+            )
         if self.amplifier == "none" and self.amplifier_cutoff_hz is not None:
             raise ValueError('amplifier = "none" contradicts amplifier_cutoff_hz: give one or the other')
         return self
@@ -205,22 +211,79 @@ def load_csv(path: str | Path, overrides: dict[str, float] | None = None) -> Rec
     return Record(constants=constants, source=str(p), **cols)
 
 
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+# what h5py raises on damaged metadata or data, to be reported as the file's problem
+H5_ERRORS = (OSError, RuntimeError, KeyError, ValueError, TypeError)
+
+
+def _stored_eof(head: bytes) -> int | None:
+    """The end-of-file address the superblock records (versions 2 and 3, which vivrig and
+    libver="latest" write), or None for older superblocks."""
+    if len(head) < 36 or head[8] < 2:
+        return None
+    return int.from_bytes(head[28:36], "little")
+
+
 def open_h5(path: str | Path):
-    """Open a run record for reading (SWMR, so a record being written or left by a killed
-    writer opens too), refusing files that are not vivrig run records."""
+    """Open a run record for reading, refusing files that are not complete vivrig records.
+
+    A truncated file is refused from its superblock before HDF5 reads it (read in SWMR mode,
+    HDF5 would retry past the end of a truncated file without end). A closed record opens
+    normally, with every check HDF5 has; only a record whose writer is still running, or was
+    killed, is opened in SWMR mode.
+    """
     import h5py
 
     p = Path(path)
     if not p.is_file():
         raise DataError(f"{p}: no such file")
+    size = p.stat().st_size
+    with p.open("rb") as fh:
+        head = fh.read(48)
+    if not head.startswith(HDF5_SIGNATURE):
+        raise DataError(f"{p}: not a readable HDF5 run record (no HDF5 signature in its first bytes)")
+    eof = _stored_eof(head)
+    if eof is not None and eof > size:
+        raise DataError(
+            f"{p}: truncated: the file has {size} bytes of the {eof} its HDF5 superblock records "
+            "(a copy or transfer cut short); it cannot be read as a run record"
+        )
     try:
-        f = h5py.File(p, "r", swmr=True)
+        f = h5py.File(p, "r")
     except OSError as err:
-        raise DataError(f"{p}: not a readable HDF5 run record ({err})") from None
+        if "already open for write" not in str(err):
+            raise DataError(f"{p}: not a readable HDF5 run record ({err})") from None
+        try:  # a record being written, or left by a killed writer: SWMR reads up to its last flush
+            f = h5py.File(p, "r", swmr=True)
+        except OSError as err2:
+            raise DataError(f"{p}: not a readable HDF5 run record ({err2})") from None
     if "channels" not in f:
         f.close()
         raise DataError(f"{p}: no 'channels' group; not a vivrig run record")
     return f
+
+
+def is_run_record(path: str | Path) -> bool:
+    """True for an HDF5 file with a `channels` group: something vivrig may overwrite."""
+    try:
+        with open_h5(path):
+            return True
+    except (DataError, *H5_ERRORS):
+        return False
+
+
+def record_complete(path: str | Path) -> bool:
+    """A record is complete when its writer sealed it (sample count, then the verdict, last),
+    the verdict is valid, and every dataset holds the sealed count."""
+    try:
+        with open_h5(path) as f:
+            n = f.attrs.get("n_samples")
+            if f.attrs.get("verdict") != "valid" or n is None:
+                return False
+            groups = [f["channels"], *([f["truth"]] if "truth" in f else [])]
+            return all(len(g[k]) == n for g in groups for k in g)
+    except (DataError, *H5_ERRORS):
+        return False
 
 
 def _pluck_release_s(config: Any, p: Path) -> float:
@@ -235,6 +298,13 @@ def _pluck_release_s(config: Any, p: Path) -> float:
 def load_h5(path: str | Path, overrides: dict[str, float] | None = None) -> Record:
     """Read a run record (docs/run-format.md)."""
     p = Path(path)
+    try:
+        return _read_h5(p, overrides)
+    except H5_ERRORS as err:  # damaged metadata or a checksum that fails: the file's problem, named
+        raise DataError(f"{p}: damaged HDF5 record ({type(err).__name__}: {err})") from None
+
+
+def _read_h5(p: Path, overrides: dict[str, float] | None) -> Record:
     with open_h5(p) as f:
         g = f["channels"]
         cols: dict[str, np.ndarray] = {}

@@ -34,14 +34,23 @@ CREATE TABLE IF NOT EXISTS runs (
 
 
 class Catalog:
+    COLUMNS = ("hash", "name", "sets", "status", "verdict", "reason", "path", "summary", "wall_s", "finished_at")
+
     def __init__(self, path: str | Path):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         try:
             self.db = sqlite3.connect(self.path)
             self.db.executescript(SCHEMA)
+            cols = tuple(r[1] for r in self.db.execute("PRAGMA table_info(runs)"))
         except sqlite3.DatabaseError as err:
             raise DataError(f"{self.path}: not a usable campaign catalog ({err})") from None
+        if cols != self.COLUMNS:
+            self.db.close()
+            raise DataError(
+                f"{self.path}: not a vivrig campaign catalog: table 'runs' has columns {', '.join(cols)}; "
+                f"expected {', '.join(self.COLUMNS)}"
+            )
 
     def close(self) -> None:
         self.db.close()
@@ -80,11 +89,15 @@ class Catalog:
         cur = self.db.execute("SELECT * FROM runs ORDER BY name")
         return [self._row(cur, r) for r in cur.fetchall()]
 
-    @staticmethod
-    def _row(cur, r) -> dict[str, Any]:
+    def _row(self, cur, r) -> dict[str, Any]:
         d = dict(zip([c[0] for c in cur.description], r, strict=True))
-        d["sets"] = json.loads(d["sets"])
-        d["summary"] = json.loads(d["summary"])
+        try:
+            d["sets"] = json.loads(d["sets"])
+            d["summary"] = json.loads(d["summary"])
+        except (TypeError, json.JSONDecodeError):
+            raise DataError(f"{self.path}: run {d.get('name')!r} has a damaged row (sets or summary is not JSON)") from None
+        if not isinstance(d["sets"], list) or not isinstance(d["summary"], dict):
+            raise DataError(f"{self.path}: run {d.get('name')!r} has a damaged row (sets or summary of the wrong shape)")
         return d
 
     def table(self) -> list[dict[str, Any]]:
@@ -119,12 +132,17 @@ class Catalog:
         return Path(path)
 
 
+IDENTITY = ("name", "hash", "status", "verdict", "reason", "path")
+
+
 def flat_row(r: dict[str, Any]) -> dict[str, Any]:
-    """A run's row with each `--set` key and each coefficient's mean and std as columns."""
-    flat: dict[str, Any] = {k: r.get(k) for k in ("name", "hash", "status", "verdict", "reason", "path")}
+    """A run's row with each `--set` key and each coefficient's mean and std as columns; a set
+    key that would shadow an identity column is prefixed `set.`."""
+    flat: dict[str, Any] = {k: r.get(k) for k in IDENTITY}
     for s in r["sets"]:
         k, _, v = s.partition("=")
-        flat[k] = _number(v)
+        k = k.strip()
+        flat[f"set.{k}" if k in IDENTITY else k] = _number(v)
     for k, (m, sd) in r.get("summary", {}).items():
         flat[k], flat[f"{k}_std"] = m, sd
     return flat

@@ -13,7 +13,7 @@ from rich.table import Table
 from vivrig.errors import ConfigError
 
 campaign_app = typer.Typer(no_args_is_help=True, help="Run a test matrix; export its results.")
-console = Console()
+console = Console(markup=False)  # campaign names and reasons are user text, never markup
 
 
 @campaign_app.command("run")
@@ -22,26 +22,31 @@ def run_cmd(
     out: Annotated[
         Path | None, typer.Option("--out", help="campaign folder (default: next to the file)")
     ] = None,
-    workers: Annotated[int, typer.Option("--workers", help="parallel workers; > 1 uses Dask by default")] = 1,
+    workers: Annotated[
+        int, typer.Option("--workers", help="parallel workers; > 1 uses local processes by default")
+    ] = 1,
     scheduler: Annotated[
         str | None, typer.Option("--scheduler", help="Dask scheduler, tcp://host:port")
     ] = None,
     executor: Annotated[
-        str | None, typer.Option("--executor", help="serial, processes or dask (default from --workers)")
+        str | None,
+        typer.Option("--executor", help="serial, processes or dask (default: from --workers; dask with --scheduler)"),
     ] = None,
     batch: Annotated[
         int | None, typer.Option("--batch", help="runs per task (default ~4 tasks/worker)")
     ] = None,
 ) -> None:
     """Execute every run of the matrix not already complete; catalogue each in
-    DIR/catalog.sqlite. A failed run is recorded with its reason and the rest go on."""
+    DIR/catalog.sqlite. A failed run is recorded with its reason and the rest go on; the exit
+    code is then 1 (0 when every run is done, aborted by the supervisor, or without steady
+    motion; 2 for a bad campaign file)."""
     from vivrig.campaign import load_campaign, make_executor, run_jobs
 
     spec, jobs = load_campaign(campaign)
     folder = out or campaign.with_suffix("")
     ex = make_executor(executor, workers, scheduler)
     with Progress(
-        TextColumn("[bold]{task.description}"),
+        TextColumn("{task.description}", style="bold", markup=False),
         BarColumn(),
         MofNCompleteColumn(),
         TimeRemainingColumn(),
@@ -71,6 +76,8 @@ def run_cmd(
         )
     console.print(t)
     console.print(", ".join(f"{n} {k}" for k, n in sorted(counts.items())) + f"; {skipped} already complete")
+    if counts.get("failed"):
+        raise typer.Exit(1)
 
 
 @campaign_app.command("export")

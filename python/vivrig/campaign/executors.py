@@ -106,12 +106,13 @@ class DaskExecutor:
 
 
 def make_executor(kind: str | None, workers: int, scheduler: str | None) -> Executor:
-    """`--executor` (serial, processes, dask); by default serial for one worker, Dask's
-    LocalCluster for more, Dask for any --scheduler."""
+    """`--executor` (serial, processes, dask); by default serial for one worker, local
+    processes for more (on one machine they beat a Dask LocalCluster's scheduling), Dask for
+    any --scheduler."""
     if workers < 1:
         raise ConfigError(f"--workers {workers}: allowed 1 or more")
     if kind is None:
-        kind = "dask" if scheduler or workers > 1 else "serial"
+        kind = "dask" if scheduler else ("processes" if workers > 1 else "serial")
     if kind == "serial":
         return SerialExecutor()
     if kind == "processes":

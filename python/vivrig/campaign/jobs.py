@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import time
 import traceback
 from dataclasses import asdict, dataclass, field
@@ -40,7 +41,20 @@ class Job:
 
 
 def _row(job: Job, key: str, path: Path) -> dict[str, Any]:
-    return {"hash": key, "name": job.name, "sets": list(job.sets), "path": str(path), "summary": {}}
+    # the record's path relative to the campaign folder, so the folder can move
+    rel = Path(path.parent.name) / path.name
+    return {"hash": key, "name": job.name, "sets": list(job.sets), "path": str(rel), "summary": {}}
+
+
+def row_file(runs_dir: Path, key: str) -> Path:
+    """Where a worker leaves a run's row the moment it is done, before its batch returns."""
+    return runs_dir / f"{key}.row.json"
+
+
+def _leave_row(runs_dir: Path, row: dict[str, Any]) -> None:
+    tmp = runs_dir / f".{row['hash']}.row.tmp"
+    tmp.write_text(json.dumps(row, default=str))
+    os.replace(tmp, row_file(runs_dir, row["hash"]))  # atomic: a reader never sees half a row
 
 
 def run_job(job: Job, key: str, runs_dir: Path) -> dict[str, Any]:
@@ -69,6 +83,7 @@ def run_job(job: Job, key: str, runs_dir: Path) -> dict[str, Any]:
             status="failed", reason=f"{type(err).__name__}: {err} ({Path(tb.filename).name}:{tb.lineno})"
         )
     row["wall_s"] = time.perf_counter() - t0
+    _leave_row(runs_dir, row)
     return row
 
 

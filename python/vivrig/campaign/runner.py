@@ -2,28 +2,63 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import json
+import os
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from functools import partial
 from pathlib import Path
 from typing import Any
 
-from vivrig.analysis.record import open_h5
+from vivrig.analysis.record import record_complete
 from vivrig.campaign.catalog import Catalog
 from vivrig.campaign.executors import Executor, SerialExecutor
 from vivrig.campaign.jobs import Job, run_batch
-from vivrig.errors import VivrigError
+from vivrig.errors import ConfigError, VivrigError
 
 CATALOG = "catalog.sqlite"
+LOCK = ".campaign.lock"
 
 
-def record_complete(path: str | Path) -> bool:
-    """A record is complete when its writer finished it (the verdict is written last) and the
-    verdict is valid."""
+@contextmanager
+def folder_lock(out: Path) -> Iterator[None]:
+    """Hold the campaign folder for one `campaign run` at a time: a second one on the same
+    folder is refused at once, naming the process that holds it."""
+    import fcntl
+
+    out.mkdir(parents=True, exist_ok=True)
+    fh = (out / LOCK).open("a+")
     try:
-        with open_h5(path) as f:
-            return f.attrs.get("verdict") == "valid"
-    except (VivrigError, OSError):
-        return False
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        fh.seek(0)
+        holder = fh.read().strip() or "another process"
+        fh.close()
+        raise ConfigError(
+            f"{out}: another `vivrig campaign run` is using this campaign folder (pid {holder}); "
+            "wait for it to finish, or give another --out"
+        ) from None
+    fh.seek(0)
+    fh.truncate()
+    fh.write(str(os.getpid()))
+    fh.flush()
+    try:
+        yield
+    finally:
+        fh.close()
+
+
+def _adopt_rows(cat: Catalog, runs_dir: Path) -> None:
+    """Catalogue the rows workers left for runs that finished after the last catalog commit
+    (a campaign killed while a batch was still running)."""
+    for f in sorted(runs_dir.glob("*.row.json")):
+        try:
+            row = json.loads(f.read_text())
+        except (OSError, json.JSONDecodeError):
+            continue  # a row file is written atomically; an unreadable one is not ours
+        prev = cat.get(row.get("hash", ""))
+        if prev is None or (prev["status"] != "done" and row.get("status") == "done"):
+            cat.record(row)
 
 
 def _batches(items: list, workers: int, batch: int | None) -> list[list]:
@@ -44,10 +79,16 @@ def run_jobs(
     progress: Callable[[int, int, dict[str, Any]], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Execute every job not already complete; return all rows (in job order)."""
+    if batch is not None and batch < 1:
+        raise ConfigError(f"--batch {batch}: allowed 1 or more runs per task")
     out = Path(out_dir)
+    with folder_lock(out):
+        return _run_locked(jobs, out, executor or SerialExecutor(), batch, progress)
+
+
+def _run_locked(jobs, out: Path, ex: Executor, batch, progress) -> list[dict[str, Any]]:
     runs_dir = out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
-    ex = executor or SerialExecutor()
     keyed: list[tuple[Job, str | None, str]] = []
     for j in jobs:
         try:
@@ -56,6 +97,7 @@ def run_jobs(
             keyed.append((j, None, " ".join(str(err).split())))
     rows: dict[str, dict[str, Any]] = {}
     with Catalog(out / CATALOG) as cat:
+        _adopt_rows(cat, runs_dir)
         todo = []
         for j, key, why in keyed:
             if key is None:
@@ -73,7 +115,7 @@ def run_jobs(
                 rows[key] = row
                 continue
             prev = cat.get(key)
-            if prev and prev["status"] == "done" and record_complete(prev["path"]):
+            if prev and prev["status"] == "done" and record_complete(out / prev["path"]):
                 rows[key] = prev | {"skipped": True}
                 continue
             # anything else runs (again): a record without its row, from a crash between the two, too

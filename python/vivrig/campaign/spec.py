@@ -45,10 +45,15 @@ class CampaignSpec(BaseModel):
     @field_validator("matrix")
     @classmethod
     def _non_empty(cls, m: dict[str, list[Scalar]]) -> dict[str, list[Scalar]]:
+        seen: dict[str, str] = {}
         for k, v in m.items():
             if not v:
                 raise ValueError(f"matrix.{k}: an empty list; give at least one value")
-        return m
+            key = k.strip()
+            if key in seen:
+                raise ValueError(f"matrix: {k!r} and {seen[key]!r} are the same key; give it once")
+            seen[key] = k
+        return {k.strip(): v for k, v in m.items()}
 
 
 def _toml_value(v: Any) -> str:

@@ -283,14 +283,16 @@ def _set_dotted(d: dict[str, Any], key: str, value: Any) -> None:
 class Loaded:
     """An experiment with its resolved rig (nominal, for the design) and the twin's truth."""
 
-    def __init__(self, exp: Experiment, rig: Rig, truth: Rig, source: str, resolved: dict[str, Any]):
-        self.exp, self.rig, self.truth, self.source, self.resolved = (
-            exp,
-            rig,
-            truth,
-            source,
-            resolved,
-        )
+    def __init__(
+        self, exp: Experiment, rig: Rig, truth: Rig, source: str, resolved: dict[str, Any], rig_source: str
+    ):
+        self.exp, self.rig, self.truth, self.source, self.resolved = exp, rig, truth, source, resolved
+        self.rig_source = rig_source
+
+    @property
+    def inputs(self) -> dict[str, str]:
+        """The files this experiment was read from, by role."""
+        return {"experiment": self.source, "rig": self.rig_source}
 
 
 def load_experiment(path: str | Path, sets: list[str] | None = None) -> Loaded:
@@ -314,4 +316,4 @@ def load_experiment(path: str | Path, sets: list[str] | None = None) -> Loaded:
         "rig": rig.model_dump(),
         "truth": truth.model_dump(),
     }
-    return Loaded(exp, rig, truth, str(p), resolved)
+    return Loaded(exp, rig, truth, str(p), resolved, str(rig_path))

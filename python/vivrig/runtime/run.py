@@ -16,9 +16,10 @@ from vivrig import _core
 from vivrig.design import design_controller, from_nondimensional
 from vivrig.design.closed_loop import software_filter_sos
 from vivrig.errors import ConfigError
+from vivrig.provenance import provenance
 from vivrig.runtime.experiment import Loaded
 from vivrig.runtime.limits import default_channel, stop_lag_s
-from vivrig.runtime.recorder import RunRecorder
+from vivrig.runtime.recorder import RunRecorder, guard_output
 from vivrig.twin import build_twin_plant, static_state, with_added_mass
 
 CHUNK = 4000  # log records per hand-over from the loop (10 s at 400 Hz)
@@ -171,7 +172,8 @@ def build_run(L: Loaded) -> tuple[Any, dict[str, Any]]:
     constants = {
         "U": exp.tow.speed_m_s, "D": rig.cylinder.D, "L": rig.cylinder.L, "rho": rig.cylinder.rho,
         "mass_outside": rig.cylinder.M_c, "m_star": exp.structure.m_star, "omega_n": exp.structure.omega_n,
-        "nu": rig.cylinder.nu,
+        # the flow the twin ran: its truth's viscosity, which twin.truth may change
+        "nu": truth.cylinder.nu, "Re": exp.tow.speed_m_s * rig.cylinder.D / truth.cylinder.nu,
         "amplifier_cutoff_hz": rig.load_cells.filter_cutoff_hz,
         "amplifier_order": rig.load_cells.filter_order,
     }  # fmt: skip
@@ -220,11 +222,16 @@ def execute(
     *,
     realtime: bool = False,
     progress: Callable[[float], None] | None = None,
+    force: bool = False,
 ) -> RunResult:
-    """Run the experiment and write its record; data are flushed as they arrive."""
+    """Run the experiment and write its record; data are flushed as they arrive.
+
+    `out` may replace an earlier vivrig record; any other file only with `force`, and never
+    the experiment's own inputs."""
+    guard_output(out, list(L.inputs.values()), force=force)
     run, attrs = build_run(L)
     attrs["clock"] = "realtime" if realtime else "simulated"
-    rec = RunRecorder(out, attrs, list(_core.LOG_FIELDS))
+    rec = RunRecorder(out, attrs, list(_core.LOG_FIELDS), provenance=provenance(L.inputs))
     try:
         if realtime:
             run.start_realtime(80)

@@ -195,6 +195,8 @@ def load_csv(path: str | Path, overrides: dict[str, float] | None = None) -> Rec
             consts = tomllib.loads(sidecar.read_text(encoding="utf-8"))
         except tomllib.TOMLDecodeError as err:
             raise DataError(f"{sidecar}: not valid TOML: {err}") from None
+        except UnicodeDecodeError as err:
+            raise DataError(f"{sidecar}: not UTF-8 text (byte {err.start}); save it as UTF-8") from None
     consts.update({k: v for k, v in (overrides or {}).items() if v is not None})
     cols = {n: data[:, i] for i, n in enumerate(names)}
     where = str(sidecar if sidecar.is_file() else p)
@@ -274,14 +276,15 @@ def is_run_record(path: str | Path) -> bool:
 
 def record_complete(path: str | Path) -> bool:
     """A record is complete when its writer sealed it (sample count, then the verdict, last),
-    the verdict is valid, and every dataset holds the sealed count."""
+    the verdict is valid, and every dataset holds the sealed count and reads back through its
+    checksum."""
     try:
         with open_h5(path) as f:
             n = f.attrs.get("n_samples")
             if f.attrs.get("verdict") != "valid" or n is None:
                 return False
             groups = [f["channels"], *([f["truth"]] if "truth" in f else [])]
-            return all(len(g[k]) == n for g in groups for k in g)
+            return all(len(g[k]) == n and g[k][...].size == n for g in groups for k in g)
     except (DataError, *H5_ERRORS):
         return False
 
@@ -313,7 +316,12 @@ def _read_h5(p: Path, overrides: dict[str, float] | None) -> Record:
                 try:
                     cols[name] = np.asarray(g[name][...], dtype=float)
                 except (OSError, TypeError, ValueError) as err:
-                    raise DataError(f"{p}: channel '{name}' cannot be read ({err})") from None
+                    why = (
+                        "its Fletcher32 checksum fails: the data changed after they were written"
+                        if "filter returned failure" in str(err)
+                        else str(err)
+                    )
+                    raise DataError(f"{p}: channel '{name}' cannot be read ({why})") from None
             elif name in CHANNELS_REQUIRED:
                 raise DataError(f"{p}: channel 'channels/{name}' is missing")
         n = min(len(c) for c in cols.values())

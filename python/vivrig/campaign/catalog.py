@@ -30,6 +30,11 @@ CREATE TABLE IF NOT EXISTS runs (
     wall_s REAL,
     finished_at REAL
 );
+CREATE TABLE IF NOT EXISTS provenance (
+    campaign_run_at TEXT NOT NULL,
+    key TEXT NOT NULL,
+    value TEXT NOT NULL
+);
 """
 
 
@@ -79,6 +84,20 @@ class Catalog:
             ),
         )
         self.db.commit()
+
+    def add_provenance(self, prov: dict[str, str]) -> None:
+        """What ran the campaign, once per `campaign run` (a resumed campaign has several)."""
+        at = prov.get("date_utc", "")
+        self.db.executemany(
+            "INSERT INTO provenance VALUES (?,?,?)", [(at, k, str(v)) for k, v in prov.items()]
+        )
+        self.db.commit()
+
+    def provenance(self) -> list[dict[str, str]]:
+        out: dict[str, dict[str, str]] = {}
+        for at, k, v in self.db.execute("SELECT campaign_run_at, key, value FROM provenance ORDER BY rowid"):
+            out.setdefault(at, {})[k] = v
+        return list(out.values())
 
     def get(self, key: str) -> dict[str, Any] | None:
         cur = self.db.execute("SELECT * FROM runs WHERE hash = ?", (key,))

@@ -59,7 +59,7 @@ def run_cmd(
             # `total` counts what runs: complete records are not redone
             bar.update(task, completed=done, total=total)
 
-        rows = run_jobs(jobs, folder, ex, batch=batch, progress=tick)
+        rows = run_jobs(jobs, folder, ex, batch=batch, progress=tick, inputs={"campaign": campaign})
     skipped = sum(1 for r in rows if r.get("skipped"))
     counts: dict[str, int] = {}
     for r in rows:

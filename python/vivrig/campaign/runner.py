@@ -15,6 +15,7 @@ from vivrig.campaign.catalog import Catalog
 from vivrig.campaign.executors import Executor, SerialExecutor
 from vivrig.campaign.jobs import Job, run_batch
 from vivrig.errors import ConfigError, VivrigError
+from vivrig.provenance import provenance
 
 CATALOG = "catalog.sqlite"
 LOCK = ".campaign.lock"
@@ -77,16 +78,19 @@ def run_jobs(
     *,
     batch: int | None = None,
     progress: Callable[[int, int, dict[str, Any]], None] | None = None,
+    inputs: dict[str, str | Path] | None = None,
 ) -> list[dict[str, Any]]:
-    """Execute every job not already complete; return all rows (in job order)."""
+    """Execute every job not already complete; return all rows (in job order). `inputs` (the
+    campaign file, by role) go into the catalog's provenance with the experiment."""
     if batch is not None and batch < 1:
         raise ConfigError(f"--batch {batch}: allowed 1 or more runs per task")
     out = Path(out_dir)
+    files = {**(inputs or {}), **({"experiment": jobs[0].experiment} if jobs else {})}
     with folder_lock(out):
-        return _run_locked(jobs, out, executor or SerialExecutor(), batch, progress)
+        return _run_locked(jobs, out, executor or SerialExecutor(), batch, progress, provenance(files))
 
 
-def _run_locked(jobs, out: Path, ex: Executor, batch, progress) -> list[dict[str, Any]]:
+def _run_locked(jobs, out: Path, ex: Executor, batch, progress, prov) -> list[dict[str, Any]]:
     runs_dir = out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
     keyed: list[tuple[Job, str | None, str]] = []
@@ -97,6 +101,7 @@ def _run_locked(jobs, out: Path, ex: Executor, batch, progress) -> list[dict[str
             keyed.append((j, None, " ".join(str(err).split())))
     rows: dict[str, dict[str, Any]] = {}
     with Catalog(out / CATALOG) as cat:
+        cat.add_provenance(prov)
         _adopt_rows(cat, runs_dir)
         todo = []
         for j, key, why in keyed:

@@ -22,6 +22,7 @@ from vivrig.config import load_rig
 from vivrig.design import Compensation, design_controller, from_nondimensional
 from vivrig.design.correction import DeltaZetaLine, corrected_zeta_c, fit_line
 from vivrig.errors import ConfigError
+from vivrig.provenance import provenance
 from vivrig.experiments import correction, forced, freevib, freqresp, pluck
 
 AIR_SETS = ["twin.backlash_m=0"]
@@ -213,8 +214,12 @@ def run_all(
         _save(out, name, fn(c))
         timing[label] = time.perf_counter() - t0
     _save(out, "timing", timing)
+    prov = provenance({"rig": rig_path})
+    _save(out, "provenance", prov)
     head = headline(out)
-    (out / "summary.json").write_text(json.dumps({"headline": head}, indent=2, allow_nan=False, default=str))
+    (out / "summary.json").write_text(
+        json.dumps({"headline": head, "provenance": prov}, indent=2, allow_nan=False, default=str)
+    )
     return head
 
 

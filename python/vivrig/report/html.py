@@ -5,6 +5,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import re
 from pathlib import Path
 
 from vivrig import __version__
@@ -20,8 +21,8 @@ def load_results(folder: Path) -> dict:
         p = folder / "results" / f"{name}.json"
         if p.is_file():
             try:
-                res[name] = json.loads(p.read_text())
-            except json.JSONDecodeError as err:
+                res[name] = json.loads(p.read_text(encoding="utf-8"))
+            except (json.JSONDecodeError, UnicodeDecodeError) as err:
                 raise DataError(f"{p}: not valid JSON ({err}); rerun the demo stage that writes it") from None
     if not res:
         raise DataError(f"{folder}: no results/*.json; run `vivrig demo --out {folder}` first")
@@ -34,8 +35,14 @@ def _img(path: Path) -> str:
 
 
 def _imgs(paths: list[Path], numbers: set[int]) -> list[str]:
-    """The figures among `paths` (named figN_…) whose paper figure number N is in `numbers`."""
-    return [_img(p) for p in paths if int(p.name[3:].split("_")[0]) in numbers]
+    """The figures among `paths` (named figN_…) whose paper figure number N is in `numbers`;
+    any other file is not one of ours and is left out."""
+    out = []
+    for p in paths:
+        m = re.fullmatch(r"fig(\d+)_.*\.png", p.name)
+        if m and int(m.group(1)) in numbers:
+            out.append(_img(p))
+    return out
 
 
 def _fmt(x) -> str:
@@ -59,9 +66,21 @@ th{background:#f3f3f3}img{max-width:100%}h2{border-bottom:1px solid #ddd;margin-
 
 
 def build_report(folder: Path) -> Path:
+    """The report of a demo folder; results that are not the shape this vivrig writes are
+    refused with the file to rerun, never half drawn."""
+    res = load_results(folder)
+    try:
+        return _build(folder, res)
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as err:
+        raise DataError(
+            f"{folder}/results: results of the wrong shape for vivrig {__version__} "
+            f"({type(err).__name__}: {err}); rerun `vivrig demo --out {folder}`"
+        ) from None
+
+
+def _build(folder: Path, res: dict) -> Path:
     from vivrig.experiments.paper import headline
 
-    res = load_results(folder)
     figdir = folder / "figures"
     figs = write_all(res, figdir)
     parts = [

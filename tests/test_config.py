@@ -93,3 +93,17 @@ def test_unreadable_files_give_clear_errors(tmp_path):
     bad.write_text("[cylinder\nD = 1")
     with pytest.raises(ConfigError, match="not valid TOML"):
         load_rig(bad)
+
+
+def test_a_delay_of_more_than_1000_periods_is_refused_before_any_matrix_is_built():
+    """1e7 Hz needed 9 GiB for the delay's states before; now 100 kHz is the most, and a
+    delay is at most 1000 periods (0.5 s at 100 kHz would be 49 999)."""
+    d = _with("loop.control_rate_hz", 1e5)
+    d["loop"]["delay_s"] = 0.5
+    d["controller"]["rolloff"] = [{"freq_hz": 100.0, "zeta": 0.5}, {"freq_hz": 120.0, "zeta": 0.3}]
+    with pytest.raises(
+        ConfigError, match=r"(?s)loop\.delay_s: 0\.5 s is 49999 control periods.*at most 1000"
+    ):
+        rig_from_dict(d, source="rig.toml")
+    d["loop"]["delay_s"] = 0.0095
+    assert rig_from_dict(d, source="rig.toml").loop.delay_samples == 949

@@ -301,7 +301,11 @@ def run(
     ) as bar:  # fmt: skip
         task = bar.add_task(f"{L.exp.mode} ({'real time' if realtime else 'simulated'})", total=total)
         res = execute(
-            L, out, realtime=realtime, force=force, progress=lambda t: bar.update(task, completed=min(t, total))
+            L,
+            out,
+            realtime=realtime,
+            force=force,
+            progress=lambda t: bar.update(task, completed=min(t, total)),
         )
     colour = {"valid": "green", "invalid": "yellow", "aborted": "red"}[res.verdict]
     console.print(

@@ -36,6 +36,11 @@ Stiffness = Ranged(0.0, 1e12)
 Damping = Ranged(0.0, 1e9)
 
 
+# the sampled closed loop carries one state per control period of delay: beyond this its exact
+# analysis (eigenvalues of a dense matrix) outgrows a lab PC
+MAX_DELAY_SAMPLES = 1000
+
+
 class _Section(BaseModel):
     # strict: a boolean or a string is never a number (TOML `D = true` is no 1 m cylinder)
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
@@ -206,6 +211,16 @@ class Rig(_Section):
                 )
             )
         half = 0.5 * self.loop.period
+        if self.loop.delay_samples > MAX_DELAY_SAMPLES:
+            problems.append(
+                (
+                    "loop.delay_s",
+                    f"{self.loop.delay_s} s is {self.loop.delay_samples} control periods at "
+                    f"{self.loop.control_rate_hz:g} Hz; the sampled closed loop is analysed exactly, one "
+                    f"state per period of delay, so allowed: at most {MAX_DELAY_SAMPLES} periods "
+                    f"(delay_s <= {(MAX_DELAY_SAMPLES + 0.5) * self.loop.period:.4g} s at this rate)",
+                )
+            )
         if self.loop.delay_s < half - 1e-12:
             problems.append(
                 (

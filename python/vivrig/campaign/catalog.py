@@ -39,7 +39,18 @@ CREATE TABLE IF NOT EXISTS provenance (
 
 
 class Catalog:
-    COLUMNS = ("hash", "name", "sets", "status", "verdict", "reason", "path", "summary", "wall_s", "finished_at")
+    COLUMNS = (
+        "hash",
+        "name",
+        "sets",
+        "status",
+        "verdict",
+        "reason",
+        "path",
+        "summary",
+        "wall_s",
+        "finished_at",
+    )
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
@@ -114,9 +125,13 @@ class Catalog:
             d["sets"] = json.loads(d["sets"])
             d["summary"] = json.loads(d["summary"])
         except (TypeError, json.JSONDecodeError):
-            raise DataError(f"{self.path}: run {d.get('name')!r} has a damaged row (sets or summary is not JSON)") from None
+            raise DataError(
+                f"{self.path}: run {d.get('name')!r} has a damaged row (sets or summary is not JSON)"
+            ) from None
         if not isinstance(d["sets"], list) or not isinstance(d["summary"], dict):
-            raise DataError(f"{self.path}: run {d.get('name')!r} has a damaged row (sets or summary of the wrong shape)")
+            raise DataError(
+                f"{self.path}: run {d.get('name')!r} has a damaged row (sets or summary of the wrong shape)"
+            )
         return d
 
     def table(self) -> list[dict[str, Any]]:

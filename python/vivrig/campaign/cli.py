@@ -30,7 +30,9 @@ def run_cmd(
     ] = None,
     executor: Annotated[
         str | None,
-        typer.Option("--executor", help="serial, processes or dask (default: from --workers; dask with --scheduler)"),
+        typer.Option(
+            "--executor", help="serial, processes or dask (default: from --workers; dask with --scheduler)"
+        ),
     ] = None,
     batch: Annotated[
         int | None, typer.Option("--batch", help="runs per task (default ~4 tasks/worker)")

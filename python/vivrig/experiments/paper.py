@@ -22,8 +22,8 @@ from vivrig.config import load_rig
 from vivrig.design import Compensation, design_controller, from_nondimensional
 from vivrig.design.correction import DeltaZetaLine, corrected_zeta_c, fit_line
 from vivrig.errors import ConfigError
-from vivrig.provenance import provenance
 from vivrig.experiments import correction, forced, freevib, freqresp, pluck
+from vivrig.provenance import provenance
 
 AIR_SETS = ["twin.backlash_m=0"]
 PAPER = {

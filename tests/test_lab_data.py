@@ -220,7 +220,7 @@ def test_a_record_is_self_describing(tmp_path, record):
     data[offset + 100] ^= 0x10
     flipped = tmp_path / "flipped.h5"
     flipped.write_bytes(bytes(data))
-    with pytest.raises(VivrigError, match="channel 'y' cannot be read .its Fletcher32 checksum fails"):
+    with pytest.raises(VivrigError, match=r"channel 'y' cannot be read .its Fletcher32 checksum fails"):
         load_record(flipped)
     assert not record_complete(flipped)
 

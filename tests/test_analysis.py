@@ -270,7 +270,10 @@ def test_csv_with_sidecar_and_cli_overrides(tmp_path):
     ("content", "sidecar", "says"),
     [
         ("t,y\n0,1\n", None, "missing column"),
-        ("t,y,lift,extra\n0,1,2,3\n", None, "unknown column"),
+        ("time_h,y,lift\n0,1,2\n", '[columns]\nt = {name = "time_h", unit = "h"}\n', "unit 'h' is not a time unit"),
+        ("t,y,lift\n0,1,2\n", '[columns]\ny = "y_mm"\n', "names column 'y_mm', which the header lacks"),
+        ("a,b,lift\n0,1,2\n", '[columns]\nt = "a"\ny = "a"\n', "a is mapped to more than one channel"),
+        ("t,y,lift\n0,1,2\n", '[columns]\nz = "a"\n', "columns.z: Extra inputs"),
         ("t,y,lift\n0,1,x\n", None, "malformed CSV"),
         ("t,y,lift\n" + "".join(f"{i / 400},{math.sin(i / 80)},{math.cos(i / 80)}\n" for i in range(400)), "U = 0.25\n", "D: missing"),
         ("t,y,lift\n" + "".join(f"{i / 400},{math.sin(i / 80)},{math.cos(i / 80)}\n" for i in range(400)),
@@ -403,3 +406,36 @@ def test_a_csv_and_the_hdf5_record_of_one_run_give_the_same_coefficients(tmp_pat
     )
     biased = analyze(load_record(csv), opts).summary
     assert abs(biased["C_lv"][0] - h5["C_lv"][0]) > 0.2 * abs(h5["C_lv"][0])
+
+
+def test_a_labs_csv_with_its_own_names_and_units(tmp_path):
+    """time_s, y_mm, lift_kN and a column of the lab's own: mapped by the sidecar's [columns]
+    (or the CLI's --column), converted to SI, and analysed exactly as the SI file; the lab's
+    column is averaged per cycle into the output where asked."""
+    r = synth(dur=40.0)
+    si = _write_csv(tmp_path, r)
+    sidecar = "U = 0.25\nD = 0.0762\nL = 2.0\nrho = 1000.0\nmass_outside = 8.0\nm_star = 4.0\nomega_n = 5.0\namplifier = \"none\"\n"
+    (tmp_path / "DATA.toml").write_text(sidecar)
+    lab = tmp_path / "lab" / "RUN.csv"
+    lab.parent.mkdir()
+    temp = 18.0 + 0.01 * r.t
+    cols = np.column_stack([r.t, r.y * 1e3, r.lift / 1e3, temp, np.zeros_like(r.t)])
+    np.savetxt(lab, cols, delimiter=",", header="time_s,y_mm,lift_kN,water_temp_C,spare", comments="")
+    mapping = '[columns]\nt = "time_s"\ny = {name = "y_mm", unit = "mm"}\nlift = {name = "lift_kN", unit = "kN"}\ncarry = ["water_temp_C"]\n'
+    (lab.parent / "RUN.toml").write_text(sidecar + mapping)
+    ref = analyze(load_csv(si)).summary
+    got = analyze(load_csv(lab))
+    for k in ("A_D", "C_lv", "C_la", "zeta"):
+        assert got.summary[k][0] == pytest.approx(ref[k][0], rel=1e-9), k
+    mids = 0.5 * (got.cycles["t_start"] + got.cycles["t_end"])
+    np.testing.assert_allclose(got.cycles["mean_water_temp_C"], 18.0 + 0.01 * mids, atol=1e-3)
+    (lab.parent / "RUN.toml").write_text(sidecar)  # the same mapping from the command line
+    cyc = tmp_path / "cycles.csv"
+    p = subprocess.run(
+        [sys.executable, "-m", "vivrig.cli", "analyze", str(lab), "--json", "--cycles", str(cyc),
+         "--column", "t=time_s", "--column", "y=y_mm:mm", "--column", "lift=lift_kN:kN", "--carry", "water_temp_C"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)["summary"]["C_lv"]["mean"] == pytest.approx(ref["C_lv"][0], rel=1e-9)
+    assert "mean_water_temp_C" in cyc.read_text().splitlines()[0]

@@ -286,3 +286,23 @@ def test_papers_damping_correction_is_exact_only_at_the_forcing_frequency(rig):
         assert c["paper_error_at_omega_f"] < 1e-4
         assert c["paper_max_error_band"] > 0.01
         assert c["auto_max_error_band"] < 3e-4
+
+
+def test_a_long_delay_is_built_sparse_and_its_poles_are_all_found():
+    """10 kHz with a 60 ms delay: 599 states of shift register, assembled with O(n) entries,
+    not a dense delay block; the design's stability check then sees every pole."""
+    from vivrig.design.closed_loop import _sampled_closed_loop_sparse, closed_loop_poles
+
+    d = read_toml(reference_rig_path())
+    d["loop"].update(control_rate_hz=1e4, delay_s=0.06)
+    rig = rig_from_dict(d)
+    assert rig.loop.delay_samples == 599
+    ctrl = build_controller(rig, from_nondimensional(rig, 4.0, 0.05, 5.0))
+    A, *_ = _sampled_closed_loop_sparse(rig, ctrl)
+    assert A.shape[0] > 599 and A.nnz < 3 * A.shape[0] + 1000
+    z = closed_loop_poles(rig, ctrl)
+    assert len(z) == A.shape[0]
+    # the simulated structure is there, slowed by the delay's phase as Eq. 31 says it damps
+    near = np.exp(complex(-0.05 * 5.0, 5.0) * 1e-4)
+    dom = z[np.argmin(np.abs(z - near))]
+    assert abs(np.log(dom) / 1e-4) == pytest.approx(5.0, rel=0.05)

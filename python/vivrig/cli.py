@@ -218,6 +218,15 @@ def analyze(
     amplifier: Annotated[
         str | None, typer.Option("--amplifier", help="'none': the forces were not low-passed")
     ] = None,
+    column: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--column", help="CSV: a channel from the lab's column, CHANNEL=NAME[:UNIT], e.g. y=y_mm:mm"
+        ),
+    ] = None,
+    carry: Annotated[
+        list[str] | None, typer.Option("--carry", help="CSV: another column to average per cycle")
+    ] = None,
     cutoff_hz: Annotated[
         float | None, typer.Option("--cutoff-hz", help="override the automatic filter cut-off [Hz]")
     ] = None,
@@ -240,15 +249,18 @@ def analyze(
     overrides = {"U": U, "D": D, "L": L, "rho": rho, "mass_outside": mass_outside,
                  "m_star": m_star, "omega_n": omega_n, "amplifier_cutoff_hz": amplifier_cutoff_hz,
                  "amplifier_order": amplifier_order, "amplifier": amplifier}  # fmt: skip
-    rec = load_record(data, overrides)
+    from vivrig.analysis.columns import parse_cli
+
+    rec = load_record(data, overrides, parse_cli(column or [], carry or []) or None)
     if rec.extra.get("mode") == "pluck":
         _print_decay(data, rec, as_json, skip_s)
         return
     opts = Options(cutoff_hz=cutoff_hz, min_cycles=min_cycles, force_channel=force_channel, skip_s=skip_s)
     res = run_analysis(rec, opts)
     if cycles is not None:
-        table = np.column_stack([res.cycles[k] for k in CYCLE_COLUMNS])
-        np.savetxt(cycles, table, delimiter=",", header=",".join(CYCLE_COLUMNS), comments="")
+        names = [*CYCLE_COLUMNS, *(f"mean_{c}" for c in rec.carried)]
+        table = np.column_stack([res.cycles[k] for k in names])
+        np.savetxt(cycles, table, delimiter=",", header=",".join(names), comments="")
     if as_json:
         typer.echo(json.dumps(res.summary_json(), indent=2))
         return

@@ -285,6 +285,10 @@ def analyze(r: Record, opts: Options | None = None) -> Analysis:
         "F_v": F_v, "F_a": F_a, "C_lv": C_lv, "C_la": C_la, "C_l": C_l, "phi_deg": phi,
         "C_m": C_m, "zeta": zeta, "C_d": C_d, "F_c": F_c, "V_rm": V_rm, "omega_a": omega_a,
     }  # fmt: skip
+    for name, col in r.carried.items():  # a lab's own columns, averaged over each cycle
+        cycles[f"mean_{name}"] = np.array(
+            [np.mean(col[(r.t >= t0) & (r.t < t1)]) for t0, t1 in zip(a, b, strict=True)]
+        )
 
     def ms(x: np.ndarray) -> tuple[float, float]:
         if np.all(np.isnan(x)):

@@ -1,9 +1,12 @@
 """Run data for analysis: arrays plus the physical constants, from HDF5 or CSV.
 
-A CSV from any rig needs columns `t,y,lift` (SI units; `lift` is what the load cells report,
-F_w + F_i) and may add `lift_a,lift_b,drag,f_ext,u`. Constants come from a sidecar
-`DATA.toml` beside `DATA.csv` (keys `U, D, L, rho, mass_outside, m_star, omega_n`, optional
-`nu`), overridden by keyword arguments (the CLI's `--U --D …`).
+A CSV from any rig needs the channels `t,y,lift` (`lift` is what the load cells report,
+F_w + F_i) and may add `lift_a,lift_b,drag,f_ext,u`, under these names or the lab's own mapped
+by the sidecar's `[columns]` table (with units, converted to SI). Constants come from the
+sidecar `DATA.toml` beside `DATA.csv` (keys `U, D, L, rho, mass_outside, m_star, omega_n`,
+optional `nu`, and the amplifier: `amplifier_cutoff_hz` with `amplifier_order`, or
+`amplifier = "none"`), overridden by keyword arguments (the CLI's `--U --D …`). An HDF5 run
+record (docs/run-format.md) carries all of this itself.
 """
 
 from __future__ import annotations
@@ -93,6 +96,8 @@ class Record:
     u: np.ndarray | None = None
     source: str = "<arrays>"
     extra: dict[str, Any] = field(default_factory=dict)
+    # other columns of a lab's CSV, kept as they are, averaged per cycle in the analysis
+    carried: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         validate_channels(self)
@@ -109,12 +114,15 @@ def validate_channels(r: Record) -> None:
     """Refuse data that would give a silently wrong number."""
     src = r.source
     n = len(r.t)
-    for name in ("t", "y", "lift", *CHANNELS_OPTIONAL):
-        a = getattr(r, name)
+    for name in ("t", "y", "lift", *CHANNELS_OPTIONAL, *r.carried):
+        a = r.carried[name] if name in r.carried else getattr(r, name)
         if a is None:
             continue
         a = np.asarray(a, dtype=float)
-        setattr(r, name, a)
+        if name in r.carried:
+            r.carried[name] = a
+        else:
+            setattr(r, name, a)
         if a.ndim != 1 or len(a) != n:
             raise DataError(f"{src}: channel '{name}' has {a.size} samples, expected {n} like 't'")
         bad = ~np.isfinite(a)
@@ -158,8 +166,26 @@ def _constants(data: dict[str, Any], source: str) -> Constants:
         raise DataError("\n".join(lines)) from None
 
 
-def load_csv(path: str | Path, overrides: dict[str, float] | None = None) -> Record:
+def _sidecar(p: Path) -> tuple[Path, dict[str, Any]]:
     import tomllib
+
+    sidecar = p.with_suffix(".toml")
+    if not sidecar.is_file():
+        return sidecar, {}
+    try:
+        return sidecar, tomllib.loads(sidecar.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as err:
+        raise DataError(f"{sidecar}: not valid TOML: {err}") from None
+    except UnicodeDecodeError as err:
+        raise DataError(f"{sidecar}: not UTF-8 text (byte {err.start}); save it as UTF-8") from None
+
+
+def load_csv(
+    path: str | Path, overrides: dict[str, Any] | None = None, columns: dict[str, Any] | None = None
+) -> Record:
+    """A CSV from any rig, with its sidecar DATA.toml (constants, `[columns]`); `overrides`
+    and `columns` (the CLI's) win over the sidecar's."""
+    from vivrig.analysis.columns import column_map, scale
 
     p = Path(path)
     if not p.is_file():
@@ -169,37 +195,59 @@ def load_csv(path: str | Path, overrides: dict[str, float] | None = None) -> Rec
             header = fh.readline().strip()
     except UnicodeDecodeError:
         raise DataError(f"{p}: not a text CSV file") from None
+    sidecar, consts = _sidecar(p)
+    where = str(sidecar if sidecar.is_file() else p)
+    table = consts.pop("columns", {})
+    if not isinstance(table, dict):
+        raise DataError(
+            f'{where}: columns: a table is needed, e.g. [columns] y = {{name = "y_mm", unit = "mm"}}'
+        )
+    cmap = column_map({**table, **(columns or {})}, where)
     names = [h.strip() for h in header.split(",")]
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
         raise DataError(f"{p}: column(s) {', '.join(twice)} appear more than once in the header {header!r}")
-    missing = [c for c in CHANNELS_REQUIRED if c not in names]
+    mapped = cmap.columns()
+    sources = [c.name for c in mapped.values()]
+    shared = sorted({n for n in sources if sources.count(n) > 1})
+    if shared:
+        raise DataError(f"{where}: columns: {', '.join(shared)} is mapped to more than one channel")
+    source_of = {
+        ch: (mapped[ch].name if ch in mapped else ch) for ch in (*CHANNELS_REQUIRED, *CHANNELS_OPTIONAL)
+    }
+    for ch, col in mapped.items():
+        if col.name not in names:
+            raise DataError(
+                f"{p}: columns.{ch} names column {col.name!r}, which the header lacks ({header!r})"
+            )
+    missing = [ch for ch in CHANNELS_REQUIRED if source_of[ch] not in names]
     if missing:
         raise DataError(
             f"{p}: missing column(s) {', '.join(missing)}; the header must name t,y,lift "
-            f"(optional: {','.join(CHANNELS_OPTIONAL)}), got {header!r}"
+            f"(optional: {','.join(CHANNELS_OPTIONAL)}), or the sidecar's [columns] map them, got {header!r}"
         )
-    unknown = [c for c in names if c not in (*CHANNELS_REQUIRED, *CHANNELS_OPTIONAL)]
-    if unknown:
-        raise DataError(f"{p}: unknown column(s) {', '.join(unknown)}")
+    channelish = [c for c in cmap.carry if c in source_of or c in sources]
+    if channelish:
+        raise DataError(
+            f"{where}: columns.carry: {', '.join(channelish)} is a channel already read; carry other columns"
+        )
+    absent = [c for c in cmap.carry if c not in names]
+    if absent:
+        raise DataError(f"{p}: columns.carry names {', '.join(absent)}, which the header lacks")
     try:
         data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
     except ValueError as err:
         raise DataError(f"{p}: malformed CSV data: {err}") from None
     if data.shape[1] != len(names):
         raise DataError(f"{p}: {data.shape[1]} columns of data but {len(names)} names in the header")
-    sidecar = p.with_suffix(".toml")
-    consts: dict[str, Any] = {}
-    if sidecar.is_file():
-        try:
-            consts = tomllib.loads(sidecar.read_text(encoding="utf-8"))
-        except tomllib.TOMLDecodeError as err:
-            raise DataError(f"{sidecar}: not valid TOML: {err}") from None
-        except UnicodeDecodeError as err:
-            raise DataError(f"{sidecar}: not UTF-8 text (byte {err.start}); save it as UTF-8") from None
     consts.update({k: v for k, v in (overrides or {}).items() if v is not None})
-    cols = {n: data[:, i] for i, n in enumerate(names)}
-    where = str(sidecar if sidecar.is_file() else p)
+    index = {n: i for i, n in enumerate(names)}
+    cols = {}
+    for ch, src in source_of.items():
+        if src in index:
+            factor = scale(ch, mapped[ch], where) if ch in mapped else 1.0
+            cols[ch] = data[:, index[src]] * factor
+    carried = {c: data[:, index[c]] for c in cmap.carry}
     constants = _constants(consts, where)
     if not constants.amplifier_stated:
         raise DataError(
@@ -210,7 +258,7 @@ def load_csv(path: str | Path, overrides: dict[str, float] | None = None) -> Rec
             'then matches the lag), or amplifier = "none" if the forces were not low-passed or '
             "are already corrected (CLI: --amplifier-cutoff-hz and --amplifier-order, or --amplifier none)"
         )
-    return Record(constants=constants, source=str(p), **cols)
+    return Record(constants=constants, source=str(p), carried=carried, **cols)
 
 
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
@@ -337,10 +385,17 @@ def _read_h5(p: Path, overrides: dict[str, float] | None) -> Record:
     return Record(constants=_constants(consts, str(p)), source=str(p), extra=extra, **cols)
 
 
-def load_record(path: str | Path, overrides: dict[str, float] | None = None) -> Record:
+def load_record(
+    path: str | Path, overrides: dict[str, Any] | None = None, columns: dict[str, Any] | None = None
+) -> Record:
+    """A run record (HDF5) or a lab's CSV with its sidecar; `columns` maps a CSV's columns."""
     p = Path(path)
     if p.suffix.lower() in (".h5", ".hdf5"):
+        if columns:
+            raise DataError(
+                f"{p}: --column and --carry are for CSV files; a run record names its own channels"
+            )
         return load_h5(p, overrides)
     if p.suffix.lower() == ".csv":
-        return load_csv(p, overrides)
+        return load_csv(p, overrides, columns)
     raise DataError(f"{p}: unknown file type '{p.suffix}'; allowed: .h5, .hdf5, .csv")

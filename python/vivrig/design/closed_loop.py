@@ -27,7 +27,7 @@ from vivrig.config import Rig
 from vivrig.design.controller import Controller, sos_state_space, tustin_prewarped_fs
 from vivrig.design.structure import SimulatedStructure
 from vivrig.model import blocks
-from vivrig.model.lti import Complex, delay_state_space, siso_freqresp, ss
+from vivrig.model.lti import Complex, siso_freqresp, ss
 from vivrig.model.plant import Variant, delay_freq, rig_path_freq, sampled_plant_ss
 
 
@@ -142,14 +142,11 @@ def _zoh_with_input_delay(A: np.ndarray, B: np.ndarray, T: float, rem: float):
     return phi, g0, phi_a @ g_rem
 
 
-def sampled_closed_loop(rig: Rig, ctrl: Controller) -> control.StateSpace:
-    """The sampled-data loop as one discrete state-space system at the control rate.
+def _sampled_closed_loop_sparse(rig: Rig, ctrl: Controller):
+    """(A, B, C, D) of the sampled-data loop, A sparse (CSR): the delay's shift register has
+    one non-zero per sample, so A holds O(n) entries however long the delay."""
+    from scipy import sparse as sp
 
-    Inputs: (f_software, F_w): a software force sample (through the digital filter model)
-    and a fluid force held over the period (through the analog filter).
-    Outputs: (y, v_c, u) with u the force sample the controller reads.
-    The delay is exact: whole samples as a shift register, any remainder inside the ZOH.
-    """
     T = ctrl.dt
     lp = rig.loop
     pc = sampled_plant_ss(rig)
@@ -164,53 +161,74 @@ def sampled_closed_loop(rig: Rig, ctrl: Controller) -> control.StateSpace:
     Aq, Bq, Cq, Dq = (np.asarray(m) for m in (q.A, q.B, q.C, q.D))
     k = ctrl.discrete_ss()
     Ak, Bk, Ck, Dk = (np.asarray(m) for m in (k.A, k.B, k.C, k.D))
-    dl = delay_state_space(lp.delay_samples, T)
-    Ad, Bd, Cd, Dd = (np.asarray(m) for m in (dl.A, dl.B, dl.C, dl.D))
-
-    nq, nk, nd = Aq.shape[0], Ak.shape[0], Ad.shape[0]
+    nd = lp.delay_samples  # the whole samples of delay: a shift register, v in, v_del out
+    nq, nk = Aq.shape[0], Ak.shape[0]
     nr = 1 if has_rem else 0
     n = n_p + nq + nk + nd + nr
     ip, iq, ik, idl, ir = 0, n_p, n_p + nq, n_p + nq + nk, n_p + nq + nk + nd
 
-    def sel(i0: int, width: int, rows: np.ndarray) -> np.ndarray:
-        out = np.zeros((rows.shape[0], n))
-        out[:, i0 : i0 + width] = rows
-        return out
+    def sel(i0: int, width: int, rows) -> sp.csr_matrix:
+        rows = sp.csr_matrix(rows)
+        m = rows.shape[0]
+        return sp.hstack(
+            [sp.csr_matrix((m, i0)), rows, sp.csr_matrix((m, n - i0 - width))], format="csr"
+        )
 
-    # u = cf x_p + Cq x_q + Dq f_s ;  v = Ck x_k + Dk u ;  v_del = Cd x_d + Dd v
+    # u = cf x_p + Cq x_q + Dq f_s ;  v = Ck x_k + Dk u ;  v_del = x_d[last] (or v, no delay)
     u_x = sel(ip, n_p, cf) + sel(iq, nq, Cq)
     u_f = np.hstack([Dq, np.zeros((1, 1))])
-    v_x = sel(ik, nk, Ck) + Dk @ u_x
+    v_x = sel(ik, nk, Ck) + sp.csr_matrix(Dk) @ u_x
     v_f = Dk @ u_f
-    vd_x = sel(idl, nd, Cd) + Dd @ v_x
-    vd_f = Dd @ v_f
-
-    A = np.zeros((n, n))
-    B = np.zeros((n, 2))
-    bv, bw = g0[:, 0:1], g0[:, 1:2]
-    A[ip : ip + n_p] = sel(ip, n_p, phi) + bv @ vd_x
-    B[ip : ip + n_p] = bv @ vd_f + np.hstack([np.zeros((n_p, 1)), bw])
-    if has_rem:
-        A[ip : ip + n_p] += sel(ir, 1, g1[:, 0:1])
-        # the fluid force is held over the whole period, so its input is not delayed
-        B[ip : ip + n_p, 1:2] += g1[:, 1:2]
-        A[ir : ir + 1] = vd_x
-        B[ir : ir + 1] = vd_f
-    A[iq : iq + nq] = sel(iq, nq, Aq)
-    B[iq : iq + nq, 0:1] = Bq
-    A[ik : ik + nk] = sel(ik, nk, Ak) + Bk @ u_x
-    B[ik : ik + nk] = Bk @ u_f
     if nd:
-        A[idl : idl + nd] = sel(idl, nd, Ad) + Bd @ v_x
-        B[idl : idl + nd] = Bd @ v_f
-    C = np.vstack([sel(ip, n_p, cy), v_x, u_x])
+        last = sp.csr_matrix(([1.0], ([0], [nd - 1])), shape=(1, nd))
+        vd_x, vd_f = sel(idl, nd, last), np.zeros((1, 2))
+    else:
+        vd_x, vd_f = v_x, v_f
+
+    bv, bw = g0[:, 0:1], g0[:, 1:2]
+    rows_p = sel(ip, n_p, phi) + sp.csr_matrix(bv) @ vd_x
+    B_p = bv @ vd_f + np.hstack([np.zeros((n_p, 1)), bw])
+    if has_rem:
+        rows_p = rows_p + sel(ir, 1, g1[:, 0:1])
+        # the fluid force is held over the whole period, so its input is not delayed
+        B_p[:, 1:2] += g1[:, 1:2]
+    blocks_A = [rows_p, sel(iq, nq, Aq), sel(ik, nk, Ak) + sp.csr_matrix(Bk) @ u_x]
+    blocks_B = [B_p, np.hstack([Bq, np.zeros((nq, 1))]), Bk @ u_f]
+    if nd:
+        shift = sel(idl, nd, sp.eye(nd, k=-1, format="csr"))
+        first = sp.csr_matrix(([1.0], ([0], [0])), shape=(nd, 1))
+        blocks_A.append(shift + first @ v_x)
+        blocks_B.append(np.vstack([v_f, np.zeros((nd - 1, 2))]))
+    if has_rem:
+        blocks_A.append(vd_x)
+        blocks_B.append(vd_f)
+    A = sp.vstack(blocks_A, format="csr")
+    B = np.vstack(blocks_B)
+    C = sp.vstack([sel(ip, n_p, cy), v_x, u_x]).toarray()
     D = np.vstack([np.zeros((1, 2)), v_f, u_f])
-    return ss(A, B, C, D, T)
+    return A, B, C, D
+
+
+def sampled_closed_loop(rig: Rig, ctrl: Controller) -> control.StateSpace:
+    """The sampled-data loop as one discrete state-space system at the control rate.
+
+    Inputs: (f_software, F_w): a software force sample (through the digital filter model)
+    and a fluid force held over the period (through the analog filter).
+    Outputs: (y, v_c, u) with u the force sample the controller reads.
+    The delay is exact: whole samples as a shift register, any remainder inside the ZOH.
+    """
+    A, B, C, D = _sampled_closed_loop_sparse(rig, ctrl)
+    return ss(A.toarray(), B, C, D, ctrl.dt)
 
 
 def closed_loop_poles(rig: Rig, ctrl: Controller) -> np.ndarray:
-    """Eigenvalues (z-plane) of the sampled closed loop."""
-    return np.linalg.eigvals(np.asarray(sampled_closed_loop(rig, ctrl).A))
+    """Eigenvalues (z-plane) of the sampled closed loop, every one of them. The loop holds one
+    state per period of delay; `loop.delay_s` is held to 1 000 periods (config.py), where the
+    dense eigenproblem takes about a second. (ARPACK on the sparse loop was tried: a long delay
+    puts hundreds of roots in a ring just inside the unit circle, and neither largest-magnitude
+    iteration nor shift-invert finds the outermost of them reliably.)"""
+    A, *_ = _sampled_closed_loop_sparse(rig, ctrl)
+    return np.linalg.eigvals(A.toarray())
 
 
 def dominant_poles(rig: Rig, ctrl: Controller) -> dict[str, float]:

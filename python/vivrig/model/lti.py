@@ -56,15 +56,3 @@ def cascade(*systems: control.StateSpace) -> control.StateSpace:
     for s in systems[1:]:
         out = control.series(out, s)
     return out
-
-
-def delay_state_space(n_samples: int, dt: float) -> control.StateSpace:
-    """z^-n as a shift register (the exact sampled delay of whole samples)."""
-    if n_samples == 0:
-        return ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[1.0]], dt)
-    A = np.eye(n_samples, k=-1)
-    B = np.zeros((n_samples, 1))
-    B[0, 0] = 1.0
-    C = np.zeros((1, n_samples))
-    C[0, -1] = 1.0
-    return ss(A, B, C, [[0.0]], dt)

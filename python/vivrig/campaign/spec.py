@@ -26,7 +26,7 @@ Scalar = float | int | str | bool
 
 
 class AnalysisSpec(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
     skip_s: Annotated[float, Field(ge=0)] = 0.0
     min_cycles: Annotated[int, Field(ge=1)] = 5
     force_channel: Literal["lift", "f_ext"] | None = None  # None: from each record's mode
@@ -34,7 +34,7 @@ class AnalysisSpec(BaseModel):
 
 
 class CampaignSpec(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
     name: str = "campaign"
     experiment: str
     set: list[str] = Field(default_factory=list)

@@ -79,6 +79,8 @@ def assert_safe_stop(L, res, ch, timing, expected, t_fault, window, position_fau
     if not position_fault:
         assert np.abs(ch["y"]).max() <= sv.hard_travel_m
         assert [e["action"] for e in timing["supervisor_events"]] == ["controlled stop"]
+        assert timing["supervisor_state"] == "stopped"
+    assert timing["supervisor_state"] in ("stopped", "e-stopped")
     # the command only falls after the trip, from no more than it was, and is zero in time
     after = t >= t_trip
     assert np.all(np.diff(v[after]) <= 1e-12)

@@ -458,6 +458,8 @@ def _info_table(record: Path) -> Table:
             raise DataError(f"{record}: root attribute 'timing' is not JSON") from None
         if timing.get("compute_s"):
             table.add_row("compute p99", f"{timing['compute_s']['p99'] * 1e6:.2f} µs")
+        if "supervisor_state" in timing:
+            table.add_row("supervisor state", timing["supervisor_state"])
         for e in timing.get("supervisor_events", []):
             table.add_row(
                 "supervisor",

@@ -10,7 +10,7 @@ use crate::faults::FaultList;
 use crate::io::{Backend, Clock, TickTiming};
 use crate::lti::SosCascade;
 use crate::ring::{LogRecord, Ring};
-use crate::supervisor::{Event, Limits, Supervisor, Trip};
+use crate::supervisor::{Event, Limits, State, Supervisor, Trip};
 use crate::timing::Histogram;
 
 /// Raised-cosine envelope: 0 → 1 over `ramp` seconds from `t0`, 1 → 0 over the last `ramp`
@@ -139,6 +139,8 @@ pub struct Outcome {
     pub stats: Stats,
     pub trip: Option<(Trip, f64, f64)>,
     pub events: Vec<Event>,
+    /// Where the supervisor ended: running (no trip), stopped, or e-stopped.
+    pub supervisor: State,
     pub dropped: u64,
     pub sim_time: f64,
 }
@@ -361,6 +363,7 @@ impl<B: Backend, C: Clock> Runner<B, C> {
             stats: self.stats.clone(),
             trip: self.sup.tripped(),
             events: self.sup.events().copied().collect(),
+            supervisor: self.sup.state(),
             dropped: ring.dropped(),
             sim_time: self.k as f64 * self.spec.period,
         }

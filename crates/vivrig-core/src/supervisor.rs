@@ -125,6 +125,18 @@ pub enum State {
     Stopped,
 }
 
+impl State {
+    pub fn name(self) -> &'static str {
+        match self {
+            State::Running => "running",
+            State::Stopping => "stopping",
+            State::EmergencyBraking => "emergency braking",
+            State::EStopped => "e-stopped",
+            State::Stopped => "stopped",
+        }
+    }
+}
+
 pub const MAX_EVENTS: usize = 8;
 
 #[derive(Clone, Debug)]

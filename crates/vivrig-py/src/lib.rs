@@ -544,6 +544,7 @@ impl PyTwinRun {
             events.append(ed)?;
         }
         d.set_item("supervisor_events", events)?;
+        d.set_item("supervisor_state", out.supervisor.name())?;
         if let Some(g) = grant {
             d.set_item("sched_fifo", g.sched_fifo)?;
             d.set_item("priority", g.priority)?;

@@ -414,7 +414,7 @@ def test_a_labs_csv_with_its_own_names_and_units(tmp_path):
     column is averaged per cycle into the output where asked."""
     r = synth(dur=40.0)
     si = _write_csv(tmp_path, r)
-    sidecar = "U = 0.25\nD = 0.0762\nL = 2.0\nrho = 1000.0\nmass_outside = 8.0\nm_star = 4.0\nomega_n = 5.0\namplifier = \"none\"\n"
+    sidecar = 'U = 0.25\nD = 0.0762\nL = 2.0\nrho = 1000.0\nmass_outside = 8.0\nm_star = 4.0\nomega_n = 5.0\namplifier = "none"\n'
     (tmp_path / "DATA.toml").write_text(sidecar)
     lab = tmp_path / "lab" / "RUN.csv"
     lab.parent.mkdir()

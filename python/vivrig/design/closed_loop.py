@@ -170,9 +170,7 @@ def _sampled_closed_loop_sparse(rig: Rig, ctrl: Controller):
     def sel(i0: int, width: int, rows) -> sp.csr_matrix:
         rows = sp.csr_matrix(rows)
         m = rows.shape[0]
-        return sp.hstack(
-            [sp.csr_matrix((m, i0)), rows, sp.csr_matrix((m, n - i0 - width))], format="csr"
-        )
+        return sp.hstack([sp.csr_matrix((m, i0)), rows, sp.csr_matrix((m, n - i0 - width))], format="csr")
 
     # u = cf x_p + Cq x_q + Dq f_s ;  v = Ck x_k + Dk u ;  v_del = x_d[last] (or v, no delay)
     u_x = sel(ip, n_p, cf) + sel(iq, nq, Cq)

@@ -64,7 +64,8 @@ def run_job(job: Job, key: str, runs_dir: Path) -> dict[str, Any]:
     row = _row(job, key, path)
     t0 = time.perf_counter()
     try:
-        res = execute(load_experiment(job.experiment, list(job.sets)), path)
+        # the campaign owns runs/: whatever a killed run left there is replaced
+        res = execute(load_experiment(job.experiment, list(job.sets)), path, force=True)
         row.update(verdict=res.verdict, reason=res.abort_reason)
         if res.verdict == "aborted":
             row["status"] = "aborted"

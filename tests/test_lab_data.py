@@ -260,6 +260,61 @@ def test_fuzz_hdf5_reader_bit_flips_and_truncation(tmp_path, record, data):
     assert result in ("ok", "named"), result
 
 
+@pytest.fixture(scope="module")
+def killed_record(tmp_path_factory):
+    """A record whose writer was killed mid-run: still flagged as open for writing, so it is
+    read in SWMR mode."""
+    out = tmp_path_factory.mktemp("killed") / "killed.h5"
+    p = subprocess.Popen(
+        [sys.executable, "-m", "vivrig.cli", "run", str(EX / "forced.toml"), "--out", str(out), "--realtime",
+         "--set", "duration_s=30", "--set", "supervisor.max_missed_deadlines=1000000000"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    deadline, n = time.time() + 60, 0
+    while time.time() < deadline and n < 800:  # 2 s of data flushed
+        time.sleep(0.2)
+        try:
+            with h5py.File(out, "r", swmr=True) as f:
+                n = len(f["channels/t"])
+        except (OSError, KeyError):
+            n = 0
+    p.kill()
+    p.wait()
+    return out
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_fuzz_a_killed_writers_record_is_read_within_the_time_bound(
+    tmp_path, killed_record, data, monkeypatch
+):
+    """A record left by a killed writer is read in SWMR mode, where HDF5 retries damaged
+    metadata without end: the read runs in a child with a time limit, so a damaged one is a
+    named error after the bound (3 s here), never a hang."""
+    from vivrig.analysis import record as rec_mod
+
+    monkeypatch.setattr(rec_mod, "READ_TIMEOUT_S", 3.0)
+    raw = bytearray(killed_record.read_bytes())
+    for _ in range(data.draw(st.integers(1, 4), label="flips")):
+        i = data.draw(st.integers(0, min(len(raw), 20_000) - 1), label="byte")  # the metadata
+        raw[i] ^= 1 << data.draw(st.integers(0, 7), label="bit")
+    p = tmp_path / "fuzz.h5"
+    p.write_bytes(bytes(raw))
+    t0 = time.perf_counter()
+    with contextlib.suppress(VivrigError):
+        load_record(p)
+    assert time.perf_counter() - t0 < 3.0 + 10.0
+    assert not record_complete(p)
+
+
+def test_a_killed_writers_record_reads_up_to_its_last_flush(killed_record):
+    from vivrig.analysis.record import being_written
+
+    assert being_written(killed_record) and not record_complete(killed_record)
+    rec = load_record(killed_record)  # through the bounded child, whole
+    assert len(rec.t) > 400 and rec.extra["verdict"] == "running"
+
+
 TEXT_FILES = {
     "rig": (RIG, lambda p: load_rig(p)),
     "experiment": (EX / "freqresp.toml", lambda p: load_experiment(p)),

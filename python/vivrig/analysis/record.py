@@ -20,7 +20,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from vivrig.errors import DataError
+from vivrig.errors import DataError, VivrigError
 
 Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
@@ -274,6 +274,60 @@ def _stored_eof(head: bytes) -> int | None:
     return int.from_bytes(head[28:36], "little")
 
 
+READ_TIMEOUT_S = 30.0  # a record being written, or left by a killed writer, is read within this
+
+
+def being_written(path: str | Path) -> bool:
+    """True when the superblock says a writer has the file open, or had it when it was killed:
+    such a file is read in SWMR mode, where HDF5 may retry damaged metadata without end."""
+    try:
+        with Path(path).open("rb") as fh:
+            head = fh.read(48)
+    except OSError:
+        return False
+    return head.startswith(HDF5_SIGNATURE) and len(head) > 11 and head[8] >= 2 and head[11] != 0
+
+
+def _child(conn, fn, args) -> None:
+    try:
+        conn.send(("ok", fn(*args)))
+    except VivrigError as err:
+        conn.send(("error", err))
+    except Exception as err:  # reported by the parent as the file's damage, with its kind
+        conn.send(("error", DataError(f"damaged HDF5 record ({type(err).__name__}: {err})")))
+
+
+def bounded_read(fn, path: str | Path, *args):
+    """`fn(path, *args)`, in a child process with a time limit where the file is read in SWMR
+    mode (see `being_written`); a read that does not finish in `READ_TIMEOUT_S` is a named
+    error, never a hang. A closed record is read in this process, with no such risk."""
+    import multiprocessing as mp
+
+    if not being_written(path) or "fork" not in mp.get_all_start_methods():
+        return fn(path, *args)
+    ctx = mp.get_context("fork")
+    recv, send = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_child, args=(send, fn, (path, *args)), daemon=True)
+    proc.start()
+    send.close()
+    try:
+        if not recv.poll(READ_TIMEOUT_S):
+            raise DataError(
+                f"{path}: reading did not finish within {READ_TIMEOUT_S:g} s; the record was left "
+                "by a writer that is still running or was killed, and its metadata is damaged"
+            )
+        status, value = recv.recv()
+    except EOFError:
+        raise DataError(f"{path}: the reader stopped without an answer; the record is damaged") from None
+    finally:
+        proc.kill()
+        proc.join()
+        recv.close()
+    if status == "error":
+        raise value
+    return value
+
+
 def open_h5(path: str | Path):
     """Open a run record for reading, refusing files that are not complete vivrig records.
 
@@ -316,16 +370,22 @@ def open_h5(path: str | Path):
 def is_run_record(path: str | Path) -> bool:
     """True for an HDF5 file with a `channels` group: something vivrig may overwrite."""
     try:
-        with open_h5(path):
-            return True
+        return bounded_read(_has_channels, path)
     except (DataError, *H5_ERRORS):
         return False
+
+
+def _has_channels(path: str | Path) -> bool:
+    with open_h5(path):
+        return True
 
 
 def record_complete(path: str | Path) -> bool:
     """A record is complete when its writer sealed it (sample count, then the verdict, last),
     the verdict is valid, and every dataset holds the sealed count and reads back through its
     checksum."""
+    if being_written(path):  # not sealed: its writer is running, or was killed
+        return False
     try:
         with open_h5(path) as f:
             n = f.attrs.get("n_samples")
@@ -348,7 +408,10 @@ def _pluck_release_s(config: Any, p: Path) -> float:
 
 def load_h5(path: str | Path, overrides: dict[str, float] | None = None) -> Record:
     """Read a run record (docs/run-format.md)."""
-    p = Path(path)
+    return bounded_read(_read_h5_named, Path(path), overrides)
+
+
+def _read_h5_named(p: Path, overrides: dict[str, float] | None) -> Record:
     try:
         return _read_h5(p, overrides)
     except H5_ERRORS as err:  # damaged metadata or a checksum that fails: the file's problem, named

@@ -19,6 +19,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from conftest import wait_for_samples
 from vivrig.analysis import load_record
 from vivrig.analysis.record import record_complete
 from vivrig.campaign import Catalog, load_campaign
@@ -270,14 +271,7 @@ def killed_record(tmp_path_factory):
          "--set", "duration_s=30", "--set", "supervisor.max_missed_deadlines=1000000000"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
-    deadline, n = time.time() + 60, 0
-    while time.time() < deadline and n < 800:  # 2 s of data flushed
-        time.sleep(0.2)
-        try:
-            with h5py.File(out, "r", swmr=True) as f:
-                n = len(f["channels/t"])
-        except (OSError, KeyError):
-            n = 0
+    assert wait_for_samples(out, 800, p) >= 800  # 2 s of data flushed
     p.kill()
     p.wait()
     return out

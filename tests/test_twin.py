@@ -5,13 +5,13 @@ import os
 import signal as sig
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
 
+from conftest import wait_for_samples
 from vivrig.analysis import Options, analyze, load_record
 from vivrig.analysis.decay import log_decrement
 from vivrig.design import design_controller, dominant_poles, from_nondimensional, predict
@@ -219,15 +219,7 @@ def test_record_survives_a_real_kill(tmp_path):
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
     )
-    deadline = time.time() + 60
-    n = 0
-    while time.time() < deadline and n < 800 and p.poll() is None:  # wait for ≥ 2 s of data to be flushed
-        time.sleep(0.2)
-        try:
-            with h5py.File(out, "r", swmr=True) as f:
-                n = len(f["channels/t"])
-        except (OSError, KeyError):
-            n = 0
+    n = wait_for_samples(out, 800, p)  # ≥ 2 s of data flushed
     assert p.poll() is None, f"the run ended before it was killed: {p.stderr.read().decode()[-500:]}"
     os.kill(p.pid, sig.SIGKILL)
     p.wait()

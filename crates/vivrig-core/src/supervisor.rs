@@ -266,7 +266,7 @@ impl Supervisor {
     ) -> f64 {
         self.count_deadline(timing);
         if self.n_events == 0 {
-            self.check_running(t, s, timing, v_proposed, u_plan);
+            self.check_running(t, s, v_proposed, u_plan);
         }
         let v = if self.n_events == 0 {
             v_proposed
@@ -288,7 +288,7 @@ impl Supervisor {
         }
     }
 
-    fn check_running(&mut self, t: f64, s: &Sensors, _timing: &TickTiming, v: f64, u_plan: f64) {
+    fn check_running(&mut self, t: f64, s: &Sensors, v: f64, u_plan: f64) {
         let l = self.lim;
         if !s.y.is_finite() {
             // no position, no planned stop: stop at once

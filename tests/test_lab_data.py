@@ -418,3 +418,21 @@ def test_a_campaign_killed_mid_batch_resumes_with_every_finished_run_catalogued_
     for k, m in mtimes.items():  # finished before the kill: kept, not run again
         assert (runs / f"{k}.h5").stat().st_mtime_ns == m
     assert f"{len(mtimes)} already complete" in " ".join(again.stdout.split())
+
+
+def test_the_documented_channel_table_is_the_records(record):
+    """docs/run-format.md's channel table and the units each dataset states are one table."""
+    import re
+
+    from vivrig.runtime.recorder import CHANNEL_INFO
+
+    text = (ROOT / "docs" / "run-format.md").read_text()
+    table = text[text.index("| dataset | unit |") :].split("\n\n")[0].splitlines()[2:]
+    documented = {}
+    for row in table:
+        names, unit = row.split("|")[1:3]
+        for name in re.findall(r"`(\w+)`", names):
+            documented[name] = unit.strip()
+    assert documented == {k: u for k, (u, _) in CHANNEL_INFO.items()}
+    with h5py.File(record, "r") as f:
+        assert {k: f["channels"][k].attrs["units"] for k in f["channels"]} == documented

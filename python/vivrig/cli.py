@@ -418,13 +418,9 @@ def calibrate(
 @app.command()
 def info(record: Annotated[Path, typer.Argument(help="run record (HDF5)")]) -> None:
     """Summarise a run record: mode, verdict, length, timing, channel ranges."""
-    from vivrig.analysis.record import H5_ERRORS, bounded_read
+    from vivrig.analysis.record import bounded_read
 
-    try:
-        table = bounded_read(_info_table, record)
-    except H5_ERRORS as err:
-        raise DataError(f"{record}: damaged HDF5 record ({type(err).__name__}: {err})") from None
-    console.print(table)
+    console.print(bounded_read(_info_table, record))
 
 
 def _info_table(record: Path) -> Table:

@@ -277,37 +277,50 @@ def _stored_eof(head: bytes) -> int | None:
 READ_TIMEOUT_S = 30.0  # a record being written, or left by a killed writer, is read within this
 
 
+def _superblock(path: str | Path) -> bytes:
+    """The file's first 48 bytes: signature, superblock version, flags, end of file."""
+    try:
+        with Path(path).open("rb") as fh:
+            return fh.read(48)
+    except OSError:
+        return b""
+
+
 def being_written(path: str | Path) -> bool:
     """True when the superblock says a writer has the file open, or had it when it was killed:
     such a file is read in SWMR mode, where HDF5 may retry damaged metadata without end."""
-    try:
-        with Path(path).open("rb") as fh:
-            head = fh.read(48)
-    except OSError:
-        return False
+    head = _superblock(path)
     return head.startswith(HDF5_SIGNATURE) and len(head) > 11 and head[8] >= 2 and head[11] != 0
 
 
-def _child(conn, fn, args) -> None:
+def _named(fn, path: str | Path, *args):
+    """`fn(path, *args)`, with what h5py raises on damaged metadata or data named as the file's
+    problem."""
     try:
-        conn.send(("ok", fn(*args)))
+        return fn(path, *args)
+    except H5_ERRORS as err:
+        raise DataError(f"{path}: damaged HDF5 record ({type(err).__name__}: {err})") from None
+
+
+def _child(conn, fn, path, args) -> None:
+    try:
+        conn.send(("ok", _named(fn, path, *args)))
     except VivrigError as err:
         conn.send(("error", err))
-    except Exception as err:  # reported by the parent as the file's damage, with its kind
-        conn.send(("error", DataError(f"damaged HDF5 record ({type(err).__name__}: {err})")))
 
 
 def bounded_read(fn, path: str | Path, *args):
-    """`fn(path, *args)`, in a child process with a time limit where the file is read in SWMR
-    mode (see `being_written`); a read that does not finish in `READ_TIMEOUT_S` is a named
-    error, never a hang. A closed record is read in this process, with no such risk."""
+    """`fn(path, *args)` with damage named (a DataError), in a child process with a time limit
+    where the file is read in SWMR mode (see `being_written`): a read that does not finish in
+    `READ_TIMEOUT_S` is a named error, never a hang. A closed record is read in this process,
+    with no such risk."""
     import multiprocessing as mp
 
     if not being_written(path) or "fork" not in mp.get_all_start_methods():
-        return fn(path, *args)
+        return _named(fn, path, *args)
     ctx = mp.get_context("fork")
     recv, send = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_child, args=(send, fn, (path, *args)), daemon=True)
+    proc = ctx.Process(target=_child, args=(send, fn, path, args), daemon=True)
     proc.start()
     send.close()
     try:
@@ -342,8 +355,7 @@ def open_h5(path: str | Path):
     if not p.is_file():
         raise DataError(f"{p}: no such file")
     size = p.stat().st_size
-    with p.open("rb") as fh:
-        head = fh.read(48)
+    head = _superblock(p)
     if not head.startswith(HDF5_SIGNATURE):
         raise DataError(f"{p}: not a readable HDF5 run record (no HDF5 signature in its first bytes)")
     eof = _stored_eof(head)
@@ -371,7 +383,7 @@ def is_run_record(path: str | Path) -> bool:
     """True for an HDF5 file with a `channels` group: something vivrig may overwrite."""
     try:
         return bounded_read(_has_channels, path)
-    except (DataError, *H5_ERRORS):
+    except DataError:
         return False
 
 
@@ -408,14 +420,7 @@ def _pluck_release_s(config: Any, p: Path) -> float:
 
 def load_h5(path: str | Path, overrides: dict[str, float] | None = None) -> Record:
     """Read a run record (docs/run-format.md)."""
-    return bounded_read(_read_h5_named, Path(path), overrides)
-
-
-def _read_h5_named(p: Path, overrides: dict[str, float] | None) -> Record:
-    try:
-        return _read_h5(p, overrides)
-    except H5_ERRORS as err:  # damaged metadata or a checksum that fails: the file's problem, named
-        raise DataError(f"{p}: damaged HDF5 record ({type(err).__name__}: {err})") from None
+    return bounded_read(_read_h5, Path(path), overrides)
 
 
 def _read_h5(p: Path, overrides: dict[str, float] | None) -> Record:

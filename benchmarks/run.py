@@ -4,6 +4,9 @@
 twin      simulated-time throughput of a 600 s free-vibration run with the full twin (noise,
           quantization, backlash), in simulated seconds per wall second, against
           scipy.signal.dlsim on the identical sampled closed-loop LTI system in the same process.
+record    the whole user path: `vivrig run` of a 3 600 s free-vibration record written to HDF5
+          (chunked, shuffled, deflated channels), in simulated seconds per wall second, beside
+          the same run drained without recording in the same process; the record's size.
 water     a 100 s free-vibration tow in water (wake model, added mass) against the same run
           in air in the same process: throughput in simulated seconds per wall second, and
           the fluid model's cost per control tick.
@@ -137,6 +140,46 @@ def _sim_wall(L) -> float:
     return time.perf_counter() - t0
 
 
+def bench_record(duration: float = 3600.0) -> dict:
+    """The whole user path, `vivrig run` of a free-vibration record written to HDF5, against
+    the same run drained without recording, interleaved in this process; and the same
+    command as a user types it, process start-up included."""
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    from vivrig.runtime.experiment import load_experiment
+    from vivrig.runtime.run import execute
+
+    sets = [f"duration_s={duration}", "mode=free"]
+    L = load_experiment("examples/vcta/pluck.toml", sets)
+    recs, bares = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "run.h5"
+        for _ in range(3):
+            bares.append(_sim_wall(L))
+            t0 = time.perf_counter()
+            execute(L, out)
+            recs.append(time.perf_counter() - t0)
+        size = out.stat().st_size
+        cli = [sys.executable, "-m", "vivrig.cli", "run", "examples/vcta/pluck.toml", "--out", str(out)]
+        cli += [a for s in sets for a in ("--set", s)]
+        t0 = time.perf_counter()
+        subprocess.run(cli, check=True, capture_output=True)
+        t_cli = time.perf_counter() - t0
+    t_rec, t_bare = min(recs), min(bares)
+    return {
+        "sim_seconds": duration,
+        "record_x_realtime": duration / t_rec,
+        "bare_twin_x_realtime": duration / t_bare,
+        "record_over_bare_wall": t_rec / t_bare,
+        "cli_x_realtime": duration / t_cli,
+        "record_mb_per_1000_s": size / 1e6 / duration * 1000.0,
+        "target_record_x_realtime": 5000,
+    }
+
+
 def bench_water(duration: float = 100.0) -> dict:
     from vivrig.runtime.experiment import load_experiment
 
@@ -192,7 +235,7 @@ def bench_realtime(duration: float = 60.0) -> dict:
         time.sleep(0.05)
         while run.drain(CHUNK).shape[0]:
             pass
-    o = dict(run.outcome())
+    o = json.loads(run.outcome_json())
     return {
         "ticks": o["ticks"],
         "compute_us": {k: o["compute_s"][k] * 1e6 for k in ("p50", "p99", "p999", "max")},
@@ -209,10 +252,11 @@ def bench_realtime(duration: float = 60.0) -> dict:
 if __name__ == "__main__":
     import sys
 
-    which = sys.argv[1:] or ["analysis", "twin", "water", "calibration", "realtime"]
+    which = sys.argv[1:] or ["analysis", "twin", "record", "water", "calibration", "realtime"]
     benches = {
         "analysis": bench_analysis,
         "twin": bench_twin,
+        "record": bench_record,
         "water": bench_water,
         "calibration": bench_calibration,
         "realtime": bench_realtime,

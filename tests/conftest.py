@@ -1,13 +1,10 @@
 import time
-import warnings
 
 import h5py
 import numpy as np
 import pytest
 
 from vivrig.config import reference_rig
-
-warnings.filterwarnings("ignore", category=RuntimeWarning)
 
 
 @pytest.fixture(scope="session")

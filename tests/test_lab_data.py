@@ -424,7 +424,7 @@ def test_the_documented_channel_table_is_the_records(record):
     """docs/run-format.md's channel table and the units each dataset states are one table."""
     import re
 
-    from vivrig.runtime.recorder import CHANNEL_INFO
+    from vivrig.runtime.channels import CHANNELS, recorded
 
     text = (ROOT / "docs" / "run-format.md").read_text()
     table = text[text.index("| dataset | unit |") :].split("\n\n")[0].splitlines()[2:]
@@ -433,6 +433,7 @@ def test_the_documented_channel_table_is_the_records(record):
         names, unit = row.split("|")[1:3]
         for name in re.findall(r"`(\w+)`", names):
             documented[name] = unit.strip()
-    assert documented == {k: u for k, (u, _) in CHANNEL_INFO.items()}
+    assert documented == {c.name: c.unit for c in CHANNELS if c.group == "channels"}
+    one_axis = {c.name: c.unit for c in recorded(axes=1) if c.group == "channels"}
     with h5py.File(record, "r") as f:
-        assert {k: f["channels"][k].attrs["units"] for k in f["channels"]} == documented
+        assert {k: f["channels"][k].attrs["units"] for k in f["channels"]} == one_axis

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from vivrig import paper_values
 from vivrig.analysis.decay import log_decrement
 from vivrig.design.correction import DeltaZetaLine
 from vivrig.experiments import correction, forced, pluck
@@ -22,7 +23,7 @@ def test_pluck_series_matches_the_paper_and_the_closed_loop_poles():
         assert r.zeta_measured == pytest.approx(r.zeta_model, abs=2e-4), r  # log decrement = dominant poles
         assert r.cycles >= 10
     # the paper's controller: ≈ 0.002 at ζ_c = 0, and the same discrepancy at other ζ_c
-    assert by[("none", 0.0)].zeta_measured == pytest.approx(pluck.PAPER_ZETA_AT_ZERO, abs=3e-4)
+    assert by[("none", 0.0)].zeta_measured == pytest.approx(paper_values.PLUCK_ZETA_AT_ZERO, abs=3e-4)
     assert by[("none", 0.02)].discrepancy == pytest.approx(by[("none", 0.0)].discrepancy, abs=2e-4)
     assert abs(by[("auto", 0.0)].discrepancy) < 2e-4 and abs(by[("auto", 0.02)].discrepancy) < 2e-4
 
@@ -48,7 +49,7 @@ def test_damping_correction_in_free_vibration_reaches_the_target(tmp_path):
     assert isinstance(line, DeltaZetaLine)
     res = correction.free_vibration_correction(EX / "free.toml", line, tmp_path, (4.0, 4.25, 4.5))
     for k in ("paper", "auto"):
-        assert len(res[k]["zeta_s"]) == 3 and res[k]["max_error"] < correction.PAPER_SPREAD, res[k]
+        assert len(res[k]["zeta_s"]) == 3 and res[k]["max_error"] < paper_values.CORRECTION_SPREAD, res[k]
     assert res["auto"]["max_error"] < 1e-3
     assert res["auto"]["max_error"] < res["uncorrected"]["max_error"]
     assert len(res["omega_f_relation"]["omega_f"]) == 3

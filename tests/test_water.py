@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 from vivrig.analysis import Options, analyze, load_record
+from vivrig.analysis.branches import peaks
 from vivrig.campaign import Job, run_jobs
 from vivrig.errors import ConfigError
-from vivrig.experiments.freevib import peaks, plan, run_series
+from vivrig.experiments.freevib import plan, run_series
 from vivrig.runtime.experiment import load_experiment
 from vivrig.runtime.run import execute
 

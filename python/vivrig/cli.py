@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import warnings
 from pathlib import Path
 from typing import Annotated
 
@@ -491,8 +490,6 @@ def _print_decay(data: Path, rec, as_json: bool, skip_s: float) -> None:
 
 
 def main() -> None:
-    warnings.filterwarnings("ignore", category=RuntimeWarning, module="vivrig")
-    np.seterr(all="ignore")
     try:
         app()
     except VivrigError as e:

@@ -18,6 +18,7 @@ from typing import Annotated, Any
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from vivrig.errors import ConfigError
+from vivrig.physics import displaced_mass
 
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
@@ -56,9 +57,9 @@ class Cylinder(_Section):
     nu: Ranged(1e-8, 1e-2) = Field(1.0e-6, description="kinematic viscosity [m²/s]")
 
     @property
-    def volume(self) -> float:
-        """Displaced volume ∇ [m³]."""
-        return math.pi * self.D**2 * self.L / 4.0
+    def displaced_mass(self) -> float:
+        """ρ∇ [kg]."""
+        return displaced_mass(self.rho, self.D, self.L)
 
 
 class Structure(_Section):

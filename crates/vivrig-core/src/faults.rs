@@ -1,12 +1,14 @@
 //! Fault injection for testing the supervisor, as wrappers: `FaultyBackend` corrupts what any
-//! backend reads, `FaultyClock` makes any clock's ticks late, and `FaultList::command` adds a
-//! runaway to the command before the supervisor sees it. With an empty list each wrapper
-//! costs one branch per tick, and the loop itself has no fault code.
+//! backend reads, `FaultyClock` makes any clock's ticks late, and `structure::FaultyLaw`
+//! adds a runaway to the command before the supervisor sees it. With an empty list each
+//! wrapper costs one branch per tick; the loop and the production law have no fault code,
+//! and a hardware build need not wrap anything.
 //!
 //! Every fault starts at its time `at` [s] and acts on one sensor channel where it has one;
 //! any number of faults of any kind may be scheduled (up to `MAX_FAULTS`).
 
 use crate::io::{Backend, Clock, Sensors, TickTiming, Truth};
+use crate::structure::Axes;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Channel {
@@ -180,7 +182,19 @@ impl<B: Backend> Backend for FaultyBackend<B> {
         s
     }
 
-    fn write(&mut self, v_cmd: f64) {
+    fn enable(&mut self) -> Result<(), String> {
+        self.inner.enable()
+    }
+
+    fn disable(&mut self) {
+        self.inner.disable()
+    }
+
+    fn fault(&self) -> Option<&'static str> {
+        self.inner.fault()
+    }
+
+    fn write(&mut self, v_cmd: &Axes) {
         self.inner.write(v_cmd)
     }
 
@@ -213,6 +227,10 @@ impl<C: Clock> FaultyClock<C> {
 }
 
 impl<C: Clock> Clock for FaultyClock<C> {
+    fn start(&mut self) {
+        self.inner.start()
+    }
+
     fn wait_next(&mut self) -> TickTiming {
         let mut tm = self.inner.wait_next();
         if self.faults.is_empty() {
@@ -238,13 +256,14 @@ mod tests {
             Sensors {
                 seq: self.0,
                 y: 0.01,
+                x: 0.0,
                 lift_a: 1.0,
                 lift_b: 2.0,
                 drag: 3.0,
                 u: 0.25,
             }
         }
-        fn write(&mut self, _v: f64) {}
+        fn write(&mut self, _v: &Axes) {}
         fn advance(&mut self, _u: f64) {}
         fn truth(&self) -> Option<Truth> {
             None

@@ -7,13 +7,17 @@
 //! `read`/`write`; it reports a monotonically increasing `seq` per fresh A/D sample so the
 //! supervisor can detect stale inputs.
 
+use crate::structure::Axes;
+
 /// One sample of everything the loop reads, in SI units.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Sensors {
     /// Sequence number of the A/D conversion; unchanged means the input is stale.
     pub seq: u64,
-    /// Encoder position [m].
+    /// Encoder position, cross-flow [m].
     pub y: f64,
+    /// In-line position [m] (0 on a one-axis rig).
+    pub x: f64,
     /// Load-cell forces after amplifier and A/D, one per cylinder end [N].
     pub lift_a: f64,
     pub lift_b: f64,
@@ -33,10 +37,22 @@ pub struct Truth {
 }
 
 pub trait Backend {
+    /// Arm the drive (a CiA 402 drive: through to "operation enabled"); before the first tick.
+    /// An error names what refused, and the run ends faulted without moving.
+    fn enable(&mut self) -> Result<(), String> {
+        Ok(())
+    }
+    /// Disarm the drive once the run has stopped.
+    fn disable(&mut self) {}
+    /// A fault the backend has seen since the last tick (a drive's fault state, a lost link);
+    /// the supervisor e-stops on it.
+    fn fault(&self) -> Option<&'static str> {
+        None
+    }
     /// Sample the sensors for the tick starting now.
     fn read(&mut self) -> Sensors;
-    /// Hand the velocity command [m/s] to the motion board.
-    fn write(&mut self, v_cmd: f64);
+    /// Hand the velocity command for each axis [m/s] to the motion board.
+    fn write(&mut self, v_cmd: &Axes);
     /// Let one control period pass. A simulated backend steps its plant here; a hardware
     /// backend does nothing (time passes by itself).
     fn advance(&mut self, carriage_speed: f64);
@@ -54,6 +70,8 @@ pub struct TickTiming {
 }
 
 pub trait Clock {
+    /// Take now as the start of the first period (called when the run is enabled).
+    fn start(&mut self) {}
     /// Wait until the next tick's absolute deadline and report how well it was met.
     fn wait_next(&mut self) -> TickTiming;
 }

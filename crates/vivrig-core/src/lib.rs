@@ -3,23 +3,29 @@
 //! This crate is pure Rust with no Python dependency so that `cargo test` exercises it
 //! directly; `crates/vivrig-py` wraps it for Python as `vivrig._core`.
 //!
-//! - `lti`: second-order-section cascades and dense discrete state space
+//! - `config`: the one typed run configuration from Python, and the run it builds
+//! - `run`: the run type over any backend and clock: lifecycle, the fixed-rate loop, drivers
+//! - `structure`: the virtual structure (a trait) and the rig's compensation around it
 //! - `io`: the backend and clock traits the loop is written against
-//! - `twin`: the digital twin backend (rig, sensors, fluid-force interface)
-//! - `supervisor`: limits, trips, the planned stop inside the hard travel
-//! - `faults`: fault-injecting wrappers around any backend and clock
-//! - `runner`: the fixed-rate loop and its modes
-//! - `ring`: the wait-free log ring; `timing`: allocation-free histograms
-//! - `rt`: the wall-clock real-time thread
+//! - `twin`: the digital twin backend (rig, sensors); `fluid`: its fluid-force interface
 //! - `water`: the wake-synchronization fluid model for towed runs
+//! - `supervisor`: limits, trips, the planned stop inside the hard travel
+//! - `faults`: fault-injecting wrappers around any backend, clock and law
+//! - `channels`: the one table of logged channels; `ring`: the wait-free log ring
+//! - `lti`: second-order-section cascades and dense discrete state space
+//! - `timing`: allocation-free histograms; `rt`: the wall-clock real-time clock
 
+pub mod channels;
+pub mod config;
 pub mod faults;
+pub mod fluid;
 pub mod io;
 pub mod lti;
 pub mod ring;
 pub mod rng;
 pub mod rt;
-pub mod runner;
+pub mod run;
+pub mod structure;
 pub mod supervisor;
 pub mod timing;
 pub mod twin;

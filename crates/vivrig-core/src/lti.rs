@@ -93,6 +93,11 @@ impl Sos {
         self.z = [0.0; 2];
     }
 
+    /// This sample's output as an affine function of its input: (output for 0, `b0`).
+    pub fn affine(&self) -> (f64, f64) {
+        (self.z[0], self.b[0])
+    }
+
     /// Put the section at rest under a constant input `x`; returns its steady output.
     /// A pole at z = 1 has no steady state for a non-zero input; the output is then
     /// taken as 0 (a zero at z = 1 upstream makes that input zero in practice).
@@ -186,6 +191,17 @@ impl SosCascade {
 
     pub fn rows(&self) -> Vec<[f64; 6]> {
         self.sections.iter().map(Sos::coefficients).collect()
+    }
+
+    /// This sample's output as an affine function of this sample's input, without stepping:
+    /// `(output for input 0, feed-through)`. What closes an algebraic loop through the cascade
+    /// exactly (`structure.rs`).
+    pub fn affine(&self) -> (f64, f64) {
+        let free = self
+            .sections
+            .iter()
+            .fold(0.0, |v, s| s.b[0].mul_add(v, s.z[0]));
+        (free, self.feedthrough())
     }
 }
 

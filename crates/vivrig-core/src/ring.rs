@@ -4,70 +4,32 @@
 use std::cell::UnsafeCell;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
-/// One logged sample; the channels of the run record (docs/run-format.md).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct LogRecord {
-    pub t: f64,
-    pub y: f64,
-    pub y_cmd: f64,
-    pub v_cmd: f64,
-    pub lift_a: f64,
-    pub lift_b: f64,
-    pub drag: f64,
-    pub f_ext: f64,
-    pub f_ext_filtered: f64,
-    pub u: f64,
-    pub y_true: f64,
-    pub y_c_true: f64,
-    pub fluid_lift_true: f64,
-    pub fluid_drag_true: f64,
+use crate::channels::{idx, N_CHANNELS};
+
+/// One logged sample: a value per channel of `channels::CHANNELS`, in its order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LogRecord(pub [f64; N_CHANNELS]);
+
+impl Default for LogRecord {
+    fn default() -> Self {
+        LogRecord([0.0; N_CHANNELS])
+    }
 }
 
 impl LogRecord {
-    pub const FIELDS: usize = 14;
+    pub const FIELDS: usize = N_CHANNELS;
 
-    pub fn as_array(&self) -> [f64; Self::FIELDS] {
-        [
-            self.t,
-            self.y,
-            self.y_cmd,
-            self.v_cmd,
-            self.lift_a,
-            self.lift_b,
-            self.drag,
-            self.f_ext,
-            self.f_ext_filtered,
-            self.u,
-            self.y_true,
-            self.y_c_true,
-            self.fluid_lift_true,
-            self.fluid_drag_true,
-        ]
+    pub fn t(&self) -> f64 {
+        self.0[idx::T]
     }
 
     /// Linear interpolation between two records (for logging at instants between ticks).
     pub fn lerp(a: &LogRecord, b: &LogRecord, alpha: f64) -> LogRecord {
-        let (x, y) = (a.as_array(), b.as_array());
-        let mut o = [0.0; Self::FIELDS];
-        for i in 0..Self::FIELDS {
-            o[i] = x[i] + alpha * (y[i] - x[i]);
+        let mut o = *a;
+        for (o, (x, y)) in o.0.iter_mut().zip(a.0.iter().zip(&b.0)) {
+            *o = x + alpha * (y - x);
         }
-        LogRecord {
-            t: o[0],
-            y: o[1],
-            y_cmd: o[2],
-            v_cmd: o[3],
-            lift_a: o[4],
-            lift_b: o[5],
-            drag: o[6],
-            f_ext: o[7],
-            f_ext_filtered: o[8],
-            u: o[9],
-            y_true: o[10],
-            y_c_true: o[11],
-            fluid_lift_true: o[12],
-            fluid_drag_true: o[13],
-        }
+        o
     }
 }
 
@@ -160,10 +122,9 @@ mod tests {
             std::thread::spawn(move || {
                 let mut k = 0u64;
                 while k < 100_000 {
-                    if r.push(LogRecord {
-                        t: k as f64,
-                        ..Default::default()
-                    }) {
+                    let mut rec = LogRecord::default();
+                    rec.0[idx::T] = k as f64;
+                    if r.push(rec) {
                         k += 1;
                     } else {
                         std::hint::spin_loop();
@@ -176,7 +137,7 @@ mod tests {
         while next < 100_000 {
             let n = ring.pop_into(&mut out);
             for r in &out[..n] {
-                assert_eq!(r.t, next as f64);
+                assert_eq!(r.t(), next as f64);
                 next += 1;
             }
         }

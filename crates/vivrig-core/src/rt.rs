@@ -71,6 +71,11 @@ impl RtClock {
 }
 
 impl Clock for RtClock {
+    fn start(&mut self) {
+        self.deadline = now_ts();
+        self.last_wake = self.deadline;
+    }
+
     fn wait_next(&mut self) -> TickTiming {
         add_ns(&mut self.deadline, self.period_ns);
         // SAFETY: valid timespec; TIMER_ABSTIME sleeps until the absolute deadline.

@@ -25,7 +25,8 @@
 
 use crate::io::{Sensors, TickTiming};
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Limits {
     pub soft_travel: f64,
     pub hard_travel: f64,
@@ -64,6 +65,10 @@ pub enum Trip {
     CarriageSpeed,
     /// The stop could not be held inside the hard travel even at the emergency deceleration.
     StopOverrun,
+    /// Someone asked the run to stop (an operator, a monitor, the caller).
+    Requested,
+    /// The backend reported a fault of its own (a drive's fault state, a lost link).
+    BackendFault,
 }
 
 impl Trip {
@@ -79,6 +84,8 @@ impl Trip {
             Trip::StaleInput => "stale input",
             Trip::CarriageSpeed => "carriage speed",
             Trip::StopOverrun => "stop cannot hold inside the hard travel",
+            Trip::Requested => "stop requested",
+            Trip::BackendFault => "backend fault",
         }
     }
 }
@@ -252,6 +259,16 @@ impl Supervisor {
             value,
             v_cmd: self.v_stop,
         });
+    }
+
+    /// A stop from outside the checks: a request is a controlled stop, a backend fault an
+    /// e-stop. Takes effect in this tick's `check`, which must follow.
+    pub fn request(&mut self, t: f64, cause: Trip, value: f64) {
+        if cause == Trip::BackendFault {
+            self.estop(t, cause, value);
+        } else {
+            self.trip(t, cause, value);
+        }
     }
 
     /// Check this tick; returns the velocity command that may go out. `u_plan` is the

@@ -13,48 +13,17 @@
 //! and output rows y, y_c, F_k,a (filtered), F_k,b (filtered), all functions of the state
 //! alone (D = 0).
 
+use crate::fluid::FluidModel;
 use crate::io::{Backend, Sensors, Truth};
 use crate::lti::DiscreteSs;
 use crate::rng::NormalTable;
-use crate::water::Water;
+use crate::structure::Axes;
 
 pub const N_INPUTS: usize = 4;
 pub const N_OUTPUTS: usize = 4;
 
-/// Fluid-force interface: cross-flow force on each half of the cylinder and in-line force,
-/// from the cylinder's kinematics and the flow.
-pub trait FluidModel {
-    /// `y`, `ydot` of the cylinder [m, m/s], carriage speed `u` [m/s], time `t` [s], step `h`
-    /// [s]; returns (lift_a, lift_b, drag) [N].
-    fn force(&mut self, t: f64, h: f64, y: f64, ydot: f64, u: f64) -> (f64, f64, f64);
-}
-
-/// Air: no fluid force worth modelling on a cylinder oscillating at a few rad/s.
-pub struct Air;
-
-impl FluidModel for Air {
-    fn force(&mut self, _t: f64, _h: f64, _y: f64, _ydot: f64, _u: f64) -> (f64, f64, f64) {
-        (0.0, 0.0, 0.0)
-    }
-}
-
-/// The fluid a run is configured with, chosen at run time.
-pub enum Fluid {
-    Air(Air),
-    Water(Box<Water>),
-}
-
-impl FluidModel for Fluid {
-    #[inline]
-    fn force(&mut self, t: f64, h: f64, y: f64, ydot: f64, u: f64) -> (f64, f64, f64) {
-        match self {
-            Fluid::Air(a) => a.force(t, h, y, ydot, u),
-            Fluid::Water(w) => w.force(t, h, y, ydot, u),
-        }
-    }
-}
-
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SensorSpec {
     /// Encoder resolution [m]; 0 for an ideal encoder.
     pub encoder_step: f64,
@@ -258,6 +227,7 @@ impl<F: FluidModel> Backend for Twin<F> {
         self.last = Sensors {
             seq: self.seq,
             y: y_enc,
+            x: 0.0,
             lift_a: la,
             lift_b: lb,
             drag: self.truth.fluid_drag,
@@ -266,8 +236,9 @@ impl<F: FluidModel> Backend for Twin<F> {
         self.last
     }
 
-    fn write(&mut self, v_cmd: f64) {
-        self.v_now = v_cmd;
+    fn write(&mut self, v_cmd: &Axes) {
+        // one axis: the twin's rig moves cross-flow only
+        self.v_now = v_cmd[0];
     }
 
     fn advance(&mut self, carriage_speed: f64) {

@@ -17,10 +17,11 @@
 
 use std::f64::consts::{PI, TAU};
 
+use crate::fluid::FluidModel;
 use crate::rng::NormalTable;
-use crate::twin::FluidModel;
 
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct WaterParams {
     /// Density [kg/m³], diameter [m], wetted span [m], kinematic viscosity [m²/s].
     pub rho: f64,
@@ -39,9 +40,11 @@ pub struct WaterParams {
     pub excitation_small: f64,
     /// Multiplies the Govardhan–Williamson Reynolds factor log₁₀(0.41 Re^0.36).
     pub amplitude_scale: f64,
-    /// The amplitude limit falls from 1 at V ≥ `limit_v.1` to `limit_floor` at V ≤ `limit_v.0`:
-    /// the wake excites large motion only near and above resonance (the initial branch is low).
-    pub limit_v: (f64, f64),
+    /// The amplitude limit falls from 1 at V ≥ `limit_v_full` to `limit_floor` at
+    /// V ≤ `limit_v_start`: the wake excites large motion only near and above resonance (the
+    /// initial branch is low).
+    pub limit_v_start: f64,
+    pub limit_v_full: f64,
     pub limit_floor: f64,
     /// Half-width of the synchronization band at large amplitude, as a fraction of ω₀, for
     /// motion slower than the shedding (V above 1/St) and faster (V below): the wake follows
@@ -53,7 +56,8 @@ pub struct WaterParams {
     /// added mass through zero, where the total lift's phase jumps and ω passes ω_n.
     pub wake_added_mass: f64,
     pub wake_added_mass_low: f64,
-    pub wake_added_mass_v: (f64, f64),
+    pub wake_added_mass_v_start: f64,
+    pub wake_added_mass_v_end: f64,
     /// Amplitude A/D at which the wake's pull reaches half its full strength.
     pub sync_amplitude: f64,
     /// Flow damping coefficient C_fd: a force −½ρ D L U C_fd ẏ (Venugopal-type).
@@ -202,13 +206,13 @@ impl FluidModel for Water {
         let q = 0.5 * p.rho * u * u;
         let half = 0.5 * p.span;
         let v_hat = TAU * u / (w_hat.max(1e-9) * p.d);
-        let (l0, l1) = p.limit_v;
+        let (l0, l1) = (p.limit_v_start, p.limit_v_full);
         let limit =
             p.limit_floor + (1.0 - p.limit_floor) * ((v_hat - l0) / (l1 - l0)).clamp(0.0, 1.0);
         let cv = self.magnitude(self.a_hat, st, a0 * limit);
         let damping = 0.5 * p.rho * p.d * half * u * p.flow_damping * ydot;
         // reactive part: −ΔC_a m_a' ÿ with ÿ ≈ −ω̂² y for the (near-harmonic) locked motion
-        let (va, vb) = p.wake_added_mass_v;
+        let (va, vb) = (p.wake_added_mass_v_start, p.wake_added_mass_v_end);
         let x = ((v_hat - va) / (vb - va)).clamp(0.0, 1.0);
         let dca = (p.wake_added_mass_low
             - (p.wake_added_mass_low + p.wake_added_mass) * x * x * (3.0 - 2.0 * x))
@@ -243,9 +247,11 @@ mod tests {
             sync_band_fast: 0.3,
             wake_added_mass: 1.6,
             wake_added_mass_low: 0.5,
-            limit_v: (3.5, 5.3),
+            limit_v_start: 3.5,
+            limit_v_full: 5.3,
             limit_floor: 0.3,
-            wake_added_mass_v: (4.5, 7.0),
+            wake_added_mass_v_start: 4.5,
+            wake_added_mass_v_end: 7.0,
             sync_amplitude: 0.1,
             flow_damping: 0.2,
             cd0: 1.15,

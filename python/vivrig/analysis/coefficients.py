@@ -37,6 +37,7 @@ from vivrig.analysis import signals
 from vivrig.analysis.cycles import CycleIntegrator, upward_crossings
 from vivrig.analysis.record import Record
 from vivrig.errors import DataError
+from vivrig.physics import displaced_mass, eq7_zeta
 
 MIN_CYCLES = 5
 SETTLED_FRACTION = 0.9
@@ -250,8 +251,8 @@ def analyze(r: Record, opts: Options | None = None) -> Analysis:
     omega = 2 * math.pi / T
     F_v = np.sqrt(2.0 / T) * integ_k(force * yd_f) / np.sqrt(integ_k(yd_f * yd_f)) / gain
     F_a = np.sqrt(2.0 / T) * integ_k(force * ydd_f) / np.sqrt(integ_k(ydd_f * ydd_f)) / gain
-    m_disp = c.rho * c.volume
-    zeta = F_v / (2.0 * amp * omega * c.omega_n * m_disp * c.m_star)
+    m_disp = displaced_mass(c.rho, c.D, c.L)
+    zeta = eq7_zeta(F_v / amp, omega, c.omega_n, m_disp * c.m_star)
     C_m = -F_a / (omega**2 * amp * m_disp)
     phi = np.degrees(np.arctan2(F_v, -F_a))
     with np.errstate(invalid="ignore", divide="ignore"):  # m* + C_m ≤ 0: no ω_a (Eq. 33)

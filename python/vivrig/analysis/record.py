@@ -12,7 +12,6 @@ record (docs/run-format.md) carries all of this itself.
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -21,6 +20,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from vivrig.errors import DataError, VivrigError
+from vivrig.physics import displaced_volume
 
 Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
@@ -73,7 +73,8 @@ class Constants(BaseModel):
 
     @property
     def volume(self) -> float:
-        return math.pi * self.D**2 * self.L / 4.0
+        """∇ [m³]."""
+        return displaced_volume(self.D, self.L)
 
     @property
     def dynamic_pressure_area(self) -> float:

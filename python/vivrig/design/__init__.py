@@ -8,6 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from vivrig.config import Rig
+from vivrig.design.auto import MIN_GAIN_MARGIN_DB
+from vivrig.design.build import build_controller
 from vivrig.design.closed_loop import (
     Forcing,
     closed_loop_freq,
@@ -17,7 +19,7 @@ from vivrig.design.closed_loop import (
     loop_gain_freq,
     sampled_closed_loop,
 )
-from vivrig.design.controller import Compensation, Controller, ControllerOptions, build_controller
+from vivrig.design.controller import Compensation, Controller, ControllerOptions
 from vivrig.design.fidelity import Prediction, omega_mod, predict, robustness
 from vivrig.design.margins import Margins, loop_margins
 from vivrig.design.structure import SimulatedStructure, from_mbk, from_nondimensional
@@ -139,7 +141,7 @@ def design_controller(
     provided the closed loop is stable.
     """
     ctrl = build_controller(rig, structure, compensation, options=options)
-    if len(ctrl.sos) == 0:
+    if len(ctrl.sos) == 0 or ctrl.law is None:
         raise DesignError(
             f"the controller is improper ({len(ctrl.zeros)} zeros, {len(ctrl.poles)} poles) and "
             "cannot be discretized; controller.rolloff needs more entries (two, as in the paper)"
@@ -161,14 +163,12 @@ def design_controller(
             "run it as the paper did."
         )
     margins = loop_margins(rig, ctrl)
-    if ctrl.compensation is Compensation.auto:
-        from vivrig.design.auto import MIN_GAIN_MARGIN_DB
-
-        if margins.gain_margin_db is not None and margins.gain_margin_db < MIN_GAIN_MARGIN_DB:
-            raise DesignError(
-                f"compensation 'auto' leaves a gain margin of {margins.gain_margin_db:.2f} dB at "
-                f"{margins.gain_margin_at_rad_s:.4g} rad/s, below the stated minimum {MIN_GAIN_MARGIN_DB} dB"
-            )
+    gm = margins.gain_margin_db
+    if ctrl.compensation is Compensation.auto and gm is not None and gm < MIN_GAIN_MARGIN_DB:
+        raise DesignError(
+            f"compensation 'auto' leaves a gain margin of {gm:.2f} dB at "
+            f"{margins.gain_margin_at_rad_s:.4g} rad/s, below the stated minimum {MIN_GAIN_MARGIN_DB} dB"
+        )
     return Design(
         rig=rig,
         controller=ctrl,

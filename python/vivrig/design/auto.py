@@ -28,6 +28,7 @@ from vivrig.design.closed_loop import closed_loop_freq
 from vivrig.design.controller import Controller, shaped_controller
 from vivrig.design.structure import SimulatedStructure
 from vivrig.errors import DesignError
+from vivrig.physics import zeta_from_response
 
 MIN_GAIN_MARGIN_DB = 6.0
 
@@ -65,7 +66,7 @@ def tune_auto(
     def dz(l1: float) -> np.ndarray:
         c = shaped_controller(rig, st, l1, l2, prewarp)
         H = closed_loop_freq(rig, c, w)
-        return np.imag(1.0 / H) / (2 * w * st.omega_n * st.M) - st.zeta_c
+        return zeta_from_response(H, w, st.omega_n, st.M) - st.zeta_c
 
     res = optimize.minimize_scalar(lambda x: float(np.sum(dz(x) ** 2)), bounds=(0.5 * l1_0, 1.5 * l1_0),
                                    method="bounded", options={"xatol": 1e-10})  # fmt: skip

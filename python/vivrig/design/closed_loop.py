@@ -21,13 +21,13 @@ from enum import StrEnum
 import control
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy import linalg, signal
+from scipy import signal
 
 from vivrig.config import Rig
 from vivrig.design.controller import Controller, sos_state_space, tustin_prewarped_fs
 from vivrig.design.structure import SimulatedStructure
 from vivrig.model import blocks
-from vivrig.model.lti import Complex, siso_freqresp, ss
+from vivrig.model.lti import Complex, siso_freqresp, ss, zoh
 from vivrig.model.plant import Variant, delay_freq, rig_path_freq, sampled_plant_ss
 
 
@@ -128,17 +128,9 @@ def loop_gain_freq(
 def _zoh_with_input_delay(A: np.ndarray, B: np.ndarray, T: float, rem: float):
     """ZOH discretization with the input delayed by rem ∈ [0, T):
     x[k+1] = Φ x[k] + Γ0 u[k] + Γ1 u[k−1]."""
-    n, m = B.shape
-
-    def gamma(t: float) -> tuple[np.ndarray, np.ndarray]:
-        big = np.zeros((n + m, n + m))
-        big[:n, :n], big[:n, n:] = A * t, B * t
-        e = linalg.expm(big)
-        return e[:n, :n], e[:n, n:]
-
-    phi, _ = gamma(T)
-    phi_a, g0 = gamma(T - rem)
-    _, g_rem = gamma(rem)
+    phi, _ = zoh(A, B, T)
+    phi_a, g0 = zoh(A, B, T - rem)
+    _, g_rem = zoh(A, B, rem)
     return phi, g0, phi_a @ g_rem
 
 

@@ -59,9 +59,34 @@ class ControllerOptions:
     lead_W: float | None = None
 
 
+@dataclass(frozen=True)
+class Law:
+    """The controller as the loop runs it (`crates/vivrig-core/src/structure.rs`): the
+    simulated structure M ẍ + B ẋ + K x = F_s, the inertia term F_s = F_f + M̂_c R ẍ
+    (R = 1/(r₁r₂), Eq. 29 only), and the compensation v_c = d₁ ẍ + H ẋ of
+    G = Q̂⁻¹Λ/(r₁r₂) = d₁ s + H(s). H and M̂_c R are Tustin-discretized at the same pre-warp
+    as the structure, which the core discretizes itself."""
+
+    mass: float
+    damping: float
+    stiffness: float
+    output_sos: np.ndarray = field(repr=False)
+    d1: float
+    inertia_sos: np.ndarray = field(repr=False)  # (0, 6): no inertia term
+
+    def config(self) -> dict:
+        return {
+            "structure": {"kind": "linear", "mass": self.mass, "damping": self.damping,
+                          "stiffness": self.stiffness},
+            "compensation": {"output_sos": self.output_sos.tolist(), "d1": self.d1,
+                             "inertia_sos": self.inertia_sos.tolist()},
+        }  # fmt: skip
+
+
 @dataclass
 class Controller:
-    """A designed controller: continuous zpk, and its discrete SOS realisation."""
+    """A designed controller: continuous zpk, its discrete SOS realisation, and the law the
+    loop runs (the same transfer function, factored into structure and compensation)."""
 
     structure: SimulatedStructure
     inertia_mass: float
@@ -76,6 +101,7 @@ class Controller:
     dt: float
     prewarp: float
     sos: np.ndarray = field(repr=False)
+    law: Law | None = field(default=None, repr=False)
     # `auto` only: Λ(s) = 1 + λ₁ s + λ₂ s² over (M − M̂_c) s² + B s + K, all times the rolloffs
     shaping: tuple[float, float] | None = None
 
@@ -106,10 +132,25 @@ class Controller:
 
     # --- discrete -----------------------------------------------------------------
     def discrete_freq(self, omega: ArrayLike) -> Complex:
-        """C_d(e^{jωT}) from the second-order sections."""
+        """C_d(e^{jωT}) of the controller as the loop implements it: the structure's own
+        sections from the core, the compensation, and the inertia loop closed,
+        (d₁ S_a + H S_v) / (1 − M̂_c R S_a). Without a law (an improper design), from the
+        sections of the whole."""
         w = np.asarray(omega, dtype=float)
-        _, h = signal.sosfreqz(self.sos, worN=w * self.dt)
-        return h
+        if self.law is None:
+            return signal.sosfreqz(self.sos, worN=w * self.dt)[1]
+        from vivrig import _core
+
+        lw = self.law
+        s_v, s_a = (
+            signal.sosfreqz(row[None, :], worN=w * self.dt)[1]
+            for row in _core.linear_structure_sections(
+                lw.mass, lw.damping, lw.stiffness, self.dt, self.prewarp
+            )
+        )
+        h = _sos_freq(lw.output_sos, w * self.dt)
+        r = _sos_freq(lw.inertia_sos, w * self.dt) if len(lw.inertia_sos) else 0.0
+        return (lw.d1 * s_a + h * s_v) / (1.0 - r * s_a)
 
     def discrete_ss(self) -> control.StateSpace:
         """python-control discrete StateSpace (dt = control period) of the SOS cascade."""
@@ -121,6 +162,59 @@ class Controller:
     @property
     def sample_rate_hz(self) -> float:
         return 1.0 / self.dt
+
+
+def _sos_freq(sos: np.ndarray, wT: np.ndarray) -> Complex:
+    """Frequency response of a cascade; an empty cascade is 1."""
+    return signal.sosfreqz(sos, worN=wT)[1] if len(sos) else np.ones(len(wT), dtype=complex)
+
+
+def _split_proper(zeros: np.ndarray, poles: np.ndarray, gain: float):
+    """G = d₁ s + H(s) for G = gain·Π(s − z)/Π(s − p) improper by at most one order:
+    (d₁, zeros of H, gain of H). The numerator of H, gain·[Π(s − z) − s Π(s − p)], is formed
+    in s scaled by the poles' geometric mean, where its coefficients stay of order one (at
+    most degree 5 here)."""
+    if len(zeros) <= len(poles):
+        return 0.0, zeros, gain
+    if len(zeros) > len(poles) + 1:
+        raise DesignError(
+            f"the compensation Q̂⁻¹Λ/(r₁r₂) is improper by {len(zeros) - len(poles)} orders "
+            f"({len(zeros)} zeros, {len(poles)} poles): at most one order can act on the "
+            "structure's acceleration. Lower load_cells.filter_order or add rolloff"
+        )
+    w0 = float(np.exp(np.mean(np.log(np.abs(poles))))) if len(poles) else 1.0
+    num = np.real(np.poly(zeros / w0))
+    den = np.real(np.concatenate([np.poly(poles / w0), [0.0]]))
+    rem = num - den  # the leading terms cancel
+    scale = gain * w0 ** (len(zeros) - len(poles))  # G(w0·σ) = gain·w0^(nz−np)·num/den
+    d1 = gain  # G/s → gain as s → ∞
+    lead = rem[1]
+    zh = np.roots(rem[1:]) * w0 if len(rem) > 2 else np.array([], dtype=complex)
+    # H(w0σ) = scale·(lead·Π(σ − zh/w0))/Π(σ − p/w0); back in s: gain_H = scale·lead·w0^(np − nzh)
+    gain_h = float(np.real(scale * lead * w0 ** (len(poles) - len(zh))))
+    return float(np.real(d1)), zh, gain_h
+
+
+def build_law(
+    structure: SimulatedStructure,
+    mass: float,
+    g_zeros: np.ndarray,
+    g_poles: np.ndarray,
+    g_gain: float,
+    inertia_gain: float | None,
+    dt: float,
+    prewarp: float,
+) -> Law:
+    """The loop's factored form of a design: the structure with mass `mass`, G = Q̂⁻¹Λ/(r₁r₂)
+    given as zpk, and (Eq. 29) the inertia term M̂_c/(r₁r₂), whose poles are G's."""
+    d1, zh, kh = _split_proper(np.asarray(g_zeros, complex), np.asarray(g_poles, complex), g_gain)
+    out = discretize(zh, g_poles, kh, dt, prewarp)
+    inertia = (
+        discretize(np.array([]), g_poles, inertia_gain, dt, prewarp)
+        if inertia_gain is not None
+        else np.zeros((0, 6))
+    )
+    return Law(mass, structure.B, structure.K, out, d1, inertia)
 
 
 def sos_state_space(sos: np.ndarray, dt: float) -> control.StateSpace:
@@ -177,7 +271,7 @@ def tustin_prewarped_fs(dt: float, prewarp: float) -> float:
     return prewarp / (2.0 * math.tan(prewarp * dt / 2.0))
 
 
-def build_controller(
+def paper_controller(
     rig: Rig,
     structure: SimulatedStructure,
     compensation: Compensation | str = Compensation.none,
@@ -185,7 +279,8 @@ def build_controller(
     options: ControllerOptions | None = None,
     prewarp: float | None = None,
 ) -> Controller:
-    """Eq. 29 (+ Eq. 32) for `structure` on `rig`, continuous and discretized.
+    """Eq. 29 (+ Eq. 32) for `structure` on `rig`, continuous and discretized: the forms
+    none, lead and filter-cutoff (`auto` is `design.auto.tune_auto`).
 
     Discretization is Tustin pre-warped at `prewarp`, by default the simulated natural
     frequency ω_n: the band the experiment measures is where the discrete controller must
@@ -195,9 +290,7 @@ def build_controller(
     """
     comp = Compensation(compensation)
     if comp is Compensation.auto:
-        from vivrig.design.auto import tune_auto  # it evaluates the closed loop, built on this module
-
-        return tune_auto(rig, structure, prewarp=prewarp)
+        raise DesignError("paper_controller builds none, lead and filter-cutoff; 'auto' is tune_auto")
     opts = options or ControllerOptions()
     rc = rig.controller
     filter_hz = opts.filter_cutoff_hz or rig.load_cells.filter_cutoff_hz
@@ -219,11 +312,15 @@ def build_controller(
     wp = structure.omega_n if prewarp is None else float(prewarp)
     if not (0 < wp < math.pi / dt):
         raise DesignError(f"prewarp frequency {wp} rad/s must lie in (0, π/T) = (0, {math.pi / dt:.4g})")
-    if len(zeros) > len(poles):
-        sos = np.zeros((0, 6))
-    else:
-        zd, pd, kd = signal.bilinear_zpk(zeros, poles, gain, tustin_prewarped_fs(dt, wp))
-        sos = signal.zpk2sos(zd, pd, kd)
+    sos = np.zeros((0, 6)) if len(zeros) > len(poles) else discretize(zeros, poles, gain, dt, wp)
+    r_gain = float(np.prod([r.omega**2 for r in rolloffs]))
+    law = None
+    if rolloffs:
+        g_zeros = np.concatenate([q_poles, [-lead_W] if lead_W else []])
+        g_gain = r_gain / (q_gain * (lead_W if lead_W else 1.0))
+        law = build_law(
+            structure, structure.M, g_zeros, _rolloff_roots(rolloffs), g_gain, m_hat * r_gain, dt, wp
+        )
     return Controller(
         structure=structure,
         inertia_mass=m_hat,
@@ -238,7 +335,12 @@ def build_controller(
         dt=dt,
         prewarp=wp,
         sos=sos,
+        law=law,
     )
+
+
+def _rolloff_roots(rolloffs: tuple[Rolloff, ...]) -> np.ndarray:
+    return np.concatenate([np.roots([1.0 / r.omega**2, 2.0 * r.zeta / r.omega, 1.0]) for r in rolloffs])
 
 
 def discretize(zeros: np.ndarray, poles: np.ndarray, gain: float, dt: float, prewarp: float) -> np.ndarray:
@@ -271,12 +373,15 @@ def shaped_controller(
     _, q_poles, q_gain = butterworth_zpk(rig.load_cells.filter_cutoff_hz, rig.load_cells.filter_order)
     lam_zeros = np.roots([l2, l1, 1.0]) if l2 != 0 else np.array([-1.0 / l1])
     zeros = np.concatenate([[0.0], q_poles, lam_zeros]).astype(complex)
-    rp = [np.roots([1.0 / r.omega**2, 2.0 * r.zeta / r.omega, 1.0]) for r in rolloffs]
-    poles = np.concatenate([np.roots([m_eff, st.B, st.K]), *rp]).astype(complex)
+    r_roots = _rolloff_roots(rolloffs)
+    poles = np.concatenate([np.roots([m_eff, st.B, st.K]), r_roots]).astype(complex)
     lead_coef = l2 if l2 != 0 else l1
-    gain = float(lead_coef / (q_gain * m_eff * np.prod([1.0 / r.omega**2 for r in rolloffs])))
+    r_gain = float(np.prod([r.omega**2 for r in rolloffs]))
+    gain = float(lead_coef * r_gain / (q_gain * m_eff))
     dt = rig.loop.period
     wp = st.omega_n if prewarp is None else float(prewarp)
+    g_zeros = np.concatenate([q_poles, lam_zeros])
+    law = build_law(st, m_eff, g_zeros, r_roots, lead_coef * r_gain / q_gain, None, dt, wp)
     return Controller(
         structure=st,
         inertia_mass=m_hat,
@@ -291,5 +396,6 @@ def shaped_controller(
         dt=dt,
         prewarp=wp,
         sos=discretize(zeros, poles, gain, dt, wp),
+        law=law,
         shaping=(float(l1), float(l2)),
     )

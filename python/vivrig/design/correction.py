@@ -13,7 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from vivrig.config import Rig
-from vivrig.design.controller import Compensation, build_controller
+from vivrig.design.build import build_controller
+from vivrig.design.controller import Compensation
 from vivrig.design.fidelity import DEFAULT_BAND, omega_mod, predict
 from vivrig.design.structure import from_nondimensional
 from vivrig.errors import DesignError

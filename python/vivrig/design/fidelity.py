@@ -21,6 +21,7 @@ from vivrig.config import Rig
 from vivrig.design.closed_loop import Forcing, closed_loop_freq, desired_freq
 from vivrig.design.controller import Controller
 from vivrig.model.plant import Variant
+from vivrig.physics import zeta_from_response
 
 DEFAULT_BAND = (2.0, 8.0)  # rad/s: the paper's forcing range
 
@@ -29,11 +30,6 @@ def omega_mod(omega: ArrayLike, omega_n: float) -> np.ndarray:
     """ω_mod = ω_n (ω²/ω_n² − 1), the abscissa of Eq. 31 and Fig. 7 (right)."""
     w = np.asarray(omega, dtype=float)
     return omega_n * (w**2 / omega_n**2 - 1.0)
-
-
-def damping_from_response(H: ArrayLike, omega: ArrayLike, omega_n: float, M: float) -> np.ndarray:
-    """ζ from Eq. 7 applied to a frequency response y/F = H."""
-    return np.imag(1.0 / np.asarray(H)) / (2.0 * np.asarray(omega, dtype=float) * omega_n * M)
 
 
 @dataclass(frozen=True)
@@ -85,7 +81,7 @@ def predict(
     h = H(w)
     with np.errstate(divide="ignore", invalid="ignore"):  # S is infinite at ω_n when ζ_c = 0
         s = desired_freq(st, w)
-    zeta_s = damping_from_response(h, w, st.omega_n, st.M)
+    zeta_s = zeta_from_response(h, w, st.omega_n, st.M)
     dz = zeta_s - st.zeta_c
     wm = omega_mod(w, st.omega_n)
     if np.ptp(wm) > 0:

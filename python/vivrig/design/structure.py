@@ -53,7 +53,7 @@ def from_nondimensional(rig: Rig, m_star: float, zeta_c: float, omega_n: float) 
     _check("m_star", m_star, 0.0, False, "(mass ratio M / ρ∇)")
     _check("zeta_c", zeta_c, 0.0, True, "(commanded damping ratio)")
     _check("omega_n", omega_n, 0.0, False, "[rad/s]")
-    md = rig.cylinder.rho * rig.cylinder.volume
+    md = rig.cylinder.displaced_mass
     M = m_star * md
     return SimulatedStructure(M=M, B=2.0 * zeta_c * omega_n * M, K=omega_n**2 * M, displaced_mass=md)
 
@@ -63,4 +63,4 @@ def from_mbk(rig: Rig, M: float, B: float, K: float) -> SimulatedStructure:
     _check("M", M, 0.0, False, "[kg]")
     _check("B", B, 0.0, True, "[N s/m]")
     _check("K", K, 0.0, False, "[N/m]")
-    return SimulatedStructure(M=M, B=B, K=K, displaced_mass=rig.cylinder.rho * rig.cylinder.volume)
+    return SimulatedStructure(M=M, B=B, K=K, displaced_mass=rig.cylinder.displaced_mass)

@@ -19,13 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
+from vivrig import paper_values
 from vivrig.campaign import Executor
 from vivrig.design.correction import DeltaZetaLine, corrected_zeta_c
 from vivrig.errors import DesignError
 from vivrig.experiments import freevib
 
-PAPER_TARGET = 0.018
-PAPER_SPREAD = 0.003  # the paper: 0.018 ± 0.003
 MIN_A_D = 0.2  # Eq. 7 needs a steady oscillation well above the noise
 
 
@@ -82,7 +81,7 @@ def free_vibration_correction(
     out_dir: Path,
     omega_ns: tuple[float, ...],
     *,
-    target: float = PAPER_TARGET,
+    target: float = paper_values.CORRECTION_TARGET,
     sets: list[str] | None = None,
     executor: Executor | None = None,
 ) -> dict:

@@ -15,7 +15,6 @@ from vivrig.campaign.catalog import flat_row
 
 PAPER_V_R = (5.5, 5.75, 6.0, 6.25)
 PAPER_A_D = tuple(round(0.15 + 0.125 * k, 3) for k in range(10))  # 0.15 … 1.275
-PAPER_ZERO_CROSSING = {5.5: 0.1, 5.75: 1.125, 6.0: 1.125, 6.25: 0.9}  # Fig. 15 (5.75, 6.0: 1.1–1.15)
 
 
 def run_series(

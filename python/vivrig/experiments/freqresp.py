@@ -23,9 +23,10 @@ from pathlib import Path
 import numpy as np
 
 from vivrig.analysis import Options, analyze, load_record
-from vivrig.design import build_controller, from_nondimensional, omega_mod, predict
+from vivrig.design import omega_mod, predict
+from vivrig.report.figures import freqresp_series_figure
 from vivrig.runtime.experiment import load_experiment
-from vivrig.runtime.run import execute
+from vivrig.runtime.run import design_for, execute
 
 PAPER_SYSTEMS = ((5.0, 0.05), (5.0, 0.01), (5.0, 0.00), (3.0, 0.01), (7.0, 0.01))
 PAPER_OMEGAS = (2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0)
@@ -59,19 +60,24 @@ def run_series(
     min_cycles: int = 50,
     m_star: float = 4.0,
     motion_m: float = 0.02,
+    updates: dict | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> list[Point]:
-    sets = list(sets or [])
-    L0 = load_experiment(experiment, sets)
+    """The series on the twin; `sets` are CLI overrides, `updates` typed ones."""
+    L0 = load_experiment(experiment, list(sets or [])).with_updates(updates or {})
     rig = L0.rig
     points: list[Point] = []
     total, done = len(systems) * len(omegas), 0
     with tempfile.TemporaryDirectory() as tmp:
         for wn, zc in systems:
-            st = from_nondimensional(rig, m_star, zc, wn)
-            allow = zc == 0.0
-            ctrl = build_controller(rig, st, L0.exp.design.compensation)
-            model = predict(rig, ctrl, np.array(omegas)).zeta_s
+            # the experiment's structure for this system, designed once for all its points
+            Ls = L0.with_updates({
+                "mode": "freqresp", "structure.m_star": float(m_star), "structure.omega_n": float(wn),
+                "structure.zeta_c": float(zc), "design.allow_unstable_controller": zc == 0.0,
+            })  # fmt: skip
+            design = design_for(Ls)
+            st = design.controller.structure
+            model = predict(rig, design.controller, np.array(omegas)).zeta_s
             for w, zm in zip(omegas, model, strict=True):
                 if abs(w / wn - 1) < 0.02 and zm < 1e-3:
                     # at resonance with almost no damping there is no steady state in a finite run
@@ -86,14 +92,15 @@ def run_series(
                 dur = skip + (min_cycles + 6) * 2 * math.pi / w
                 # force for a motion of `motion_m`, large against backlash and sensor resolution
                 f0 = motion_m * abs(st.K - st.M * w**2 + 2j * max(float(zm), 1e-3) * wn * st.M * w)
-                run_sets = [*sets, "mode=freqresp", f"structure.m_star={m_star}", f"structure.omega_n={wn}",
-                            f"structure.zeta_c={zc}", f"forcing.omega_rad_s={w}", f"duration_s={dur:.3f}",
-                            f"forcing.amplitude={f0:.6g}",
-                            f"forcing.ramp_cycles={ramp * w / (2 * math.pi):.4f}",
-                            f"design.allow_unstable_controller={'true' if allow else 'false'}"]  # fmt: skip
-                L = load_experiment(experiment, run_sets)
+                # the values as the series has always run them (duration to the ms, amplitude to
+                # six figures), so that a series repeats bit for bit
+                L = Ls.with_updates({
+                    "forcing.omega_rad_s": float(w), "duration_s": round(dur, 3),
+                    "forcing.amplitude": float(f"{f0:.6g}"),
+                    "forcing.ramp_cycles": round(ramp * w / (2 * math.pi), 4),
+                })  # fmt: skip
                 out = Path(tmp) / f"fr_{wn}_{zc}_{w}.h5"
-                execute(L, out)
+                execute(L, out, design=design)
                 a = analyze(
                     load_record(out), Options(force_channel="f_ext", skip_s=skip, min_cycles=min_cycles)
                 )
@@ -129,37 +136,5 @@ def write_results(points: list[Point], out: Path) -> dict:
     model_err = max(abs(p.zeta_s - p.zeta_s_model) for p in points)
     summary = {"fit": fit, "max_abs_measured_minus_model": model_err, "n_runs": len(points)}
     (out / "freqresp.json").write_text(json.dumps(summary, indent=2))
-    _figures(points, out)
+    freqresp_series_figure([asdict(p) for p in points], fit, out)
     return summary
-
-
-def _figures(points: list[Point], out: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    systems = sorted({(p.omega_n, p.zeta_c) for p in points})
-    for wn, zc in systems:
-        ps = [p for p in points if (p.omega_n, p.zeta_c) == (wn, zc)]
-        w = [p.omega for p in ps]
-        a1.plot(w, [p.zeta_s for p in ps], "o", label=f"ω_n={wn:g}, ζ_c={zc:g}")
-        a1.plot(w, [p.zeta_s_model for p in ps], "-", color=a1.lines[-1].get_color(), lw=0.8)
-        a2.plot([float(omega_mod(p.omega, wn)) for p in ps], [p.zeta_s - zc for p in ps], "o")
-    fit = fit_delta_zeta(points)
-    x = np.linspace(*a2.get_xlim(), 10)
-    a2.plot(x, fit["slope_s_per_rad"] * x + fit["intercept"], "k-", lw=0.8,
-            label=f"fit: {fit['slope_s_per_rad'] * 1e3:.2f} ms/rad")  # fmt: skip
-    a1.set_xlabel("forcing ω [rad/s]")
-    a1.set_ylabel("ζ_s (points: twin; lines: model)")
-    a2.set_xlabel("ω_mod [rad/s]")
-    a2.set_ylabel("δζ = ζ_s − ζ_c")
-    a1.legend(fontsize=7)
-    a2.legend(fontsize=8)
-    for a in (a1, a2):
-        a.grid(True, alpha=0.3)
-    fig.suptitle("Fig. 7: system damping ratio from frequency-response runs in air")
-    fig.tight_layout()
-    fig.savefig(out / "fig7_freqresp.png", dpi=120)
-    plt.close(fig)

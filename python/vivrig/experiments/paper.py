@@ -17,6 +17,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from vivrig import paper_values
 from vivrig.campaign import Executor
 from vivrig.config import load_rig
 from vivrig.design import Compensation, design_controller, from_nondimensional
@@ -24,18 +25,9 @@ from vivrig.design.correction import DeltaZetaLine, corrected_zeta_c, fit_line
 from vivrig.errors import ConfigError
 from vivrig.experiments import correction, forced, freevib, freqresp, pluck
 from vivrig.provenance import provenance
+from vivrig.report.headline import headline, load_result
 
-AIR_SETS = ["twin.backlash_m=0"]
-PAPER = {
-    "peak_A_D": {0.01: 1.15, 0.02: 1.1, 0.05: 0.85},
-    "peak_C_lv": {0.01: 0.21, 0.02: 0.38, 0.05: 0.75},
-    # −τ/2 with the lag τ ≈ 1/W that the paper's lead W = 180 rad/s cancels (Eqs. 31–32)
-    "delta_zeta_slope_ms_per_rad": -1e3 / (2 * 180.0),
-    "correction_max_error": correction.PAPER_SPREAD,
-    "max_abs_delta_zeta": 0.02,
-    "pluck_zeta_at_zero": pluck.PAPER_ZETA_AT_ZERO,
-    "forced_zero_crossing": forced.PAPER_ZERO_CROSSING,
-}
+AIR = {"twin.backlash_m": 0.0}  # the paper's air tests: a rig without backlash
 
 
 @dataclass(frozen=True)
@@ -123,8 +115,13 @@ def _design(c: Context):
 def _freqresp(c: Context):
     res = {}
     for comp in ("none", "auto"):
-        pts = freqresp.run_series(c.experiments["freqresp"], [*AIR_SETS, f"design.compensation={comp}"],
-                                  c.scope.systems, c.scope.omegas, min_cycles=c.scope.min_cycles)  # fmt: skip
+        pts = freqresp.run_series(
+            c.experiments["freqresp"],
+            systems=c.scope.systems,
+            omegas=c.scope.omegas,
+            min_cycles=c.scope.min_cycles,
+            updates={**AIR, "design.compensation": comp},
+        )
         res[comp] = {
             "points": [asdict(p) for p in pts],
             "fit": freqresp.fit_delta_zeta(pts),
@@ -135,7 +132,7 @@ def _freqresp(c: Context):
 
 def _correction(c: Context):
     """Needs the δζ line: from this folder's frequency-response results, else the model's."""
-    fr = _load(c.out, "freqresp")
+    fr = load_result(c.out, "freqresp")
     if fr:
         fit = fr["none"]["fit"]
         line = DeltaZetaLine(fit["slope_s_per_rad"], fit["intercept"])
@@ -143,10 +140,15 @@ def _correction(c: Context):
         line = fit_line(load_rig(c.rig_path), 4.0, 5.0)
     known = []
     for w_f in c.scope.correction_omega_fs:
-        zc = corrected_zeta_c(line, correction.PAPER_TARGET, w_f, 5.0)
-        for comp, z in (("none", zc), ("auto", correction.PAPER_TARGET)):
-            (p,) = freqresp.run_series(c.experiments["freqresp"], [*AIR_SETS, f"design.compensation={comp}"],
-                                       ((5.0, z),), (w_f,), min_cycles=c.scope.min_cycles)  # fmt: skip
+        zc = corrected_zeta_c(line, paper_values.CORRECTION_TARGET, w_f, 5.0)
+        for comp, z in (("none", zc), ("auto", paper_values.CORRECTION_TARGET)):
+            (p,) = freqresp.run_series(
+                c.experiments["freqresp"],
+                systems=((5.0, z),),
+                omegas=(w_f,),
+                min_cycles=c.scope.min_cycles,
+                updates={**AIR, "design.compensation": comp},
+            )
             known.append({"compensation": comp, "omega_f": w_f, "zeta_c": z, "zeta_s": p.zeta_s})
     free = correction.free_vibration_correction(
         c.experiments["free"],
@@ -159,7 +161,7 @@ def _correction(c: Context):
 
 
 def _pluck(c: Context):
-    return pluck.as_rows(pluck.run_plucks(c.experiments["pluck"], c.scope.pluck_zetas, sets=AIR_SETS))
+    return pluck.as_rows(pluck.run_plucks(c.experiments["pluck"], c.scope.pluck_zetas, updates=AIR))
 
 
 def _free(c: Context):
@@ -168,9 +170,14 @@ def _free(c: Context):
 
 
 def _forced(c: Context):
-    rows = forced.run_series(c.experiments["forced"], c.out / "campaigns" / "forced", c.scope.forced_v_r,
-                             c.scope.forced_a_d, executor=c.executor)  # fmt: skip
-    free = _load(c.out, "free") or []
+    rows = forced.run_series(
+        c.experiments["forced"],
+        c.out / "campaigns" / "forced",
+        c.scope.forced_v_r,
+        c.scope.forced_a_d,
+        executor=c.executor,
+    )
+    free = load_result(c.out, "free") or []
     low = [r for r in free if r["zeta_target"] == min((r["zeta_target"] for r in free), default=0)]
     return {
         "rows": rows,
@@ -205,7 +212,7 @@ def run_all(
         raise ConfigError(f"--only {','.join(unknown)}: unknown stage; allowed: {', '.join(STAGES)}")
     say = stage or (lambda _s: None)
     c = Context(out, rig_path, scope, executor, write_experiments(rig_path, out / "experiments"))
-    timing = _load(out, "timing") or {}
+    timing = load_result(out, "timing") or {}
     for name, (label, fn) in STAGES.items():
         if only and name not in only:
             continue
@@ -221,76 +228,3 @@ def run_all(
         json.dumps({"headline": head, "provenance": prov}, indent=2, allow_nan=False, default=str)
     )
     return head
-
-
-def _load(out: Path, name: str):
-    p = out / "results" / f"{name}.json"
-    return json.loads(p.read_text()) if p.is_file() else None
-
-
-def _num(x) -> float | None:
-    return None if x is None or x != x else float(x)
-
-
-def headline(out: Path) -> dict[str, dict[str, float | None]]:
-    """{name: {"ours": x, "paper": y}} from the saved results (None where a stage is missing)."""
-    h: dict[str, dict[str, float | None]] = {}
-    free = _load(out, "free")
-    if free:
-        pk = freevib.peaks(free)
-        for z, p in pk.items():
-            h[f"peak_A_D_zeta_s_{z:g}"] = {"ours": _num(p["A_D"]), "paper": PAPER["peak_A_D"].get(z)}
-            h[f"peak_C_lv_zeta_s_{z:g}"] = {"ours": _num(p["C_lv"]), "paper": PAPER["peak_C_lv"].get(z)}
-    fr = _load(out, "freqresp")
-    if fr:
-        paper_slope = PAPER["delta_zeta_slope_ms_per_rad"]
-        h["delta_zeta_slope_ms_per_rad_paper_controller"] = {
-            "ours": _num(fr["none"]["fit"]["slope_s_per_rad"] * 1e3),
-            "paper": paper_slope,
-        }
-        h["delta_zeta_slope_ms_per_rad_auto"] = {
-            "ours": _num(fr["auto"]["fit"]["slope_s_per_rad"] * 1e3),
-            "paper": paper_slope,
-        }
-        for comp in ("none", "auto"):  # the paper: ζ_s varies by up to ~0.02 over 2–8 rad/s at ω_n = 5
-            pts = [p for p in fr[comp]["points"] if p["omega_n"] == 5.0]
-            if pts:
-                worst = max(abs(p["zeta_s"] - p["zeta_c"]) for p in pts)
-                h[f"max_abs_delta_zeta_air_omega_n_5_{comp}"] = {
-                    "ours": _num(worst),
-                    "paper": PAPER["max_abs_delta_zeta"],
-                }
-    corr = _load(out, "correction")
-    if corr:
-        fv = corr["free_vibration"]
-        h["damping_correction_max_error_auto"] = {
-            "ours": _num(fv["auto"]["max_error"]),
-            "paper": PAPER["correction_max_error"],
-        }
-        h["damping_correction_max_error_paper_method"] = {
-            "ours": _num(fv["paper"]["max_error"]),
-            "paper": PAPER["correction_max_error"],
-        }
-        kf = [k for k in corr["known_forcing"] if k["compensation"] == "none"]
-        if kf:
-            h["damping_correction_known_forcing_max_error"] = {
-                "ours": _num(max(abs(k["zeta_s"] - correction.PAPER_TARGET) for k in kf)),
-                "paper": PAPER["correction_max_error"],
-            }
-    pl = _load(out, "pluck")
-    if pl:
-        for comp in ("none", "auto"):
-            z0 = [r for r in pl if r["compensation"] == comp and r["zeta_c"] == 0.0]
-            if z0:
-                h[f"pluck_zeta_at_zeta_c_0_{comp}"] = {
-                    "ours": _num(z0[0]["zeta_measured"]),
-                    "paper": PAPER["pluck_zeta_at_zero"],
-                }
-    fo = _load(out, "forced")
-    if fo:
-        for v, a in fo["zero_crossing"].items():
-            h[f"forced_zero_crossing_A_D_V_r_{float(v):g}"] = {
-                "ours": _num(a),
-                "paper": PAPER["forced_zero_crossing"].get(float(v)),
-            }
-    return h

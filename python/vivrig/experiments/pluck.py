@@ -11,11 +11,9 @@ from pathlib import Path
 
 from vivrig.analysis.decay import log_decrement
 from vivrig.analysis.record import open_h5
-from vivrig.design import design_controller, dominant_poles, from_nondimensional
+from vivrig.design import dominant_poles
 from vivrig.runtime.experiment import load_experiment
-from vivrig.runtime.run import execute
-
-PAPER_ZETA_AT_ZERO = 0.002  # the paper's pluck at ζ_c = 0 (its frequency response suggested 0.003)
+from vivrig.runtime.run import design_for, execute
 
 
 @dataclass(frozen=True)
@@ -38,23 +36,22 @@ def run_plucks(
     compensations: tuple[str, ...] = ("none", "auto"),
     sets: list[str] | None = None,
     *,
+    updates: dict | None = None,
     duration_s: float = 42.0,
 ) -> list[PluckResult]:
+    """One pluck per compensation and ζ_c; `sets` are CLI overrides, `updates` typed ones."""
+    base = load_experiment(experiment, sets).with_updates(updates or {})
     out: list[PluckResult] = []
     with tempfile.TemporaryDirectory() as tmp:
         for comp in compensations:
             for z in zetas:
-                run_sets = [
-                    *(sets or []),
-                    "mode=pluck",
-                    f"structure.zeta_c={z}",
-                    f"design.compensation={comp}",
-                    f"design.allow_unstable_controller={'true' if z == 0 else 'false'}",
-                    f"duration_s={duration_s}",
-                ]
-                L = load_experiment(experiment, run_sets)
+                L = base.with_updates({
+                    "mode": "pluck", "structure.zeta_c": float(z), "design.compensation": comp,
+                    "design.allow_unstable_controller": z == 0, "duration_s": float(duration_s),
+                })  # fmt: skip
+                design = design_for(L)
                 path = Path(tmp) / f"pluck_{comp}_{z}.h5"
-                execute(L, path)
+                execute(L, path, design=design)
                 with open_h5(path) as f:
                     t, y = f["channels/t"][...], f["channels/y"][...]
                 after = t > L.exp.pluck.hold_s + L.exp.pluck.release_s + 0.5
@@ -62,10 +59,7 @@ def run_plucks(
                 zm, wd, n = log_decrement(
                     t[after], y[after] * math.copysign(1.0, L.exp.pluck.displacement_m), floor=0.02 * y0
                 )
-                s = L.exp.structure
-                st = from_nondimensional(L.rig, s.m_star, z, s.omega_n)
-                d = design_controller(L.rig, st, comp, allow_unstable_controller=True)
-                out.append(PluckResult(comp, z, zm, dominant_poles(L.rig, d.controller)["zeta"], wd, n))
+                out.append(PluckResult(comp, z, zm, dominant_poles(L.rig, design.controller)["zeta"], wd, n))
     return out
 
 

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import json
 import math
-import tempfile
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -32,13 +31,11 @@ from pathlib import Path
 import numpy as np
 from scipy import optimize, signal
 
-from vivrig import _core
 from vivrig.config import Rig, read_toml
 from vivrig.errors import DataError
-from vivrig.runtime.experiment import load_experiment
-from vivrig.runtime.run import CHUNK, build_run
-
-FIELDS = list(_core.LOG_FIELDS)
+from vivrig.runtime.experiment import RunRequest, apply_sets
+from vivrig.runtime.run import execute
+from vivrig.runtime.sinks import ArraySink
 
 
 @dataclass(frozen=True)
@@ -83,8 +80,7 @@ def _amplitude(x: np.ndarray, t: np.ndarray, w: float) -> complex:
 
 
 def run_sweep(
-    experiment: str | Path,
-    sets: list[str],
+    base: RunRequest,
     omegas: np.ndarray,
     *,
     a_max: float = 8.0,
@@ -110,38 +106,31 @@ def run_sweep(
             margin = 0.002  # m/s of drift beyond the sine's peak velocity
             amp = min(amp, (travel - margin * dur) / (1.5 * w * dur + 1.0))
             drift = 1.5 * amp * w + margin
-        L = load_experiment(
-            experiment,
-            [*sets, "mode=forced", f"forcing.omega_rad_s={w}", f"forcing.amplitude={amp}",
-             f"duration_s={dur}", f"forcing.drift_m_s={drift}",
-             "forcing.ramp_cycles=2", f"supervisor.max_accel_m_s2={5 * a_max}"],
-        )  # fmt: skip
-        run, _ = build_run(L)
-        blocks, more = [], True
-        while more:
-            more = run.run_chunk(CHUNK)
-            while (b := run.drain(CHUNK)).shape[0]:
-                blocks.append(b)
-        trip = run.outcome()["trip"]
+        L = base.with_updates({
+            "mode": "forced", "forcing.omega_rad_s": float(w), "forcing.amplitude": float(amp),
+            "duration_s": float(dur), "forcing.drift_m_s": float(drift), "forcing.ramp_cycles": 2.0,
+            "supervisor.max_accel_m_s2": 5.0 * a_max,
+        })  # fmt: skip
+        samples = ArraySink()
+        res = execute(L, sinks=[samples])
+        trip = res.timing["trip"]
         if trip is not None:
             raise DataError(f"calibration run at {w:.4g} rad/s tripped the supervisor ({trip}); lower a_max")
-        d = np.vstack(blocks)
-        peak = float(np.max(np.abs(d[:, [FIELDS.index("lift_a"), FIELDS.index("lift_b")]])))
+        peak = float(np.max(np.abs(np.r_[samples["channels/lift_a"], samples["channels/lift_b"]])))
         if not L.exp.twin.ideal and peak >= 0.98 * L.exp.twin.adc_range_N:
             raise DataError(
                 f"calibration run at {w:.4g} rad/s drives the load cells to {peak:.4g} N, the A/D range "
                 f"is ±{L.exp.twin.adc_range_N:g} N: the fit would see clipping; lower a_max"
             )
-        t = d[:, FIELDS.index("t")]
+        t = samples["channels/t"]
         sel = (t > 4 * period) & (t < dur - 4 * period)
         ts = t[sel]
-        lift = d[sel, FIELDS.index("lift_a")] + d[sel, FIELDS.index("lift_b")]
         out.append(
             SweepPoint(
                 omega=float(w),
-                y=_amplitude(d[sel, FIELDS.index("y")], ts, w),
-                y_cmd=_amplitude(d[sel, FIELDS.index("y_cmd")], ts, w),
-                lift=_amplitude(lift, ts, w),
+                y=_amplitude(samples["channels/y"][sel], ts, w),
+                y_cmd=_amplitude(samples["channels/y_cmd"][sel], ts, w),
+                lift=_amplitude(samples["channels/lift"][sel], ts, w),
             )
         )
         if progress:
@@ -303,9 +292,9 @@ def calibrate(
 
     rig = load_rig(rig_path)
     w = np.geomspace(5.0, 400.0, 16) if omegas is None else np.asarray(omegas, dtype=float)
-    with tempfile.TemporaryDirectory() as tmp:  # never write beside the user's rig file
-        exp = Path(tmp) / "calibration.toml"
-        exp.write_text(f'rig = {json.dumps(str(Path(rig_path).resolve()))}\nmode = "forced"\n')
-        pts = run_sweep(exp, sets or [], w, backlash=rig.drive.backlash, progress=progress)
+    src = str(Path(rig_path).resolve())
+    data = apply_sets({"rig": src, "mode": "free"}, sets or [])
+    base = RunRequest(data, f"calibration sweep of {src}", read_toml(src), src)
+    pts = run_sweep(base, w, backlash=rig.drive.backlash, progress=progress)
     ident = fit_sweep(pts, rig.loop.period, rig)
     return ident, identified_rig_toml(rig_path, ident)

@@ -90,21 +90,33 @@ def _inertial_force_row(rig: Rig) -> np.ndarray:
     return -np.array([0.0, mc - mcp, mcp])
 
 
-def structure(rig: Rig) -> control.StateSpace:
-    """The free 3-mass rig on its spring K0 (Eqs. 10–17).
+def loaded_structure(rig: Rig) -> control.StateSpace:
+    """The free 3-mass rig on its spring K0 (Eqs. 10–17) under the motor force and a fluid
+    force on the cylinder.
 
-    Input F_m; outputs y, y_b, y_c and F_i (Eq. 18). States (y, y_b, y_c, ẏ, ẏ_b, ẏ_c).
+    Inputs F_m, F_w; outputs y, y_b, y_c and F_i (Eq. 18). States (y, y_b, y_c, ẏ, ẏ_b, ẏ_c).
+    The fluid force acts on the cylinder: the share M'_c1/M_c drives the bending mode, the
+    rest goes straight to the beam ends, as a uniform load on a simply supported beam does.
     """
     M, C, K = _mck(rig)
     Mi = np.linalg.inv(M)
     A = np.block([[np.zeros((3, 3)), np.eye(3)], [-Mi @ K, -Mi @ C]])
-    B = np.vstack([np.zeros((3, 1)), Mi @ np.array([[1.0], [0.0], [0.0]])])
+    share = rig.structure.Mc1_prime / rig.cylinder.M_c
+    forces = np.array([[1.0, 0.0], [0.0, 1.0 - share], [0.0, share]])  # columns: F_m, F_w
+    B = np.vstack([np.zeros((3, 2)), Mi @ forces])
     acc_rows = A[3:, :]  # accelerations as functions of the state ...
-    acc_in = B[3:, :]  # ... and of F_m
+    acc_in = B[3:, :]  # ... and of the forces
     fi = _inertial_force_row(rig)
     Cout = np.vstack([np.eye(3, 6), fi @ acc_rows])
-    Dout = np.vstack([np.zeros((3, 1)), fi @ acc_in])
-    return ss(A, B, Cout, Dout)
+    Dout = np.vstack([np.zeros((3, 2)), fi @ acc_in])
+    return control.ss(A, B, Cout, Dout, inputs=["F_m", "F_w"], outputs=["y", "y_b", "y_c", "F_i"],
+                      name="structure")  # fmt: skip
+
+
+def structure(rig: Rig) -> control.StateSpace:
+    """The free 3-mass rig on its spring K0 under the motor force alone: input F_m; outputs
+    y, y_b, y_c and F_i (Eq. 18)."""
+    return loaded_structure(rig)[:, 0]
 
 
 def held_structure(rig: Rig) -> control.StateSpace:

@@ -10,8 +10,20 @@ from __future__ import annotations
 import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy import linalg
 
 Complex = NDArray[np.complex128]
+
+
+def zoh(A: ArrayLike, B: ArrayLike, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretization over a step h: Φ = e^{Ah}, Γ = ∫₀ʰ e^{Aσ} dσ B,
+    both from one matrix exponential of the block matrix [[A, B], [0, 0]] h."""
+    A, B = np.atleast_2d(A), np.atleast_2d(B)
+    n, m = B.shape
+    big = np.zeros((n + m, n + m))
+    big[:n, :n], big[:n, n:] = A * h, B * h
+    e = linalg.expm(big)
+    return e[:n, :n], e[:n, n:]
 
 
 def ss(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike, dt: float | None = None):

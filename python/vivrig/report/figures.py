@@ -1,6 +1,6 @@
 """Figures equivalent to the paper's Figs. 6–15, drawn from a demo folder's results JSON.
-Where the paper states a value, it is drawn beside ours as a black star (PAPER in
-`vivrig.experiments.paper`)."""
+Where the paper states a value, it is drawn beside ours as a black star (`vivrig.paper_values`).
+"""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from vivrig import paper_values
 from vivrig.design.fidelity import omega_mod
 
 PAPER_STYLE = {"marker": "*", "color": "black", "markersize": 13, "linestyle": "none", "label": "paper"}
@@ -189,16 +190,19 @@ def figs11_12_low_damping(rows: list[dict], out: Path) -> list[Path]:
 
 
 def figs13_14_free(rows: list[dict], out: Path, x: str, name: str, title: str) -> Path:
-    from vivrig.experiments.paper import PAPER
 
     fig, axes = plt.subplots(3, 2, figsize=(11, 10))
     panels = (
-        ("A_D", "A/D", {5.2: PAPER["peak_A_D"][0.01]}),
+        ("A_D", "A/D", {5.2: paper_values.PEAK_A_D[0.01]}),
         ("C_d", "C_d", None),
         (
             "C_lv",
             "C_lv",
-            {5.0: PAPER["peak_C_lv"][0.01], 5.01: PAPER["peak_C_lv"][0.02], 5.02: PAPER["peak_C_lv"][0.05]},
+            {
+                5.0: paper_values.PEAK_C_LV[0.01],
+                5.01: paper_values.PEAK_C_LV[0.02],
+                5.02: paper_values.PEAK_C_LV[0.05],
+            },
         ),
         ("C_la", "C_la", {4.8: -3.0}),
         ("phi_deg", "φ [deg]", None),
@@ -212,7 +216,9 @@ def figs13_14_free(rows: list[dict], out: Path, x: str, name: str, title: str) -
         axes.flat[4].axvline(6.0, color="k", ls=":", lw=0.8, label="paper: phase shift")
         axes.flat[5].axvspan(3.7, 5.5, color="gray", alpha=0.15, label="paper: F_c = 1")
         axes.flat[0].plot(
-            [5.2, 5.2], [PAPER["peak_A_D"][0.02], PAPER["peak_A_D"][0.05]], **(PAPER_STYLE | {"label": None})
+            [5.2, 5.2],
+            [paper_values.PEAK_A_D[0.02], paper_values.PEAK_A_D[0.05]],
+            **(PAPER_STYLE | {"label": None}),
         )
     for ax in axes.flat:
         ax.legend(fontsize=7)
@@ -221,7 +227,6 @@ def figs13_14_free(rows: list[dict], out: Path, x: str, name: str, title: str) -
 
 
 def fig15_forced(forced: dict, free_rows: list[dict], out: Path) -> Path:
-    from vivrig.experiments.forced import PAPER_ZERO_CROSSING
 
     fig, ax = plt.subplots(figsize=(7, 4.6))
     rows = [r for r in forced["rows"] if r["status"] == "done"]
@@ -230,7 +235,7 @@ def fig15_forced(forced: dict, free_rows: list[dict], out: Path) -> Path:
         (ln,) = ax.plot(
             [r["A_D"] for r in rs], [r["C_lv"] for r in rs], "o-", ms=4, label=f"forced V_r = {v:g}"
         )
-        ax.plot([PAPER_ZERO_CROSSING[v]], [0.0], "*", color=ln.get_color(), ms=13, mec="k")
+        ax.plot([paper_values.FORCED_ZERO_CROSSING[v]], [0.0], "*", color=ln.get_color(), ms=13, mec="k")
     low = [r for r in free_rows if r["zeta_target"] == min(r["zeta_target"] for r in free_rows)]
     ok = _ok(low)
     ax.plot(
@@ -273,3 +278,30 @@ def write_all(res: dict, out: Path) -> list[Path]:
         if res.get("forced"):
             paths.append(fig15_forced(res["forced"], rows, out))
     return paths
+
+
+def freqresp_series_figure(points: list[dict], fit: dict, out: Path) -> Path:
+    """Fig. 7 of one frequency-response series: ζ_s against ω (points: the twin; lines: the
+    model), and δζ against ω_mod with its fitted line."""
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    systems = sorted({(p["omega_n"], p["zeta_c"]) for p in points})
+    for wn, zc in systems:
+        ps = [p for p in points if (p["omega_n"], p["zeta_c"]) == (wn, zc)]
+        w = [p["omega"] for p in ps]
+        a1.plot(w, [p["zeta_s"] for p in ps], "o", label=f"ω_n={wn:g}, ζ_c={zc:g}")
+        a1.plot(w, [p["zeta_s_model"] for p in ps], "-", color=a1.lines[-1].get_color(), lw=0.8)
+        a2.plot([float(omega_mod(p["omega"], wn)) for p in ps], [p["zeta_s"] - zc for p in ps], "o")
+    x = np.linspace(*a2.get_xlim(), 10)
+    a2.plot(x, fit["slope_s_per_rad"] * x + fit["intercept"], "k-", lw=0.8,
+            label=f"fit: {fit['slope_s_per_rad'] * 1e3:.2f} ms/rad")  # fmt: skip
+    a1.set_xlabel("forcing ω [rad/s]")
+    a1.set_ylabel("ζ_s (points: twin; lines: model)")
+    a2.set_xlabel("ω_mod [rad/s]")
+    a2.set_ylabel("δζ = ζ_s − ζ_c")
+    a1.legend(fontsize=7)
+    a2.legend(fontsize=8)
+    for a in (a1, a2):
+        a.grid(True, alpha=0.3)
+    fig.suptitle("Fig. 7: system damping ratio from frequency-response runs in air")
+    fig.tight_layout()
+    return _save(fig, out / "fig7_freqresp.png")

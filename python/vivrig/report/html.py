@@ -8,9 +8,11 @@ import json
 import re
 from pathlib import Path
 
-from vivrig import __version__
+from vivrig import __version__, paper_values
+from vivrig.analysis.branches import peaks
 from vivrig.errors import DataError
 from vivrig.report.figures import write_all
+from vivrig.report.headline import headline
 
 STAGES = ("design", "freqresp", "correction", "pluck", "free", "forced", "timing")
 
@@ -79,7 +81,6 @@ def build_report(folder: Path) -> Path:
 
 
 def _build(folder: Path, res: dict) -> Path:
-    from vivrig.experiments.paper import headline
 
     figdir = folder / "figures"
     figs = write_all(res, figdir)
@@ -181,8 +182,6 @@ def _build(folder: Path, res: dict) -> Path:
         )
     parts += _imgs(figs, {6, 7, 8})
     if "free" in res:
-        from vivrig.experiments.freevib import peaks
-
         parts.append("<h2>Free vibration in water (Figs. 9–14)</h2>")
         pk = peaks(res["free"])
         parts.append(
@@ -195,13 +194,12 @@ def _build(folder: Path, res: dict) -> Path:
     if "forced" in res:
         fo = res["forced"]
         parts.append("<h2>Forced vibration and the free–forced comparison (Fig. 15)</h2>")
-        from vivrig.experiments.forced import PAPER_ZERO_CROSSING
 
         parts.append(
             _table(
                 ["V_r", "C_lv = 0 at A/D", "paper", "free A/D at V_rm = V_r"],
                 [
-                    [float(v), a, PAPER_ZERO_CROSSING.get(float(v)), fo["free_at_v_r"].get(v)]
+                    [float(v), a, paper_values.FORCED_ZERO_CROSSING.get(float(v)), fo["free_at_v_r"].get(v)]
                     for v, a in fo["zero_crossing"].items()
                 ],
             )

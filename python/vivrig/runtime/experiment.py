@@ -14,7 +14,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from vivrig.config import Rig, _format_validation_error, read_toml, rig_from_dict
+from vivrig.config import _format_validation_error, read_toml, rig_from_dict
 from vivrig.errors import ConfigError
 from vivrig.runtime.limits import SensorChannel, check_experiment
 
@@ -280,14 +280,46 @@ def _set_dotted(d: dict[str, Any], key: str, value: Any) -> None:
     node[parts[-1]] = value
 
 
-class Loaded:
-    """An experiment with its resolved rig (nominal, for the design) and the twin's truth."""
+class RunRequest:
+    """The unit of work: an experiment with its updates applied, its resolved rig (nominal,
+    for the design) and the twin's truth. `--set key=value` text ends at the CLI and
+    campaign-file edge (`load_experiment`); inside the package a request changes by
+    `with_updates`, with typed values."""
 
-    def __init__(
-        self, exp: Experiment, rig: Rig, truth: Rig, source: str, resolved: dict[str, Any], rig_source: str
-    ):
-        self.exp, self.rig, self.truth, self.source, self.resolved = exp, rig, truth, source, resolved
-        self.rig_source = rig_source
+    def __init__(self, data: dict[str, Any], source: str, rig_data: dict[str, Any], rig_source: str):
+        try:
+            exp = Experiment.model_validate(data)
+        except ValidationError as err:
+            raise ConfigError(_format_validation_error(source, err)) from None
+        rig = rig_from_dict(rig_data, source=rig_source)
+        check_experiment(exp, rig)
+        truth_data = copy.deepcopy(rig_data)
+        if not exp.twin.ideal:
+            for k, v in exp.twin.truth.items():
+                _set_dotted(truth_data, k, v)
+        self.exp, self.rig = exp, rig
+        self.truth = rig_from_dict(truth_data, source=f"{rig_source} with twin.truth")
+        self.source, self.rig_source = source, rig_source
+        self._data, self._rig_data = data, rig_data
+
+    def with_updates(self, updates: dict[str, Any]) -> RunRequest:
+        """This request with dotted keys set to typed values, checked as a whole again."""
+        data = copy.deepcopy(self._data)
+        for key, value in updates.items():
+            node = data
+            *parents, leaf = key.split(".")
+            for p in parents:
+                node = node.setdefault(p, {})
+            node[leaf] = value
+        return RunRequest(data, self.source, self._rig_data, self.rig_source)
+
+    @property
+    def resolved(self) -> dict[str, Any]:
+        return {
+            "experiment": self.exp.model_dump(),
+            "rig": self.rig.model_dump(),
+            "truth": self.truth.model_dump(),
+        }
 
     @property
     def inputs(self) -> dict[str, str]:
@@ -295,25 +327,13 @@ class Loaded:
         return {"experiment": self.source, "rig": self.rig_source}
 
 
-def load_experiment(path: str | Path, sets: list[str] | None = None) -> Loaded:
+def load_experiment(path: str | Path, sets: list[str] | None = None) -> RunRequest:
+    """Read an experiment file and its rig; `sets` are the CLI's `key=value` overrides."""
     p = Path(path)
     data = apply_sets(read_toml(p), sets or [])
     try:
-        exp = Experiment.model_validate(data)
+        rig_name = Experiment.model_validate(data).rig
     except ValidationError as err:
         raise ConfigError(_format_validation_error(str(p), err)) from None
-    rig_path = (p.parent / exp.rig).resolve()
-    rig_data = read_toml(rig_path)
-    rig = rig_from_dict(rig_data, source=str(rig_path))
-    check_experiment(exp, rig)
-    truth_data = copy.deepcopy(rig_data)
-    if not exp.twin.ideal:
-        for k, v in exp.twin.truth.items():
-            _set_dotted(truth_data, k, v)
-    truth = rig_from_dict(truth_data, source=f"{rig_path} with twin.truth")
-    resolved = {
-        "experiment": exp.model_dump(),
-        "rig": rig.model_dump(),
-        "truth": truth.model_dump(),
-    }
-    return Loaded(exp, rig, truth, str(p), resolved, str(rig_path))
+    rig_path = (p.parent / rig_name).resolve()
+    return RunRequest(data, str(p), read_toml(rig_path), str(rig_path))

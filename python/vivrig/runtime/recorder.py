@@ -17,46 +17,27 @@ import numpy as np
 
 from vivrig import __version__
 from vivrig.errors import ConfigError
+from vivrig.runtime.channels import Channel
 
-# every dataset's unit and long name, as the record states them (docs/run-format.md's table is
-# checked against this one by the tests)
-CHANNEL_INFO = {
-    "t": ("s", "time since the start of the run"),
-    "y": ("m", "measured position (encoder)"),
-    "y_cmd": ("m", "commanded position, the integrated velocity command"),
-    "v_cmd": ("m/s", "velocity command after the supervisor"),
-    "lift_a": ("N", "load cell at end a, after amplifier and A/D"),
-    "lift_b": ("N", "load cell at end b, after amplifier and A/D"),
-    "lift": ("N", "total measured lift, lift_a + lift_b (fluid force plus inertia)"),
-    "drag": ("N", "in-line force"),
-    "f_ext": ("N", "software force, unfiltered"),
-    "f_ext_filtered": ("N", "software force after the amplifier's filter model"),
-    "u": ("m/s", "carriage speed"),
-}
-TRUTH_INFO = {
-    "y": ("m", "true bracket position"),
-    "y_c": ("m", "true cylinder position at mid-span"),
-    "fluid_lift": ("N", "true fluid cross-flow force (the wake's, potential added mass excluded)"),
-    "fluid_drag": ("N", "true fluid in-line force"),
-}
-CHANNELS = tuple(CHANNEL_INFO)
-TRUTH = tuple(TRUTH_INFO)
-# Each channel is the Rust log record's field of the same name (vivrig._core.LOG_FIELDS), but
-# `lift`, the sum of the two cells; each truth dataset is the field with the suffix `_true`.
+# chunked and compressed with the filters every HDF5 build has: shuffle puts the bytes of
+# each significance together, deflate (gzip) level 1 then packs them, a few times smaller
+# than raw float64 at a fraction of the cost of higher levels; Fletcher32 checks each chunk
+CHUNK_SAMPLES = 8192
+COMPRESSION = {"compression": "gzip", "compression_opts": 1, "shuffle": True, "fletcher32": True}
 
 
-def _series(group: h5py.Group, info: dict[str, tuple[str, str]]) -> dict[str, h5py.Dataset]:
-    """Growing float64 datasets with a Fletcher32 checksum per chunk (checked on every read),
-    each stating its unit and long name; where the group holds `t`, it is the dimension scale
-    of the others, so netCDF readers (xarray with h5netcdf) index them by time."""
+def _series(group: h5py.Group, channels: tuple[Channel, ...]) -> dict[str, h5py.Dataset]:
+    """Growing float64 datasets, each stating its unit and long name; where the group holds
+    `t`, it is the dimension scale of the others, so netCDF readers (xarray with h5netcdf)
+    index them by time."""
     out = {}
-    for name, (unit, long_name) in info.items():
+    for c in channels:
         d = group.create_dataset(
-            name, shape=(0,), maxshape=(None,), chunks=(4096,), dtype="f8", fletcher32=True
+            c.name, shape=(0,), maxshape=(None,), chunks=(CHUNK_SAMPLES,), dtype="f8", **COMPRESSION
         )
-        d.attrs["units"] = unit
-        d.attrs["long_name"] = long_name
-        out[name] = d
+        d.attrs["units"] = c.unit
+        d.attrs["long_name"] = c.description
+        out[c.name] = d
     if "t" in out:
         out["t"].make_scale("t")
         for name, d in out.items():
@@ -110,8 +91,7 @@ class RunRecorder:
         self,
         path: str | Path,
         attrs: dict[str, Any],
-        log_fields: list[str],
-        truth: bool = True,
+        channels: tuple[Channel, ...],
         provenance: dict[str, str] | None = None,
     ):
         self.path = Path(path)
@@ -120,9 +100,11 @@ class RunRecorder:
             self.f = h5py.File(self.path, "w", libver="latest")
         except OSError as err:
             raise ConfigError(f"{self.path}: cannot be written ({err})") from None
-        self.col = {name: i for i, name in enumerate(log_fields)}
-        self.ds = _series(self.f.create_group("channels"), CHANNEL_INFO)
-        self.truth = _series(self.f.create_group("truth"), TRUTH_INFO) if truth else {}
+        self.columns: list[tuple[h5py.Dataset, int]] = []
+        for group in dict.fromkeys(c.group for c in channels):
+            mine = tuple(c for c in channels if c.group == group)
+            ds = _series(self.f.create_group(group), mine)
+            self.columns += [(ds[c.name], c.column) for c in mine]
         for k, v in attrs.items():
             self.f.attrs[k] = v
         # the constants as typed attributes too, for tools that read no JSON
@@ -144,15 +126,9 @@ class RunRecorder:
         k = block.shape[0]
         if k == 0:
             return
-        cols = {n: block[:, self.col[n]] for n in CHANNELS if n != "lift"}
-        cols["lift"] = cols["lift_a"] + cols["lift_b"]
-        for n, d in self.ds.items():
+        for d, col in self.columns:
             d.resize((self.n + k,))
-            d[self.n :] = cols[n]
-            d.flush()
-        for n, d in self.truth.items():
-            d.resize((self.n + k,))
-            d[self.n :] = block[:, self.col[f"{n}_true"]]
+            d[self.n :] = block[:, col]
             d.flush()
         self.n += k
 

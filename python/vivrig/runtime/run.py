@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -13,13 +13,16 @@ from typing import Any
 import numpy as np
 
 from vivrig import _core
-from vivrig.design import design_controller, from_nondimensional
+from vivrig.design import Design, design_controller, from_nondimensional
 from vivrig.design.closed_loop import software_filter_sos
 from vivrig.errors import ConfigError
 from vivrig.provenance import provenance
-from vivrig.runtime.experiment import Loaded
+from vivrig.runtime import core_config as cc
+from vivrig.runtime.channels import recorded
+from vivrig.runtime.experiment import RunRequest
 from vivrig.runtime.limits import default_channel, stop_lag_s
-from vivrig.runtime.recorder import RunRecorder, guard_output
+from vivrig.runtime.recorder import guard_output
+from vivrig.runtime.sinks import RecordSink, Sink
 from vivrig.twin import build_twin_plant, static_state, with_added_mass
 
 CHUNK = 4000  # log records per hand-over from the loop (10 s at 400 Hz)
@@ -27,14 +30,14 @@ CHUNK = 4000  # log records per hand-over from the loop (10 s at 400 Hz)
 
 @dataclass
 class RunResult:
-    path: Path
+    path: Path | None
     verdict: str
     abort_reason: str
     timing: dict[str, Any]
     n_samples: int
 
 
-def _sensor_spec(L: Loaded) -> dict[str, float]:
+def _sensor_spec(L: RunRequest) -> dict[str, float]:
     tw, truth = L.exp.twin, L.truth
     if tw.ideal:
         return {
@@ -53,7 +56,7 @@ def _sensor_spec(L: Loaded) -> dict[str, float]:
     }
 
 
-def _steps(L: Loaded) -> tuple[int, int]:
+def _steps(L: RunRequest) -> tuple[int, int]:
     """(internal steps per control period, delay in internal steps): the delay after the ZOH's
     half period must be a whole number of internal steps; with `twin.substeps` unset, the
     fewest steps that make it so."""
@@ -74,7 +77,7 @@ def _steps(L: Loaded) -> tuple[int, int]:
 SPIKE_S = 0.01  # a spike holds its reading for ten ticks at 1 kHz
 
 
-def _faults(L: Loaded, K: float) -> list[dict[str, Any]]:
+def _faults(L: RunRequest, K: float) -> list[dict[str, Any]]:
     """The experiment's faults as the core's fault list: each the kind of failure one
     supervisor check exists for (docs/runtime.md has the table)."""
     exp, sv = L.exp, L.exp.supervisor
@@ -103,72 +106,90 @@ def _faults(L: Loaded, K: float) -> list[dict[str, Any]]:
     return out
 
 
-def added_mass(L: Loaded) -> float:
+def added_mass(L: RunRequest) -> float:
     """Potential-flow added mass of the cylinder in the twin's fluid [kg]."""
     if L.exp.fluid != "water":
         return 0.0
-    c = L.truth.cylinder
-    return L.exp.water.added_mass_coefficient * c.rho * math.pi * c.D**2 / 4 * c.L
+    return L.exp.water.added_mass_coefficient * L.truth.cylinder.displaced_mass
 
 
-def _fluid(L: Loaded) -> dict[str, Any]:
+def _fluid(L: RunRequest) -> cc.Air | cc.Water:
     if L.exp.fluid == "air":
-        return {"kind": "air"}
+        return cc.Air()
     w, c = L.exp.water, L.truth.cylinder
     params = w.model_dump(exclude={"added_mass_coefficient", "seed"})
     seed = w.seed if w.seed is not None else (L.exp.seed * 7919 + 17) % 2**63
-    return {"kind": "water", "rho": c.rho, "d": c.D, "span": c.L, "nu": c.nu, "seed": seed, **params}
+    return cc.Water(rho=c.rho, d=c.D, span=c.L, nu=c.nu, seed=seed, **params)
 
 
-def build_run(L: Loaded) -> tuple[Any, dict[str, Any]]:
-    """The `_core.TwinRun` for an experiment, and the metadata for its record."""
+def _mode(L: RunRequest, hold: float) -> cc.Free | cc.Forced | cc.FreqResp | cc.Pluck:
+    exp = L.exp
+    fr = exp.forcing
+    ramp = fr.ramp_cycles * 2 * math.pi / fr.omega_rad_s
+    if exp.mode == "forced":
+        return cc.Forced(amplitude=fr.amplitude, omega=fr.omega_rad_s, ramp=ramp, t_end=exp.duration_s,
+                         drift=fr.drift_m_s)  # fmt: skip
+    if exp.mode == "freqresp":
+        return cc.FreqResp(amplitude=fr.amplitude, omega=fr.omega_rad_s, ramp=ramp)
+    if exp.mode == "pluck":
+        return cc.Pluck(hold=hold, t_release=exp.pluck.hold_s, release=exp.pluck.release_s)
+    return cc.Free()
+
+
+def _limits(L: RunRequest) -> cc.Limits:
+    sv, T = L.exp.supervisor, L.rig.loop.period
+    return cc.Limits(
+        soft_travel=sv.soft_travel_m, hard_travel=sv.hard_travel_m, max_velocity=sv.max_velocity_m_s,
+        max_accel=sv.max_accel_m_s2, emergency_decel=sv.emergency_decel_m_s2, max_force=sv.max_force_N,
+        max_speed_error=sv.max_speed_error_m_s, deadline_tolerance=sv.deadline_tolerance_periods * T,
+        max_missed=sv.max_missed_deadlines, max_stale=sv.max_stale_ticks, stop_time=sv.stop_time_s,
+        lag=stop_lag_s(L.rig),
+    )  # fmt: skip
+
+
+def run_config(L: RunRequest, design: Design) -> cc.RunConfig:
+    """The core's configuration for this request with this design (one JSON document)."""
     exp, rig, truth = L.exp, L.rig, L.truth
-    st = from_nondimensional(rig, exp.structure.m_star, exp.structure.zeta_c, exp.structure.omega_n)
-    design = design_controller(
-        rig,
-        st,
-        exp.design.compensation,
-        allow_unstable_controller=exp.design.allow_unstable_controller,
-    )
     T = rig.loop.period
     if abs(truth.loop.period - T) > 1e-15:
         raise ConfigError("twin.truth cannot change loop.control_rate_hz: the loop runs at the rig's rate")
     substeps, delay_steps = _steps(L)
-    h = T / substeps
     plant = build_twin_plant(with_added_mass(truth, added_mass(L)))
-    phi, gamma = plant.discretize(h)
+    phi, gamma = plant.discretize(T / substeps)
     x0 = np.zeros(plant.n)
     y_cmd0, hold = 0.0, 0.0
-    mode = exp.mode
-    spec: dict[str, Any] = {"mode": mode, "duration": exp.duration_s,
-                            "log_period": 1.0 / rig.loop.log_rate_hz,
-                            "after_stop": 0.5, "time_every": 64}  # fmt: skip
-    fr = exp.forcing
-    if mode in ("freqresp", "forced"):
-        ramp = fr.ramp_cycles * 2 * math.pi / fr.omega_rad_s
-        spec.update(amplitude=fr.amplitude, omega=fr.omega_rad_s, ramp=ramp, t_end=exp.duration_s,
-                    drift=fr.drift_m_s)  # fmt: skip
-    if mode == "pluck":
-        y0 = exp.pluck.displacement_m
-        x0 = static_state(plant, y0)
-        y_cmd0, hold = y0, st.K * y0
-        spec.update(hold=hold, t_release=exp.pluck.hold_s, release=exp.pluck.release_s)
-    if exp.tow.speed_m_s > 0:
-        spec.update(speed=exp.tow.speed_m_s, accel=exp.tow.accel_m_s2, t_stop=exp.tow_stop_s)
-    faults = _faults(L, st.K)
-    sv = exp.supervisor
-    limits = {
-        "soft_travel": sv.soft_travel_m, "hard_travel": sv.hard_travel_m, "max_velocity": sv.max_velocity_m_s,
-        "max_accel": sv.max_accel_m_s2, "emergency_decel": sv.emergency_decel_m_s2,
-        "max_force": sv.max_force_N, "max_speed_error": sv.max_speed_error_m_s,
-        "deadline_tolerance": sv.deadline_tolerance_periods * T, "max_missed": sv.max_missed_deadlines,
-        "max_stale": sv.max_stale_ticks, "stop_time": sv.stop_time_s, "lag": stop_lag_s(rig),
-    }  # fmt: skip
-    run = _core.TwinRun(
-        phi, gamma, plant.C, plant.D, x0, substeps, T, delay_steps, _sensor_spec(L),
-        exp.seed, faults, design.controller.sos, software_filter_sos(rig), hold if mode == "pluck" else 0.0,
-        spec, limits, y_cmd0, 4 * CHUNK, _fluid(L),
+    if exp.mode == "pluck":
+        y_cmd0 = exp.pluck.displacement_m
+        x0 = static_state(plant, y_cmd0)
+        hold = design.controller.structure.K * y_cmd0
+    u = exp.tow.speed_m_s
+    carriage = (
+        cc.Carriage(speed=u, accel=exp.tow.accel_m_s2, t_stop=exp.tow_stop_s) if u > 0 else cc.Carriage()
+    )
+    law = design.controller.law
+    return cc.RunConfig(
+        period=T, duration=exp.duration_s, log_period=1.0 / rig.loop.log_rate_hz, after_stop=0.5,
+        time_every=64, ring_capacity=4 * CHUNK, mode=_mode(L, hold), carriage=carriage, limits=_limits(L),
+        law=cc.Law(prewarp=design.controller.prewarp, **law.config()),
+        soft_filter_sos=software_filter_sos(rig).tolist(), y_cmd0=y_cmd0,
+        faults=[cc.Fault(**f) for f in _faults(L, design.controller.structure.K)],
+        twin=cc.Twin(phi=phi.tolist(), gamma=gamma.tolist(), c=plant.C.tolist(), d=plant.D.tolist(),
+                     x0=x0.tolist(), substeps=substeps, delay_substeps=delay_steps,
+                     sensors=cc.Sensors(**_sensor_spec(L)), seed=exp.seed, fluid=_fluid(L)),
     )  # fmt: skip
+
+
+def design_for(L: RunRequest) -> Design:
+    exp = L.exp
+    st = from_nondimensional(L.rig, exp.structure.m_star, exp.structure.zeta_c, exp.structure.omega_n)
+    return design_controller(
+        L.rig, st, exp.design.compensation, allow_unstable_controller=exp.design.allow_unstable_controller
+    )
+
+
+def record_attrs(L: RunRequest, design: Design, substeps: int) -> dict[str, Any]:
+    """The run record's attributes (docs/run-format.md)."""
+    exp, rig, truth = L.exp, L.rig, L.truth
     constants = {
         "U": exp.tow.speed_m_s, "D": rig.cylinder.D, "L": rig.cylinder.L, "rho": rig.cylinder.rho,
         "mass_outside": rig.cylinder.M_c, "m_star": exp.structure.m_star, "omega_n": exp.structure.omega_n,
@@ -177,29 +198,38 @@ def build_run(L: Loaded) -> tuple[Any, dict[str, Any]]:
         "amplifier_cutoff_hz": rig.load_cells.filter_cutoff_hz,
         "amplifier_order": rig.load_cells.filter_order,
     }  # fmt: skip
-    attrs = {
+    c = design.controller
+    return {
         "config": json.dumps(L.resolved, default=str),
-        "mode": mode,
+        "mode": exp.mode,
         "carriage": json.dumps(exp.carriage_profile()),
         "sample_rate_hz": rig.loop.log_rate_hz,
         "control_rate_hz": rig.loop.control_rate_hz,
         "twin_internal_rate_hz": rig.loop.control_rate_hz * substeps,
         "seed": exp.seed,
         "constants": json.dumps(constants),
-        "design": json.dumps(
-            {"sos": design.controller.sos.tolist(), "prewarp_rad_s": design.controller.prewarp}
-        ),
+        "design": json.dumps({"sos": c.sos.tolist(), "prewarp_rad_s": c.prewarp, "law": c.law.config()}),
     }
-    return run, attrs
 
 
-def verdict_for(outcome: dict[str, Any], realtime: bool, L: Loaded) -> tuple[str, str]:
+def build_run(L: RunRequest, design: Design | None = None) -> tuple[Any, dict[str, Any]]:
+    """The `_core.TwinRun` for a request, and the attributes of its record."""
+    design = design or design_for(L)
+    cfg = run_config(L, design)
+    return _core.TwinRun(cfg.to_json()), record_attrs(L, design, cfg.twin.substeps)
+
+
+def verdict_for(outcome: dict[str, Any], realtime: bool, L: RunRequest) -> tuple[str, str]:
     if outcome["trip"] is not None:
-        reason = f"{outcome['trip']} at t = {outcome['trip_time']:.4f} s (value {outcome['trip_value']:.6g})"
+        # JSON has no NaN: a non-finite reading arrives as null
+        value = outcome["trip_value"] if outcome["trip_value"] is not None else math.nan
+        reason = f"{outcome['trip']} at t = {outcome['trip_time']:.4f} s (value {value:.6g})"
         events = outcome["supervisor_events"]
         then = "".join(f"; then {e['action']} ({e['cause']}) at t = {e['t']:.4f} s" for e in events[1:])
         return "aborted", f"{reason}; {events[0]['action']}{then}"
     problems = []
+    if outcome["fault"]:
+        problems.append(f"backend fault: {outcome['fault']}")
     if outcome["dropped_records"]:
         problems.append(f"{outcome['dropped_records']} log records dropped")
     if realtime:
@@ -217,47 +247,79 @@ def verdict_for(outcome: dict[str, Any], realtime: bool, L: Loaded) -> tuple[str
 
 
 def execute(
-    L: Loaded,
-    out: str | Path,
+    L: RunRequest,
+    out: str | Path | None = None,
     *,
+    sinks: Sequence[Sink] = (),
     realtime: bool = False,
     progress: Callable[[float], None] | None = None,
     force: bool = False,
+    design: Design | None = None,
 ) -> RunResult:
-    """Run the experiment and write its record; data are flushed as they arrive.
+    """Run a request through the loop and hand its samples to every sink as they arrive;
+    with `out`, one of them is the HDF5 record there.
 
     `out` may replace an earlier vivrig record; any other file only with `force`, and never
-    the experiment's own inputs."""
-    guard_output(out, list(L.inputs.values()), force=force)
-    run, attrs = build_run(L)
+    the request's own inputs. `design` skips designing the controller again where the caller
+    already has it."""
+    sinks = list(sinks)
+    record = None
+    if out is not None:
+        guard_output(out, list(L.inputs.values()), force=force)
+        record = RecordSink(out, provenance=provenance(L.inputs))
+        sinks.insert(0, record)
+    run, attrs = build_run(L, design)
     attrs["clock"] = "realtime" if realtime else "simulated"
-    rec = RunRecorder(out, attrs, list(_core.LOG_FIELDS), provenance=provenance(L.inputs))
+    channels = recorded(axes=1)
+    opened: list[Sink] = []
     try:
+        for s in sinks:
+            s.open(channels, attrs)
+            opened.append(s)
+        drain = _Drain(run, sinks, channels, progress)
         if realtime:
             run.start_realtime(80)
             while not run.is_done():
                 time.sleep(0.05)
-                _drain(run, rec, progress)
+                drain()
         else:
-            more = True
-            while more:
-                more = run.run_chunk(CHUNK)
-                _drain(run, rec, progress)
-        _drain(run, rec, progress)
-        outcome = dict(run.outcome())
-        verdict, reason = verdict_for(outcome, realtime, L)
+            while run.run_chunk(CHUNK):
+                drain()
+        drain()
+        outcome = json.loads(run.outcome_json())
         outcome["clock"] = attrs["clock"]
-        rec.finish(verdict, reason, outcome)
+        verdict, reason = verdict_for(outcome, realtime, L)
+        live = [s for s in sinks if s.live]
+        for s in live:  # first, so that what they missed goes into the record
+            s.close(verdict, reason, outcome)
+        outcome["live_sink_drops"] = {type(s).__name__: s.dropped_samples for s in live}
+        for s in sinks:
+            if not s.live:
+                s.close(verdict, reason, outcome)
+        opened.clear()
     finally:
-        rec.close()
-    return RunResult(Path(out), verdict, reason, outcome, rec.n)
+        for s in opened:  # an error mid-run: the record keeps what was flushed
+            if isinstance(s, RecordSink):
+                s.abort()
+    return RunResult(Path(out) if out is not None else None, verdict, reason, outcome,
+                     drain.n)  # fmt: skip
 
 
-def _drain(run, rec: RunRecorder, progress) -> None:
-    while True:
-        block = run.drain(CHUNK)
-        if block.shape[0] == 0:
-            return
-        rec.append(block)
-        if progress is not None:
-            progress(float(block[-1, 0]))
+class _Drain:
+    """Moves the ring's records into every sink; drops are the live sinks' own (sinks.py)."""
+
+    def __init__(self, run, sinks: list[Sink], channels, progress):
+        self.run, self.sinks, self.progress, self.n = run, sinks, progress, 0
+        self.cols = [c.column for c in channels]
+        self.t = channels[0].column
+
+    def __call__(self) -> None:
+        while True:
+            block = self.run.drain(CHUNK)
+            if block.shape[0] == 0:
+                return
+            for s in self.sinks:
+                s.write(block)
+            self.n += block.shape[0]
+            if self.progress is not None:
+                self.progress(float(block[-1, self.t]))

@@ -11,19 +11,23 @@ step, order fixed by crates/vivrig-core/src/twin.rs):
 
 Outputs: y (bracket), y_c (cylinder midspan), and the filtered load-cell forces
 F_k,a = F_a + F_i/2 and F_k,b = F_b + F_i/2 (F_i of Eq. 18; each end carries half).
-The fluid force acts on the cylinder: the share M'_c1/M_c drives the bending mode, the rest
-goes straight to the beam ends, as a uniform load on a simply supported beam does.
+The fluid force acts on the cylinder as `model.blocks.loaded_structure` distributes it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import control
 import numpy as np
-from scipy import linalg
 
 from vivrig.config import Rig
 from vivrig.model import blocks
+from vivrig.model.lti import zoh
+
+# the order crates/vivrig-core/src/twin.rs takes them in
+TWIN_INPUTS = ("v", "e_enc", "F_a", "F_b")
+TWIN_OUTPUTS = ("y", "y_c", "F_f_a", "F_f_b")
 
 
 @dataclass(frozen=True)
@@ -32,31 +36,15 @@ class TwinPlant:
     B: np.ndarray
     C: np.ndarray  # rows: y, y_c, F_k,a, F_k,b
     D: np.ndarray
-    integrator_index: int = 0
+    integrator_index: int
 
     @property
     def n(self) -> int:
         return self.A.shape[0]
 
     def discretize(self, h: float) -> tuple[np.ndarray, np.ndarray]:
-        """Exact ZOH discretization: Φ = e^{Ah}, Γ = ∫₀ʰ e^{Aσ} dσ B."""
-        n, m = self.B.shape
-        big = np.zeros((n + m, n + m))
-        big[:n, :n], big[:n, n:] = self.A * h, self.B * h
-        e = linalg.expm(big)
-        return e[:n, :n], e[:n, n:]
-
-
-def _structure_with_fluid(rig: Rig):
-    M, Cd, K = blocks._mck(rig)
-    Mi = np.linalg.inv(M)
-    A = np.block([[np.zeros((3, 3)), np.eye(3)], [-Mi @ K, -Mi @ Cd]])
-    share = rig.structure.Mc1_prime / rig.cylinder.M_c
-    forces = np.array([[1.0, 0.0], [0.0, 1.0 - share], [0.0, share]])  # columns: F_m, F_w
-    B = np.vstack([np.zeros((3, 2)), Mi @ forces])
-    fi = blocks._inertial_force_row(rig)
-    acc_x, acc_u = A[3:, :], B[3:, :]
-    return A, B, fi @ acc_x, fi @ acc_u  # F_i = c_fi x + d_fi [F_m, F_w]
+        """Exact ZOH discretization over the internal step h."""
+        return zoh(self.A, self.B, h)
 
 
 def with_added_mass(rig: Rig, m_a: float) -> Rig:
@@ -81,61 +69,29 @@ def with_added_mass(rig: Rig, m_a: float) -> Rig:
 
 
 def build_twin_plant(rig: Rig) -> TwinPlant:
-    sv = blocks.servo(rig)
-    As, Bs, Cs, Ds = (np.asarray(m, dtype=float) for m in (sv.A, sv.B, sv.C, sv.D))
-    At, Bt, cfi, dfi = _structure_with_fluid(rig)
-    Q = blocks.force_filter(rig)
-    Aq, Bq, Cq = (np.asarray(m, dtype=float) for m in (Q.A, Q.B, Q.C))
-    nq = Aq.shape[0]
-    i_int, i_s, i_t = 0, 1, 2
-    i_qa, i_qb = 8, 8 + nq
-    n = 8 + 2 * nq
-    cy = np.zeros(6)
-    cy[0] = 1.0
-    cyc = np.zeros(6)
-    cyc[2] = 1.0
-
-    A = np.zeros((n, n))
-    B = np.zeros((n, 4))
-    # e_s = ŷ_d − y − e_enc ;  F_m = Cs x_s + Ds e_s
-    es_x = np.zeros(n)
-    es_x[i_int] = 1.0
-    es_x[i_t : i_t + 6] -= cy
-    es_u = np.array([0.0, -1.0, 0.0, 0.0])
-    fm_x = np.zeros(n)
-    fm_x[i_s] = Cs[0, 0]
-    fm_x += Ds[0, 0] * es_x
-    fm_u = Ds[0, 0] * es_u
-    fw_u = np.array([0.0, 0.0, 1.0, 1.0])
-    # integrator
-    B[i_int, 0] = 1.0
-    # servo lag
-    A[i_s] = Bs[0, 0] * es_x
-    A[i_s, i_s] += As[0, 0]
-    B[i_s] = Bs[0, 0] * es_u
-    # structure
-    A[i_t : i_t + 6, i_t : i_t + 6] = At
-    A[i_t : i_t + 6] += np.outer(Bt[:, 0], fm_x)
-    B[i_t : i_t + 6] = np.outer(Bt[:, 0], fm_u) + np.outer(Bt[:, 1], fw_u)
-    # F_i as a function of (x, u)
-    fi_x = np.zeros(n)
-    fi_x[i_t : i_t + 6] = cfi
-    fi_x += dfi[0] * fm_x
-    fi_u = dfi[0] * fm_u + dfi[1] * fw_u
-    # load cells: F_k,a = F_a + F_i/2, through each amplifier
-    for i_q, col in ((i_qa, 2), (i_qb, 3)):
-        fk_x = 0.5 * fi_x
-        fk_u = 0.5 * fi_u.copy()
-        fk_u[col] += 1.0
-        A[i_q : i_q + nq, i_q : i_q + nq] = Aq
-        A[i_q : i_q + nq] += np.outer(Bq[:, 0], fk_x)
-        B[i_q : i_q + nq] = np.outer(Bq[:, 0], fk_u)
-    C = np.zeros((4, n))
-    C[0, i_t : i_t + 6] = cy
-    C[1, i_t : i_t + 6] = cyc
-    C[2, i_qa : i_qa + nq] = Cq[0]
-    C[3, i_qb : i_qb + nq] = Cq[0]
-    return TwinPlant(A=A, B=B, C=C, D=np.zeros((4, 4)))
+    """The twin's plant, composed from the model's blocks by their signal names."""
+    named = {
+        "board": (blocks.integrator(), ["v"], ["y_hat"]),
+        "servo": (blocks.servo(rig), ["e_s"], ["F_m"]),
+        "amp_a": (blocks.force_filter(rig), ["F_k_a"], ["F_f_a"]),
+        "amp_b": (blocks.force_filter(rig), ["F_k_b"], ["F_f_b"]),
+    }
+    systems = [control.ss(s, inputs=i, outputs=o, name=n) for n, (s, i, o) in named.items()]
+    systems += [
+        blocks.loaded_structure(rig),
+        # the servo sees the board's integrated command less the encoder's reading of y
+        control.summing_junction(["y_hat", "-y", "-e_enc"], "e_s"),
+        control.summing_junction(["F_a", "F_b"], "F_w"),
+        # each load cell carries its end's fluid force and half the inertial force
+        control.ss([], [], [], [[1.0, 0.5]], inputs=["F_a", "F_i"], outputs=["F_k_a"], name="cell_a"),
+        control.ss([], [], [], [[1.0, 0.5]], inputs=["F_b", "F_i"], outputs=["F_k_b"], name="cell_b"),
+    ]
+    sys = control.interconnect(
+        systems, inplist=list(TWIN_INPUTS), outlist=list(TWIN_OUTPUTS), inputs=list(TWIN_INPUTS),
+        outputs=list(TWIN_OUTPUTS), ignore_outputs=["y_b"],
+    )  # fmt: skip
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    return TwinPlant(A=A, B=B, C=C, D=D, integrator_index=sys.state_labels.index("board_x[0]"))
 
 
 def static_state(plant: TwinPlant, y_d: float) -> np.ndarray:

@@ -1,0 +1,484 @@
+//! The one typed run configuration that crosses from Python (`vivrig.runtime.core_config`,
+//! pydantic models dumped to JSON) and the run it builds. Every structure refuses unknown
+//! fields and missing ones; an error names the field by its path (`limits.max_accel`).
+//!
+//! The run rules live here, not in the binding: the mode mapping, the pluck preload (the law
+//! put at rest under the hold force), the fault split between backend, clock and law.
+
+use serde::Deserialize;
+
+use crate::faults::{Channel, Fault, FaultList, FaultyBackend, FaultyClock, Kind};
+use crate::fluid::{Air, FluidModel};
+use crate::io::Clock;
+use crate::lti::{DiscreteSs, SosCascade};
+use crate::run::{Mode, Run, RunSpec, SpeedProfile};
+use crate::structure::{Compensation, Controller, FaultyLaw, Law, Linear, Structure};
+use crate::supervisor::Limits;
+use crate::twin::{SensorSpec, Twin};
+use crate::water::{Water, WaterParams};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// Control period T [s].
+    pub period: f64,
+    pub duration: f64,
+    pub log_period: f64,
+    /// Time the loop keeps logging after a stop is complete [s].
+    pub after_stop: f64,
+    /// Measure compute time on every n-th tick in simulated time (every tick in real time).
+    pub time_every: u64,
+    pub ring_capacity: usize,
+    pub mode: ModeConfig,
+    pub carriage: CarriageConfig,
+    pub limits: Limits,
+    pub law: LawConfig,
+    /// The amplifier's filter model the software force of a frequency-response test runs
+    /// through.
+    pub soft_filter_sos: Vec<[f64; 6]>,
+    /// Where the drive's integrated command starts [m].
+    pub y_cmd0: f64,
+    pub faults: Vec<FaultConfig>,
+    pub twin: TwinConfig,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum ModeConfig {
+    Free,
+    Forced {
+        amplitude: f64,
+        omega: f64,
+        ramp: f64,
+        t_end: f64,
+        drift: f64,
+    },
+    FreqResp {
+        amplitude: f64,
+        omega: f64,
+        ramp: f64,
+    },
+    Pluck {
+        hold: f64,
+        t_release: f64,
+        release: f64,
+    },
+}
+
+/// Carriage speed profile; `speed` 0 for a carriage at rest.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CarriageConfig {
+    pub speed: f64,
+    pub accel: f64,
+    pub t_stop: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LawConfig {
+    pub structure: StructureConfig,
+    /// Tustin pre-warp frequency of every discretized part [rad/s].
+    pub prewarp: f64,
+    pub compensation: CompensationConfig,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum StructureConfig {
+    /// M ẍ + B ẋ + K x = F [kg, N·s/m, N/m].
+    Linear {
+        mass: f64,
+        damping: f64,
+        stiffness: f64,
+    },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CompensationConfig {
+    /// H(s) of G = d₁ s + H(s), discretized, on the structure's velocity.
+    pub output_sos: Vec<[f64; 6]>,
+    /// d₁ [s], on the structure's acceleration.
+    pub d1: f64,
+    /// M̂_c R(s) on the structure's acceleration, added to its force; empty for none.
+    pub inertia_sos: Vec<[f64; 6]>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum FaultConfig {
+    Nan {
+        at: f64,
+        channel: String,
+    },
+    Spike {
+        at: f64,
+        channel: String,
+        value: f64,
+        until: f64,
+    },
+    Drift {
+        at: f64,
+        channel: String,
+        rate: f64,
+    },
+    Stale {
+        at: f64,
+    },
+    Late {
+        at: f64,
+        lateness: f64,
+    },
+    Command {
+        at: f64,
+        rate: f64,
+    },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TwinConfig {
+    /// Φ, Γ of the rig for one internal step, row by row; C, D of its outputs.
+    pub phi: Vec<Vec<f64>>,
+    pub gamma: Vec<Vec<f64>>,
+    pub c: Vec<Vec<f64>>,
+    pub d: Vec<Vec<f64>>,
+    pub x0: Vec<f64>,
+    pub substeps: usize,
+    pub delay_substeps: usize,
+    pub sensors: SensorSpec,
+    pub seed: u64,
+    pub fluid: FluidConfig,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum FluidConfig {
+    Air,
+    Water(WaterParams),
+}
+
+/// The fluid a run is configured with, chosen at run time.
+pub enum Fluid {
+    Air(Air),
+    Water(Box<Water>),
+}
+
+impl FluidModel for Fluid {
+    #[inline]
+    fn force(&mut self, t: f64, h: f64, y: f64, ydot: f64, u: f64) -> (f64, f64, f64) {
+        match self {
+            Fluid::Air(a) => a.force(t, h, y, ydot, u),
+            Fluid::Water(w) => w.force(t, h, y, ydot, u),
+        }
+    }
+}
+
+pub type TwinBackend = FaultyBackend<Twin<Fluid>>;
+
+impl RunConfig {
+    /// Parse JSON; an error names the field by its path and says what was wrong.
+    pub fn from_json(text: &str) -> Result<Self, String> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            // the field's path names the place; a position in the JSON text would only confuse
+            let text = e.into_inner().to_string();
+            let inner = text.split(" at line ").next().unwrap_or(&text);
+            if path == "." {
+                format!("run configuration: {inner}")
+            } else {
+                format!("run configuration: {path}: {inner}")
+            }
+        })
+    }
+
+    fn mode(&self) -> Mode {
+        match self.mode {
+            ModeConfig::Free => Mode::Free,
+            ModeConfig::Forced {
+                amplitude,
+                omega,
+                ramp,
+                t_end,
+                drift,
+            } => Mode::Forced {
+                amplitude,
+                omega,
+                ramp,
+                t_end,
+                drift,
+            },
+            ModeConfig::FreqResp {
+                amplitude,
+                omega,
+                ramp,
+            } => Mode::FreqResp {
+                amplitude,
+                omega,
+                ramp,
+            },
+            ModeConfig::Pluck {
+                hold,
+                t_release,
+                release,
+            } => Mode::Pluck {
+                hold,
+                t_release,
+                release,
+            },
+        }
+    }
+
+    pub fn spec(&self) -> RunSpec {
+        let c = &self.carriage;
+        RunSpec {
+            period: self.period,
+            duration: self.duration,
+            log_period: self.log_period,
+            mode: self.mode(),
+            profile: if c.speed > 0.0 {
+                SpeedProfile {
+                    speed: c.speed,
+                    accel: c.accel,
+                    t_stop: c.t_stop,
+                }
+            } else {
+                SpeedProfile::still()
+            },
+            limits: self.limits,
+            after_stop: self.after_stop,
+            time_every: self.time_every.max(1),
+        }
+    }
+
+    /// The faults for the backend and clock, and those for the law.
+    fn faults(&self) -> Result<(FaultList, FaultList), String> {
+        let (mut outer, mut command) = (Vec::new(), Vec::new());
+        for (i, f) in self.faults.iter().enumerate() {
+            let ch = |name: &str| {
+                Channel::from_name(name)
+                    .map_err(|e| format!("run configuration: faults[{i}].channel: {e}"))
+            };
+            let (at, kind) = match f {
+                FaultConfig::Nan { at, channel } => (*at, Kind::Nan(ch(channel)?)),
+                FaultConfig::Spike {
+                    at,
+                    channel,
+                    value,
+                    until,
+                } => (
+                    *at,
+                    Kind::Spike {
+                        channel: ch(channel)?,
+                        value: *value,
+                        until: *until,
+                    },
+                ),
+                FaultConfig::Drift { at, channel, rate } => (
+                    *at,
+                    Kind::Drift {
+                        channel: ch(channel)?,
+                        rate: *rate,
+                    },
+                ),
+                FaultConfig::Stale { at } => (*at, Kind::Stale),
+                FaultConfig::Late { at, lateness } => (
+                    *at,
+                    Kind::Late {
+                        lateness: *lateness,
+                    },
+                ),
+                FaultConfig::Command { at, rate } => {
+                    command.push(Fault {
+                        at: *at,
+                        kind: Kind::Command { rate: *rate },
+                    });
+                    continue;
+                }
+            };
+            outer.push(Fault { at, kind });
+        }
+        Ok((FaultList::new(&outer)?, FaultList::new(&command)?))
+    }
+
+    /// The control law, at rest where the run starts (a pluck: under its hold force).
+    pub fn law(&self, command_faults: FaultList) -> Result<Box<dyn Law>, String> {
+        let l = &self.law;
+        let structure: Box<dyn Structure> = match l.structure {
+            StructureConfig::Linear {
+                mass,
+                damping,
+                stiffness,
+            } => Box::new(Linear::new(
+                mass,
+                damping,
+                stiffness,
+                self.period,
+                l.prewarp,
+            )?),
+        };
+        let cascade = |rows: &[[f64; 6]], what: &str| {
+            let c = SosCascade::new(rows).map_err(|e| format!("run configuration: {what}: {e}"))?;
+            c.require_stable()
+                .map_err(|e| format!("run configuration: {what}: {e}"))?;
+            Ok::<_, String>(c)
+        };
+        let comp = Compensation {
+            output: cascade(&l.compensation.output_sos, "law.compensation.output_sos")?,
+            d1: l.compensation.d1,
+            inertia: if l.compensation.inertia_sos.is_empty() {
+                None
+            } else {
+                Some(cascade(
+                    &l.compensation.inertia_sos,
+                    "law.compensation.inertia_sos",
+                )?)
+            },
+        };
+        let mut law: Box<dyn Law> = Box::new(Controller::new(structure, vec![comp])?);
+        if let ModeConfig::Pluck { hold, .. } = self.mode {
+            law.settle(&[hold, 0.0]);
+        }
+        Ok(if command_faults.is_empty() {
+            law
+        } else {
+            Box::new(FaultyLaw::new(law, command_faults))
+        })
+    }
+
+    fn twin(&self) -> Result<Twin<Fluid>, String> {
+        let tw = &self.twin;
+        let n = tw.phi.len();
+        let m = tw.gamma.first().map_or(0, Vec::len);
+        let flat = |rows: &[Vec<f64>], cols: usize, what: &str| {
+            if rows.iter().any(|r| r.len() != cols) {
+                return Err(format!(
+                    "run configuration: twin.{what}: every row needs {cols} values"
+                ));
+            }
+            Ok(rows.concat())
+        };
+        let plant = DiscreteSs::new(n, m, flat(&tw.phi, n, "phi")?, flat(&tw.gamma, m, "gamma")?)?;
+        let fluid = match &tw.fluid {
+            FluidConfig::Air => Fluid::Air(Air),
+            FluidConfig::Water(p) => Fluid::Water(Box::new(Water::new(*p)?)),
+        };
+        Twin::new(
+            plant,
+            flat(&tw.c, n, "c")?,
+            flat(&tw.d, m, "d")?,
+            tw.x0.clone(),
+            tw.substeps,
+            self.period,
+            tw.delay_substeps,
+            tw.sensors,
+            tw.seed,
+            fluid,
+        )
+    }
+
+    /// A configured run of the digital twin on `clock`, with the configuration's faults
+    /// wrapped around the twin, the clock and the law.
+    pub fn twin_run<C: Clock>(&self, clock: C) -> Result<Run<TwinBackend, FaultyClock<C>>, String> {
+        if !(self.period > 0.0 && self.log_period >= self.period && self.duration > 0.0) {
+            return Err(format!(
+                "run configuration: period {} s, log_period {} s, duration {} s: allowed \
+                 0 < period <= log_period, duration > 0",
+                self.period, self.log_period, self.duration
+            ));
+        }
+        let (outer, command) = self.faults()?;
+        let backend = FaultyBackend::new(self.twin()?, outer, self.period);
+        let clock = FaultyClock::new(clock, outer, self.period);
+        let soft = SosCascade::new(&self.soft_filter_sos)
+            .map_err(|e| format!("run configuration: soft_filter_sos: {e}"))?;
+        Ok(Run::new(
+            backend,
+            clock,
+            self.law(command)?,
+            soft,
+            self.spec(),
+            self.y_cmd0,
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn minimal() -> serde_json::Value {
+        serde_json::json!({
+            "period": 1e-3, "duration": 1.0, "log_period": 2.5e-3, "after_stop": 0.5,
+            "time_every": 64, "ring_capacity": 1024,
+            "mode": {"kind": "free"},
+            "carriage": {"speed": 0.0, "accel": 1.0, "t_stop": 0.0},
+            "limits": {"soft_travel": 0.25, "hard_travel": 0.3, "max_velocity": 1.5,
+                       "max_accel": 30.0, "emergency_decel": 60.0, "max_force": 400.0,
+                       "max_speed_error": 0.05, "deadline_tolerance": 5e-4, "max_missed": 20,
+                       "max_stale": 10, "stop_time": 0.25, "lag": 5.5e-3},
+            "law": {"structure": {"kind": "linear", "mass": 2.8, "damping": 0.28, "stiffness": 70.0},
+                    "prewarp": 5.0,
+                    "compensation": {"output_sos": [], "d1": 0.0, "inertia_sos": []}},
+            "soft_filter_sos": [[1.0, 0.0, 0.0, 1.0, 0.0, 0.0]],
+            "y_cmd0": 0.0,
+            "faults": [{"kind": "command", "at": 0.5, "rate": 3.0}],
+            "twin": {"phi": [[1.0]], "gamma": [[0.0, 0.0, 0.0, 0.0]],
+                     "c": [[1.0], [1.0], [1.0], [1.0]], "d": [[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]],
+                     "x0": [0.0], "substeps": 1, "delay_substeps": 0,
+                     "sensors": {"encoder_step": 0.0, "backlash": 0.0, "adc_range": 1e12,
+                                 "adc_step": 0.0, "adc_noise": 0.0},
+                     "seed": 1, "fluid": {"kind": "air"}}
+        })
+    }
+
+    #[test]
+    fn a_complete_configuration_builds_a_configured_run() {
+        let cfg = RunConfig::from_json(&minimal().to_string()).unwrap();
+        let run = cfg.twin_run(crate::io::SimClock).unwrap();
+        assert_eq!(run.phase(), crate::run::Phase::Configured);
+    }
+
+    #[test]
+    fn unknown_missing_and_mistyped_fields_are_named_by_their_path() {
+        let mut v = minimal();
+        v["limits"]["max_acel"] = 30.0.into();
+        let e = RunConfig::from_json(&v.to_string()).unwrap_err();
+        assert!(
+            e.contains("limits") && e.contains("unknown field `max_acel`"),
+            "{e}"
+        );
+        let mut v = minimal();
+        v["limits"].as_object_mut().unwrap().remove("lag");
+        let e = RunConfig::from_json(&v.to_string()).unwrap_err();
+        assert!(e.contains("missing field `lag`"), "{e}");
+        let mut v = minimal();
+        v["twin"]["seed"] = "one".into();
+        let e = RunConfig::from_json(&v.to_string()).unwrap_err();
+        assert!(e.contains("twin.seed"), "{e}");
+        let mut v = minimal();
+        v["mode"] = serde_json::json!({"kind": "sweep"});
+        let e = RunConfig::from_json(&v.to_string()).unwrap_err();
+        assert!(e.contains("mode") && e.contains("sweep"), "{e}");
+        let mut v = minimal();
+        v["faults"][0] = serde_json::json!({"kind": "nan", "at": 0.1, "channel": "lift_c"});
+        let cfg = RunConfig::from_json(&v.to_string()).unwrap();
+        let e = cfg.twin_run(crate::io::SimClock).err().unwrap();
+        assert!(
+            e.contains("faults[0].channel") && e.contains("lift_c"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn an_unstable_compensation_is_refused() {
+        let mut v = minimal();
+        v["law"]["compensation"]["output_sos"] =
+            serde_json::json!([[1.0, 0.0, 0.0, 1.0, -2.5, 1.0]]);
+        let cfg = RunConfig::from_json(&v.to_string()).unwrap();
+        let e = cfg.twin_run(crate::io::SimClock).err().unwrap();
+        assert!(e.contains("output_sos"), "{e}");
+    }
+}

@@ -11,7 +11,7 @@ use crate::faults::{Channel, Fault, FaultList, FaultyBackend, FaultyClock, Kind}
 use crate::fluid::{Air, FluidModel};
 use crate::io::Clock;
 use crate::lti::{DiscreteSs, SosCascade};
-use crate::run::{Mode, Run, RunSpec, SpeedProfile};
+use crate::run::{Mode, Prescribed, Run, RunSpec, SpeedProfile};
 use crate::structure::{Compensation, Controller, FaultyLaw, Law, Linear, Structure};
 use crate::supervisor::Limits;
 use crate::twin::{SensorSpec, Twin};
@@ -197,19 +197,7 @@ impl RunConfig {
     fn mode(&self) -> Mode {
         match self.mode {
             ModeConfig::Free => Mode::Free,
-            ModeConfig::Forced {
-                amplitude,
-                omega,
-                ramp,
-                t_end,
-                drift,
-            } => Mode::Forced {
-                amplitude,
-                omega,
-                ramp,
-                t_end,
-                drift,
-            },
+            ModeConfig::Forced { .. } => Mode::Forced,
             ModeConfig::FreqResp {
                 amplitude,
                 omega,
@@ -303,8 +291,34 @@ impl RunConfig {
         Ok((FaultList::new(&outer)?, FaultList::new(&command)?))
     }
 
-    /// The control law, at rest where the run starts (a pluck: under its hold force).
+    /// The control law, at rest where the run starts (a pluck: under its hold force); for
+    /// forced motion, the prescribed trajectory.
     pub fn law(&self, command_faults: FaultList) -> Result<Box<dyn Law>, String> {
+        let wrap = |law: Box<dyn Law>| -> Box<dyn Law> {
+            if command_faults.is_empty() {
+                law
+            } else {
+                Box::new(FaultyLaw::new(law, command_faults))
+            }
+        };
+        if let ModeConfig::Forced {
+            amplitude,
+            omega,
+            ramp,
+            t_end,
+            drift,
+        } = self.mode
+        {
+            let period = self.period;
+            return Ok(wrap(Box::new(Prescribed {
+                amplitude,
+                omega,
+                ramp,
+                t_end,
+                drift,
+                period,
+            })));
+        }
         let l = &self.law;
         let structure: Box<dyn Structure> = match l.structure {
             StructureConfig::Linear {
@@ -341,11 +355,7 @@ impl RunConfig {
         if let ModeConfig::Pluck { hold, .. } = self.mode {
             law.settle(&[hold, 0.0]);
         }
-        Ok(if command_faults.is_empty() {
-            law
-        } else {
-            Box::new(FaultyLaw::new(law, command_faults))
-        })
+        Ok(wrap(law))
     }
 
     fn twin(&self) -> Result<Twin<Fluid>, String> {

@@ -22,7 +22,7 @@ use crate::io::{Backend, Clock, TickTiming};
 use crate::lti::SosCascade;
 use crate::ring::{LogRecord, Ring};
 use crate::rt::{request_realtime, RtGrant};
-use crate::structure::Law;
+use crate::structure::{Axes, Law};
 use crate::supervisor::{Event, Limits, State, Supervisor, Trip};
 use crate::timing::Histogram;
 
@@ -66,16 +66,8 @@ pub fn envelope_integral(t: f64, t0: f64, t1: f64, ramp: f64) -> f64 {
 pub enum Mode {
     /// Free vibration: the measured force drives the controller.
     Free,
-    /// Prescribed y = A sin(ωt) with raised-cosine ramps over `ramp` seconds, commanded to
-    /// the motion board as velocity; the controller is bypassed. An optional `drift` [m/s],
-    /// ramped the same way, keeps the velocity of one sign so that backlash never reverses.
-    Forced {
-        amplitude: f64,
-        omega: f64,
-        ramp: f64,
-        t_end: f64,
-        drift: f64,
-    },
+    /// Prescribed motion: the run's law is a `Prescribed` trajectory, blind to force.
+    Forced,
     /// Software force F0 sin(ωt) through the digital filter model, added to the measured force.
     FreqResp {
         amplitude: f64,
@@ -118,6 +110,37 @@ impl SpeedProfile {
         let down = self.accel * (self.t_stop - t);
         up.min(down).clamp(0.0, self.speed)
     }
+}
+
+/// Forced motion as a control law: y = A sin(ωt) with raised-cosine ramps over `ramp`
+/// seconds and an optional ramped `drift` [m/s], commanded as the exact per-period velocity,
+/// so that the board's integral equals the trajectory at every tick. It ignores the force.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Prescribed {
+    pub amplitude: f64,
+    pub omega: f64,
+    pub ramp: f64,
+    pub t_end: f64,
+    pub drift: f64,
+    pub period: f64,
+}
+
+impl Prescribed {
+    pub fn position(&self, t: f64) -> f64 {
+        self.amplitude * envelope(t, 0.0, self.t_end, self.ramp) * (self.omega * t).sin()
+            + self.drift * envelope_integral(t, 0.0, self.t_end, self.ramp)
+    }
+}
+
+impl Law for Prescribed {
+    fn step(&mut self, t: f64, _force: &Axes) -> Axes {
+        [
+            (self.position(t + self.period) - self.position(t)) / self.period,
+            0.0,
+        ]
+    }
+
+    fn settle(&mut self, _force: &Axes) {}
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -414,22 +437,6 @@ impl<B: Backend, C: Clock> Run<B, C> {
         Ok(())
     }
 
-    fn trajectory(&self, t: f64) -> f64 {
-        match self.spec.mode {
-            Mode::Forced {
-                amplitude,
-                omega,
-                ramp,
-                t_end,
-                drift,
-            } => {
-                amplitude * envelope(t, 0.0, t_end, ramp) * (omega * t).sin()
-                    + drift * envelope_integral(t, 0.0, t_end, ramp)
-            }
-            _ => 0.0,
-        }
-    }
-
     /// One control period. Returns false once the run is over (or was never enabled).
     pub fn tick(&mut self, ring: &Ring) -> bool {
         if self.done
@@ -486,13 +493,8 @@ impl<B: Backend, C: Clock> Run<B, C> {
             0.0
         };
         let lift = s.lift_a + s.lift_b;
-        let mut v = match sp.mode {
-            Mode::Forced { .. } => [
-                (self.trajectory(t + sp.period) - self.trajectory(t)) / sp.period,
-                0.0,
-            ],
-            _ => self.law.step(t, &[lift + f_filt + hold, s.drag]),
-        };
+        // in forced mode the law is the prescribed trajectory (`Prescribed`), blind to force
+        let mut v = self.law.step(t, &[lift + f_filt + hold, s.drag]);
         if self.shared.stop.load(Ordering::Relaxed) && self.sup.tripped().is_none() {
             self.sup.request(t, Trip::Requested, 0.0);
         }
@@ -612,8 +614,10 @@ impl<B: Backend, C: Clock> Run<B, C> {
                 _ => *rec,
             };
             out.0[idx::T] = tl;
-            // a phase is a code, not a quantity: the sample takes the tick's own
+            // a phase is a code, not a quantity: the sample takes the tick's own; and the
+            // lift is the sum of the two cells as logged, exactly
             out.0[idx::STATE] = rec.0[idx::STATE];
+            out.0[idx::LIFT] = out.0[idx::LIFT_A] + out.0[idx::LIFT_B];
             ring.push(out);
             self.next_log += 1;
         }
@@ -895,21 +899,22 @@ mod tests {
     }
 
     #[test]
-    fn forced_mode_bypasses_the_law_and_a_travel_runaway_is_stopped_inside_the_hard_travel() {
+    fn forced_motion_ignores_the_force_and_a_travel_runaway_is_stopped_inside_the_hard_travel() {
         let ring = Ring::new(1 << 16);
-        let forced = Mode::Forced {
+        let trajectory = Prescribed {
             amplitude: 0.02,
             omega: 5.0,
             ramp: 1.0,
             t_end: 5.0,
             drift: 0.0,
+            period: 1e-3,
         };
         let mut r = Run::new(
-            Drive::new(0.0),
+            Drive::new(1.0),
             SimClock,
-            law(10.0, 250.0),
+            Box::new(trajectory),
             SosCascade::new(&[]).unwrap(),
-            spec(forced, 5.0),
+            spec(Mode::Forced, 5.0),
             0.0,
         );
         r.enable().unwrap();

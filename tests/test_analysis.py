@@ -229,6 +229,7 @@ def _write_csv(tmp_path: Path, r: Record, cols=("t", "y", "lift", "lift_a", "lif
     return p
 
 
+@pytest.mark.slow
 def test_csv_with_sidecar_and_cli_overrides(tmp_path):
     r = synth(dur=40.0)
     p = _write_csv(tmp_path, r)
@@ -350,6 +351,7 @@ def _twin_record(tmp_path, name, *sets):
     return out
 
 
+@pytest.mark.slow
 def test_the_analysis_follows_the_records_mode(tmp_path):
     """A frequency-response record is analysed on its software force by default, and 'lift'
     is refused with the reason (it read ζ = 1.9e-5, φ = 180°); a free record has no f_ext; a

@@ -28,6 +28,7 @@ def summaries(rows):
     return json.dumps({r["name"]: r["summary"] for r in rows}, sort_keys=True)
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_the_serial_results(tmp_path):
     serial = run_jobs(jobs(), tmp_path / "serial")
     dask = run_jobs(jobs(), tmp_path / "dask", DaskExecutor(workers=2), batch=1)
@@ -37,6 +38,7 @@ def test_dask_local_cluster_gives_the_serial_results(tmp_path):
     assert 0.0 < serial[0]["summary"]["zeta"][0] < 0.05
 
 
+@pytest.mark.slow
 def test_an_existing_dask_scheduler_by_address(tmp_path):
     """`--scheduler tcp://…`: the executor connects to a running cluster instead of starting one."""
     from distributed import LocalCluster
@@ -78,6 +80,7 @@ def test_a_broken_run_is_reported_and_the_others_finish(tmp_path):
     assert len(ok) == 2 and all(r["forcing.omega_rad_s"] in (3.0, 4.0) and r["zeta"] > 0 for r in ok)
 
 
+@pytest.mark.slow
 def test_campaign_file_matrix_and_cli(tmp_path):
     (tmp_path / "c.toml").write_text(
         f'name = "demo"\nexperiment = "{FR}"\nset = ["duration_s=30", "forcing.amplitude=20"]\n'

@@ -24,6 +24,7 @@ def test_version():
     assert vivrig("--version").stdout.strip() == f"vivrig {__version__}"
 
 
+@pytest.mark.slow
 def test_design_json_has_the_documented_keys():
     out = json.loads(
         vivrig("design", str(RIG), "--m-star", "4", "--zeta", "0.05", "--omega-n", "5", "--json").stdout
@@ -70,6 +71,7 @@ def test_design_human_summary():
     assert "δζ slope" in out and "stable" in out
 
 
+@pytest.mark.slow
 def test_bode_writes_the_four_figures(tmp_path):
     vivrig("bode", str(RIG), "--out", str(tmp_path))
     for name in (

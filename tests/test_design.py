@@ -219,6 +219,7 @@ def test_margins_from_frequency_response(rig):
     assert fc.margins.gain_margin_db < m.gain_margin_db  # paper: 23.5 Hz erodes stability near the modes
 
 
+@pytest.mark.slow
 def test_sampled_closed_loop_time_response_matches_the_prediction(rig):
     """Simulate the discrete closed-loop state space with a software sinusoid and compare
     the steady state with the frequency-domain prediction the design reports."""

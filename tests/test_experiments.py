@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from vivrig.experiments.freqresp import fit_delta_zeta, run_series, write_results
 
@@ -13,6 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 EX = ROOT / "examples" / "vcta" / "freqresp.toml"
 
 
+@pytest.mark.slow
 def test_series_reproduces_the_model_line_and_the_papers_pattern(tmp_path):
     pts = run_series(
         EX,
@@ -32,6 +34,7 @@ def test_series_reproduces_the_model_line_and_the_papers_pattern(tmp_path):
     assert json.loads((tmp_path / "freqresp.json").read_text())["n_runs"] == 8 == s["n_runs"]
 
 
+@pytest.mark.slow
 def test_series_cli_quick(tmp_path):
     p = subprocess.run(
         [

@@ -11,6 +11,8 @@ from vivrig.config import load_rig, read_toml, rig_from_dict
 from vivrig.design import Compensation, design_controller, from_nondimensional, predict
 from vivrig.identify import calibrate
 
+pytestmark = pytest.mark.slow  # every test here runs the loop for tens of seconds
+
 ROOT = Path(__file__).resolve().parents[1]
 RIG = ROOT / "examples" / "vcta" / "rig.toml"
 TRUTH = {"loop.delay_s": 0.00375, "cylinder.M_c": 7.8, "load_cells.filter_cutoff_hz": 30.0}

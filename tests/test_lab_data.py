@@ -77,6 +77,7 @@ def damaged(record, tmp_path):
     return out
 
 
+@pytest.mark.slow
 def test_malformed_inputs_are_named_errors_with_exit_code_2(tmp_path, record):
     """The probe's findings, each a named error (exit code 2, no traceback) or a documented
     acceptance."""
@@ -147,6 +148,7 @@ def test_malformed_inputs_are_named_errors_with_exit_code_2(tmp_path, record):
     assert p.returncode == 0 and "[/x]" in p.stdout, p.stderr[-500:]
 
 
+@pytest.mark.slow
 def test_campaign_and_report_inputs_are_refused_by_name(tmp_path):
     camp = tmp_path / "c.toml"
     camp.write_text(f'experiment = "{EX / "pluck.toml"}"\n[matrix]\n"structure.zeta_c" = [0.02]\n')
@@ -277,6 +279,7 @@ def killed_record(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_fuzz_a_killed_writers_record_is_read_within_the_time_bound(
@@ -301,6 +304,7 @@ def test_fuzz_a_killed_writers_record_is_read_within_the_time_bound(
     assert not record_complete(p)
 
 
+@pytest.mark.slow
 def test_a_killed_writers_record_reads_up_to_its_last_flush(killed_record):
     from vivrig.analysis.record import being_written
 
@@ -369,6 +373,7 @@ def _catalog_rows(folder):
         return db.execute("SELECT hash, status, path FROM runs").fetchall()
 
 
+@pytest.mark.slow
 def test_concurrent_campaigns_on_one_folder(tmp_path):
     """Three `campaign run` on one folder at once: one runs, the others are refused by name;
     every run is catalogued once and every record is complete."""
@@ -388,6 +393,7 @@ def test_concurrent_campaigns_on_one_folder(tmp_path):
     assert all(s == "done" and record_complete(tmp_path / "c" / path) for _, s, path in rows)
 
 
+@pytest.mark.slow
 def test_a_campaign_killed_mid_batch_resumes_with_every_finished_run_catalogued_once(tmp_path):
     """SIGKILL while a batch is still running: the runs it had finished are not lost (their
     rows were left as they finished) and not redone; the rerun catalogues every run once."""

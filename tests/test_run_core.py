@@ -35,7 +35,11 @@ def config_json(request_free):
 @pytest.mark.parametrize(
     ("path", "change", "named"),
     [
-        (("limits",), lambda d: d.update(max_acel=30.0), "limits.max_acel: unknown field `max_acel`, expected one of"),
+        (
+            ("limits",),
+            lambda d: d.update(max_acel=30.0),
+            "limits.max_acel: unknown field `max_acel`, expected one of",
+        ),
         (("limits",), lambda d: d.pop("lag"), "missing field `lag`"),
         (("law", "structure"), lambda d: d.update(kind="duffing"), "law.structure"),
         (("twin",), lambda d: d.update(seed="one"), "twin.seed"),
@@ -135,6 +139,7 @@ class BrokenView(LiveSink):
         raise RuntimeError("the plot window was closed")
 
 
+@pytest.mark.slow
 def test_a_slow_or_broken_live_sink_never_costs_the_record_a_sample(tmp_path):
     L = load_experiment(EX / "pluck.toml", ["mode=free", "duration_s=120"])
     slow, broken, mem = SlowView(), BrokenView(), ArraySink()

@@ -90,6 +90,7 @@ def assert_safe_stop(L, res, ch, timing, expected, t_fault, window, position_fau
     return t_trip
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", list(MODES))
 @pytest.mark.parametrize("kind", list(KINDS))
 @pytest.mark.parametrize("n_faults", [1, 2])
@@ -225,6 +226,7 @@ LAG, PERIOD = stop_lag_s(_RIG), _RIG.loop.period
     omega_factor=st.floats(0.1, 1.1),
     forced=st.booleans(),
 )
+@pytest.mark.slow
 def test_property_refused_or_the_stop_stays_inside_the_hard_travel(
     tmp_path,
     soft,
@@ -285,6 +287,7 @@ SPEEDS = [0.1, 0.25, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 7.5, 10.0]
 ACCELS = [0.1, 0.5, 1.0, 2.0, 5.0]
 
 
+@pytest.mark.slow
 def test_tow_check_table(tmp_path):
     """Speeds 0.1–10 m/s × accelerations: each is refused, or its carriage reaches the speed
     asked for and stays inside the 30 m tank; the record's U is that speed."""
@@ -350,6 +353,7 @@ def alive(pid):
         return f.read().split(") ")[1][0] != "Z"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("executor", "min_workers"), [("serial", 0), ("processes", 2), ("dask", 2)])
 def test_campaign_workers_die_with_their_parent(tmp_path, executor, min_workers):
     camp = tmp_path / "c.toml"

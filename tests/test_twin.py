@@ -47,6 +47,7 @@ def channels(path):
         return {k: f["channels"][k][...] for k in f["channels"]}, dict(f.attrs)
 
 
+@pytest.mark.slow
 def test_frequency_response_on_the_twin_matches_the_design_prediction(tmp_path):
     """Ideal twin, ω_n = 5, ζ_c = 0.01: measured ζ_s (Eq. 7 from C_lv) within 5e-4 of the
     sampled-loop prediction at 2…8 rad/s, and the paper's pattern: δζ linear in ω_mod."""
@@ -199,6 +200,7 @@ def test_record_has_the_documented_layout(tmp_path):
         )
 
 
+@pytest.mark.slow
 def test_record_survives_a_real_kill(tmp_path):
     out = tmp_path / "killed.h5"
     p = subprocess.Popen(
@@ -253,6 +255,7 @@ def test_bad_experiments_are_refused_naming_the_key(sets, says):
         execute(L, "/nonexistent/never.h5")
 
 
+@pytest.mark.slow
 def test_run_and_info_cli(tmp_path):
     out = tmp_path / "cli.h5"
     p = subprocess.run(
@@ -283,6 +286,7 @@ def test_run_and_info_cli(tmp_path):
     assert bad.returncode == 2 and "Traceback" not in bad.stderr and "mode" in bad.stderr
 
 
+@pytest.mark.slow
 def test_auto_compensation_measured_on_the_twin(tmp_path):
     """Ideal twin, truth = model: the measured δζ with `auto` stays within 3e-4 over 2–8 rad/s,
     and the ζ_c = 0 pluck decays with almost no damping (the paper's controller: 0.002)."""
@@ -306,6 +310,7 @@ def test_auto_compensation_measured_on_the_twin(tmp_path):
     assert abs(zeta_auto) < 3e-4
 
 
+@pytest.mark.slow
 def test_papers_correction_and_auto_on_the_twin(tmp_path):
     """Target ζ_s = 0.018 at ω_f = 3 rad/s (the paper reached 0.018 ± 0.003): both reach it
     within 3e-4 on the ideal twin; only `auto` keeps it at 7 rad/s."""

@@ -29,7 +29,7 @@ pub struct RunConfig {
     /// Measure compute time on every n-th tick in simulated time (every tick in real time).
     pub time_every: u64,
     pub ring_capacity: usize,
-    pub mode: ModeConfig,
+    pub mode: Mode,
     pub carriage: CarriageConfig,
     pub limits: Limits,
     pub law: LawConfig,
@@ -40,29 +40,6 @@ pub struct RunConfig {
     pub y_cmd0: f64,
     pub faults: Vec<FaultConfig>,
     pub twin: TwinConfig,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
-pub enum ModeConfig {
-    Free,
-    Forced {
-        amplitude: f64,
-        omega: f64,
-        ramp: f64,
-        t_end: f64,
-        drift: f64,
-    },
-    FreqResp {
-        amplitude: f64,
-        omega: f64,
-        ramp: f64,
-    },
-    Pluck {
-        hold: f64,
-        t_release: f64,
-        release: f64,
-    },
 }
 
 /// Carriage speed profile; `speed` 0 for a carriage at rest.
@@ -194,38 +171,13 @@ impl RunConfig {
         })
     }
 
-    fn mode(&self) -> Mode {
-        match self.mode {
-            ModeConfig::Free => Mode::Free,
-            ModeConfig::Forced { .. } => Mode::Forced,
-            ModeConfig::FreqResp {
-                amplitude,
-                omega,
-                ramp,
-            } => Mode::FreqResp {
-                amplitude,
-                omega,
-                ramp,
-            },
-            ModeConfig::Pluck {
-                hold,
-                t_release,
-                release,
-            } => Mode::Pluck {
-                hold,
-                t_release,
-                release,
-            },
-        }
-    }
-
     pub fn spec(&self) -> RunSpec {
         let c = &self.carriage;
         RunSpec {
             period: self.period,
             duration: self.duration,
             log_period: self.log_period,
-            mode: self.mode(),
+            mode: self.mode,
             profile: if c.speed > 0.0 {
                 SpeedProfile {
                     speed: c.speed,
@@ -301,23 +253,9 @@ impl RunConfig {
                 Box::new(FaultyLaw::new(law, command_faults))
             }
         };
-        if let ModeConfig::Forced {
-            amplitude,
-            omega,
-            ramp,
-            t_end,
-            drift,
-        } = self.mode
-        {
+        if let Mode::Forced(trajectory) = self.mode {
             let period = self.period;
-            return Ok(wrap(Box::new(Prescribed {
-                amplitude,
-                omega,
-                ramp,
-                t_end,
-                drift,
-                period,
-            })));
+            return Ok(wrap(Box::new(Prescribed { trajectory, period })));
         }
         let l = &self.law;
         let structure: Box<dyn Structure> = match l.structure {
@@ -352,7 +290,7 @@ impl RunConfig {
             },
         };
         let mut law: Box<dyn Law> = Box::new(Controller::new(structure, vec![comp])?);
-        if let ModeConfig::Pluck { hold, .. } = self.mode {
+        if let Mode::Pluck { hold, .. } = self.mode {
             law.settle(&[hold, 0.0]);
         }
         Ok(wrap(law))

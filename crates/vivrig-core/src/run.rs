@@ -62,12 +62,14 @@ pub fn envelope_integral(t: f64, t0: f64, t1: f64, ramp: f64) -> f64 {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// What a run does; as the run configuration names it (`{"kind": "pluck", ...}`).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum Mode {
     /// Free vibration: the measured force drives the controller.
     Free,
-    /// Prescribed motion: the run's law is a `Prescribed` trajectory, blind to force.
-    Forced,
+    /// Prescribed motion: the run's law is this trajectory (`Prescribed`), blind to force.
+    Forced(Trajectory),
     /// Software force F0 sin(ωt) through the digital filter model, added to the measured force.
     FreqResp {
         amplitude: f64,
@@ -112,32 +114,38 @@ impl SpeedProfile {
     }
 }
 
-/// Forced motion as a control law: y = A sin(ωt) with raised-cosine ramps over `ramp`
-/// seconds and an optional ramped `drift` [m/s], commanded as the exact per-period velocity,
-/// so that the board's integral equals the trajectory at every tick. It ignores the force.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Prescribed {
+/// Forced motion: y = A sin(ωt) with raised-cosine ramps over `ramp` seconds, ending at
+/// `t_end`, and an optional ramped `drift` [m/s] that keeps the velocity of one sign so that
+/// backlash never reverses.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Trajectory {
     pub amplitude: f64,
     pub omega: f64,
     pub ramp: f64,
     pub t_end: f64,
     pub drift: f64,
-    pub period: f64,
 }
 
-impl Prescribed {
+impl Trajectory {
     pub fn position(&self, t: f64) -> f64 {
         self.amplitude * envelope(t, 0.0, self.t_end, self.ramp) * (self.omega * t).sin()
             + self.drift * envelope_integral(t, 0.0, self.t_end, self.ramp)
     }
 }
 
+/// Forced motion as a control law: the trajectory commanded as the exact per-period velocity,
+/// so that the board's integral equals it at every tick. It ignores the force.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Prescribed {
+    pub trajectory: Trajectory,
+    pub period: f64,
+}
+
 impl Law for Prescribed {
     fn step(&mut self, t: f64, _force: &Axes) -> Axes {
-        [
-            (self.position(t + self.period) - self.position(t)) / self.period,
-            0.0,
-        ]
+        let y = |t| self.trajectory.position(t);
+        [(y(t + self.period) - y(t)) / self.period, 0.0]
     }
 
     fn settle(&mut self, _force: &Axes) {}
@@ -775,6 +783,24 @@ mod tests {
         Box::new(Controller::new(Box::new(s), vec![Compensation::identity()]).unwrap())
     }
 
+    /// A run of `law` on `backend` in simulated time, in `mode` for `duration` seconds.
+    fn sim<B: Backend>(
+        backend: B,
+        law: Box<dyn Law>,
+        mode: Mode,
+        duration: f64,
+        y0: f64,
+    ) -> Run<B, SimClock> {
+        Run::new(
+            backend,
+            SimClock,
+            law,
+            SosCascade::new(&[]).unwrap(),
+            spec(mode, duration),
+            y0,
+        )
+    }
+
     fn phases<B: Backend, C: Clock>(r: &Run<B, C>) -> Vec<Phase> {
         let mut p = vec![Phase::Configured];
         p.extend(r.transitions().map(|t| t.to));
@@ -784,14 +810,7 @@ mod tests {
     #[test]
     fn a_run_goes_configured_enabled_running_stopped() {
         let ring = Ring::new(1 << 14);
-        let mut r = Run::new(
-            Drive::new(1.0),
-            SimClock,
-            law(10.0, 250.0),
-            SosCascade::new(&[]).unwrap(),
-            spec(Mode::Free, 1.0),
-            0.0,
-        );
+        let mut r = sim(Drive::new(1.0), law(10.0, 250.0), Mode::Free, 1.0, 0.0);
         assert!(!r.tick(&ring), "a run that is not enabled does not tick");
         r.enable().unwrap();
         assert!(r.backend.enabled);
@@ -820,14 +839,7 @@ mod tests {
         let ring = Ring::new(64);
         let mut d = Drive::new(1.0);
         d.refuse = true;
-        let mut r = Run::new(
-            d,
-            SimClock,
-            law(10.0, 250.0),
-            SosCascade::new(&[]).unwrap(),
-            spec(Mode::Free, 1.0),
-            0.0,
-        );
+        let mut r = sim(d, law(10.0, 250.0), Mode::Free, 1.0, 0.0);
         let err = r.enable().unwrap_err();
         assert!(err.contains("0x7500"));
         assert!(!r.tick(&ring));
@@ -842,14 +854,7 @@ mod tests {
     #[test]
     fn a_requested_stop_is_a_controlled_stop_that_ends_stopped() {
         let ring = Ring::new(1 << 16);
-        let mut r = Run::new(
-            Drive::new(20.0),
-            SimClock,
-            law(10.0, 250.0),
-            SosCascade::new(&[]).unwrap(),
-            spec(Mode::Free, 10.0),
-            0.0,
-        );
+        let mut r = sim(Drive::new(20.0), law(10.0, 250.0), Mode::Free, 10.0, 0.0);
         r.enable().unwrap();
         let shared = r.shared();
         for _ in 0..500 {
@@ -877,14 +882,7 @@ mod tests {
         let ring = Ring::new(1 << 16);
         let mut d = Drive::new(20.0);
         d.fault_at = Some(300);
-        let mut r = Run::new(
-            d,
-            SimClock,
-            law(10.0, 250.0),
-            SosCascade::new(&[]).unwrap(),
-            spec(Mode::Free, 10.0),
-            0.0,
-        );
+        let mut r = sim(d, law(10.0, 250.0), Mode::Free, 10.0, 0.0);
         r.enable().unwrap();
         while r.tick(&ring) {}
         use Phase::*;
@@ -901,20 +899,22 @@ mod tests {
     #[test]
     fn forced_motion_ignores_the_force_and_a_travel_runaway_is_stopped_inside_the_hard_travel() {
         let ring = Ring::new(1 << 16);
-        let trajectory = Prescribed {
+        let trajectory = Trajectory {
             amplitude: 0.02,
             omega: 5.0,
             ramp: 1.0,
             t_end: 5.0,
             drift: 0.0,
-            period: 1e-3,
         };
         let mut r = Run::new(
             Drive::new(1.0),
             SimClock,
-            Box::new(trajectory),
+            Box::new(Prescribed {
+                trajectory,
+                period: 1e-3,
+            }),
             SosCascade::new(&[]).unwrap(),
-            spec(Mode::Forced, 5.0),
+            spec(Mode::Forced(trajectory), 5.0),
             0.0,
         );
         r.enable().unwrap();
@@ -933,19 +933,60 @@ mod tests {
         }])
         .unwrap();
         let b = FaultyBackend::new(Drive::new(0.0), faults, 1e-3);
-        let mut r = Run::new(
-            b,
-            SimClock,
-            law(10.0, 250.0),
-            SosCascade::new(&[]).unwrap(),
-            spec(Mode::Free, 5.0),
-            0.0,
-        );
+        let mut r = sim(b, law(10.0, 250.0), Mode::Free, 5.0, 0.0);
         r.enable().unwrap();
         while r.tick(&ring) {}
         let out = r.outcome(&ring);
         assert_eq!(out.trip.map(|t| t.0), Some(Trip::SoftTravel));
         assert_eq!(r.phase(), Phase::Stopped);
+    }
+
+    #[test]
+    fn a_pluck_holds_at_rest_then_decays_and_a_software_force_drives_freqresp() {
+        // the law preloaded under the hold force K·y0 stays still until the release
+        let (m, k) = (10.0, 250.0);
+        let ring = Ring::new(1 << 16);
+        let pluck = Mode::Pluck {
+            hold: k * 0.02,
+            t_release: 1.0,
+            release: 0.05,
+        };
+        let mut held = law(m, k);
+        held.settle(&[k * 0.02, 0.0]);
+        let mut r = sim(Drive::new(0.0), held, pluck, 3.0, 0.02);
+        r.backend.y = 0.02;
+        r.enable().unwrap();
+        for _ in 0..1000 {
+            r.tick(&ring);
+            assert!(
+                r.backend.v.abs() < 1e-12,
+                "held at rest: v = {}",
+                r.backend.v
+            );
+        }
+        let mut low: f64 = 0.02;
+        while r.tick(&ring) {
+            low = low.min(r.backend.y);
+        }
+        // released from +0.02 m, the light damping swings it nearly to −0.02 m
+        assert!(low < -0.015, "swing {low}");
+        // freqresp: F0 sin(ωt) through the filter model is the only force
+        let fr = Mode::FreqResp {
+            amplitude: 1.0,
+            omega: 5.0,
+            ramp: 1.0,
+        };
+        let mut r = sim(Drive::new(0.0), law(m, k), fr, 20.0, 0.0);
+        r.enable().unwrap();
+        let mut peak: f64 = 0.0;
+        while r.tick(&ring) {
+            if r.k as f64 * 1e-3 > 15.0 {
+                peak = peak.max(r.backend.y.abs());
+            }
+        }
+        // near resonance (ω = ω_n = 5 rad/s, ζ = 0.01) |y| = F0/(2ζK) = 0.2 m once settled;
+        // after 15 s it has grown to 1 − e^(−ζ ω_n t) ≈ 50 % of that
+        assert!(peak > 0.05 && peak < 0.2, "freqresp amplitude {peak}");
     }
 
     #[test]

@@ -15,7 +15,7 @@ from vivrig import _core
 from vivrig.design import build_controller, from_nondimensional
 from vivrig.runtime.channels import CHANNELS, PHASES, recorded
 from vivrig.runtime.experiment import load_experiment
-from vivrig.runtime.run import build_run, design_for, execute, run_config
+from vivrig.runtime.run import build_run, controller_for, execute, run_config
 from vivrig.runtime.sinks import ArraySink, LiveSink
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -29,7 +29,7 @@ def request_free():
 
 @pytest.fixture(scope="module")
 def config_json(request_free):
-    return run_config(request_free, design_for(request_free)).to_json()
+    return run_config(request_free, controller_for(request_free)).to_json()
 
 
 @pytest.mark.parametrize(
@@ -81,8 +81,11 @@ def test_the_channel_table_is_the_drained_blocks_and_the_records(tmp_path, reque
             d = f[c.key]
             assert d.attrs["units"] == c.unit and d.attrs["long_name"] == c.description
             np.testing.assert_array_equal(d[...], mem[c.key])  # the record is every sample
-            assert d.compression == "gzip" and d.shuffle and d.fletcher32
+            # deflate where the table says it pays, plain elsewhere; a checksum on every chunk
+            assert (d.compression, d.shuffle) == (("gzip", True) if c.compress else (None, False))
+            assert d.fletcher32 and d.chunks == (16384,)
         assert "x" not in f["channels"], "a one-axis run records no in-line channels"
+        assert f["channels/t"].compression_opts == 1
     np.testing.assert_allclose(
         mem["channels/lift"], mem["channels/lift_a"] + mem["channels/lift_b"], rtol=0, atol=1e-12
     )

@@ -27,6 +27,11 @@ pub struct ChannelInfo {
     pub unit: &'static str,
     /// The axis a channel belongs to (0 cross-flow, 1 in-line); None for channels of every run.
     pub axis: Option<usize>,
+    /// Whether the record deflates it: a clock, a code, or a signal that is often zero or
+    /// constant (tens to hundreds of times smaller, at little cost). Positions and commands
+    /// fill their mantissas (deflate gains 10–20 %), and the load cells' 16-bit readings gain
+    /// 2.8× at a cost above the loop's own per sample: those are stored plain.
+    pub compress: bool,
     pub description: &'static str,
 }
 
@@ -35,6 +40,7 @@ const fn ch(
     group: Group,
     unit: &'static str,
     axis: Option<usize>,
+    compress: bool,
     description: &'static str,
 ) -> ChannelInfo {
     ChannelInfo {
@@ -42,6 +48,7 @@ const fn ch(
         group,
         unit,
         axis,
+        compress,
         description,
     }
 }
@@ -49,13 +56,14 @@ const fn ch(
 use Group::{Channels as C, Truth as X};
 
 pub const CHANNELS: [ChannelInfo; 18] = [
-    ch("t", C, "s", None, "time since the start of the run"),
-    ch("y", C, "m", None, "measured position (encoder)"),
+    ch("t", C, "s", None, true, "time since the start of the run"),
+    ch("y", C, "m", None, false, "measured position (encoder)"),
     ch(
         "y_cmd",
         C,
         "m",
         None,
+        false,
         "commanded position, the integrated velocity command",
     ),
     ch(
@@ -63,14 +71,16 @@ pub const CHANNELS: [ChannelInfo; 18] = [
         C,
         "m/s",
         None,
+        false,
         "velocity command after the supervisor",
     ),
-    ch("x", C, "m", Some(1), "measured in-line position"),
+    ch("x", C, "m", Some(1), false, "measured in-line position"),
     ch(
         "vx_cmd",
         C,
         "m/s",
         Some(1),
+        false,
         "in-line velocity command after the supervisor",
     ),
     ch(
@@ -78,6 +88,7 @@ pub const CHANNELS: [ChannelInfo; 18] = [
         C,
         "N",
         None,
+        false,
         "load cell at end a, after amplifier and A/D",
     ),
     ch(
@@ -85,6 +96,7 @@ pub const CHANNELS: [ChannelInfo; 18] = [
         C,
         "N",
         None,
+        false,
         "load cell at end b, after amplifier and A/D",
     ),
     ch(
@@ -92,35 +104,46 @@ pub const CHANNELS: [ChannelInfo; 18] = [
         C,
         "N",
         None,
+        false,
         "total measured lift, lift_a + lift_b (fluid force plus inertia)",
     ),
-    ch("drag", C, "N", None, "in-line force"),
-    ch("f_ext", C, "N", None, "software force, unfiltered"),
+    ch("drag", C, "N", None, true, "in-line force"),
+    ch("f_ext", C, "N", None, true, "software force, unfiltered"),
     ch(
         "f_ext_filtered",
         C,
         "N",
         None,
+        true,
         "software force after the amplifier's filter model",
     ),
-    ch("u", C, "m/s", None, "carriage speed"),
+    ch("u", C, "m/s", None, true, "carriage speed"),
     ch(
         "state",
         C,
         "1",
         None,
+        true,
         "run phase code (docs/runtime.md): 2 running, 3 stopping, 4 e-stop, 5 stopped",
     ),
-    ch("y", X, "m", None, "true bracket position"),
-    ch("y_c", X, "m", None, "true cylinder position at mid-span"),
+    ch("y", X, "m", None, false, "true bracket position"),
+    ch(
+        "y_c",
+        X,
+        "m",
+        None,
+        false,
+        "true cylinder position at mid-span",
+    ),
     ch(
         "fluid_lift",
         X,
         "N",
         None,
+        true,
         "true fluid cross-flow force (the wake's, potential added mass excluded)",
     ),
-    ch("fluid_drag", X, "N", None, "true fluid in-line force"),
+    ch("fluid_drag", X, "N", None, true, "true fluid in-line force"),
 ];
 
 pub const N_CHANNELS: usize = CHANNELS.len();

@@ -12,7 +12,7 @@ use crate::fluid::{Air, FluidModel};
 use crate::io::Clock;
 use crate::lti::{DiscreteSs, SosCascade};
 use crate::run::{Mode, Prescribed, Run, RunSpec, SpeedProfile};
-use crate::structure::{Compensation, Controller, FaultyLaw, Law, Linear, Structure};
+use crate::structure::{Compensation, Controller, FaultyLaw, Law, Linear};
 use crate::supervisor::Limits;
 use crate::twin::{SensorSpec, Twin};
 use crate::water::{Water, WaterParams};
@@ -258,19 +258,6 @@ impl RunConfig {
             return Ok(wrap(Box::new(Prescribed { trajectory, period })));
         }
         let l = &self.law;
-        let structure: Box<dyn Structure> = match l.structure {
-            StructureConfig::Linear {
-                mass,
-                damping,
-                stiffness,
-            } => Box::new(Linear::new(
-                mass,
-                damping,
-                stiffness,
-                self.period,
-                l.prewarp,
-            )?),
-        };
         let cascade = |rows: &[[f64; 6]], what: &str| {
             let c = SosCascade::new(rows).map_err(|e| format!("run configuration: {what}: {e}"))?;
             c.require_stable()
@@ -289,7 +276,16 @@ impl RunConfig {
                 )?)
             },
         };
-        let mut law: Box<dyn Law> = Box::new(Controller::new(structure, vec![comp])?);
+        let mut law: Box<dyn Law> = match l.structure {
+            StructureConfig::Linear {
+                mass,
+                damping,
+                stiffness,
+            } => {
+                let linear = Linear::new(mass, damping, stiffness, self.period, l.prewarp)?;
+                Box::new(Controller::new(linear, vec![comp])?)
+            }
+        };
         if let Mode::Pluck { hold, .. } = self.mode {
             law.settle(&[hold, 0.0]);
         }

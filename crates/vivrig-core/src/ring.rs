@@ -23,13 +23,13 @@ impl LogRecord {
         self.0[idx::T]
     }
 
-    /// Linear interpolation between two records (for logging at instants between ticks).
-    pub fn lerp(a: &LogRecord, b: &LogRecord, alpha: f64) -> LogRecord {
-        let mut o = *a;
-        for (o, (x, y)) in o.0.iter_mut().zip(a.0.iter().zip(&b.0)) {
-            *o = x + alpha * (y - x);
+    /// Linear interpolation between two records into `out` (for logging at instants between
+    /// ticks).
+    #[inline]
+    pub fn lerp_into(out: &mut LogRecord, a: &LogRecord, b: &LogRecord, alpha: f64) {
+        for (o, (x, y)) in out.0.iter_mut().zip(a.0.iter().zip(&b.0)) {
+            *o = alpha.mul_add(y - x, *x);
         }
-        o
     }
 }
 
@@ -78,6 +78,13 @@ impl Ring {
 
     /// Producer side. Returns false, and counts the record as dropped, when full.
     pub fn push(&self, r: LogRecord) -> bool {
+        self.push_with(|slot| *slot = r)
+    }
+
+    /// Producer side, filling the next slot in place (no copy of the record through the
+    /// stack). Returns false, and counts the record as dropped, when full.
+    #[inline]
+    pub fn push_with(&self, fill: impl FnOnce(&mut LogRecord)) -> bool {
         let head = self.head.load(Ordering::Relaxed);
         let tail = self.tail.load(Ordering::Acquire);
         if head.wrapping_sub(tail) == self.capacity() {
@@ -85,7 +92,7 @@ impl Ring {
             return false;
         }
         // SAFETY: the slot at head is not visible to the consumer until head is published.
-        unsafe { *self.buf[head & self.mask].get() = r };
+        fill(unsafe { &mut *self.buf[head & self.mask].get() });
         self.head.store(head.wrapping_add(1), Ordering::Release);
         true
     }

@@ -617,16 +617,19 @@ impl<B: Backend, C: Clock> Run<B, C> {
             if tl > t + 1e-12 {
                 break;
             }
-            let mut out = match prev {
-                Some(p) if tl < t - 1e-12 => LogRecord::lerp(p, rec, (tl - p.t()) / (t - p.t())),
-                _ => *rec,
-            };
-            out.0[idx::T] = tl;
-            // a phase is a code, not a quantity: the sample takes the tick's own; and the
-            // lift is the sum of the two cells as logged, exactly
-            out.0[idx::STATE] = rec.0[idx::STATE];
-            out.0[idx::LIFT] = out.0[idx::LIFT_A] + out.0[idx::LIFT_B];
-            ring.push(out);
+            ring.push_with(|out| {
+                match prev {
+                    Some(p) if tl < t - 1e-12 => {
+                        LogRecord::lerp_into(out, p, rec, (tl - p.t()) / (t - p.t()))
+                    }
+                    _ => *out = *rec,
+                }
+                out.0[idx::T] = tl;
+                // a phase is a code, not a quantity: the sample takes the tick's own; and the
+                // lift is the sum of the two cells as logged, exactly
+                out.0[idx::STATE] = rec.0[idx::STATE];
+                out.0[idx::LIFT] = out.0[idx::LIFT_A] + out.0[idx::LIFT_B];
+            });
             self.next_log += 1;
         }
         self.cur = 1 - self.cur;
@@ -651,6 +654,36 @@ impl<B: Backend, C: Clock> Run<B, C> {
             fault: self.fault.clone(),
         }
     }
+}
+
+/// Simulated time on a thread of its own, as fast as the consumer allows: the run ticks
+/// until the ring is nearly full, then waits for the drain (back-pressure, so that simulated
+/// time never drops a record), while the caller records what it drains on another core.
+pub fn spawn_simulated<B, C>(
+    mut run: Run<B, C>,
+    ring: Arc<Ring>,
+) -> std::io::Result<JoinHandle<Outcome>>
+where
+    B: Backend + Send + 'static,
+    C: Clock + Send + 'static,
+{
+    std::thread::Builder::new()
+        .name("vivrig-sim".into())
+        .spawn(move || {
+            if run.enable().is_ok() {
+                // a tick logs at most one record (log_period >= period): room for two is ample
+                let room = ring.capacity() - 2;
+                loop {
+                    while ring.len() >= room {
+                        std::thread::sleep(std::time::Duration::from_micros(100));
+                    }
+                    if !run.run_chunk(&ring, room) {
+                        break;
+                    }
+                }
+            }
+            run.outcome(&ring)
+        })
 }
 
 /// Wall-clock time: enable the run on its own thread (SCHED_FIFO and mlockall where
@@ -780,7 +813,7 @@ mod tests {
 
     fn law(m: f64, k: f64) -> Box<dyn Law> {
         let s = Linear::new(m, 2.0 * 0.01 * (k / m).sqrt() * m, k, 1e-3, (k / m).sqrt()).unwrap();
-        Box::new(Controller::new(Box::new(s), vec![Compensation::identity()]).unwrap())
+        Box::new(Controller::new(s, vec![Compensation::identity()]).unwrap())
     }
 
     /// A run of `law` on `backend` in simulated time, in `mode` for `duration` seconds.
@@ -987,6 +1020,25 @@ mod tests {
         // near resonance (ω = ω_n = 5 rad/s, ζ = 0.01) |y| = F0/(2ζK) = 0.2 m once settled;
         // after 15 s it has grown to 1 − e^(−ζ ω_n t) ≈ 50 % of that
         assert!(peak > 0.05 && peak < 0.2, "freqresp amplitude {peak}");
+    }
+
+    #[test]
+    fn the_simulated_thread_waits_for_a_slow_drain_and_drops_nothing() {
+        let ring = Arc::new(Ring::new(64));
+        let r = sim(Drive::new(1.0), law(10.0, 250.0), Mode::Free, 2.0, 0.0);
+        let h = spawn_simulated(r, ring.clone()).unwrap();
+        let mut buf = vec![LogRecord::default(); 16];
+        let mut t = Vec::new();
+        while !h.is_finished() || !ring.is_empty() {
+            std::thread::sleep(std::time::Duration::from_micros(300));
+            let n = ring.pop_into(&mut buf);
+            t.extend(buf[..n].iter().map(LogRecord::t));
+        }
+        let out = h.join().unwrap();
+        assert_eq!(out.dropped, 0);
+        assert_eq!(t.len(), 801, "every record of 2 s at 400 Hz");
+        assert!(t.windows(2).all(|w| (w[1] - w[0] - 2.5e-3).abs() < 1e-12));
+        assert_eq!(out.phase, Phase::Stopped);
     }
 
     #[test]

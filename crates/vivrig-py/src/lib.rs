@@ -8,7 +8,7 @@
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
-use numpy::ndarray::Array2;
+use numpy::ndarray::{Array2, ShapeBuilder};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -19,7 +19,7 @@ use vivrig_core::faults::FaultyClock;
 use vivrig_core::io::SimClock;
 use vivrig_core::ring::{LogRecord, Ring};
 use vivrig_core::rt::{RtClock, RtGrant};
-use vivrig_core::run::{spawn_realtime, Outcome, Phase, Run, Shared};
+use vivrig_core::run::{spawn_realtime, spawn_simulated, Outcome, Phase, Run, Shared};
 use vivrig_core::structure::Linear;
 use vivrig_core::SosCascade;
 
@@ -134,6 +134,7 @@ type SimRun = Run<TwinBackend, FaultyClock<SimClock>>;
 
 enum Driver {
     Sim(Box<SimRun>),
+    SimThread(JoinHandle<Outcome>),
     Realtime(JoinHandle<(Outcome, RtGrant)>),
     Finished(Box<Outcome>, Option<RtGrant>),
     Taken,
@@ -187,6 +188,26 @@ impl PyTwinRun {
         }
     }
 
+    /// Simulated time on its own thread, waiting for the drain when the ring fills: drain
+    /// with `drain` while it runs, on this thread.
+    fn start_simulated(&mut self) -> PyResult<()> {
+        let Driver::Sim(r) = std::mem::replace(&mut self.driver, Driver::Taken) else {
+            return Err(PyRuntimeError::new_err(
+                "start_simulated: the run has already started",
+            ));
+        };
+        if r.phase() != Phase::Configured {
+            self.driver = Driver::Sim(r);
+            return Err(PyRuntimeError::new_err(
+                "start_simulated: the run has already started",
+            ));
+        }
+        let handle = spawn_simulated(*r, self.ring.clone())
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        self.driver = Driver::SimThread(handle);
+        Ok(())
+    }
+
     /// Wall-clock time: the run on its own thread (SCHED_FIFO and mlockall where permitted).
     /// Drain the ring with `drain` while it runs.
     fn start_realtime(&mut self, priority: i32) -> PyResult<()> {
@@ -214,6 +235,7 @@ impl PyTwinRun {
         match &self.driver {
             Driver::Finished(..) => true,
             Driver::Realtime(h) => h.is_finished(),
+            Driver::SimThread(h) => h.is_finished(),
             _ => false,
         }
     }
@@ -228,27 +250,36 @@ impl PyTwinRun {
         self.shared.request_stop();
     }
 
-    /// Move up to `max_records` log records out of the ring, as an array (k, len(CHANNELS)).
+    /// Move up to `max_records` log records out of the ring, as an array (k, len(CHANNELS))
+    /// in column-major order: each channel's k samples are contiguous, as a recorder writes them.
     fn drain<'py>(&self, py: Python<'py>, max_records: usize) -> Bound<'py, PyArray2<f64>> {
         // size the buffer by what waits, not by the limit: a drain of an empty ring is free
         let mut buf = vec![LogRecord::default(); self.ring.len().min(max_records)];
         let n = self.ring.pop_into(&mut buf);
-        let flat: Vec<f64> = buf[..n].iter().flat_map(|r| r.0).collect();
-        Array2::from_shape_vec((n, LogRecord::FIELDS), flat)
+        let mut cols = vec![0.0; n * LogRecord::FIELDS];
+        for (i, r) in buf[..n].iter().enumerate() {
+            for (c, v) in r.0.iter().enumerate() {
+                cols[c * n + i] = *v;
+            }
+        }
+        Array2::from_shape_vec((n, LogRecord::FIELDS).f(), cols)
             .expect("n records of FIELDS values each")
             .into_pyarray(py)
     }
 
     /// The run's summary once it is done, as JSON.
     fn outcome_json(&mut self, py: Python<'_>) -> PyResult<String> {
-        if let Driver::Realtime(_) = self.driver {
-            let Driver::Realtime(h) = std::mem::replace(&mut self.driver, Driver::Taken) else {
-                unreachable!()
-            };
-            let (out, grant) = py
-                .allow_threads(|| h.join())
-                .map_err(|_| PyRuntimeError::new_err("real-time thread panicked"))?;
-            self.driver = Driver::Finished(Box::new(out), Some(grant));
+        let panicked = |_| PyRuntimeError::new_err("the run's thread panicked");
+        match std::mem::replace(&mut self.driver, Driver::Taken) {
+            Driver::Realtime(h) => {
+                let (out, grant) = py.allow_threads(|| h.join()).map_err(panicked)?;
+                self.driver = Driver::Finished(Box::new(out), Some(grant));
+            }
+            Driver::SimThread(h) => {
+                let out = py.allow_threads(|| h.join()).map_err(panicked)?;
+                self.driver = Driver::Finished(Box::new(out), None);
+            }
+            other => self.driver = other,
         }
         let Driver::Finished(out, grant) = &self.driver else {
             return Err(PyRuntimeError::new_err("outcome: the run has not finished"));
@@ -268,6 +299,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         d.set_item("group", c.group.name())?;
         d.set_item("unit", c.unit)?;
         d.set_item("axis", c.axis)?;
+        d.set_item("compress", c.compress)?;
         d.set_item("description", c.description)?;
         table.push(d);
     }

@@ -123,23 +123,17 @@ def _closed_loop_instability(rig: Rig, ctrl: Controller, radius: float) -> str:
     )
 
 
-def design_controller(
+def checked_controller(
     rig: Rig,
     structure: SimulatedStructure,
     compensation: Compensation | str = Compensation.none,
     *,
     options: ControllerOptions | None = None,
-    omega: np.ndarray | None = None,
     allow_unstable_controller: bool = False,
-) -> Design:
-    """Design, discretize, check and characterise the controller for `structure`.
-
-    Raises DesignError when the sampled closed loop is unstable, or when the discrete
-    controller has a pole on or outside the unit circle. The latter is inherent for
-    ζ_c ≈ 0: Eq. 29's rolloff phase pushes the undamped simulated structure's poles just
-    outside; the paper ran such cases, so `allow_unstable_controller` accepts them
-    provided the closed loop is stable.
-    """
+) -> tuple[Controller, float, float, Margins | None]:
+    """Build the controller and refuse it as `design_controller` does, without the
+    characterisation a run does not need: (controller, closed-loop radius, controller radius,
+    margins where the refusal needed them)."""
     ctrl = build_controller(rig, structure, compensation, options=options)
     if len(ctrl.sos) == 0 or ctrl.law is None:
         raise DesignError(
@@ -162,17 +156,42 @@ def design_controller(
             f"(|z| max {cl_rad:.6f}). Raise zeta_c, or pass --allow-unstable-controller to "
             "run it as the paper did."
         )
-    margins = loop_margins(rig, ctrl)
-    gm = margins.gain_margin_db
-    if ctrl.compensation is Compensation.auto and gm is not None and gm < MIN_GAIN_MARGIN_DB:
-        raise DesignError(
-            f"compensation 'auto' leaves a gain margin of {gm:.2f} dB at "
-            f"{margins.gain_margin_at_rad_s:.4g} rad/s, below the stated minimum {MIN_GAIN_MARGIN_DB} dB"
-        )
+    margins = None
+    if ctrl.compensation is Compensation.auto:
+        margins = loop_margins(rig, ctrl)
+        gm = margins.gain_margin_db
+        if gm is not None and gm < MIN_GAIN_MARGIN_DB:
+            raise DesignError(
+                f"compensation 'auto' leaves a gain margin of {gm:.2f} dB at "
+                f"{margins.gain_margin_at_rad_s:.4g} rad/s, below the stated minimum {MIN_GAIN_MARGIN_DB} dB"
+            )
+    return ctrl, cl_rad, c_rad, margins
+
+
+def design_controller(
+    rig: Rig,
+    structure: SimulatedStructure,
+    compensation: Compensation | str = Compensation.none,
+    *,
+    options: ControllerOptions | None = None,
+    omega: np.ndarray | None = None,
+    allow_unstable_controller: bool = False,
+) -> Design:
+    """Design, discretize, check and characterise the controller for `structure`.
+
+    Raises DesignError when the sampled closed loop is unstable, or when the discrete
+    controller has a pole on or outside the unit circle. The latter is inherent for
+    ζ_c ≈ 0: Eq. 29's rolloff phase pushes the undamped simulated structure's poles just
+    outside; the paper ran such cases, so `allow_unstable_controller` accepts them
+    provided the closed loop is stable.
+    """
+    ctrl, cl_rad, c_rad, margins = checked_controller(
+        rig, structure, compensation, options=options, allow_unstable_controller=allow_unstable_controller
+    )
     return Design(
         rig=rig,
         controller=ctrl,
-        margins=margins,
+        margins=margins or loop_margins(rig, ctrl),
         prediction=predict(rig, ctrl, omega),
         closed_loop_radius=cl_rad,
         controller_radius=c_rad,
@@ -190,6 +209,7 @@ __all__ = [
     "Prediction",
     "SimulatedStructure",
     "build_controller",
+    "checked_controller",
     "closed_loop_freq",
     "closed_loop_poles",
     "design_controller",

@@ -26,7 +26,7 @@ from vivrig.analysis import Options, analyze, load_record
 from vivrig.design import omega_mod, predict
 from vivrig.report.figures import freqresp_series_figure
 from vivrig.runtime.experiment import load_experiment
-from vivrig.runtime.run import design_for, execute
+from vivrig.runtime.run import controller_for, execute
 
 PAPER_SYSTEMS = ((5.0, 0.05), (5.0, 0.01), (5.0, 0.00), (3.0, 0.01), (7.0, 0.01))
 PAPER_OMEGAS = (2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0)
@@ -75,9 +75,9 @@ def run_series(
                 "mode": "freqresp", "structure.m_star": float(m_star), "structure.omega_n": float(wn),
                 "structure.zeta_c": float(zc), "design.allow_unstable_controller": zc == 0.0,
             })  # fmt: skip
-            design = design_for(Ls)
-            st = design.controller.structure
-            model = predict(rig, design.controller, np.array(omegas)).zeta_s
+            ctrl = controller_for(Ls)
+            st = ctrl.structure
+            model = predict(rig, ctrl, np.array(omegas)).zeta_s
             for w, zm in zip(omegas, model, strict=True):
                 if abs(w / wn - 1) < 0.02 and zm < 1e-3:
                     # at resonance with almost no damping there is no steady state in a finite run
@@ -100,7 +100,7 @@ def run_series(
                     "forcing.ramp_cycles": round(ramp * w / (2 * math.pi), 4),
                 })  # fmt: skip
                 out = Path(tmp) / f"fr_{wn}_{zc}_{w}.h5"
-                execute(L, out, design=design)
+                execute(L, out, controller=ctrl)
                 a = analyze(
                     load_record(out), Options(force_channel="f_ext", skip_s=skip, min_cycles=min_cycles)
                 )

@@ -13,7 +13,7 @@ from vivrig.analysis.decay import log_decrement
 from vivrig.analysis.record import open_h5
 from vivrig.design import dominant_poles
 from vivrig.runtime.experiment import load_experiment
-from vivrig.runtime.run import design_for, execute
+from vivrig.runtime.run import controller_for, execute
 
 
 @dataclass(frozen=True)
@@ -49,9 +49,9 @@ def run_plucks(
                     "mode": "pluck", "structure.zeta_c": float(z), "design.compensation": comp,
                     "design.allow_unstable_controller": z == 0, "duration_s": float(duration_s),
                 })  # fmt: skip
-                design = design_for(L)
+                ctrl = controller_for(L)
                 path = Path(tmp) / f"pluck_{comp}_{z}.h5"
-                execute(L, path, design=design)
+                execute(L, path, controller=ctrl)
                 with open_h5(path) as f:
                     t, y = f["channels/t"][...], f["channels/y"][...]
                 after = t > L.exp.pluck.hold_s + L.exp.pluck.release_s + 0.5
@@ -59,7 +59,7 @@ def run_plucks(
                 zm, wd, n = log_decrement(
                     t[after], y[after] * math.copysign(1.0, L.exp.pluck.displacement_m), floor=0.02 * y0
                 )
-                out.append(PluckResult(comp, z, zm, dominant_poles(L.rig, design.controller)["zeta"], wd, n))
+                out.append(PluckResult(comp, z, zm, dominant_poles(L.rig, ctrl)["zeta"], wd, n))
     return out
 
 

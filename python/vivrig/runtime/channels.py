@@ -15,6 +15,7 @@ class Channel:
     group: str  # "channels" (what the rig measures) or "truth" (what only the twin knows)
     unit: str
     axis: int | None  # the axis a channel belongs to; None for channels of every run
+    compress: bool  # whether its values compress (the core's table says why)
     description: str
     column: int  # its column in a drained block
 

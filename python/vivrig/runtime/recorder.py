@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 from pathlib import Path
 from typing import Any
 
@@ -19,11 +20,17 @@ from vivrig import __version__
 from vivrig.errors import ConfigError
 from vivrig.runtime.channels import Channel
 
-# chunked and compressed with the filters every HDF5 build has: shuffle puts the bytes of
-# each significance together, deflate (gzip) level 1 then packs them, a few times smaller
-# than raw float64 at a fraction of the cost of higher levels; Fletcher32 checks each chunk
-CHUNK_SAMPLES = 8192
-COMPRESSION = {"compression": "gzip", "compression_opts": 1, "shuffle": True, "fletcher32": True}
+# Chunked, each chunk written once: the recorder keeps the samples of a chunk not yet full
+# and writes whole chunks as they fill (a partial chunk written and then extended would be
+# compressed again at every extension). A channel the core's channel table marks (a clock, a
+# code, signals that are often zero or constant) is stored with byte shuffle and deflate
+# (gzip) level 1, filters every HDF5 build has; the others are stored plain (the table says
+# why). Every chunk carries a Fletcher32 checksum.
+CHUNK_SAMPLES = 16384  # 41 s at 400 Hz
+COMPRESSED = {"compression": "gzip", "compression_opts": 1, "shuffle": True}
+# a partial chunk waits at most this long in memory (wall time) before it is written: what a
+# killed writer can lose, beside at most one chunk of a simulated run between two drains
+MAX_UNWRITTEN_S = 1.0
 
 
 def _series(group: h5py.Group, channels: tuple[Channel, ...]) -> dict[str, h5py.Dataset]:
@@ -32,9 +39,11 @@ def _series(group: h5py.Group, channels: tuple[Channel, ...]) -> dict[str, h5py.
     index them by time."""
     out = {}
     for c in channels:
+        filters = COMPRESSED if c.compress else {}
         d = group.create_dataset(
-            c.name, shape=(0,), maxshape=(None,), chunks=(CHUNK_SAMPLES,), dtype="f8", **COMPRESSION
-        )
+            c.name, shape=(0,), maxshape=(None,), chunks=(CHUNK_SAMPLES,), dtype="f8", fletcher32=True,
+            **filters,
+        )  # fmt: skip
         d.attrs["units"] = c.unit
         d.attrs["long_name"] = c.description
         out[c.name] = d
@@ -120,21 +129,47 @@ class RunRecorder:
         self.f.attrs["abort_reason"] = ""
         self.f.attrs["timing"] = "{}"
         self.f.swmr_mode = True
-        self.n = 0
+        self.n = 0  # samples received
+        self.written = 0  # samples in the file
+        # the chunk being filled, a row per dataset; `start` is where its unwritten part begins
+        self.buf = np.empty((len(self.columns), CHUNK_SAMPLES))
+        self.fill = self.start = 0
+        self.last_write = time.monotonic()
 
     def append(self, block: np.ndarray) -> None:
-        k = block.shape[0]
-        if k == 0:
-            return
-        for d, col in self.columns:
-            d.resize((self.n + k,))
-            d[self.n :] = block[:, col]
+        """Take a drained block (samples × channels, any layout)."""
+        i, k = 0, block.shape[0]
+        while i < k:
+            m = min(CHUNK_SAMPLES - self.fill, k - i)
+            for row, (_, col) in enumerate(self.columns):
+                self.buf[row, self.fill : self.fill + m] = block[i : i + m, col]
+            self.fill += m
+            self.n += m
+            i += m
+            if self.fill == CHUNK_SAMPLES:
+                self._write()
+        if self.fill > self.start and time.monotonic() - self.last_write > MAX_UNWRITTEN_S:
+            self._write()
+
+    def _write(self) -> None:
+        """Write the chunk's unwritten samples, flushed (visible to SWMR readers, and on disk
+        should the writer die); a full chunk starts the next."""
+        lo, hi = self.written, self.written + self.fill - self.start
+        for row, (d, _) in enumerate(self.columns):
+            d.resize((hi,))
+            d[lo:hi] = self.buf[row, self.start : self.fill]
             d.flush()
-        self.n += k
+        self.written = hi
+        self.start = self.fill
+        if self.fill == CHUNK_SAMPLES:
+            self.fill = self.start = 0
+        self.last_write = time.monotonic()
 
     def finish(self, verdict: str, abort_reason: str, timing: dict[str, Any]) -> None:
         """Seal the record: the sample count, then the verdict, last, so that a record with a
         final verdict is one whose every dataset was written to its end."""
+        if self.fill > self.start:
+            self._write()
         # attributes cannot change in SWMR write mode: reopen without it to finalize
         self.f.close()
         with h5py.File(self.path, "r+", libver="latest") as f:

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from vivrig import _core
-from vivrig.design import Design, design_controller, from_nondimensional
+from vivrig.design import Controller, checked_controller, from_nondimensional
 from vivrig.design.closed_loop import software_filter_sos
 from vivrig.errors import ConfigError
 from vivrig.provenance import provenance
@@ -25,7 +25,7 @@ from vivrig.runtime.recorder import guard_output
 from vivrig.runtime.sinks import RecordSink, Sink
 from vivrig.twin import build_twin_plant, static_state, with_added_mass
 
-CHUNK = 4000  # log records per hand-over from the loop (10 s at 400 Hz)
+CHUNK = 16384  # log records per hand-over from the loop at most (41 s at 400 Hz; a record chunk)
 
 
 @dataclass
@@ -147,8 +147,8 @@ def _limits(L: RunRequest) -> cc.Limits:
     )  # fmt: skip
 
 
-def run_config(L: RunRequest, design: Design) -> cc.RunConfig:
-    """The core's configuration for this request with this design (one JSON document)."""
+def run_config(L: RunRequest, ctrl: Controller) -> cc.RunConfig:
+    """The core's configuration for this request with this controller (one JSON document)."""
     exp, rig, truth = L.exp, L.rig, L.truth
     T = rig.loop.period
     if abs(truth.loop.period - T) > 1e-15:
@@ -161,33 +161,34 @@ def run_config(L: RunRequest, design: Design) -> cc.RunConfig:
     if exp.mode == "pluck":
         y_cmd0 = exp.pluck.displacement_m
         x0 = static_state(plant, y_cmd0)
-        hold = design.controller.structure.K * y_cmd0
+        hold = ctrl.structure.K * y_cmd0
     u = exp.tow.speed_m_s
     carriage = (
         cc.Carriage(speed=u, accel=exp.tow.accel_m_s2, t_stop=exp.tow_stop_s) if u > 0 else cc.Carriage()
     )
-    law = design.controller.law
+    law = ctrl.law
     return cc.RunConfig(
         period=T, duration=exp.duration_s, log_period=1.0 / rig.loop.log_rate_hz, after_stop=0.5,
         time_every=64, ring_capacity=4 * CHUNK, mode=_mode(L, hold), carriage=carriage, limits=_limits(L),
-        law=cc.Law(prewarp=design.controller.prewarp, **law.config()),
+        law=cc.Law(prewarp=ctrl.prewarp, **law.config()),
         soft_filter_sos=software_filter_sos(rig).tolist(), y_cmd0=y_cmd0,
-        faults=[cc.Fault(**f) for f in _faults(L, design.controller.structure.K)],
+        faults=[cc.Fault(**f) for f in _faults(L, ctrl.structure.K)],
         twin=cc.Twin(phi=phi.tolist(), gamma=gamma.tolist(), c=plant.C.tolist(), d=plant.D.tolist(),
                      x0=x0.tolist(), substeps=substeps, delay_substeps=delay_steps,
                      sensors=cc.Sensors(**_sensor_spec(L)), seed=exp.seed, fluid=_fluid(L)),
     )  # fmt: skip
 
 
-def design_for(L: RunRequest) -> Design:
+def controller_for(L: RunRequest) -> Controller:
+    """The request's controller, checked (`vivrig.design.checked_controller`): what a run needs
+    of the design, without its characterisation."""
     exp = L.exp
     st = from_nondimensional(L.rig, exp.structure.m_star, exp.structure.zeta_c, exp.structure.omega_n)
-    return design_controller(
-        L.rig, st, exp.design.compensation, allow_unstable_controller=exp.design.allow_unstable_controller
-    )
+    comp, allow = exp.design.compensation, exp.design.allow_unstable_controller
+    return checked_controller(L.rig, st, comp, allow_unstable_controller=allow)[0]
 
 
-def record_attrs(L: RunRequest, design: Design, substeps: int) -> dict[str, Any]:
+def record_attrs(L: RunRequest, c: Controller, substeps: int) -> dict[str, Any]:
     """The run record's attributes (docs/run-format.md)."""
     exp, rig, truth = L.exp, L.rig, L.truth
     constants = {
@@ -198,7 +199,6 @@ def record_attrs(L: RunRequest, design: Design, substeps: int) -> dict[str, Any]
         "amplifier_cutoff_hz": rig.load_cells.filter_cutoff_hz,
         "amplifier_order": rig.load_cells.filter_order,
     }  # fmt: skip
-    c = design.controller
     return {
         "config": json.dumps(L.resolved, default=str),
         "mode": exp.mode,
@@ -212,11 +212,11 @@ def record_attrs(L: RunRequest, design: Design, substeps: int) -> dict[str, Any]
     }
 
 
-def build_run(L: RunRequest, design: Design | None = None) -> tuple[Any, dict[str, Any]]:
+def build_run(L: RunRequest, controller: Controller | None = None) -> tuple[Any, dict[str, Any]]:
     """The `_core.TwinRun` for a request, and the attributes of its record."""
-    design = design or design_for(L)
-    cfg = run_config(L, design)
-    return _core.TwinRun(cfg.to_json()), record_attrs(L, design, cfg.twin.substeps)
+    ctrl = controller or controller_for(L)
+    cfg = run_config(L, ctrl)
+    return _core.TwinRun(cfg.to_json()), record_attrs(L, ctrl, cfg.twin.substeps)
 
 
 def verdict_for(outcome: dict[str, Any], realtime: bool, L: RunRequest) -> tuple[str, str]:
@@ -254,21 +254,21 @@ def execute(
     realtime: bool = False,
     progress: Callable[[float], None] | None = None,
     force: bool = False,
-    design: Design | None = None,
+    controller: Controller | None = None,
 ) -> RunResult:
     """Run a request through the loop and hand its samples to every sink as they arrive;
     with `out`, one of them is the HDF5 record there.
 
     `out` may replace an earlier vivrig record; any other file only with `force`, and never
-    the request's own inputs. `design` skips designing the controller again where the caller
-    already has it."""
+    the request's own inputs. `controller` skips designing it again where the caller already
+    has the request's controller."""
     sinks = list(sinks)
     record = None
     if out is not None:
         guard_output(out, list(L.inputs.values()), force=force)
         record = RecordSink(out, provenance=provenance(L.inputs))
         sinks.insert(0, record)
-    run, attrs = build_run(L, design)
+    run, attrs = build_run(L, controller)
     attrs["clock"] = "realtime" if realtime else "simulated"
     channels = recorded(axes=1)
     opened: list[Sink] = []
@@ -277,14 +277,16 @@ def execute(
             s.open(channels, attrs)
             opened.append(s)
         drain = _Drain(run, sinks, channels, progress)
+        # the loop runs on a thread of its own (in simulated time as fast as the drain allows,
+        # on another core), while this thread hands what it logs to the sinks
         if realtime:
             run.start_realtime(80)
-            while not run.is_done():
-                time.sleep(0.05)
-                drain()
         else:
-            while run.run_chunk(CHUNK):
-                drain()
+            run.start_simulated()
+        idle = 0.05 if realtime else 0.0005
+        while not run.is_done():
+            if not drain():
+                time.sleep(idle)
         drain()
         outcome = json.loads(run.outcome_json())
         outcome["clock"] = attrs["clock"]
@@ -313,11 +315,14 @@ class _Drain:
         self.cols = [c.column for c in channels]
         self.t = channels[0].column
 
-    def __call__(self) -> None:
+    def __call__(self) -> bool:
+        """Drain what waits; False if nothing did."""
+        got = False
         while True:
             block = self.run.drain(CHUNK)
             if block.shape[0] == 0:
-                return
+                return got
+            got = True
             for s in self.sinks:
                 s.write(block)
             self.n += block.shape[0]

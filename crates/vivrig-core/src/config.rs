@@ -12,7 +12,7 @@ use crate::fluid::{Air, FluidModel};
 use crate::io::Clock;
 use crate::lti::{DiscreteSs, SosCascade};
 use crate::run::{Mode, Prescribed, Run, RunSpec, SpeedProfile};
-use crate::structure::{Compensation, Controller, FaultyLaw, Law, Linear};
+use crate::structure::{Axes, Compensation, Controller, FaultyLaw, Law, Linear};
 use crate::supervisor::Limits;
 use crate::twin::{SensorSpec, Twin};
 use crate::water::{Water, WaterParams};
@@ -154,6 +154,32 @@ impl FluidModel for Fluid {
 
 pub type TwinBackend = FaultyBackend<Twin<Fluid>>;
 
+/// The laws a configuration builds, chosen at run time and stepped without a virtual call.
+pub enum RunLaw {
+    Linear(Controller<Linear>),
+    Prescribed(Prescribed),
+    Faulty(Box<FaultyLaw<RunLaw>>),
+}
+
+impl Law for RunLaw {
+    #[inline]
+    fn step(&mut self, t: f64, force: &Axes) -> Axes {
+        match self {
+            RunLaw::Linear(c) => c.step(t, force),
+            RunLaw::Prescribed(p) => p.step(t, force),
+            RunLaw::Faulty(f) => f.step(t, force),
+        }
+    }
+
+    fn settle(&mut self, force: &Axes) {
+        match self {
+            RunLaw::Linear(c) => c.settle(force),
+            RunLaw::Prescribed(p) => p.settle(force),
+            RunLaw::Faulty(f) => f.settle(force),
+        }
+    }
+}
+
 impl RunConfig {
     /// Parse JSON; an error names the field by its path and says what was wrong.
     pub fn from_json(text: &str) -> Result<Self, String> {
@@ -245,17 +271,17 @@ impl RunConfig {
 
     /// The control law, at rest where the run starts (a pluck: under its hold force); for
     /// forced motion, the prescribed trajectory.
-    pub fn law(&self, command_faults: FaultList) -> Result<Box<dyn Law>, String> {
-        let wrap = |law: Box<dyn Law>| -> Box<dyn Law> {
+    pub fn law(&self, command_faults: FaultList) -> Result<RunLaw, String> {
+        let wrap = |law: RunLaw| {
             if command_faults.is_empty() {
                 law
             } else {
-                Box::new(FaultyLaw::new(law, command_faults))
+                RunLaw::Faulty(Box::new(FaultyLaw::new(law, command_faults)))
             }
         };
         if let Mode::Forced(trajectory) = self.mode {
             let period = self.period;
-            return Ok(wrap(Box::new(Prescribed { trajectory, period })));
+            return Ok(wrap(RunLaw::Prescribed(Prescribed { trajectory, period })));
         }
         let l = &self.law;
         let cascade = |rows: &[[f64; 6]], what: &str| {
@@ -276,14 +302,14 @@ impl RunConfig {
                 )?)
             },
         };
-        let mut law: Box<dyn Law> = match l.structure {
+        let mut law = match l.structure {
             StructureConfig::Linear {
                 mass,
                 damping,
                 stiffness,
             } => {
                 let linear = Linear::new(mass, damping, stiffness, self.period, l.prewarp)?;
-                Box::new(Controller::new(linear, vec![comp])?)
+                RunLaw::Linear(Controller::new(linear, vec![comp])?)
             }
         };
         if let Mode::Pluck { hold, .. } = self.mode {
@@ -325,7 +351,10 @@ impl RunConfig {
 
     /// A configured run of the digital twin on `clock`, with the configuration's faults
     /// wrapped around the twin, the clock and the law.
-    pub fn twin_run<C: Clock>(&self, clock: C) -> Result<Run<TwinBackend, FaultyClock<C>>, String> {
+    pub fn twin_run<C: Clock>(
+        &self,
+        clock: C,
+    ) -> Result<Run<TwinBackend, FaultyClock<C>, RunLaw>, String> {
         if !(self.period > 0.0 && self.log_period >= self.period && self.duration > 0.0) {
             return Err(format!(
                 "run configuration: period {} s, log_period {} s, duration {} s: allowed \

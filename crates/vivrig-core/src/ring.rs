@@ -110,6 +110,22 @@ impl Ring {
         n
     }
 
+    /// Consumer side: move up to `out.len() / FIELDS` records into `out`, each as its
+    /// channels' values in table order (one copy, straight into the caller's array).
+    pub fn pop_values(&self, out: &mut [f64]) -> usize {
+        let tail = self.tail.load(Ordering::Relaxed);
+        let head = self.head.load(Ordering::Acquire);
+        let n = head.wrapping_sub(tail).min(out.len() / LogRecord::FIELDS);
+        let (records, _) = out.as_chunks_mut::<{ LogRecord::FIELDS }>();
+        for (i, o) in records.iter_mut().take(n).enumerate() {
+            // SAFETY: slots in [tail, head) were published by the producer's Release store.
+            // A fixed-size copy, which compiles to moves rather than a call to memcpy.
+            *o = unsafe { (*self.buf[(tail + i) & self.mask].get()).0 };
+        }
+        self.tail.store(tail.wrapping_add(n), Ordering::Release);
+        n
+    }
+
     pub fn dropped(&self) -> u64 {
         self.dropped.load(Ordering::Relaxed)
     }
@@ -154,5 +170,10 @@ mod tests {
         assert!(!small.push(LogRecord::default()));
         assert_eq!(small.dropped(), 1);
         assert_eq!(small.len(), 2);
+        // values straight into a flat array, record by record
+        let mut flat = vec![1.0; 3 * LogRecord::FIELDS];
+        assert_eq!(small.pop_values(&mut flat), 2);
+        assert!(flat[..2 * LogRecord::FIELDS].iter().all(|v| *v == 0.0));
+        assert!(small.is_empty());
     }
 }

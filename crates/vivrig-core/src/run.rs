@@ -338,10 +338,12 @@ struct TickSpec {
     time_every: u64,
 }
 
-pub struct Run<B: Backend, C: Clock> {
+/// A run of the control law `L` on backend `B` with clock `C`. `L` is a type parameter so
+/// that a known law is stepped inline; `Box<dyn Law>` takes any other.
+pub struct Run<B: Backend, C: Clock, L: Law = Box<dyn Law>> {
     pub backend: B,
     pub clock: C,
-    law: Box<dyn Law>,
+    law: L,
     soft_filter: SosCascade,
     sup: Supervisor,
     spec: RunSpec,
@@ -362,13 +364,13 @@ pub struct Run<B: Backend, C: Clock> {
     pub stats: Stats,
 }
 
-impl<B: Backend, C: Clock> Run<B, C> {
+impl<B: Backend, C: Clock, L: Law> Run<B, C, L> {
     /// A configured run. `law` is the controller (already at rest where the run starts);
     /// `y_cmd0` is where the drive's integrated command starts.
     pub fn new(
         backend: B,
         clock: C,
-        law: Box<dyn Law>,
+        law: L,
         soft_filter: SosCascade,
         spec: RunSpec,
         y_cmd0: f64,
@@ -659,13 +661,14 @@ impl<B: Backend, C: Clock> Run<B, C> {
 /// Simulated time on a thread of its own, as fast as the consumer allows: the run ticks
 /// until the ring is nearly full, then waits for the drain (back-pressure, so that simulated
 /// time never drops a record), while the caller records what it drains on another core.
-pub fn spawn_simulated<B, C>(
-    mut run: Run<B, C>,
+pub fn spawn_simulated<B, C, L>(
+    mut run: Run<B, C, L>,
     ring: Arc<Ring>,
 ) -> std::io::Result<JoinHandle<Outcome>>
 where
     B: Backend + Send + 'static,
     C: Clock + Send + 'static,
+    L: Law + 'static,
 {
     std::thread::Builder::new()
         .name("vivrig-sim".into())
@@ -688,14 +691,15 @@ where
 
 /// Wall-clock time: enable the run on its own thread (SCHED_FIFO and mlockall where
 /// permitted) and tick it until it is over; every tick's compute time is measured.
-pub fn spawn_realtime<B, C>(
-    mut run: Run<B, C>,
+pub fn spawn_realtime<B, C, L>(
+    mut run: Run<B, C, L>,
     ring: Arc<Ring>,
     priority: i32,
 ) -> std::io::Result<JoinHandle<(Outcome, RtGrant)>>
 where
     B: Backend + Send + 'static,
     C: Clock + Send + 'static,
+    L: Law + 'static,
 {
     run.spec.time_every = 1;
     std::thread::Builder::new()
@@ -834,7 +838,7 @@ mod tests {
         )
     }
 
-    fn phases<B: Backend, C: Clock>(r: &Run<B, C>) -> Vec<Phase> {
+    fn phases<B: Backend, C: Clock, L: Law>(r: &Run<B, C, L>) -> Vec<Phase> {
         let mut p = vec![Phase::Configured];
         p.extend(r.transitions().map(|t| t.to));
         p
@@ -939,13 +943,15 @@ mod tests {
             t_end: 5.0,
             drift: 0.0,
         };
+        let prescribed = Prescribed {
+            trajectory,
+            period: 1e-3,
+        };
+        // the law stepped statically here; through `Box<dyn Law>` in the other tests
         let mut r = Run::new(
             Drive::new(1.0),
             SimClock,
-            Box::new(Prescribed {
-                trajectory,
-                period: 1e-3,
-            }),
+            prescribed,
             SosCascade::new(&[]).unwrap(),
             spec(Mode::Forced(trajectory), 5.0),
             0.0,

@@ -232,27 +232,40 @@ impl<S: Structure> Controller<S> {
 impl<S: Structure> Law for Controller<S> {
     #[inline]
     fn step(&mut self, _t: f64, force: &Axes) -> Axes {
+        // Every part's output is affine in this tick's input, with coefficients from its state
+        // alone: the command is formed first, as one multiply-add on the force (the loop's
+        // critical path runs through it), and the states are advanced after.
         let mut f_s = *force;
-        for (i, f) in f_s.iter_mut().enumerate().take(self.axes) {
-            if let Some(inertia) = &self.comp[i].inertia {
-                // F_s = F + g0 + gr·(a0 + ga·F_s), solved for F_s
-                let m = self.structure.affine(i);
-                let (g0, gr) = inertia.affine();
-                let (ga, inv) = &mut self.loop_gain[i];
-                if *ga != m.ga {
-                    (*ga, *inv) = (m.ga, 1.0 / (1.0 - gr * m.ga));
+        let mut out = [0.0; AXES];
+        for i in 0..self.axes {
+            let c = &self.comp[i];
+            let m = self.structure.affine(i);
+            let (h0, hg) = c.output.affine();
+            // F_s = (F + k0)·inv: the inertia term M̂_c R ẍ closed around the structure
+            let (k0, inv) = match &c.inertia {
+                Some(inertia) => {
+                    let (g0, gr) = inertia.affine();
+                    let (ga, inv) = &mut self.loop_gain[i];
+                    if *ga != m.ga {
+                        (*ga, *inv) = (m.ga, 1.0 / (1.0 - gr * m.ga));
+                    }
+                    (gr.mul_add(m.a0, g0), *inv)
                 }
-                *f = (*f + g0 + gr * m.a0) * *inv;
-            }
+                None => (0.0, 1.0),
+            };
+            // v_c = h0 + hg·v + d1·a with v, a affine in F_s
+            let slope = hg.mul_add(m.gv, c.d1 * m.ga) * inv;
+            let base = slope.mul_add(k0, hg.mul_add(m.v0, c.d1.mul_add(m.a0, h0)));
+            out[i] = slope.mul_add(force[i], base);
+            f_s[i] = (force[i] + k0) * inv;
         }
         let (v, a) = self.structure.step(&f_s);
-        let mut out = [0.0; AXES];
         for i in 0..self.axes {
             let c = &mut self.comp[i];
             if let Some(inertia) = &mut c.inertia {
                 inertia.step(a[i]);
             }
-            out[i] = c.d1.mul_add(a[i], c.output.step(v[i]));
+            c.output.step(v[i]);
         }
         out
     }

@@ -8,13 +8,13 @@
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
-use numpy::ndarray::{Array2, ShapeBuilder};
+use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use vivrig_core::channels::CHANNELS;
-use vivrig_core::config::{RunConfig, TwinBackend};
+use vivrig_core::config::{RunConfig, RunLaw, TwinBackend};
 use vivrig_core::faults::FaultyClock;
 use vivrig_core::io::SimClock;
 use vivrig_core::ring::{LogRecord, Ring};
@@ -130,7 +130,7 @@ fn linear_structure_sections<'py>(
         .into_pyarray(py))
 }
 
-type SimRun = Run<TwinBackend, FaultyClock<SimClock>>;
+type SimRun = Run<TwinBackend, FaultyClock<SimClock>, RunLaw>;
 
 enum Driver {
     Sim(Box<SimRun>),
@@ -250,19 +250,13 @@ impl PyTwinRun {
         self.shared.request_stop();
     }
 
-    /// Move up to `max_records` log records out of the ring, as an array (k, len(CHANNELS))
-    /// in column-major order: each channel's k samples are contiguous, as a recorder writes them.
+    /// Move up to `max_records` log records out of the ring, as an array (k, len(CHANNELS)).
     fn drain<'py>(&self, py: Python<'py>, max_records: usize) -> Bound<'py, PyArray2<f64>> {
         // size the buffer by what waits, not by the limit: a drain of an empty ring is free
-        let mut buf = vec![LogRecord::default(); self.ring.len().min(max_records)];
-        let n = self.ring.pop_into(&mut buf);
-        let mut cols = vec![0.0; n * LogRecord::FIELDS];
-        for (i, r) in buf[..n].iter().enumerate() {
-            for (c, v) in r.0.iter().enumerate() {
-                cols[c * n + i] = *v;
-            }
-        }
-        Array2::from_shape_vec((n, LogRecord::FIELDS).f(), cols)
+        let mut flat = vec![0.0; self.ring.len().min(max_records) * LogRecord::FIELDS];
+        let n = self.ring.pop_values(&mut flat);
+        flat.truncate(n * LogRecord::FIELDS);
+        Array2::from_shape_vec((n, LogRecord::FIELDS), flat)
             .expect("n records of FIELDS values each")
             .into_pyarray(py)
     }

@@ -123,6 +123,7 @@ impl Sos {
 #[derive(Clone, Debug, PartialEq)]
 pub struct SosCascade {
     sections: Vec<Sos>,
+    feedthrough: f64, // the product of the sections' b0, fixed with the coefficients
 }
 
 impl SosCascade {
@@ -134,7 +135,11 @@ impl SosCascade {
             .enumerate()
             .map(|(i, r)| Sos::new(*r, i))
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(SosCascade { sections })
+        let feedthrough = sections.iter().map(|s| s.b[0]).product();
+        Ok(SosCascade {
+            sections,
+            feedthrough,
+        })
     }
 
     /// Reject a cascade any of whose poles lie on or outside the unit circle.
@@ -186,7 +191,7 @@ impl SosCascade {
     /// Zero for a strictly proper controller, which is what lets the loop compute a
     /// command from the current sample without an algebraic loop.
     pub fn feedthrough(&self) -> f64 {
-        self.sections.iter().map(|s| s.b[0]).product()
+        self.feedthrough
     }
 
     pub fn rows(&self) -> Vec<[f64; 6]> {

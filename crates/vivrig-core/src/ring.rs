@@ -28,7 +28,7 @@ impl LogRecord {
     #[inline]
     pub fn lerp_into(out: &mut LogRecord, a: &LogRecord, b: &LogRecord, alpha: f64) {
         for (o, (x, y)) in out.0.iter_mut().zip(a.0.iter().zip(&b.0)) {
-            *o = alpha.mul_add(y - x, *x);
+            *o = x + alpha * (y - x);
         }
     }
 }

@@ -300,7 +300,9 @@ def execute(
                 s.close(verdict, reason, outcome)
         opened.clear()
     finally:
-        for s in opened:  # an error mid-run: the record keeps what was flushed
+        if not run.is_done():  # an error or an interrupt mid-run: a controlled stop
+            run.request_stop()
+        for s in opened:  # and the record keeps what was flushed
             if isinstance(s, RecordSink):
                 s.abort()
     return RunResult(Path(out) if out is not None else None, verdict, reason, outcome,

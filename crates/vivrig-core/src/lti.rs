@@ -335,22 +335,26 @@ mod tests {
 /// A discrete linear system `x ← Φ x + Γ u`, with fixed sizes chosen at construction so
 /// that stepping never allocates.
 ///
-/// Stored column-major, each column padded to a multiple of [`LANES`], and stepped as a sum
-/// of scaled columns into an accumulator that lives in registers: a row-by-row dot product
-/// would be one long dependent chain of floating-point additions, and an accumulator in
-/// memory a chain of store-to-load forwards.
+/// Stored column-major in blocks of [`LANES`] rows, each block keeping only the columns of Φ
+/// that have a non-zero entry in its rows (a rig's structure does not feel its amplifiers, so
+/// whole columns vanish for those rows), and stepped as a sum of scaled columns into
+/// accumulators that live in registers: a row-by-row dot product would be one long dependent
+/// chain of floating-point additions, and an accumulator in memory a chain of
+/// store-to-load forwards.
 #[derive(Clone, Debug)]
 pub struct DiscreteSs {
     n: usize,
     m: usize,
-    phi_cols: Vec<[f64; LANES]>, // blocks of LANES rows, column after column
+    phi_cols: Vec<[f64; LANES]>, // each block's non-zero columns, block after block
+    phi_idx: Vec<usize>,         // the state each of those columns multiplies
+    block_start: Vec<usize>,     // where each block's columns begin in phi_cols (blocks + 1)
     gamma_cols: Vec<[f64; LANES]>,
     // the next state, block by block, kept here so a step neither zeroes nor allocates it
     next: Vec<[f64; LANES]>,
 }
 
-/// Rows handled together; sixteen f64 fill four AVX2 registers.
-pub const LANES: usize = 16;
+/// Rows handled together; eight f64 fill one AVX-512 register (two AVX2 registers).
+pub const LANES: usize = 8;
 
 impl DiscreteSs {
     /// `phi` is n×n and `gamma` n×m, both row-major.
@@ -367,25 +371,38 @@ impl DiscreteSs {
             return Err("state-space matrices must be finite".into());
         }
         let blocks = n.div_ceil(LANES).max(1);
-        let pack = |a: &[f64], cols: usize| -> Vec<[f64; LANES]> {
-            let mut out = vec![[0.0; LANES]; blocks * cols];
-            for b in 0..blocks {
-                for j in 0..cols {
-                    for (r, slot) in out[b * cols + j].iter_mut().enumerate() {
-                        let i = b * LANES + r;
-                        if i < n {
-                            *slot = a[i * cols + j];
-                        }
-                    }
+        let column = |a: &[f64], cols: usize, b: usize, j: usize| {
+            let mut c = [0.0; LANES];
+            for (r, slot) in c.iter_mut().enumerate() {
+                let i = b * LANES + r;
+                if i < n {
+                    *slot = a[i * cols + j];
                 }
             }
-            out
+            c
         };
+        let (mut phi_cols, mut phi_idx, mut block_start) = (Vec::new(), Vec::new(), vec![0]);
+        let mut gamma_cols = Vec::new();
+        for b in 0..blocks {
+            for j in 0..n {
+                let c = column(&phi, n, b, j);
+                if c.iter().any(|v| *v != 0.0) {
+                    phi_cols.push(c);
+                    phi_idx.push(j);
+                }
+            }
+            block_start.push(phi_cols.len());
+            for j in 0..m {
+                gamma_cols.push(column(&gamma, m, b, j));
+            }
+        }
         Ok(DiscreteSs {
             n,
             m,
-            phi_cols: pack(&phi, n),
-            gamma_cols: pack(&gamma, m),
+            phi_cols,
+            phi_idx,
+            block_start,
+            gamma_cols,
             next: vec![[0.0; LANES]; blocks],
         })
     }
@@ -402,22 +419,26 @@ impl DiscreteSs {
     pub fn step(&mut self, x: &mut [f64], u: &[f64]) {
         let (n, m) = (self.n, self.m);
         for (b, out) in self.next.iter_mut().enumerate() {
-            // two accumulators over alternate columns: one would be a chain of n + m dependent
+            // two accumulators over alternate columns: one would be a chain of dependent
             // fused multiply-adds, bound by their latency rather than their throughput
             let (mut even, mut odd) = ([0.0f64; LANES], [0.0f64; LANES]);
-            let phi = &self.phi_cols[b * n..(b + 1) * n];
-            let gamma = &self.gamma_cols[b * m..(b + 1) * m];
-            let mut pairs = phi.iter().zip(x.iter());
-            while let Some((c0, v0)) = pairs.next() {
+            let range = self.block_start[b]..self.block_start[b + 1];
+            let cols = &self.phi_cols[range.clone()];
+            let idx = &self.phi_idx[range];
+            let mut pairs = cols.iter().zip(idx.iter());
+            while let Some((c0, j0)) = pairs.next() {
+                let v0 = x[*j0];
                 for (a, c) in even.iter_mut().zip(c0.iter()) {
-                    *a = c.mul_add(*v0, *a);
+                    *a = c.mul_add(v0, *a);
                 }
-                if let Some((c1, v1)) = pairs.next() {
+                if let Some((c1, j1)) = pairs.next() {
+                    let v1 = x[*j1];
                     for (a, c) in odd.iter_mut().zip(c1.iter()) {
-                        *a = c.mul_add(*v1, *a);
+                        *a = c.mul_add(v1, *a);
                     }
                 }
             }
+            let gamma = &self.gamma_cols[b * m..(b + 1) * m];
             // inputs that are exactly zero (the fluid forces in air) contribute nothing
             for (col, v) in gamma.iter().zip(u.iter()).filter(|(_, v)| **v != 0.0) {
                 for (a, c) in odd.iter_mut().zip(col.iter()) {
@@ -450,5 +471,38 @@ mod ss_tests {
         s.step(&mut x, &[0.0]);
         assert_eq!(x, [0.5, 1.0]);
         assert!(DiscreteSs::new(2, 1, vec![0.0; 3], vec![0.0; 2]).is_err());
+    }
+
+    #[test]
+    fn columns_that_vanish_for_a_block_are_skipped_and_the_step_is_the_dense_one() {
+        // 12 states: the last 4 (a second block) feel only states 0 and 1
+        let n = 12;
+        let mut phi = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                if i < 8 || j < 2 {
+                    phi[i * n + j] = ((i * 7 + j * 3) % 11) as f64 / 20.0 - 0.25;
+                }
+            }
+        }
+        let gamma: Vec<f64> = (0..n).map(|i| i as f64 / 10.0).collect();
+        let mut s = DiscreteSs::new(n, 1, phi.clone(), gamma.clone()).unwrap();
+        assert_eq!(
+            s.phi_cols.len(),
+            n + 2,
+            "block two keeps only its two live columns"
+        );
+        let mut x: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+        let mut dense = x.clone();
+        for k in 0..5 {
+            let u = [k as f64 * 0.1];
+            s.step(&mut x, &u);
+            dense = (0..n)
+                .map(|i| (0..n).map(|j| phi[i * n + j] * dense[j]).sum::<f64>() + gamma[i] * u[0])
+                .collect();
+            for (a, b) in x.iter().zip(&dense) {
+                assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{a} vs {b}");
+            }
+        }
     }
 }

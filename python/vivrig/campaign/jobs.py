@@ -18,19 +18,30 @@ from typing import Any
 
 from vivrig.analysis import Options, analyze, load_record
 from vivrig.errors import DataError, VivrigError
-from vivrig.runtime.experiment import load_experiment
+from vivrig.runtime.experiment import RunRequest, load_experiment
 from vivrig.runtime.run import execute
 
 
 @dataclass(frozen=True)
 class Job:
+    """A run of `experiment` with `sets` (the campaign file's `key=value` text) and then
+    `updates` (typed values, as a procedure gives them) applied."""
+
     name: str
     experiment: str
     sets: tuple[str, ...]
     analysis: dict[str, Any] = field(default_factory=dict)  # vivrig.analysis.Options fields
+    updates: tuple[tuple[str, Any], ...] = ()
+
+    def request(self) -> RunRequest:
+        return load_experiment(self.experiment, list(self.sets)).with_updates(dict(self.updates))
 
     def resolved(self) -> dict[str, Any]:
-        return load_experiment(self.experiment, list(self.sets)).resolved
+        return self.request().resolved
+
+    def labels(self) -> list[str]:
+        """What the catalog says was set, `key=value` each (its `sets` column)."""
+        return [*self.sets, *(f"{k}={v}" for k, v in self.updates)]
 
     def config_hash(self) -> str:
         blob = json.dumps({"config": self.resolved(), "analysis": self.analysis}, sort_keys=True, default=str)
@@ -43,7 +54,7 @@ class Job:
 def _row(job: Job, key: str, path: Path) -> dict[str, Any]:
     # the record's path relative to the campaign folder, so the folder can move
     rel = Path(path.parent.name) / path.name
-    return {"hash": key, "name": job.name, "sets": list(job.sets), "path": str(rel), "summary": {}}
+    return {"hash": key, "name": job.name, "sets": job.labels(), "path": str(rel), "summary": {}}
 
 
 def row_file(runs_dir: Path, key: str) -> Path:
@@ -65,7 +76,7 @@ def run_job(job: Job, key: str, runs_dir: Path) -> dict[str, Any]:
     t0 = time.perf_counter()
     try:
         # the campaign owns runs/: whatever a killed run left there is replaced
-        res = execute(load_experiment(job.experiment, list(job.sets)), path, force=True)
+        res = execute(job.request(), path, force=True)
         row.update(verdict=res.verdict, reason=res.abort_reason)
         if res.verdict == "aborted":
             row["status"] = "aborted"
@@ -95,6 +106,7 @@ def run_batch(batch: list[tuple[dict[str, Any], str]], runs_dir: str) -> list[di
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for jd, key in batch:
-        job = Job(jd["name"], jd["experiment"], tuple(jd["sets"]), dict(jd.get("analysis", {})))
+        updates = tuple((k, v) for k, v in jd.get("updates", ()))
+        job = Job(jd["name"], jd["experiment"], tuple(jd["sets"]), dict(jd.get("analysis", {})), updates)
         rows.append(run_job(job, key, out))
     return rows

@@ -110,7 +110,7 @@ def _run_locked(jobs, out: Path, ex: Executor, batch, progress, prov) -> list[di
                 row = {
                     "hash": key,
                     "name": j.name,
-                    "sets": list(j.sets),
+                    "sets": j.labels(),
                     "status": "failed",
                     "reason": why,
                     "path": "",

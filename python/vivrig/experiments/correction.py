@@ -87,24 +87,26 @@ def free_vibration_correction(
 ) -> dict:
     """Constant-ζ_c series, then the corrected constant-ζ_s series (paper's controller), and the
     same target with `auto`; returns what each achieved."""
-    none = [*(sets or []), "design.compensation=none"]
+    none = {"design.compensation": "none"}
     first = freevib.run_series(
         experiment,
         freevib.plan((target,), omega_ns),
         out_dir / "constant_zeta_c",
-        sets=none,
+        sets=sets,
+        updates=none,
         executor=executor,
     )
     wn_tab, wf_tab = omega_f_relation(first)
     plan = freevib.plan((target,), omega_ns, zeta_c_for=lambda z, w: paper_zeta_c(line, z, w, wn_tab, wf_tab))
     corrected = freevib.run_series(
-        experiment, plan, out_dir / "paper_corrected", sets=none, executor=executor
+        experiment, plan, out_dir / "paper_corrected", sets=sets, updates=none, executor=executor
     )
     auto = freevib.run_series(
         experiment,
         freevib.plan((target,), omega_ns),
         out_dir / "auto",
-        sets=[*(sets or []), "design.compensation=auto"],
+        sets=sets,
+        updates={"design.compensation": "auto"},
         executor=executor,
     )
     return {

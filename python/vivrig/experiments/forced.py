@@ -37,16 +37,16 @@ def run_series(
                 Job(
                     f"Vr{v:g}_AD{a:g}",
                     str(experiment),
-                    (
-                        *(sets or []),
-                        "mode=forced",
-                        "fluid=water",
-                        f"tow.speed_m_s={speed}",
-                        f"forcing.omega_rad_s={w}",
-                        f"forcing.amplitude={a * diameter}",
-                        f"duration_s={duration_s}",
-                    ),
+                    tuple(sets or ()),
                     {"skip_s": 30.0},
+                    (
+                        ("mode", "forced"),
+                        ("fluid", "water"),
+                        ("tow.speed_m_s", float(speed)),
+                        ("forcing.omega_rad_s", float(w)),
+                        ("forcing.amplitude", float(a * diameter)),
+                        ("duration_s", float(duration_s)),
+                    ),
                 )
             )
     rows = run_jobs(jobs, out_dir, executor)

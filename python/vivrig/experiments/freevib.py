@@ -40,21 +40,21 @@ class FreeRun:
     def name(self) -> str:
         return f"zs{self.zeta_target:g}_zc{self.zeta_c:.5f}_wn{self.omega_n:g}_r{self.repeat}"
 
-    def sets(self, m_star: float, speed: float) -> list[str]:
-        return [
-            "mode=free",
-            "fluid=water",
-            f"structure.m_star={m_star}",
-            f"structure.zeta_c={self.zeta_c}",
-            f"structure.omega_n={self.omega_n}",
-            f"tow.speed_m_s={speed}",
-            f"seed={1 + self.repeat}",
-        ]
+    def updates(self, m_star: float, speed: float) -> dict:
+        return {
+            "mode": "free",
+            "fluid": "water",
+            "structure.m_star": float(m_star),
+            "structure.zeta_c": float(self.zeta_c),
+            "structure.omega_n": float(self.omega_n),
+            "tow.speed_m_s": float(speed),
+            "seed": 1 + self.repeat,
+        }
 
 
-def tank_duration(experiment: str | Path, sets: list[str]) -> float:
+def tank_duration(experiment: str | Path, sets: list[str], updates: dict) -> float:
     """The longest run the tank allows at the configured speed and ramps."""
-    L = load_experiment(experiment, [*sets, "duration_s=1"])
+    L = load_experiment(experiment, sets).with_updates({**updates, "duration_s": 1.0})
     return math.floor(L.exp.tow_stop_s * 10) / 10
 
 
@@ -77,14 +77,18 @@ def jobs_for(
     m_star: float = 4.0,
     speed: float = 0.25,
     sets: list[str] | None = None,
+    updates: dict | None = None,
     skip_s: float = SKIP_S,
 ) -> list[Job]:
-    base = list(sets or [])
-    dur = tank_duration(experiment, [*base, f"tow.speed_m_s={speed}", "fluid=water", "mode=free"])
+    """One campaign job per run: `sets` are CLI overrides, `updates` typed ones."""
+    base, extra = tuple(sets or ()), dict(updates or {})
+    free = {"tow.speed_m_s": float(speed), "fluid": "water", "mode": "free"}
+    dur = tank_duration(experiment, list(base), {**extra, **free})
     return [
-        Job(r.name, str(experiment), (*base, *r.sets(m_star, speed), f"duration_s={dur}"), {"skip_s": skip_s})
+        Job(r.name, str(experiment), base, {"skip_s": skip_s},
+            tuple({**extra, **r.updates(m_star, speed), "duration_s": dur}.items()))
         for r in runs
-    ]
+    ]  # fmt: skip
 
 
 def run_series(
@@ -95,11 +99,12 @@ def run_series(
     m_star: float = 4.0,
     speed: float = 0.25,
     sets: list[str] | None = None,
+    updates: dict | None = None,
     executor: Executor | None = None,
     progress: Callable[[int, int, dict], None] | None = None,
 ) -> list[dict]:
     """Run the matrix; one flat row per run (set keys, coefficients and their std, status)."""
-    js = jobs_for(experiment, runs, m_star=m_star, speed=speed, sets=sets)
+    js = jobs_for(experiment, runs, m_star=m_star, speed=speed, sets=sets, updates=updates)
     rows = run_jobs(js, out_dir, executor, progress=progress)
     out = []
     for r, fr, row in zip(runs, js, rows, strict=True):

@@ -34,7 +34,7 @@ class Job:
     updates: tuple[tuple[str, Any], ...] = ()
 
     def request(self) -> RunRequest:
-        return load_experiment(self.experiment, list(self.sets)).with_updates(dict(self.updates))
+        return load_experiment(self.experiment, list(self.sets), dict(self.updates))
 
     def resolved(self) -> dict[str, Any]:
         return self.request().resolved

@@ -54,7 +54,7 @@ class FreeRun:
 
 def tank_duration(experiment: str | Path, sets: list[str], updates: dict) -> float:
     """The longest run the tank allows at the configured speed and ramps."""
-    L = load_experiment(experiment, sets).with_updates({**updates, "duration_s": 1.0})
+    L = load_experiment(experiment, sets, {**updates, "duration_s": 1.0})
     return math.floor(L.exp.tow_stop_s * 10) / 10
 
 

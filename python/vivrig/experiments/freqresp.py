@@ -64,7 +64,7 @@ def run_series(
     progress: Callable[[int, int], None] | None = None,
 ) -> list[Point]:
     """The series on the twin; `sets` are CLI overrides, `updates` typed ones."""
-    L0 = load_experiment(experiment, list(sets or [])).with_updates(updates or {})
+    L0 = load_experiment(experiment, list(sets or []), updates)
     rig = L0.rig
     points: list[Point] = []
     total, done = len(systems) * len(omegas), 0

@@ -40,7 +40,7 @@ def run_plucks(
     duration_s: float = 42.0,
 ) -> list[PluckResult]:
     """One pluck per compensation and ζ_c; `sets` are CLI overrides, `updates` typed ones."""
-    base = load_experiment(experiment, sets).with_updates(updates or {})
+    base = load_experiment(experiment, sets, updates)
     out: list[PluckResult] = []
     with tempfile.TemporaryDirectory() as tmp:
         for comp in compensations:

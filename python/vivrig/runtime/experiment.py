@@ -268,6 +268,20 @@ def apply_sets(data: dict[str, Any], sets: list[str]) -> dict[str, Any]:
     return out
 
 
+def _set_updates(data: dict[str, Any], updates: dict[str, Any]) -> dict[str, Any]:
+    """A copy of an experiment's data with dotted keys set to typed values."""
+    out = copy.deepcopy(data)
+    for key, value in updates.items():
+        node = out
+        *parents, leaf = key.split(".")
+        for p in parents:
+            node = node.setdefault(p, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"{key}: '{p}' is not a table")
+        node[leaf] = value
+    return out
+
+
 def _set_dotted(d: dict[str, Any], key: str, value: Any) -> None:
     parts = key.split(".")
     node = d
@@ -304,14 +318,7 @@ class RunRequest:
 
     def with_updates(self, updates: dict[str, Any]) -> RunRequest:
         """This request with dotted keys set to typed values, checked as a whole again."""
-        data = copy.deepcopy(self._data)
-        for key, value in updates.items():
-            node = data
-            *parents, leaf = key.split(".")
-            for p in parents:
-                node = node.setdefault(p, {})
-            node[leaf] = value
-        return RunRequest(data, self.source, self._rig_data, self.rig_source)
+        return RunRequest(_set_updates(self._data, updates), self.source, self._rig_data, self.rig_source)
 
     @property
     def resolved(self) -> dict[str, Any]:
@@ -327,10 +334,14 @@ class RunRequest:
         return {"experiment": self.source, "rig": self.rig_source}
 
 
-def load_experiment(path: str | Path, sets: list[str] | None = None) -> RunRequest:
-    """Read an experiment file and its rig; `sets` are the CLI's `key=value` overrides."""
+def load_experiment(
+    path: str | Path, sets: list[str] | None = None, updates: dict[str, Any] | None = None
+) -> RunRequest:
+    """Read an experiment file and its rig; `sets` are the CLI's `key=value` overrides and
+    `updates` typed ones, both applied before the experiment is checked as a whole (a file may
+    need them to be valid, as a procedure's template does)."""
     p = Path(path)
-    data = apply_sets(read_toml(p), sets or [])
+    data = _set_updates(apply_sets(read_toml(p), sets or []), updates or {})
     try:
         rig_name = Experiment.model_validate(data).rig
     except ValidationError as err:

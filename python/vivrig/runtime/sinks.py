@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import queue
 import threading
+from abc import ABC, abstractmethod
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -93,7 +94,7 @@ class ArraySink:
         raise KeyError(f"{key}: no such channel; allowed: {', '.join(c.key for c in self.channels)}")
 
 
-class LiveSink:
+class LiveSink(ABC):
     """Base for a sink fed through a bounded queue on its own thread (module docs). A
     subclass implements `consume(block)` and may override `behind(n)`, told each time blocks
     were dropped for it."""
@@ -136,8 +137,9 @@ class LiveSink:
             except Exception as err:  # a live view must never end a run
                 self.error = err
 
+    @abstractmethod
     def consume(self, block: np.ndarray) -> None:
-        raise NotImplementedError
+        """Take one block (samples × channels), on this sink's own thread."""
 
     def behind(self, samples: int) -> None:
         """Told that `samples` samples were dropped for this sink since it was last told."""

@@ -106,6 +106,7 @@ class LiveSink(ABC):
         self.dropped_blocks = 0
         self.dropped_samples = 0
         self._lost_since_told = 0
+        self.told_samples = 0
         self.error: Exception | None = None
         self._thread: threading.Thread | None = None
 
@@ -142,7 +143,9 @@ class LiveSink(ABC):
         """Take one block (samples × channels), on this sink's own thread."""
 
     def behind(self, samples: int) -> None:
-        """Told that `samples` samples were dropped for this sink since it was last told."""
+        """Told that `samples` samples were dropped for this sink since it was last told (a
+        subclass may show it; by default it is counted in `told_samples`)."""
+        self.told_samples += samples
 
     def close(self, verdict: str, reason: str, outcome: dict[str, Any]) -> None:
         self.q.put(None)  # may wait for the consumer: the loop is over by now
@@ -151,4 +154,6 @@ class LiveSink(ABC):
         self.finished(verdict, reason, outcome)
 
     def finished(self, verdict: str, reason: str, outcome: dict[str, Any]) -> None:
-        """Called once the run is over, after the last block was consumed."""
+        """Called once the run is over, after the last block was consumed (by default the
+        verdict is kept on the sink)."""
+        self.verdict, self.reason = verdict, reason

@@ -93,11 +93,6 @@ impl Sos {
         self.z = [0.0; 2];
     }
 
-    /// This sample's output as an affine function of its input: (output for 0, `b0`).
-    pub fn affine(&self) -> (f64, f64) {
-        (self.z[0], self.b[0])
-    }
-
     /// Put the section at rest under a constant input `x`; returns its steady output.
     /// A pole at z = 1 has no steady state for a non-zero input; the output is then
     /// taken as 0 (a zero at z = 1 upstream makes that input zero in practice).

@@ -114,6 +114,9 @@ class RunRecorder:
             mine = tuple(c for c in channels if c.group == group)
             ds = _series(self.f.create_group(group), mine)
             self.columns += [(ds[c.name], c.column) for c in mine]
+        # `t` is extended last: a reader (or a killed writer's record) that sees t at length n
+        # finds every other channel at least that long
+        self.columns.sort(key=lambda dc: dc[0].name == "/channels/t")
         for k, v in attrs.items():
             self.f.attrs[k] = v
         # the constants as typed attributes too, for tools that read no JSON

@@ -216,7 +216,11 @@ def build_run(L: RunRequest, controller: Controller | None = None) -> tuple[Any,
     """The `_core.TwinRun` for a request, and the attributes of its record."""
     ctrl = controller or controller_for(L)
     cfg = run_config(L, ctrl)
-    return _core.TwinRun(cfg.to_json()), record_attrs(L, ctrl, cfg.twin.substeps)
+    try:
+        run = _core.TwinRun(cfg.to_json())
+    except ValueError as err:  # the core's refusal names the field; the user gets it as a message
+        raise ConfigError(f"{L.source}: {err}") from None
+    return run, record_attrs(L, ctrl, cfg.twin.substeps)
 
 
 def verdict_for(outcome: dict[str, Any], realtime: bool, L: RunRequest) -> tuple[str, str]:
@@ -263,11 +267,9 @@ def execute(
     the request's own inputs. `controller` skips designing it again where the caller already
     has the request's controller."""
     sinks = list(sinks)
-    record = None
     if out is not None:
         guard_output(out, list(L.inputs.values()), force=force)
-        record = RecordSink(out, provenance=provenance(L.inputs))
-        sinks.insert(0, record)
+        sinks.insert(0, RecordSink(out, provenance=provenance(L.inputs)))
     run, attrs = build_run(L, controller)
     attrs["clock"] = "realtime" if realtime else "simulated"
     channels = recorded(axes=1)

@@ -58,10 +58,6 @@ class RecordSink:
         if self.rec is not None:
             self.rec.close()
 
-    @property
-    def n(self) -> int:
-        return self.rec.n if self.rec is not None else 0
-
 
 class ArraySink:
     """Every sample in memory, for a notebook or an analysis that needs no file:

@@ -327,15 +327,17 @@ mod tests {
     }
 }
 
-/// A discrete linear system `x ← Φ x + Γ u`, with fixed sizes chosen at construction so
-/// that stepping never allocates.
+/// A discrete linear system `x ← Φ x + Γ u` that owns its state, with fixed sizes chosen at
+/// construction so that stepping never allocates.
 ///
 /// Stored column-major in blocks of [`LANES`] rows, each block keeping only the columns of Φ
 /// that have a non-zero entry in its rows (a rig's structure does not feel its amplifiers, so
 /// whole columns vanish for those rows), and stepped as a sum of scaled columns into
 /// accumulators that live in registers: a row-by-row dot product would be one long dependent
 /// chain of floating-point additions, and an accumulator in memory a chain of
-/// store-to-load forwards.
+/// store-to-load forwards. The state is double-buffered in whole blocks: a step writes the
+/// other buffer and swaps the two, where copying a 14-state vector back was two calls to
+/// `memcpy` per tick.
 #[derive(Clone, Debug)]
 pub struct DiscreteSs {
     n: usize,
@@ -344,8 +346,8 @@ pub struct DiscreteSs {
     phi_idx: Vec<usize>,         // the state each of those columns multiplies
     block_start: Vec<usize>,     // where each block's columns begin in phi_cols (blocks + 1)
     gamma_cols: Vec<[f64; LANES]>,
-    // the next state, block by block, kept here so a step neither zeroes nor allocates it
-    next: Vec<[f64; LANES]>,
+    x: Vec<[f64; LANES]>, // the state, padded to whole blocks (the padding stays zero)
+    next: Vec<[f64; LANES]>, // the buffer a step writes before the swap
 }
 
 /// Rows handled together; eight f64 fill one AVX-512 register (two AVX2 registers).
@@ -398,6 +400,7 @@ impl DiscreteSs {
             phi_idx,
             block_start,
             gamma_cols,
+            x: vec![[0.0; LANES]; blocks],
             next: vec![[0.0; LANES]; blocks],
         })
     }
@@ -410,9 +413,24 @@ impl DiscreteSs {
         self.m
     }
 
+    /// The state x (n values).
     #[inline]
-    pub fn step(&mut self, x: &mut [f64], u: &[f64]) {
-        let (n, m) = (self.n, self.m);
+    pub fn state(&self) -> &[f64] {
+        &self.x.as_flattened()[..self.n]
+    }
+
+    pub fn set_state(&mut self, x: &[f64]) -> Result<(), String> {
+        if x.len() != self.n {
+            return Err(format!("a state of {} values for n = {}", x.len(), self.n));
+        }
+        self.x.as_flattened_mut()[..self.n].copy_from_slice(x);
+        Ok(())
+    }
+
+    #[inline]
+    pub fn step(&mut self, u: &[f64]) {
+        let m = self.m;
+        let x = self.x.as_flattened();
         for (b, out) in self.next.iter_mut().enumerate() {
             // two accumulators over alternate columns: one would be a chain of dependent
             // fused multiply-adds, bound by their latency rather than their throughput
@@ -444,11 +462,7 @@ impl DiscreteSs {
                 *o = e + d;
             }
         }
-        for (chunk, block) in x[..n].chunks_mut(LANES).zip(self.next.iter()) {
-            for (xi, v) in chunk.iter_mut().zip(block.iter()) {
-                *xi = *v;
-            }
-        }
+        std::mem::swap(&mut self.x, &mut self.next);
     }
 }
 
@@ -460,12 +474,12 @@ mod ss_tests {
     fn discrete_ss_steps_a_known_system() {
         // x1' = 0.5 x1 + u, x2' = x1: after u = 1 then 0, x = (1, 0) then (0.5, 1)
         let mut s = DiscreteSs::new(2, 1, vec![0.5, 0.0, 1.0, 0.0], vec![1.0, 0.0]).unwrap();
-        let mut x = [0.0, 0.0];
-        s.step(&mut x, &[1.0]);
-        assert_eq!(x, [1.0, 0.0]);
-        s.step(&mut x, &[0.0]);
-        assert_eq!(x, [0.5, 1.0]);
+        s.step(&[1.0]);
+        assert_eq!(s.state(), [1.0, 0.0]);
+        s.step(&[0.0]);
+        assert_eq!(s.state(), [0.5, 1.0]);
         assert!(DiscreteSs::new(2, 1, vec![0.0; 3], vec![0.0; 2]).is_err());
+        assert!(s.set_state(&[1.0]).is_err());
     }
 
     #[test]
@@ -487,15 +501,15 @@ mod ss_tests {
             n + 2,
             "block two keeps only its two live columns"
         );
-        let mut x: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
-        let mut dense = x.clone();
+        let mut dense: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+        s.set_state(&dense).unwrap();
         for k in 0..5 {
             let u = [k as f64 * 0.1];
-            s.step(&mut x, &u);
+            s.step(&u);
             dense = (0..n)
                 .map(|i| (0..n).map(|j| phi[i * n + j] * dense[j]).sum::<f64>() + gamma[i] * u[0])
                 .collect();
-            for (a, b) in x.iter().zip(&dense) {
+            for (a, b) in s.state().iter().zip(&dense) {
                 assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{a} vs {b}");
             }
         }

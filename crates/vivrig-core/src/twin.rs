@@ -44,7 +44,6 @@ pub struct Twin<F: FluidModel> {
     /// and weight, so that outputs cost one multiply each instead of a dot product.
     c_sparse: Option<[(usize, f64); N_OUTPUTS]>,
     y_out: [f64; N_OUTPUTS],
-    x: Vec<f64>,
     u: [f64; N_INPUTS],
     substeps: usize,
     h: f64,
@@ -69,7 +68,7 @@ pub struct Twin<F: FluidModel> {
 impl<F: FluidModel> Twin<F> {
     #[allow(clippy::too_many_arguments)]
     pub fn new(
-        plant: DiscreteSs,
+        mut plant: DiscreteSs,
         c: Vec<f64>,
         d: Vec<f64>,
         x0: Vec<f64>,
@@ -112,12 +111,12 @@ impl<F: FluidModel> Twin<F> {
         if substeps == 0 {
             return Err("substeps must be at least 1".into());
         }
+        plant.set_state(&x0)?;
         let mut t = Twin {
             plant,
             c_cols,
             c_sparse: if is_sparse { Some(sparse) } else { None },
             y_out: [0.0; N_OUTPUTS],
-            x: x0,
             u: [0.0; N_INPUTS],
             substeps,
             h: period / substeps as f64,
@@ -165,12 +164,12 @@ impl<F: FluidModel> Twin<F> {
     fn update_outputs(&mut self) {
         if let Some(sp) = &self.c_sparse {
             for (y, (j, w)) in self.y_out.iter_mut().zip(sp) {
-                *y = w * self.x[*j];
+                *y = w * self.plant.state()[*j];
             }
             return;
         }
         let mut y = [0.0; N_OUTPUTS];
-        for (col, xj) in self.c_cols.chunks_exact(N_OUTPUTS).zip(self.x.iter()) {
+        for (col, xj) in self.c_cols.chunks_exact(N_OUTPUTS).zip(self.plant.state()) {
             for (a, c) in y.iter_mut().zip(col) {
                 *a += c * xj;
             }
@@ -273,7 +272,7 @@ impl<F: FluidModel> Backend for Twin<F> {
                 };
             }
             self.update_encoder_error(y);
-            self.plant.step(&mut self.x, &self.u);
+            self.plant.step(&self.u);
             self.update_outputs();
             self.t += self.h;
         }

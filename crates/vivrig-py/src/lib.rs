@@ -9,7 +9,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -252,13 +252,20 @@ impl PyTwinRun {
 
     /// Move up to `max_records` log records out of the ring, as an array (k, len(CHANNELS)).
     fn drain<'py>(&self, py: Python<'py>, max_records: usize) -> Bound<'py, PyArray2<f64>> {
-        // size the buffer by what waits, not by the limit: a drain of an empty ring is free
-        let mut flat = vec![0.0; self.ring.len().min(max_records) * LogRecord::FIELDS];
-        let n = self.ring.pop_values(&mut flat);
-        flat.truncate(n * LogRecord::FIELDS);
-        Array2::from_shape_vec((n, LogRecord::FIELDS), flat)
-            .expect("n records of FIELDS values each")
-            .into_pyarray(py)
+        // sized by what waits, not by the limit: a drain of an empty ring is free. This is the
+        // ring's one consumer and its length only grows meanwhile, so every row is filled.
+        let n = self.ring.len().min(max_records);
+        // SAFETY: the array is C-contiguous, new and unshared; all n rows are written below
+        // before Python can see it
+        let out = unsafe { PyArray2::<f64>::new(py, [n, LogRecord::FIELDS], false) };
+        let popped = self
+            .ring
+            .pop_values(unsafe { out.as_slice_mut() }.expect("a new array is contiguous"));
+        assert_eq!(
+            popped, n,
+            "the ring's only consumer drained fewer records than waited"
+        );
+        out
     }
 
     /// The run's summary once it is done, as JSON.

@@ -14,6 +14,8 @@ calibration  the water model's peak free-vibration A/D (m* = 4, auto compensatio
           ω_n = 3.5–4.25 rad/s) against Govardhan & Williamson (2006) over ζ = 0.002–0.2 and
           Re = 3 000–30 000 (tests/test_water.py asserts these within 10 %).
 realtime  the loop at 1 kHz for 60 s on the wall clock: period jitter and compute per tick.
+cli       start-up of `vivrig --version` and `vivrig --help` as a user types them (a new Python
+          process each), beside a bare `python -c pass` in the same run: target under 0.3 s.
 
 analysis  cycles analysed per second on a 100 000-cycle record, and the time for a whole
           campaign's records (200 runs × 100 s at 400 Hz) on one core, with a baseline in
@@ -249,10 +251,29 @@ def bench_realtime(duration: float = 60.0) -> dict:
     }
 
 
+def bench_cli(repeats: int = 7) -> dict:
+    import subprocess
+    import sys
+
+    def start(*args: str) -> float:
+        return best_of(lambda: subprocess.run([*args], check=True, capture_output=True), repeats)
+
+    vivrig = [sys.executable, "-m", "vivrig.cli"]
+    bare = start(sys.executable, "-c", "pass")
+    version, help_ = start(*vivrig, "--version"), start(*vivrig, "--help")
+    return {
+        "python_bare_s": bare,
+        "version_s": version,
+        "help_s": help_,
+        "version_over_bare_python": version / bare,
+        "target_s": 0.3,
+    }
+
+
 if __name__ == "__main__":
     import sys
 
-    which = sys.argv[1:] or ["analysis", "twin", "record", "water", "calibration", "realtime"]
+    which = sys.argv[1:] or ["analysis", "twin", "record", "water", "calibration", "realtime", "cli"]
     benches = {
         "analysis": bench_analysis,
         "twin": bench_twin,
@@ -260,5 +281,6 @@ if __name__ == "__main__":
         "water": bench_water,
         "calibration": bench_calibration,
         "realtime": bench_realtime,
+        "cli": bench_cli,
     }
     print(json.dumps({k: benches[k]() for k in which}, indent=2))

@@ -24,6 +24,74 @@ def test_version():
     assert vivrig("--version").stdout.strip() == f"vivrig {__version__}"
 
 
+HEAVY = ("numpy", "scipy", "control", "matplotlib", "h5py", "pandas", "vivrig._core")
+
+
+def test_version_and_help_load_nothing_heavy():
+    """`vivrig --version` took 2 s because the CLI imported python-control and matplotlib at
+    start-up; what it loads is checked here, the time in `benchmarks/run.py cli`."""
+    probe = (
+        "import sys\n"
+        "from vivrig.cli import app\n"
+        "for argv in (['--version'], ['--help'], ['run', '--help'], ['campaign', '--help']):\n"
+        "    try:\n"
+        "        app(argv, prog_name='vivrig')\n"
+        "    except SystemExit:\n"
+        "        pass\n"
+        f"print('loaded:' + ','.join(m for m in {HEAVY!r} if m in sys.modules))\n"
+    )
+    p = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=ROOT)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip().splitlines()[-1] == "loaded:", p.stdout[-300:]
+
+
+def test_every_numeric_flag_states_its_unit():
+    """Flags such as --omega-n, --U and --rho once had no unit in their help."""
+    import types
+    import typing
+
+    from vivrig.campaign.cli import campaign_app
+    from vivrig.cli import app
+
+    missing, seen = [], 0
+    for typer_app in (app, campaign_app):
+        for cmd in typer_app.registered_commands:
+            hints = typing.get_type_hints(cmd.callback, include_extras=True)
+            for name, hint in hints.items():
+                if typing.get_origin(hint) is not typing.Annotated:
+                    continue
+                kind, *meta = typing.get_args(hint)
+                kinds = set(typing.get_args(kind)) if isinstance(kind, types.UnionType) else {kind}
+                options = [m for m in meta if type(m).__name__ == "OptionInfo"]
+                if kinds & {int, float} and options:
+                    seen += 1
+                    if "[" not in (options[0].help or ""):
+                        missing.append(f"{cmd.callback.__name__} --{name}")
+    assert seen >= 15, seen  # the walk found the numeric flags (analyze alone has ten)
+    assert not missing, missing
+
+
+def test_shipped_examples_run_from_any_directory(tmp_path):
+    """The default experiment of freqresp-series was a path relative to the checkout."""
+    p = subprocess.run(
+        [sys.executable, "-m", "vivrig.cli", "examples", str(tmp_path / "ex")],
+        capture_output=True, text=True, cwd=tmp_path,
+    )  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    copied = sorted(str(f.relative_to(tmp_path / "ex")) for f in (tmp_path / "ex").rglob("*.toml"))
+    assert "vcta/campaign.toml" in copied and "vcta/rig.toml" in copied and "vcta/pluck.toml" in copied
+    again = subprocess.run(
+        [sys.executable, "-m", "vivrig.cli", "examples", str(tmp_path / "ex")],
+        capture_output=True, text=True, cwd=tmp_path,
+    )  # fmt: skip
+    assert again.returncode == 2 and "--force" in again.stderr
+    run = subprocess.run(
+        [sys.executable, "-m", "vivrig.cli", "run", "ex/vcta/pluck.toml", "--set", "duration_s=3",
+         "--out", "p.h5"], capture_output=True, text=True, cwd=tmp_path,
+    )  # fmt: skip
+    assert run.returncode == 0 and (tmp_path / "p.h5").is_file(), run.stderr
+
+
 @pytest.mark.slow
 def test_design_json_has_the_documented_keys():
     out = json.loads(

@@ -7,6 +7,7 @@ from scipy import signal
 
 from vivrig.config import read_toml, reference_rig_path, rig_from_dict
 from vivrig.design import (
+    MARGINAL_POLE,
     Compensation,
     ControllerOptions,
     build_controller,
@@ -194,6 +195,20 @@ def test_zeta_zero_needs_explicit_consent_and_then_decays_like_the_pluck(rig):
     # paper: pluck at ζ_c = 0 decays with ζ ≈ 0.002
     assert 0.0015 < dom["zeta"] < 0.0025
     assert dom["zeta"] == pytest.approx(d.prediction.intercept, rel=0.05)
+
+
+@pytest.mark.parametrize("omega_n", [3.0, 5.0, 7.0])
+def test_zeta_zero_has_one_rule_at_every_natural_frequency(rig, omega_n):
+    """ζ_c = 0 puts auto's structure poles on the unit circle by construction: accepted as
+    marginal at every ω_n (rounding once refused 3 and 7 rad/s and accepted 5). The paper's
+    compensation moves them outside by far more than rounding: refused at every ω_n."""
+    st = from_nondimensional(rig, 4.0, 0.0, omega_n)
+    d = design_controller(rig, st, Compensation.auto)
+    assert abs(d.controller_radius - 1.0) <= MARGINAL_POLE and d.stable
+    with pytest.raises(DesignError, match="allow-unstable-controller") as err:
+        design_controller(rig, st)
+    radius = float(str(err.value).split("|z| = ")[1].split()[0])
+    assert radius - 1.0 > 1e3 * MARGINAL_POLE  # Re s = +ε M̂_c ω_n/(2M): 4e-6 and more
 
 
 def test_unstable_closed_loop_is_rejected_with_the_reason(rig):

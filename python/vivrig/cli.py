@@ -4,18 +4,24 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
-import numpy as np
 import typer
 from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
 from vivrig import __version__
-from vivrig.config import load_rig, reference_rig_path
-from vivrig.design import Compensation, Design, design_controller, from_mbk, from_nondimensional
+from vivrig.choices import Compensation
 from vivrig.errors import DataError, VivrigError
+from vivrig.shipped import example
+
+if TYPE_CHECKING:
+    from vivrig.design import Design
+
+# Nothing heavy is imported above this line: numpy, scipy, python-control and matplotlib load
+# inside the command that needs them, so `vivrig --version` and `--help` start in a tenth of a
+# second (tests/test_cli.py checks what loads; `benchmarks/run.py cli` times it).
 
 app = typer.Typer(
     add_completion=False,
@@ -52,10 +58,14 @@ def _root(
     pass
 
 
-RigArg = Annotated[Path, typer.Argument(help="rig TOML file, e.g. examples/vcta/rig.toml")]
+RigArg = Annotated[
+    Path, typer.Argument(help="rig TOML file, e.g. examples/vcta/rig.toml (`vivrig examples` copies it out)")
+]
 
 
 def _structure(rig, m_star, zeta, omega_n, M, B, K):
+    from vivrig.design import from_mbk, from_nondimensional
+
     mbk = [x is not None for x in (M, B, K)]
     nd = [x is not None for x in (m_star, zeta, omega_n)]
     if any(mbk) and any(nd):
@@ -106,13 +116,17 @@ def _summary(d: Design) -> None:
 @app.command()
 def design(
     rig_file: RigArg,
-    m_star: Annotated[float | None, typer.Option("--m-star", help="mass ratio m* = M/ρ∇")] = None,
-    zeta: Annotated[float | None, typer.Option("--zeta", help="commanded damping ratio ζ_c")] = None,
+    m_star: Annotated[float | None, typer.Option("--m-star", help="mass ratio m* = M/ρ∇ [–]")] = None,
+    zeta: Annotated[
+        float | None, typer.Option("--zeta", help="commanded damping ratio ζ_c [–], > 0 (see docs/design.md)")
+    ] = None,
     omega_n: Annotated[float | None, typer.Option("--omega-n", help="natural frequency ω_n [rad/s]")] = None,
     M: Annotated[float | None, typer.Option("--M", help="simulated mass [kg]")] = None,
     B: Annotated[float | None, typer.Option("--B", help="simulated damping [N s/m]")] = None,
     K: Annotated[float | None, typer.Option("--K", help="simulated stiffness [N/m]")] = None,
-    compensation: Annotated[Compensation, typer.Option(help="phase-lag compensation")] = Compensation.none,
+    compensation: Annotated[
+        Compensation, typer.Option(help="phase-lag compensation (none: the paper's Eq. 29)")
+    ] = Compensation.none,
     allow_unstable_controller: Annotated[
         bool,
         typer.Option(help="accept a controller pole on/outside |z| = 1 if the closed loop is stable"),
@@ -120,6 +134,9 @@ def design(
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
 ) -> None:
     """Design the Eq. 29 controller for a simulated structure and predict its fidelity."""
+    from vivrig.config import load_rig
+    from vivrig.design import design_controller
+
     rig = load_rig(rig_file)
     st = _structure(rig, m_star, zeta, omega_n, M, B, K)
     d = design_controller(rig, st, compensation, allow_unstable_controller=allow_unstable_controller)
@@ -135,6 +152,7 @@ def bode(
     out: Annotated[Path, typer.Option("--out", help="folder for the PNG figures")] = Path("out/bode"),
 ) -> None:
     """Write Bode diagrams equivalent to Figs. 3, 4, 5 and the δζ line of Fig. 7."""
+    from vivrig.config import load_rig
     from vivrig.report.bode import write_bode_figures
 
     rig = load_rig(rig_file)
@@ -150,7 +168,9 @@ def demo(
     quick: Annotated[
         bool, typer.Option("--quick", help="small matrices: the whole chain in under a minute")
     ] = False,
-    workers: Annotated[int, typer.Option("--workers", help="parallel workers for the water series")] = 2,
+    workers: Annotated[
+        int, typer.Option("--workers", min=1, help="parallel workers for the water series [processes]")
+    ] = 2,
     executor: Annotated[
         str | None, typer.Option("--executor", help="serial, processes or dask (default: processes)")
     ] = None,
@@ -166,6 +186,7 @@ def demo(
     import time
 
     from vivrig.campaign import make_executor
+    from vivrig.config import reference_rig_path
     from vivrig.experiments.paper import FULL, QUICK, run_all
     from vivrig.report.html import build_report
 
@@ -206,13 +227,13 @@ def analyze(
     mass_outside: Annotated[
         float | None, typer.Option("--mass-outside", help="mass outside the load cells [kg]")
     ] = None,
-    m_star: Annotated[float | None, typer.Option("--m-star", help="mass ratio")] = None,
+    m_star: Annotated[float | None, typer.Option("--m-star", help="mass ratio m* [–]")] = None,
     omega_n: Annotated[float | None, typer.Option("--omega-n", help="natural frequency [rad/s]")] = None,
     amplifier_cutoff_hz: Annotated[
         float | None, typer.Option("--amplifier-cutoff-hz", help="load-cell amplifier cut-off [Hz]")
     ] = None,
     amplifier_order: Annotated[
-        int | None, typer.Option("--amplifier-order", help="load-cell amplifier Butterworth order")
+        int | None, typer.Option("--amplifier-order", help="load-cell amplifier Butterworth order [poles]")
     ] = None,
     amplifier: Annotated[
         str | None, typer.Option("--amplifier", help="'none': the forces were not low-passed")
@@ -229,7 +250,7 @@ def analyze(
     cutoff_hz: Annotated[
         float | None, typer.Option("--cutoff-hz", help="override the automatic filter cut-off [Hz]")
     ] = None,
-    min_cycles: Annotated[int, typer.Option("--min-cycles", min=1, help="fewest steady cycles")] = 5,
+    min_cycles: Annotated[int, typer.Option("--min-cycles", min=1, help="fewest steady cycles [cycles]")] = 5,
     force_channel: Annotated[
         str | None,
         typer.Option(
@@ -238,10 +259,12 @@ def analyze(
         ),
     ] = None,
     skip_s: Annotated[
-        float, typer.Option("--skip-s", min=0.0, help="ignore cycles starting in the first SKIP_S seconds")
+        float, typer.Option("--skip-s", min=0.0, help="ignore cycles starting in the first SKIP_S [s]")
     ] = 0.0,
 ) -> None:
     """Force coefficients per oscillation cycle (Eqs. 1–7), mean ± std over the steady part."""
+    import numpy as np
+
     from vivrig.analysis import CYCLE_COLUMNS, Options, load_record
     from vivrig.analysis import analyze as run_analysis
 
@@ -343,20 +366,25 @@ def run(
 
 @app.command("freqresp-series")
 def freqresp_series(
-    experiment: Annotated[Path, typer.Argument(help="frequency-response experiment TOML")] = Path(
-        "examples/vcta/freqresp.toml"
-    ),
+    experiment: Annotated[
+        Path | None,
+        typer.Argument(help="frequency-response experiment TOML [default: the shipped vcta/freqresp.toml]"),
+    ] = None,
     out: Annotated[Path, typer.Option("--out", help="folder for table, summary and figure")] = Path(
         "out/freqresp"
     ),
     set_: Annotated[list[str] | None, typer.Option("--set", help="override a key of every run")] = None,
     quick: Annotated[bool, typer.Option("--quick", help="one system, three frequencies, 20 cycles")] = False,
 ) -> None:
-    """The paper's frequency-response series in air: ζ_s and δζ against ω_mod (Figs. 7–8)."""
+    """The paper's frequency-response series in air: ζ_s and δζ against ω_mod (Figs. 7–8).
+
+    The shipped experiment runs the reference rig's twin as the rig file describes it, 1 mm of
+    backlash in the drive included; `--set twin.backlash_m=0` runs it without (as the demo does)."""
     from rich.progress import Progress
 
     from vivrig.experiments.freqresp import PAPER_OMEGAS, PAPER_SYSTEMS, run_series, write_results
 
+    experiment = experiment or example("vcta/freqresp.toml")
     systems = ((5.0, 0.01),) if quick else PAPER_SYSTEMS
     omegas = (2.0, 5.0, 8.0) if quick else PAPER_OMEGAS
     with Progress(console=console, transient=True) as bar:
@@ -412,6 +440,25 @@ def calibrate(
     t.add_row("relative residual rms", f"{ident.residual_rms:.3g}")
     console.print(t)
     console.print(f"wrote {out}")
+
+
+@app.command()
+def examples(
+    dest: Annotated[Path, typer.Argument(help="folder to copy the shipped examples into")] = Path(
+        "vivrig-examples"
+    ),
+    force: Annotated[bool, typer.Option("--force", help="replace files that exist already")] = False,
+    list_only: Annotated[bool, typer.Option("--list", help="list the shipped files; copy nothing")] = False,
+) -> None:
+    """Copy the shipped rig, experiments and campaign into DEST, to edit and run from anywhere."""
+    from vivrig.shipped import EXAMPLES, copy_examples, names
+
+    if list_only:
+        for n in names():
+            console.print(str(EXAMPLES / n))
+        return
+    written = copy_examples(dest, overwrite=force)
+    console.print(f"wrote {len(written)} files to {dest}; try: vivrig run {dest / 'vcta' / 'pluck.toml'}")
 
 
 @app.command()

@@ -288,7 +288,9 @@ def load_rig(path: str | Path) -> Rig:
 
 def reference_rig_path() -> Path:
     """The built-in VCTA reference rig shipped with the package."""
-    return Path(__file__).parent / "data" / "vcta_rig.toml"
+    from vivrig.shipped import example
+
+    return example("vcta/rig.toml")
 
 
 def reference_rig() -> Rig:

@@ -23,7 +23,8 @@ def run_cmd(
         Path | None, typer.Option("--out", help="campaign folder (default: next to the file)")
     ] = None,
     workers: Annotated[
-        int, typer.Option("--workers", help="parallel workers; > 1 uses local processes by default")
+        int,
+        typer.Option("--workers", help="parallel workers [processes]; > 1 runs local processes by default"),
     ] = 1,
     scheduler: Annotated[
         str | None, typer.Option("--scheduler", help="Dask scheduler, tcp://host:port")
@@ -35,7 +36,7 @@ def run_cmd(
         ),
     ] = None,
     batch: Annotated[
-        int | None, typer.Option("--batch", help="runs per task (default ~4 tasks/worker)")
+        int | None, typer.Option("--batch", help="runs per task [runs] (default ~4 tasks per worker)")
     ] = None,
 ) -> None:
     """Execute every run of the matrix not already complete; catalogue each in

@@ -42,7 +42,7 @@ class Design:
 
     @property
     def stable(self) -> bool:
-        return self.closed_loop_radius < 1.0 and self.controller_radius < 1.0
+        return self.closed_loop_radius < 1.0 and self.controller_radius <= 1.0 + MARGINAL_POLE
 
     def to_json(self) -> dict:
         rig, c = self.rig, self.controller
@@ -123,6 +123,13 @@ def _closed_loop_instability(rig: Rig, ctrl: Controller, radius: float) -> str:
     )
 
 
+# A controller pole this close to the unit circle is the undamped structure itself (ζ_c = 0),
+# on the circle by construction, where rounding alone puts it a hair inside or outside: one
+# rule, not the last bit, decides. 1e-9 in |z| at 1 kHz is a growth rate below 1e-6 /s, an
+# amplitude change under 0.4 % in an hour of running (docs/design.md, "Refusals").
+MARGINAL_POLE = 1e-9
+
+
 def checked_controller(
     rig: Rig,
     structure: SimulatedStructure,
@@ -145,7 +152,7 @@ def checked_controller(
     st = structure
     if cl_rad >= 1.0:
         raise DesignError(_closed_loop_instability(rig, ctrl, cl_rad))
-    if c_rad >= 1.0 and not allow_unstable_controller:
+    if c_rad > 1.0 + MARGINAL_POLE and not allow_unstable_controller:
         s = np.log(ctrl.discrete_poles().astype(complex)) / ctrl.dt
         worst = s[np.argmax(s.real)]
         raise DesignError(

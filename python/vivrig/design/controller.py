@@ -15,25 +15,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import StrEnum
 
 import control
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy import signal
 
+from vivrig.choices import Compensation
 from vivrig.config import Rig
 from vivrig.design.structure import SimulatedStructure
 from vivrig.errors import DesignError
 from vivrig.model.blocks import butterworth_zpk
 from vivrig.model.lti import Complex, cascade, differentiate, ss
-
-
-class Compensation(StrEnum):
-    none = "none"
-    lead = "lead"
-    filter_cutoff = "filter-cutoff"
-    auto = "auto"
 
 
 @dataclass(frozen=True)

@@ -7,11 +7,15 @@ OUT     ?= out/demo
 .PHONY: demo test install lint bench clean
 
 $(PY):
+	@echo "make: creating $(VENV) (python3 -m venv)"
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 
 # Reinstall whenever the Python package, the Rust crates or the build metadata change.
 $(STAMP): $(PY) pyproject.toml Cargo.toml $(shell find crates -name '*.rs' -o -name Cargo.toml) $(shell find python -name '*.py')
+	@echo "make: installing vivrig and its dependencies into $(VENV), building the Rust core in"
+	@echo "      release mode (cargo, through maturin): 2-4 minutes on 2 cores the first time, quiet"
+	@echo "      meanwhile; later builds take seconds"
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
@@ -22,6 +26,8 @@ demo: install
 
 test: install
 	cargo test --quiet
+	@echo "make: the core again without the Linux real-time path (--no-default-features), as other platforms build it"
+	cargo test --quiet -p vivrig-core --no-default-features
 	$(PY) -m pytest
 
 lint: install

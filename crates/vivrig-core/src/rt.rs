@@ -1,5 +1,11 @@
-//! Wall-clock real time: absolute deadlines on CLOCK_MONOTONIC, SCHED_FIFO and mlockall
-//! where permitted, and an honest report of what was obtained.
+//! Wall-clock real time: absolute deadlines, SCHED_FIFO and mlockall where permitted, and an
+//! honest report of what was obtained.
+//!
+//! On Linux with the `realtime` feature (the default) the clock sleeps on CLOCK_MONOTONIC with
+//! `clock_nanosleep(TIMER_ABSTIME)` and the thread asks for SCHED_FIFO. Elsewhere (macOS,
+//! Windows, or the feature off) the same clock sleeps to absolute `Instant` deadlines through
+//! the standard library and asks for nothing: a run in real time still works and reports
+//! `sched_fifo: false`, and everything in simulated time is unchanged.
 
 use crate::io::{Clock, TickTiming};
 
@@ -11,56 +17,18 @@ pub struct RtGrant {
     pub mlockall: bool,
 }
 
-/// Ask for SCHED_FIFO at `priority` for the calling thread and lock memory; report what
-/// was granted. Refusals are normal on shared machines and are not errors.
-pub fn request_realtime(priority: i32) -> RtGrant {
-    // SAFETY: plain libc calls on the current thread with valid arguments.
-    unsafe {
-        let param = libc::sched_param {
-            sched_priority: priority,
-        };
-        let fifo = libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) == 0;
-        let locked = libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) == 0;
-        RtGrant {
-            sched_fifo: fifo,
-            priority: if fifo { priority } else { 0 },
-            mlockall: locked,
-        }
-    }
-}
-
-fn now_ts() -> libc::timespec {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: valid pointer to a timespec.
-    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
-    ts
-}
-
-fn add_ns(ts: &mut libc::timespec, ns: i64) {
-    let total = ts.tv_nsec + ns;
-    ts.tv_sec += (total / 1_000_000_000) as libc::time_t;
-    ts.tv_nsec = (total % 1_000_000_000) as libc::c_long;
-}
-
-fn diff_s(a: &libc::timespec, b: &libc::timespec) -> f64 {
-    (a.tv_sec - b.tv_sec) as f64 + (a.tv_nsec - b.tv_nsec) as f64 * 1e-9
-}
-
 /// A clock that sleeps to absolute deadlines `start + k·T` (never relative sleeps, so
 /// lateness does not accumulate).
 pub struct RtClock {
     period_ns: i64,
     period: f64,
-    deadline: libc::timespec,
-    last_wake: libc::timespec,
+    deadline: os::Instant,
+    last_wake: os::Instant,
 }
 
 impl RtClock {
     pub fn new(period: f64) -> Self {
-        let now = now_ts();
+        let now = os::now();
         RtClock {
             period_ns: (period * 1e9).round() as i64,
             period,
@@ -72,29 +40,117 @@ impl RtClock {
 
 impl Clock for RtClock {
     fn start(&mut self) {
-        self.deadline = now_ts();
+        self.deadline = os::now();
         self.last_wake = self.deadline;
     }
 
     fn wait_next(&mut self) -> TickTiming {
-        add_ns(&mut self.deadline, self.period_ns);
+        self.deadline = os::add_ns(self.deadline, self.period_ns);
+        os::sleep_until(&self.deadline);
+        let woke = os::now();
+        let t = TickTiming {
+            lateness: os::diff_s(&woke, &self.deadline).max(0.0),
+            period_error: os::diff_s(&woke, &self.last_wake) - self.period,
+        };
+        self.last_wake = woke;
+        t
+    }
+}
+
+pub use os::request_realtime;
+
+#[cfg(all(feature = "realtime", target_os = "linux"))]
+mod os {
+    use super::RtGrant;
+
+    pub type Instant = libc::timespec;
+
+    /// Ask for SCHED_FIFO at `priority` for the calling thread and lock memory; report what
+    /// was granted. Refusals are normal on shared machines and are not errors.
+    pub fn request_realtime(priority: i32) -> RtGrant {
+        // SAFETY: plain libc calls on the current thread with valid arguments.
+        unsafe {
+            let param = libc::sched_param {
+                sched_priority: priority,
+            };
+            let fifo =
+                libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) == 0;
+            let locked = libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) == 0;
+            RtGrant {
+                sched_fifo: fifo,
+                priority: if fifo { priority } else { 0 },
+                mlockall: locked,
+            }
+        }
+    }
+
+    pub fn now() -> Instant {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: valid pointer to a timespec.
+        unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+        ts
+    }
+
+    pub fn add_ns(mut ts: Instant, ns: i64) -> Instant {
+        let total = ts.tv_nsec + ns;
+        ts.tv_sec += (total / 1_000_000_000) as libc::time_t;
+        ts.tv_nsec = (total % 1_000_000_000) as libc::c_long;
+        ts
+    }
+
+    pub fn diff_s(a: &Instant, b: &Instant) -> f64 {
+        (a.tv_sec - b.tv_sec) as f64 + (a.tv_nsec - b.tv_nsec) as f64 * 1e-9
+    }
+
+    pub fn sleep_until(deadline: &Instant) {
         // SAFETY: valid timespec; TIMER_ABSTIME sleeps until the absolute deadline.
         unsafe {
             while libc::clock_nanosleep(
                 libc::CLOCK_MONOTONIC,
                 libc::TIMER_ABSTIME,
-                &self.deadline,
+                deadline,
                 std::ptr::null_mut(),
             ) == libc::EINTR
             {}
         }
-        let woke = now_ts();
-        let t = TickTiming {
-            lateness: diff_s(&woke, &self.deadline).max(0.0),
-            period_error: diff_s(&woke, &self.last_wake) - self.period,
-        };
-        self.last_wake = woke;
-        t
+    }
+}
+
+#[cfg(not(all(feature = "realtime", target_os = "linux")))]
+mod os {
+    use super::RtGrant;
+
+    pub type Instant = std::time::Instant;
+
+    /// Nothing to ask for without the Linux real-time calls: the grant says so.
+    pub fn request_realtime(_priority: i32) -> RtGrant {
+        RtGrant::default()
+    }
+
+    pub fn now() -> Instant {
+        Instant::now()
+    }
+
+    pub fn add_ns(t: Instant, ns: i64) -> Instant {
+        t + std::time::Duration::from_nanos(ns.max(0) as u64)
+    }
+
+    pub fn diff_s(a: &Instant, b: &Instant) -> f64 {
+        if a >= b {
+            a.duration_since(*b).as_secs_f64()
+        } else {
+            -b.duration_since(*a).as_secs_f64()
+        }
+    }
+
+    pub fn sleep_until(deadline: &Instant) {
+        let now = Instant::now();
+        if *deadline > now {
+            std::thread::sleep(*deadline - now);
+        }
     }
 }
 
@@ -114,5 +170,8 @@ mod tests {
         assert!(el >= 0.049, "50 ticks of 1 ms took {el} s");
         let g = request_realtime(10);
         assert_eq!(g.sched_fifo, g.priority == 10);
+        if !cfg!(all(feature = "realtime", target_os = "linux")) {
+            assert_eq!(g, RtGrant::default(), "a portable build asks for nothing");
+        }
     }
 }

@@ -66,11 +66,17 @@ def test_forced_zero_crossing_and_free_interpolation():
     assert forced.free_at(free, 5.5) == pytest.approx(1.1)
 
 
-def test_demo_quick_writes_report_and_headline(tmp_path):
-    out = tmp_path / "demo"
+@pytest.fixture(scope="module")
+def quick_demo(tmp_path_factory):
+    out = tmp_path_factory.mktemp("quick") / "demo"
     p = subprocess.run([sys.executable, "-m", "vivrig.cli", "demo", "--quick", "--out", str(out)],
                        capture_output=True, text=True)  # fmt: skip
     assert p.returncode == 0, p.stderr[-2000:]
+    return out, p
+
+
+def test_demo_quick_writes_report_and_headline(quick_demo):
+    out, p = quick_demo
     head = json.loads((out / "summary.json").read_text())["headline"]
     for z, paper in ((0.01, 1.15), (0.02, 1.1), (0.05, 0.85)):
         h = head[f"peak_A_D_zeta_s_{z:g}"]
@@ -100,3 +106,55 @@ def test_report_refuses_a_folder_without_results(tmp_path):
     )
     err = " ".join(p.stderr.split())
     assert p.returncode == 2 and "free.json" in err and "not valid JSON" in err
+
+
+def test_report_figures_read_as_intended(quick_demo):
+    """The report's defects a reader found: Fig. 6's twin phase at +180° against the model's
+    −180°, the twin drawn as stars (stars mark the paper), Fig. 10's title cut off, Fig. 11's
+    axis reading `phi_deg`, a 5 pt legend in Fig. 7, Fig. 8's model as tick marks."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from vivrig.report.figures import all_figures
+    from vivrig.report.html import load_results
+
+    figs = all_figures(load_results(quick_demo[0]))
+    assert len(figs) >= 10
+    for name, fig in figs.items():
+        canvas = FigureCanvasAgg(fig)
+        canvas.draw()
+        width = fig.bbox.width
+        texts = [fig._suptitle] if fig._suptitle else []
+        for ax in fig.axes:
+            texts += [ax.title, ax.xaxis.label, ax.yaxis.label]
+            texts += ax.get_legend().get_texts() if ax.get_legend() else []
+        for text in texts:
+            if text.get_text() and text.get_visible():
+                box = text.get_window_extent(renderer=canvas.get_renderer())
+                assert box.x0 >= -1 and box.x1 <= width + 1, f"{name}: {text.get_text()!r} leaves the figure"
+        for ax in fig.axes:
+            assert "phi_deg" not in ax.get_ylabel() + ax.get_xlabel(), name
+            if ax.get_legend():
+                assert min(t.get_fontsize() for t in ax.get_legend().get_texts()) >= 7, name
+            for line in ax.get_lines():
+                if line.get_marker() == "*":  # the paper's values only: black, or edged in black
+                    assert line.get_label() == "paper" or line.get_markeredgecolor() in ("k", "black"), name
+    for line in figs["fig8_detail.png"].axes[0].get_lines():
+        assert line.get_marker() != "_", "Fig. 8: a model drawn as tick marks"
+    phase_ax = figs["fig6_bode.png"].axes[1]
+    for line in phase_ax.get_lines():
+        assert max(line.get_ydata()) <= 0.0 and min(line.get_ydata()) > -360.0  # one branch
+
+
+def test_drawing_a_figure_leaves_the_backend_alone():
+    """Importing the report's figure modules switched a notebook's backend to Agg."""
+    probe = (
+        "import matplotlib\n"
+        "matplotlib.use('pdf')\n"
+        "from vivrig.report import bode, figures\n"
+        "from vivrig.config import reference_rig\n"
+        "fig = bode.fig3_plant(reference_rig())\n"
+        "print(type(fig).__name__, matplotlib.get_backend())\n"
+    )
+    p = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr[-1000:]
+    assert p.stdout.split() == ["Figure", "pdf"]

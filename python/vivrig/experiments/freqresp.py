@@ -24,6 +24,7 @@ import numpy as np
 
 from vivrig.analysis import Options, analyze, load_record
 from vivrig.design import omega_mod, predict
+from vivrig.report.canvas import save
 from vivrig.report.figures import freqresp_series_figure
 from vivrig.runtime.experiment import load_experiment
 from vivrig.runtime.run import controller_for, execute
@@ -136,5 +137,5 @@ def write_results(points: list[Point], out: Path) -> dict:
     model_err = max(abs(p.zeta_s - p.zeta_s_model) for p in points)
     summary = {"fit": fit, "max_abs_measured_minus_model": model_err, "n_runs": len(points)}
     (out / "freqresp.json").write_text(json.dumps(summary, indent=2))
-    freqresp_series_figure([asdict(p) for p in points], fit, out)
+    save(freqresp_series_figure([asdict(p) for p in points], fit), out / "fig7_freqresp.png")
     return summary

@@ -4,11 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from vivrig.config import Rig
 from vivrig.design import (
@@ -20,6 +17,7 @@ from vivrig.design import (
     predict,
 )
 from vivrig.model.plant import VARIANT_LABELS, Variant, plant_freq
+from vivrig.report.canvas import figure, save
 
 COLORS = {"a": "tab:blue", "b": "tab:orange", "c": "tab:green", "d": "tab:red", "s": "black"}
 
@@ -29,7 +27,7 @@ def _bode(ax_mag, ax_ph, w, H, key, style="-"):
     ax_ph.semilogx(w, np.degrees(np.unwrap(np.angle(H))), style, color=COLORS[key])
 
 
-def _finish(fig, ax_mag, ax_ph, title: str, path: Path) -> Path:
+def _finish(fig: Figure, ax_mag, ax_ph, title: str) -> Figure:
     ax_mag.set_ylabel("magnitude [dB]")
     ax_ph.set_ylabel("phase [deg]")
     ax_ph.set_xlabel("ω [rad/s]")
@@ -37,19 +35,16 @@ def _finish(fig, ax_mag, ax_ph, title: str, path: Path) -> Path:
         ax.grid(True, which="both", alpha=0.3)
     ax_mag.legend(fontsize=8)
     ax_mag.set_title(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return fig
 
 
-def fig3_plant(rig: Rig, out: Path) -> Path:
+def fig3_plant(rig: Rig) -> Figure:
     """Fig. 3: plant F_fi/v_c (Eq. 24), variants a–d."""
     w = np.geomspace(1.0, 1e5, 1500)
-    fig, (am, ap) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    fig, (am, ap) = figure(2, 1, figsize=(7, 6), sharex=True)
     for v in Variant:
         _bode(am, ap, w, plant_freq(rig, v, w), v.value)
-    return _finish(fig, am, ap, "Fig. 3: plant F_fi / v_c [N s/m]", out / "fig3_plant.png")
+    return _finish(fig, am, ap, "Fig. 3: plant F_fi / v_c [N s/m]")
 
 
 def _closed_loops(
@@ -58,37 +53,35 @@ def _closed_loops(
     zeta: float,
     omega_n: float,
     w: np.ndarray,
-    out_name: str,
     title: str,
-    out: Path,
-):
+) -> Figure:
     st = from_nondimensional(rig, m_star, zeta, omega_n)
     ctrl = build_controller(rig, st, Compensation.none)
-    fig, (am, ap) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    fig, (am, ap) = figure(2, 1, figsize=(7, 6), sharex=True)
     for v in Variant:
         H = closed_loop_freq(rig, ctrl, w, variant=v, sampled=False, forcing="fluid")
         _bode(am, ap, w, H, v.value)
     _bode(am, ap, w, desired_freq(st, w), "s", "--")
-    return _finish(fig, am, ap, title, out / out_name)
+    return _finish(fig, am, ap, title)
 
 
-def fig4_closed_loop(rig: Rig, out: Path) -> Path:
+def fig4_closed_loop(rig: Rig) -> Figure:
     """Fig. 4: closed loop y/F_w (Eq. 22), m* = 4, ω_n = 5 rad/s, ζ = 0.05."""
     w = np.geomspace(0.5, 1e4, 1500)
-    return _closed_loops(rig, 4, 0.05, 5, w, "fig4_closed_loop.png", "Fig. 4: closed loop y / F_w [m/N]", out)
+    return _closed_loops(rig, 4, 0.05, 5, w, "Fig. 4: closed loop y / F_w [m/N]")
 
 
-def fig5_detail(rig: Rig, out: Path) -> Path:
+def fig5_detail(rig: Rig) -> Figure:
     """Fig. 5: detail of the closed loop below the natural frequency."""
     w = np.linspace(0.5, 5.0, 400)
-    return _closed_loops(rig, 4, 0.05, 5, w, "fig5_detail.png", "Fig. 5: closed loop below ω_n", out)
+    return _closed_loops(rig, 4, 0.05, 5, w, "Fig. 5: closed loop below ω_n")
 
 
-def fig7_delta_zeta(rig: Rig, out: Path) -> Path:
+def fig7_delta_zeta(rig: Rig) -> Figure:
     """Fig. 7 (right): predicted δζ against ω_mod for the paper's five systems, per compensation."""
     systems = [(5, 0.05), (5, 0.01), (5, 0.0), (3, 0.01), (7, 0.01)]
     w = np.linspace(2, 8, 49)
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = figure(figsize=(7, 4.5))
     markers = {
         Compensation.none: "o",
         Compensation.lead: "s",
@@ -120,18 +113,15 @@ def fig7_delta_zeta(rig: Rig, out: Path) -> Path:
     ax.set_title("Fig. 7 (right): predicted δζ, the paper's five systems, m* = 4")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = out / "fig7_delta_zeta.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return fig
 
 
 def write_bode_figures(rig: Rig, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
-    return [
-        fig3_plant(rig, out),
-        fig4_closed_loop(rig, out),
-        fig5_detail(rig, out),
-        fig7_delta_zeta(rig, out),
-    ]
+    figs = {
+        "fig3_plant.png": fig3_plant(rig),
+        "fig4_closed_loop.png": fig4_closed_loop(rig),
+        "fig5_detail.png": fig5_detail(rig),
+        "fig7_delta_zeta.png": fig7_delta_zeta(rig),
+    }
+    return [save(fig, out / name, dpi=120) for name, fig in figs.items()]

@@ -6,16 +6,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from vivrig import paper_values
 from vivrig.design.fidelity import omega_mod
+from vivrig.report.canvas import figure, save
 
 PAPER_STYLE = {"marker": "*", "color": "black", "markersize": 13, "linestyle": "none", "label": "paper"}
+# the results' keys as a reader reads them on an axis
+AXIS_LABELS = {"C_l": "C_l", "phi_deg": "φ [deg]", "C_lv": "C_lv", "C_la": "C_la"}
 ZETA_COLORS = {0.01: "tab:blue", 0.02: "tab:orange", 0.05: "tab:green", 0.018: "tab:purple"}
 
 
@@ -27,29 +27,25 @@ def _label(ax, xlabel: str, ylabel: str, title: str, legend: int = 8) -> None:
     ax.set_title(title)
 
 
-def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
-
-
-def fig6_bode(points: list[dict], out: Path) -> Path:
+def fig6_bode(points: list[dict]) -> Figure:
     """Fig. 6: magnitude and phase of the achieved response for ω_n = 5, ζ_c = 0.01, against the
     desired second-order system."""
     ps = [p for p in points if p["omega_n"] == 5.0 and p["zeta_c"] == 0.01]
     w = np.linspace(1.5, 8.5, 300)
     r = w / 5.0
     desired = 1.0 / (1 - r**2 + 2j * 0.01 * r)
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6, 5.5), sharex=True)
+    fig, (a1, a2) = figure(2, 1, figsize=(6, 5.5), sharex=True)
     a1.semilogy(w, np.abs(desired), "k-", lw=0.8, label="desired")
     a2.plot(w, np.degrees(np.angle(desired)), "k-", lw=0.8)
     if ps:
         wo = np.array([p["omega"] for p in ps])
         ro = wo / 5.0
         mag = np.array([p["magnitude_ratio"] for p in ps]) / np.abs(1 - ro**2 + 2j * 0.01 * ro)
-        a1.semilogy(wo, mag, "r*", label="twin")
-        a2.plot(wo, [-p["phase_deg"] for p in ps], "r*")  # motion lags the force by φ
+        a1.semilogy(wo, mag, "o", color="tab:red", label="twin")
+        # motion lags the force by φ; drawn on the model's branch, (−360°, 0°], so that a lag
+        # just past 180° reads −181°, not +179°
+        lag = -np.array([p["phase_deg"] for p in ps])
+        a2.plot(wo, np.where(lag > 0.0, lag - 360.0, lag), "o", color="tab:red")
     a1.set_ylabel("|y/y_static|")
     a2.set_ylabel("phase [deg]")
     a2.set_xlabel("ω [rad/s]")
@@ -57,12 +53,12 @@ def fig6_bode(points: list[dict], out: Path) -> Path:
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
     fig.suptitle("Fig. 6: frequency response, ω_n = 5 rad/s, ζ_c = 0.01")
-    return _save(fig, out / "fig6_bode.png")
+    return fig
 
 
-def fig7_freqresp(results: dict, out: Path) -> Path:
+def fig7_freqresp(results: dict) -> Figure:
     """Fig. 7: ζ_s against ω (left) and δζ against ω_mod (right), the paper's controller and auto."""
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (a1, a2) = figure(1, 2, figsize=(11, 4.2))
     for comp, mk in (("none", "o"), ("auto", "s")):
         pts = results[comp]["points"]
         for wn, zc in sorted({(p["omega_n"], p["zeta_c"]) for p in pts}):
@@ -99,33 +95,38 @@ def fig7_freqresp(results: dict, out: Path) -> Path:
     a1.set_ylabel("ζ_s (points: twin, lines: model)")
     a2.set_xlabel("ω_mod [rad/s]")
     a2.set_ylabel("δζ = ζ_s − ζ_c")
-    a1.legend(fontsize=6, ncol=2)
-    a2.legend(fontsize=7)
+    a1.legend(fontsize=8, ncol=2)
+    a2.legend(fontsize=8)
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
     fig.suptitle(
         "Fig. 7: system damping from frequency-response runs in air (filled: paper's controller; open: auto)"
     )
-    return _save(fig, out / "fig7_freqresp.png")
+    return fig
 
 
-def fig8_detail(results: dict, out: Path) -> Path:
+def fig8_detail(results: dict) -> Figure:
     """Fig. 8: ζ_c = 0.01 below ω_n: experiments against the model and the desired system."""
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = figure(figsize=(6, 4))
     for comp, mk in (("none", "o"), ("auto", "s")):
         ps = [p for p in results[comp]["points"] if p["zeta_c"] == 0.01 and p["omega"] < p["omega_n"]]
-        ax.plot([p["omega"] / p["omega_n"] for p in ps], [p["zeta_s"] for p in ps], mk, label=f"twin, {comp}")
-        ax.plot(
-            [p["omega"] / p["omega_n"] for p in ps],
-            [p["zeta_s_model"] for p in ps],
-            "_",
-            ms=14,
-            color=ax.lines[-1].get_color(),
-            label=f"model, {comp}",
+        (pts,) = ax.plot(
+            [p["omega"] / p["omega_n"] for p in ps], [p["zeta_s"] for p in ps], mk, label=f"twin, {comp}"
         )
+        # the model as one line per system: points of three ω_n joined would read as scatter
+        for k, wn in enumerate(sorted({p["omega_n"] for p in ps})):
+            line = sorted((p for p in ps if p["omega_n"] == wn), key=lambda p: p["omega"])
+            ax.plot(
+                [p["omega"] / wn for p in line],
+                [p["zeta_s_model"] for p in line],
+                "-",
+                lw=0.8,
+                color=pts.get_color(),
+                label=f"model, {comp}" if k == 0 else None,
+            )
     ax.axhline(0.01, color="k", lw=0.8, label="desired ζ = 0.01")
     _label(ax, "ω/ω_n", "ζ_s", "Fig. 8: ζ_c = 0.01 below ω_n", legend=8)
-    return _save(fig, out / "fig8_detail.png")
+    return fig
 
 
 def _ok(rows: list[dict]) -> list[dict]:
@@ -153,45 +154,45 @@ def _series(ax, rows, x: str, y: str, paper: dict | None = None):
     ax.grid(True, alpha=0.3)
 
 
-def figs9_10_frequencies(rows: list[dict], out: Path) -> list[Path]:
+def figs9_10_frequencies(rows: list[dict]) -> tuple[Figure, Figure]:
     """Fig. 9: ω_f/ω_n and ω/ω_n against ω_n; Fig. 10: ω_a/ω_f and ω/ω_f (lock-in at 1)."""
     ok = _ok(rows)
     wn = [r["omega_n"] for r in ok]
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = figure(figsize=(6, 4))
     ax.plot(wn, [r["omega_f"] / r["omega_n"] for r in ok], "o", label="ω_f/ω_n")
     ax.plot(wn, [r["omega"] / r["omega_n"] for r in ok], "x", label="ω/ω_n")
     ax.axhline(1.0, color="k", lw=0.6)
     _label(ax, "ω_n [rad/s]", "frequency ratio", "Fig. 9: forcing and motion frequency over ω_n", legend=10)
-    p9 = _save(fig, out / "fig9_frequency_ratio.png")
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig9 = fig
+    fig, ax = figure(figsize=(6, 4))
     ax.plot(wn, [r["omega_a"] / r["omega_f"] for r in ok], "o", label="ω_a/ω_f")
     ax.plot(wn, [r["omega"] / r["omega_f"] for r in ok], "x", label="ω/ω_f")
     ax.axhline(1.0, color="k", lw=0.6, label="lock-in")
-    title = "Fig. 10: actual natural frequency (with added mass) and motion over forcing"
+    title = "Fig. 10: ω_a/ω_f and ω/ω_f (ω_a with added mass)"
     _label(ax, "ω_n [rad/s]", "ratio", title, legend=10)
-    return [p9, _save(fig, out / "fig10_lock_in.png")]
+    return fig9, fig
 
 
-def figs11_12_low_damping(rows: list[dict], out: Path) -> list[Path]:
+def figs11_12_low_damping(rows: list[dict]) -> tuple[Figure, Figure]:
     low = [r for r in rows if r["zeta_target"] == min(r["zeta_target"] for r in rows)]
-    paths = []
-    for name, keys, title in (
-        ("fig11_Cl_phi.png", ("C_l", "phi_deg"), "Fig. 11: C_l and φ"),
-        ("fig12_Clv_Cla.png", ("C_lv", "C_la"), "Fig. 12: C_lv and C_la"),
+    figs = []
+    for keys, title in (
+        (("C_l", "phi_deg"), "Fig. 11: C_l and φ"),
+        (("C_lv", "C_la"), "Fig. 12: C_lv and C_la"),
     ):
-        fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+        fig, axes = figure(1, 2, figsize=(10, 3.8))
         for ax, k in zip(axes, keys, strict=True):
             _series(ax, low, "V_rm", k)
             ax.set_xlabel("V_rm")
-            ax.set_ylabel(k)
+            ax.set_ylabel(AXIS_LABELS[k])
         fig.suptitle(f"{title} with per-cycle standard deviation, ζ_s = {low[0]['zeta_target']:g}")
-        paths.append(_save(fig, out / name))
-    return paths
+        figs.append(fig)
+    return figs[0], figs[1]
 
 
-def figs13_14_free(rows: list[dict], out: Path, x: str, name: str, title: str) -> Path:
+def figs13_14_free(rows: list[dict], x: str, title: str) -> Figure:
 
-    fig, axes = plt.subplots(3, 2, figsize=(11, 10))
+    fig, axes = figure(3, 2, figsize=(11, 10))
     panels = (
         ("A_D", "A/D", {5.2: paper_values.PEAK_A_D[0.01]}),
         ("C_d", "C_d", None),
@@ -223,12 +224,12 @@ def figs13_14_free(rows: list[dict], out: Path, x: str, name: str, title: str) -
     for ax in axes.flat:
         ax.legend(fontsize=7)
     fig.suptitle(title)
-    return _save(fig, out / name)
+    return fig
 
 
-def fig15_forced(forced: dict, free_rows: list[dict], out: Path) -> Path:
+def fig15_forced(forced: dict, free_rows: list[dict]) -> Figure:
 
-    fig, ax = plt.subplots(figsize=(7, 4.6))
+    fig, ax = figure(figsize=(7, 4.6))
     rows = [r for r in forced["rows"] if r["status"] == "done"]
     for v in sorted({r["V_r"] for r in rows}):
         rs = sorted((r for r in rows if r["V_r"] == v), key=lambda r: r["A_D"])
@@ -253,37 +254,36 @@ def fig15_forced(forced: dict, free_rows: list[dict], out: Path) -> Path:
         "Fig. 15: C_lv against A/D, forced and free (stars: paper's zero crossings)",
         legend=8,
     )
-    return _save(fig, out / "fig15_forced_free.png")
+    return fig
+
+
+def all_figures(res: dict) -> dict[str, Figure]:
+    """Every figure the results support, by the file name the report gives it."""
+    figs: dict[str, Figure] = {}
+    if res.get("freqresp"):
+        figs["fig6_bode.png"] = fig6_bode(res["freqresp"]["none"]["points"])
+        figs["fig7_freqresp.png"] = fig7_freqresp(res["freqresp"])
+        figs["fig8_detail.png"] = fig8_detail(res["freqresp"])
+    if res.get("free"):
+        rows = res["free"]
+        figs["fig9_frequency_ratio.png"], figs["fig10_lock_in.png"] = figs9_10_frequencies(rows)
+        figs["fig11_Cl_phi.png"], figs["fig12_Clv_Cla.png"] = figs11_12_low_damping(rows)
+        figs["fig13_free_vs_Vrm.png"] = figs13_14_free(rows, "V_rm", "Fig. 13: free vibration against V_rm")
+        figs["fig14_free_vs_Vf.png"] = figs13_14_free(rows, "V_f", "Fig. 14: free vibration against V_f")
+        if res.get("forced"):
+            figs["fig15_forced_free.png"] = fig15_forced(res["forced"], rows)
+    return figs
 
 
 def write_all(res: dict, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
-    paths: list[Path] = []
-    if res.get("freqresp"):
-        paths += [
-            fig6_bode(res["freqresp"]["none"]["points"], out),
-            fig7_freqresp(res["freqresp"], out),
-            fig8_detail(res["freqresp"], out),
-        ]
-    if res.get("free"):
-        rows = res["free"]
-        paths += figs9_10_frequencies(rows, out)
-        paths += figs11_12_low_damping(rows, out)
-        paths.append(
-            figs13_14_free(rows, out, "V_rm", "fig13_free_vs_Vrm.png", "Fig. 13: free vibration against V_rm")
-        )
-        paths.append(
-            figs13_14_free(rows, out, "V_f", "fig14_free_vs_Vf.png", "Fig. 14: free vibration against V_f")
-        )
-        if res.get("forced"):
-            paths.append(fig15_forced(res["forced"], rows, out))
-    return paths
+    return [save(fig, out / name) for name, fig in all_figures(res).items()]
 
 
-def freqresp_series_figure(points: list[dict], fit: dict, out: Path) -> Path:
+def freqresp_series_figure(points: list[dict], fit: dict) -> Figure:
     """Fig. 7 of one frequency-response series: ζ_s against ω (points: the twin; lines: the
     model), and δζ against ω_mod with its fitted line."""
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (a1, a2) = figure(1, 2, figsize=(11, 4.2))
     systems = sorted({(p["omega_n"], p["zeta_c"]) for p in points})
     for wn, zc in systems:
         ps = [p for p in points if (p["omega_n"], p["zeta_c"]) == (wn, zc)]
@@ -303,5 +303,4 @@ def freqresp_series_figure(points: list[dict], fit: dict, out: Path) -> Path:
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
     fig.suptitle("Fig. 7: system damping ratio from frequency-response runs in air")
-    fig.tight_layout()
-    return _save(fig, out / "fig7_freqresp.png")
+    return fig

@@ -77,6 +77,36 @@ class Analysis:
     steady_window_s: tuple[float, float]
     notes: list[str] = field(default_factory=list)
 
+    def cycles_frame(self):
+        """The per-cycle table as a pandas DataFrame, one row per steady cycle (the cycles the
+        summary averages), columns as `CYCLE_COLUMNS`."""
+        import pandas as pd
+
+        return pd.DataFrame({k: np.asarray(v) for k, v in self.cycles.items()})
+
+    def summary_frame(self):
+        """Mean and standard deviation over the steady cycles, one row per quantity."""
+        import pandas as pd
+
+        rows = {k: {"mean": m, "std": sd} for k, (m, sd) in self.summary.items()}
+        return pd.DataFrame.from_dict(rows, orient="index")
+
+    def __repr__(self) -> str:
+        a = self.summary.get("A_D", (math.nan, math.nan))[0]
+        c = self.summary.get("C_lv", (math.nan, math.nan))[0]
+        return (
+            f"Analysis({self.n_cycles} of {self.n_cycles_total} cycles steady, A/D={a:.4g}, "
+            f"C_lv={c:.4g}, window {self.steady_window_s[0]:.1f}–{self.steady_window_s[1]:.1f} s)"
+        )
+
+    def _repr_html_(self) -> str:
+        from vivrig.reprs import html_table
+
+        rows = [(k, f"{m:.5g} ± {sd:.3g}") for k, (m, sd) in self.summary.items()]
+        rows += [("filter cut-off", f"{self.cutoff_hz:.4g} Hz"), *(("note", n) for n in self.notes)]
+        title = f"per-cycle analysis: {self.n_cycles} of {self.n_cycles_total} cycles steady"
+        return html_table(title, rows)
+
     def summary_json(self) -> dict:
         def clean(x: float) -> float | None:
             return float(x) if math.isfinite(x) else None

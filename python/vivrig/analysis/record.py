@@ -441,17 +441,28 @@ def _read_h5(p: Path, overrides: dict[str, float] | None) -> Record:
                     raise DataError(f"{p}: channel '{name}' cannot be read ({why})") from None
             elif name in CHANNELS_REQUIRED:
                 raise DataError(f"{p}: channel 'channels/{name}' is missing")
-        n = min(len(c) for c in cols.values())
-        cols = {k: v[:n] for k, v in cols.items()}  # a record cut short by a crash: common length
-        try:
-            consts = json.loads(f.attrs.get("constants", "{}"))
-        except (TypeError, json.JSONDecodeError):
-            raise DataError(f"{p}: root attribute 'constants' is not JSON") from None
-        extra = {k: f.attrs[k] for k in ("mode", "verdict", "abort_reason") if k in f.attrs}
-        if extra.get("mode") == "pluck":
-            extra["release_s"] = _pluck_release_s(f.attrs.get("config"), p)
+        attrs = {
+            k: f.attrs[k] for k in ("constants", "mode", "verdict", "abort_reason", "config") if k in f.attrs
+        }
+    return record_from(cols, attrs, str(p), overrides)
+
+
+def record_from(
+    cols: dict[str, np.ndarray], attrs: dict[str, Any], source: str, overrides: dict[str, Any] | None = None
+) -> Record:
+    """A record from its channels and a run record's attributes (docs/run-format.md), as read
+    from an HDF5 file or held in memory by a run's `ArraySink`."""
+    n = min(len(c) for c in cols.values())
+    cols = {k: v[:n] for k, v in cols.items()}  # a record cut short by a crash: common length
+    try:
+        consts = json.loads(attrs.get("constants", "{}"))
+    except (TypeError, json.JSONDecodeError):
+        raise DataError(f"{source}: root attribute 'constants' is not JSON") from None
+    extra = {k: attrs[k] for k in ("mode", "verdict", "abort_reason") if k in attrs}
+    if extra.get("mode") == "pluck":
+        extra["release_s"] = _pluck_release_s(attrs.get("config"), Path(source))
     consts.update({k: v for k, v in (overrides or {}).items() if v is not None})
-    return Record(constants=_constants(consts, str(p)), source=str(p), extra=extra, **cols)
+    return Record(constants=_constants(consts, source), source=source, extra=extra, **cols)
 
 
 def load_record(

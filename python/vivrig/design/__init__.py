@@ -44,6 +44,20 @@ class Design:
     def stable(self) -> bool:
         return self.closed_loop_radius < 1.0 and self.controller_radius <= 1.0 + MARGINAL_POLE
 
+    def __repr__(self) -> str:
+        st, c, dz = self.controller.structure, self.controller, self.prediction.delta_zeta
+        return (
+            f"Design({self.rig.name!r}, m*={st.m_star:.4g}, ζ_c={st.zeta_c:.4g}, ω_n={st.omega_n:.4g} rad/s, "
+            f"compensation={c.compensation.value!r}, stable={self.stable}, "
+            f"δζ over 2–8 rad/s {dz.min():+.2e} … {dz.max():+.2e})"
+        )
+
+    def _repr_html_(self) -> str:
+        from vivrig.design.summary import design_rows, design_title
+        from vivrig.reprs import html_table
+
+        return html_table(design_title(self), design_rows(self))
+
     def to_json(self) -> dict:
         rig, c = self.rig, self.controller
         return {

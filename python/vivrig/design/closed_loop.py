@@ -27,7 +27,7 @@ from vivrig.config import Rig
 from vivrig.design.controller import Controller, sos_state_space, tustin_prewarped_fs
 from vivrig.design.structure import SimulatedStructure
 from vivrig.model import blocks
-from vivrig.model.lti import Complex, siso_freqresp, ss, zoh
+from vivrig.model.lti import Complex, named, siso_freqresp, ss, zoh
 from vivrig.model.plant import Variant, delay_freq, rig_path_freq, sampled_plant_ss
 
 
@@ -208,7 +208,8 @@ def sampled_closed_loop(rig: Rig, ctrl: Controller) -> control.StateSpace:
     The delay is exact: whole samples as a shift register, any remainder inside the ZOH.
     """
     A, B, C, D = _sampled_closed_loop_sparse(rig, ctrl)
-    return ss(A.toarray(), B, C, D, ctrl.dt)
+    loop = ss(A.toarray(), B, C, D, ctrl.dt)
+    return named(loop, "sampled closed loop", ["f_software", "F_w"], ["y", "v_c", "u"])
 
 
 def closed_loop_poles(rig: Rig, ctrl: Controller) -> np.ndarray:

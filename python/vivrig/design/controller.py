@@ -26,7 +26,7 @@ from vivrig.config import Rig
 from vivrig.design.structure import SimulatedStructure
 from vivrig.errors import DesignError
 from vivrig.model.blocks import butterworth_zpk
-from vivrig.model.lti import Complex, cascade, differentiate, ss
+from vivrig.model.lti import Complex, cascade, differentiate, named, ss
 
 
 @dataclass(frozen=True)
@@ -117,11 +117,12 @@ class Controller:
         return s * q_inv * lead / den
 
     def continuous_ss(self) -> control.StateSpace:
-        """python-control StateSpace of C(s), built from its zpk factor pairs."""
+        """python-control StateSpace of C(s) (Eq. 29), filtered force F_f [N] in, velocity
+        command v_c [m/s] out, built from its zpk factor pairs."""
         if len(self.zeros) > len(self.poles):
             raise DesignError("the controller is improper (no rolloff); it has no state-space form")
         sos = signal.zpk2sos(self.zeros, self.poles, self.gain, analog=True)
-        return cascade(*(_biquad_ss(row, None) for row in sos))
+        return named(cascade(*(_biquad_ss(row, None) for row in sos)), "C", ["F_f"], ["v_c"])
 
     # --- discrete -----------------------------------------------------------------
     def discrete_freq(self, omega: ArrayLike) -> Complex:
@@ -146,8 +147,9 @@ class Controller:
         return (lw.d1 * s_a + h * s_v) / (1.0 - r * s_a)
 
     def discrete_ss(self) -> control.StateSpace:
-        """python-control discrete StateSpace (dt = control period) of the SOS cascade."""
-        return sos_state_space(self.sos, self.dt)
+        """python-control discrete StateSpace (dt = control period) of the SOS cascade:
+        F_f [N] in, v_c [m/s] out."""
+        return named(sos_state_space(self.sos, self.dt), "C_d", ["F_f"], ["v_c"])
 
     def discrete_poles(self) -> np.ndarray:
         return np.concatenate([np.roots(row[3:]) for row in self.sos])

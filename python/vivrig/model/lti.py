@@ -32,6 +32,13 @@ def ss(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike, dt: float | None 
     return control.StateSpace(*args) if dt is None else control.StateSpace(*args, dt)
 
 
+def named(sys: control.StateSpace, name: str, inputs: list[str], outputs: list[str]) -> control.StateSpace:
+    """`sys` with its signals and itself named as the paper names them (F_f, v_c, y, …), where
+    python-control would call them u[0], y[0] and the system sys[92]."""
+    A, B, C, D = (np.asarray(m) for m in (sys.A, sys.B, sys.C, sys.D))
+    return control.ss(A, B, C, D, sys.dt, inputs=inputs, outputs=outputs, name=name)
+
+
 def freqresp(sys: control.StateSpace, omega: ArrayLike) -> Complex:
     """Frequency response array of shape (n_out, n_in, n_omega).
 

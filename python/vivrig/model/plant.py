@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike
 
 from vivrig.config import Rig
 from vivrig.model import blocks
-from vivrig.model.lti import Complex, cascade, differentiate, freqresp, siso_freqresp
+from vivrig.model.lti import Complex, cascade, differentiate, freqresp, named, siso_freqresp
 
 
 class Variant(StrEnum):
@@ -71,8 +71,12 @@ def plant_freq(rig: Rig, variant: Variant | str, omega: ArrayLike) -> Complex:
 
 
 def plant_ss(rig: Rig, variant: Variant | str = Variant.d) -> control.StateSpace:
-    """State-space realisation of F_fi / v_c (Eq. 24); proper for every variant."""
-    v = Variant(variant)
+    """State-space realisation of F_fi / v_c (Eq. 24), proper for every variant: velocity
+    command v_c [m/s] in, filtered inertial force F_fi [N] out."""
+    return named(_plant_ss(rig, Variant(variant)), f"P_{Variant(variant).value}", ["v_c"], ["F_fi"])
+
+
+def _plant_ss(rig: Rig, v: Variant) -> control.StateSpace:
     Q = blocks.force_filter(rig)
     if v is Variant.a:
         return -rig.cylinder.M_c * differentiate(Q)  # −M_c s·Q(s): F_i/v = −M_c s
@@ -102,4 +106,4 @@ def sampled_plant_ss(rig: Rig) -> control.StateSpace:
     B = np.block([[Bp, np.zeros((n_p, 1))], [Bq @ dfi, Bq]])
     C = np.block([[Cp[0:1, :], np.zeros((1, n_q))], [np.zeros((1, n_p)), Cq]])
     D = np.zeros((2, 2))
-    return control.StateSpace(A, B, C, D)
+    return named(control.StateSpace(A, B, C, D), "sampled plant", ["v", "F_w"], ["y", "F_fi"])

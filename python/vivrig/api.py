@@ -1,0 +1,325 @@
+"""The notebook-first API: the verbs `import vivrig` exposes.
+
+>>> import vivrig
+>>> d = vivrig.design_for(m_star=4, zeta_c=0.02, omega_n=5, compensation="auto")
+>>> run = vivrig.run("vcta/pluck.toml", mode="free", duration_s=30)
+>>> res = vivrig.analyze(run)
+
+Experiments come from a TOML file, a shipped example's name (`vivrig.shipped.names()`) or a
+plain dict, with keyword updates on top (`structure={"zeta_c": 0.02}` or
+`updates={"structure.zeta_c": 0.02}`); they are checked as the CLI checks them, and a bad key
+is a `ConfigError` that names it. A run returns its data in memory and writes an HDF5 record
+only when given `out`. Nothing here draws or changes matplotlib's backend.
+
+The verbs are `design_for`, `experiment`, `run`, `analyze`, `load_record` and `run_campaign`:
+`vivrig.design` and `vivrig.campaign` are the subpackages they use.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vivrig.errors import ConfigError
+
+PathLike = str | Path
+
+
+def design_for(
+    m_star: float,
+    zeta_c: float,
+    omega_n: float,
+    *,
+    rig: Any = None,
+    compensation: str = "none",
+    allow_unstable_controller: bool = False,
+):
+    """Design the controller for a simulated structure and predict its fidelity.
+
+    Parameters
+    ----------
+    m_star, zeta_c, omega_n
+        Mass ratio m* [–], commanded damping ratio ζ_c [–] and natural frequency ω_n [rad/s].
+    rig
+        A `vivrig.config.Rig`, a rig TOML path, or None for the built-in reference rig.
+    compensation
+        ``"none"`` (the paper's Eq. 29), ``"lead"``, ``"filter-cutoff"`` or ``"auto"``.
+    allow_unstable_controller
+        Accept a controller pole outside the unit circle when the closed loop is stable, as
+        the paper ran ζ_c = 0 (docs/design.md, "Refusals").
+
+    Returns
+    -------
+    vivrig.design.Design
+        Controller, margins, prediction; shows itself as a table in a notebook.
+    """
+    from vivrig.design import design_controller, from_nondimensional
+
+    r = _rig(rig)
+    st = from_nondimensional(r, m_star, zeta_c, omega_n)
+    return design_controller(r, st, compensation, allow_unstable_controller=allow_unstable_controller)
+
+
+def experiment(source: PathLike | Mapping[str, Any] = "vcta/pluck.toml", /, updates=None, **keys):
+    """A checked run request: an experiment file, a shipped example or a dict, with updates.
+
+    Parameters
+    ----------
+    source
+        A TOML path; a shipped example's name such as ``"vcta/free.toml"``; or the experiment
+        as a dict (its ``rig`` relative to the working directory, the reference rig if absent).
+    updates
+        Dotted keys and typed values, ``{"structure.zeta_c": 0.02}``.
+    **keys
+        Top-level keys, tables as dicts: ``mode="free"``, ``structure={"omega_n": 4.0}``.
+
+    Returns
+    -------
+    vivrig.runtime.experiment.RunRequest
+    """
+    from vivrig.runtime.experiment import RunRequest, load_experiment
+
+    dotted = {**_dotted(keys), **dict(updates or {})}
+    if isinstance(source, Mapping):
+        from vivrig.config import read_toml, reference_rig_path
+
+        data = dict(source)
+        rig_path = Path(data.setdefault("rig", str(reference_rig_path()))).resolve()
+        req = RunRequest(data, "<dict>", read_toml(rig_path), str(rig_path))
+        return req.with_updates(dotted) if dotted else req
+    return load_experiment(_experiment_path(source), updates=dotted)
+
+
+@dataclass
+class RunData:
+    """One run's samples in memory, its verdict and timing: what `vivrig.run` returns."""
+
+    channels: dict[str, np.ndarray]  # by record path, "channels/y", "truth/y_c", …
+    units: dict[str, str]
+    attrs: dict[str, Any]
+    verdict: str
+    reason: str
+    timing: dict[str, Any]
+    path: Path | None
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """A channel by its name (``"y"``) or record path (``"truth/y_c"``)."""
+        for key in (name, f"channels/{name}"):
+            if key in self.channels:
+                return self.channels[key]
+        raise KeyError(f"{name}: no such channel; there are: {', '.join(self.channels)}")
+
+    def frame(self):
+        """Every channel as one pandas DataFrame indexed by t [s]."""
+        import pandas as pd
+
+        cols = {k.split("/", 1)[1] if k.startswith("channels/") else k: v for k, v in self.channels.items()}
+        t = cols.pop("t")
+        return pd.DataFrame(cols, index=pd.Index(t, name="t"))
+
+    def record(self):
+        """The run as an analysis record (`vivrig.analysis.Record`), as `load_record` would read
+        it from the HDF5 file."""
+        from vivrig.analysis.record import CHANNELS_OPTIONAL, CHANNELS_REQUIRED, record_from
+
+        names = [n for n in (*CHANNELS_REQUIRED, *CHANNELS_OPTIONAL) if f"channels/{n}" in self.channels]
+        source = str(self.path or "<run in memory>")
+        return record_from({n: self[n] for n in names}, {**self.attrs, "verdict": self.verdict}, source)
+
+    def __repr__(self) -> str:
+        t = self.channels["channels/t"]
+        span = f"{t[-1]:.1f} s" if len(t) else "empty"
+        return f"RunData({self.attrs.get('mode')!r}, {len(t)} samples, {span}, verdict={self.verdict!r})"
+
+    def _repr_html_(self) -> str:
+        from vivrig.reprs import html_table
+
+        t = self.channels["channels/t"]
+        rows = [
+            ("mode", self.attrs.get("mode")),
+            ("verdict", self.verdict + (f": {self.reason}" if self.reason else "")),
+            ("samples", f"{len(t)} over {t[-1] if len(t) else 0:.2f} s"),
+            ("record", str(self.path) if self.path else "in memory only"),
+        ]
+        for name in ("y", "lift", "v_cmd"):
+            v = self[name]
+            if len(v):
+                rows.append(
+                    (f"{name} range", f"{v.min():.4g} … {v.max():.4g} {self.units[f'channels/{name}']}")
+                )
+        return html_table("vivrig run", rows)
+
+
+def run(
+    source: Any = "vcta/pluck.toml",
+    /,
+    out: PathLike | None = None,
+    *,
+    progress: Callable[[float], None] | None = None,
+    updates=None,
+    **keys,
+) -> RunData:
+    """Run an experiment on the digital twin in simulated time and keep its data in memory.
+
+    Parameters
+    ----------
+    source
+        What `experiment` takes, or a request it returned.
+    out
+        Also write the HDF5 run record here (docs/run-format.md).
+    progress
+        Called with the simulated time [s] as the run goes.
+    updates, **keys
+        As for `experiment`.
+
+    Returns
+    -------
+    RunData
+        Channels by record path, units, verdict and timing.
+    """
+    from vivrig.runtime.experiment import RunRequest
+    from vivrig.runtime.run import execute
+    from vivrig.runtime.sinks import ArraySink
+
+    req = source if isinstance(source, RunRequest) else experiment(source, updates=updates, **keys)
+    if isinstance(source, RunRequest) and (keys or updates):
+        req = req.with_updates({**_dotted(keys), **dict(updates or {})})
+    sink = ArraySink()
+    res = execute(req, out, sinks=[sink], progress=progress)
+    data = sink.data
+    return RunData(
+        channels={c.key: data[:, c.column].copy() for c in sink.channels},
+        units={c.key: c.unit for c in sink.channels},
+        attrs=dict(sink.attrs),
+        verdict=res.verdict,
+        reason=res.abort_reason,
+        timing=res.timing,
+        path=res.path,
+    )
+
+
+def analyze(data: Any, **options):
+    """Force coefficients per oscillation cycle (the paper's Eqs. 1–7).
+
+    Parameters
+    ----------
+    data
+        A `RunData`, a `vivrig.analysis.Record`, or a path to a run record (.h5) or a lab's
+        CSV with its sidecar.
+    **options
+        Fields of `vivrig.analysis.Options`: ``skip_s``, ``min_cycles``, ``cutoff_hz``,
+        ``force_channel``, ``end_mass_fraction``.
+
+    Returns
+    -------
+    vivrig.analysis.Analysis
+        Per-cycle table (`cycles_frame()`), summary (`summary_frame()`), notes.
+    """
+    from dataclasses import fields
+
+    from vivrig.analysis import Options, Record, load_record
+    from vivrig.analysis import analyze as per_cycle
+
+    allowed = {f.name for f in fields(Options)}
+    unknown = sorted(set(options) - allowed)
+    if unknown:
+        raise ConfigError(
+            f"analyze: unknown option(s) {', '.join(unknown)}; allowed: {', '.join(sorted(allowed))}"
+        )
+    if isinstance(data, RunData):
+        rec = data.record()
+    elif isinstance(data, Record):
+        rec = data
+    else:
+        rec = load_record(data)
+    return per_cycle(rec, Options(**options))
+
+
+def load_record(path: PathLike):
+    """A run record (HDF5) or a lab's CSV with its sidecar, as a `vivrig.analysis.Record`."""
+    from vivrig.analysis import load_record as load
+
+    return load(path)
+
+
+def run_campaign(path: PathLike, out: PathLike | None = None, *, workers: int = 1):
+    """Run a campaign file (docs/campaigns.md) and return one row per run as a DataFrame.
+
+    Parameters
+    ----------
+    path
+        The campaign TOML, or a shipped one's name (``"vcta/campaign.toml"``).
+    out
+        Its folder (catalog and records); by default beside the file, as `vivrig campaign run`.
+    workers
+        Local worker processes.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run: name, status, verdict, reason, record path, the matrix keys, and each
+        summary quantity with its ``_std``. Runs already complete in the folder are kept; a
+        failed run is a row with its reason, never an exception.
+    """
+    import pandas as pd
+
+    from vivrig.campaign import load_campaign, make_executor, run_jobs
+
+    p = _experiment_path(path)
+    _, jobs = load_campaign(p)
+    folder = Path(out) if out is not None else p.with_suffix("")
+    rows = run_jobs(jobs, folder, make_executor(None, workers, None), inputs={"campaign": p})
+    return pd.DataFrame([_flat_row(r) for r in rows])
+
+
+def _flat_row(row: Mapping[str, Any]) -> dict[str, Any]:
+    out = {k: v for k, v in row.items() if k not in ("summary", "sets")}
+    for kv in row.get("sets", []):
+        key, _, value = kv.partition("=")
+        out[key] = _number(value)
+    for k, (mean, std) in row.get("summary", {}).items():  # the catalog keeps (mean, std) pairs
+        out[k], out[f"{k}_std"] = mean, std
+    return out
+
+
+def _number(text: str) -> Any:
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def _rig(rig: Any):
+    from vivrig.config import Rig, load_rig, reference_rig
+
+    if rig is None:
+        return reference_rig()
+    if isinstance(rig, Rig):
+        return rig
+    return load_rig(Path(rig))
+
+
+def _experiment_path(source: PathLike) -> Path:
+    p = Path(source)
+    if p.is_file():
+        return p
+    from vivrig.shipped import EXAMPLES, example
+
+    if (EXAMPLES / p).is_file():
+        return example(str(p))
+    raise ConfigError(f"{source}: no such experiment file, nor a shipped example (vivrig.shipped.names())")
+
+
+def _dotted(keys: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in keys.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            out.update(_dotted(v, f"{key}."))
+        else:
+            out[key] = v
+    return out

@@ -4,7 +4,7 @@ PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
 OUT     ?= out/demo
 
-.PHONY: demo test install lint bench clean
+.PHONY: demo test install system-deps lint bench clean
 
 $(PY):
 	@echo "make: creating $(VENV) (python3 -m venv)"
@@ -24,7 +24,19 @@ install: $(STAMP)
 demo: install
 	$(VENV)/bin/vivrig demo --out $(OUT)
 
-test: install
+# What the browser tests need from the system: Debian's chromium (driven by Playwright from
+# PyPI, no `playwright install`). Installed when we are root, as CI is; otherwise named.
+system-deps:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "make: installing Debian's chromium for the browser tests (apt-get, about a minute)"; \
+	    DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null || \
+	      { apt-get update -q >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null; }; \
+	  else \
+	    echo "make: the browser tests need Debian's chromium: run 'apt-get install chromium' as root" >&2; exit 1; \
+	  fi; }
+
+test: install system-deps
 	cargo test --quiet
 	@echo "make: the core again without the Linux real-time path (--no-default-features), as other platforms build it"
 	cargo test --quiet -p vivrig-core --no-default-features

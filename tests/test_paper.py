@@ -158,3 +158,45 @@ def test_drawing_a_figure_leaves_the_backend_alone():
     p = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr[-1000:]
     assert p.stdout.split() == ["Figure", "pdf"]
+
+
+def _chromium() -> str:
+    import shutil
+
+    path = shutil.which("chromium")
+    assert path, "Debian's chromium is missing: `make test` installs it (apt-get install chromium)"
+    return path
+
+
+def test_report_opens_in_chromium_with_every_figure_and_nothing_too_wide(quick_demo):
+    """The report in a real browser: every figure decodes, no table or figure overflows the
+    page, the misses come first with their reasons, provenance at the top."""
+    from playwright.sync_api import sync_playwright
+
+    report = quick_demo[0] / "report.html"
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=_chromium(), args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": 1280, "height": 900})
+        page.goto(report.as_uri())
+        images = page.eval_on_selector_all("img", "els => els.map(e => [e.complete, e.naturalWidth])")
+        assert len(images) >= 10 and all(done and width > 0 for done, width in images), images
+        page_width = page.evaluate("document.documentElement.clientWidth")
+        too_wide = page.eval_on_selector_all(
+            "table, figure, img", "els => els.filter(e => e.getBoundingClientRect().right > "
+            "document.documentElement.clientWidth + 1).map(e => e.outerHTML.slice(0, 80))"
+        )  # fmt: skip
+        assert not too_wide, too_wide
+        assert page.evaluate("document.documentElement.scrollWidth") <= page_width + 1
+        headings = page.eval_on_selector_all("h2", "els => els.map(e => e.textContent)")
+        assert headings[:3] == [
+            "Provenance",
+            "Where we differ from the paper",
+            "Headline: ours beside the paper",
+        ]
+        verdicts = page.eval_on_selector_all(
+            "h2 + ul + h2 + table tbody tr td:last-child, h2 + p + h2 + table tbody tr td:last-child",
+            "els => els.map(e => e.textContent)",
+        )
+        assert verdicts and set(verdicts) <= {"agree", "MISS", "—"}
+        assert verdicts == sorted(verdicts, key=lambda v: v != "MISS")  # misses listed first
+        browser.close()

@@ -175,11 +175,15 @@ def demo(
                        stage=lambda s: status.update(f"{s} …"), only=stages)  # fmt: skip
         status.update("report …")
         report = build_report(out)
+    from vivrig.report.verdicts import reading, verdict
+
     t = Table(title=f"headline ({'quick' if quick else 'full'} demo, {time.perf_counter() - t0:.0f} s)")
-    for col in ("quantity", "ours", "paper"):
+    for col in ("quantity", "ours", "paper", "verdict"):
         t.add_column(col, justify="right" if col != "quantity" else "left")
     for k, v in head.items():
-        t.add_row(k, *(f"{x:.4g}" if isinstance(x, float) else "—" for x in (v["ours"], v["paper"])))
+        r = reading(k)
+        nums = (f"{x:.4g}" if isinstance(x, float) else "—" for x in (v["ours"], v["paper"]))
+        t.add_row(r.name, *nums, verdict(r, v["ours"], v["paper"])[1])
     console.print(t)
     console.print(f"wrote {report} and {out / 'summary.json'}")
 

@@ -13,6 +13,7 @@ from vivrig.analysis.branches import peaks
 from vivrig.errors import DataError
 from vivrig.report.figures import write_all
 from vivrig.report.headline import headline
+from vivrig.report.verdicts import reading, tolerance_text, verdict
 
 STAGES = ("design", "freqresp", "correction", "pluck", "free", "forced", "timing")
 
@@ -62,9 +63,38 @@ def _table(head: list[str], rows: list[list]) -> str:
 
 
 CSS = """body{font-family:system-ui,sans-serif;max-width:1150px;margin:2em auto;color:#222}
-table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}
+table{border-collapse:collapse;margin:1em 0;max-width:100%}
+td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}
 th{background:#f3f3f3}img{max-width:100%}h2{border-bottom:1px solid #ddd;margin-top:2em}
 .note{color:#555;font-size:90%}"""
+
+
+def _provenance(folder: Path) -> str:
+    p = folder / "results" / "provenance.json"
+    prov = json.loads(p.read_text(encoding="utf-8")) if p.is_file() else {}
+    keys = ("vivrig_version", "git_commit", "date_utc", "command", "rig_file", "rig_sha256", "host", "python")
+    rows = [[k, prov.get(k, "not recorded")] for k in keys]
+    return "<h2>Provenance</h2>" + _table(["", "value"], rows)
+
+
+def _headline(head: dict) -> list[str]:
+    """The headline table: misses first, in a short "where we differ" section with reasons."""
+    rows, misses = [], []
+    for key, v in head.items():
+        r = reading(key)
+        ratio, flag = verdict(r, v["ours"], v["paper"])
+        row = [r.name, r.unit, v["ours"], v["paper"], r.source, ratio, tolerance_text(r), flag]
+        rows.append((flag != "MISS", row))
+        if flag == "MISS":
+            why = html.escape(r.why_miss or "no reason recorded")
+            said = f"ours {_fmt(v['ours'])}, the paper's {_fmt(v['paper'])}"
+            misses.append(f"<li>{html.escape(r.name)}: {said}. {why}</li>")
+    out = ["<h2>Where we differ from the paper</h2>"]
+    out.append(f"<ul>{''.join(misses)}</ul>" if misses else "<p>Nowhere, within the stated tolerances.</p>")
+    out.append("<h2>Headline: ours beside the paper</h2>")
+    head_cols = ["quantity", "unit", "ours", "paper", "paper's value", "ours / paper", "agree if", "verdict"]
+    out.append(_table(head_cols, [row for _, row in sorted(rows, key=lambda x: x[0])]))
+    return out
 
 
 def build_report(folder: Path) -> Path:
@@ -88,9 +118,8 @@ def _build(folder: Path, res: dict) -> Path:
         f"<h1>vivrig report: the paper's evaluation on the twin</h1><p class=note>vivrig {__version__}; "
         f"folder {html.escape(str(folder))}. Stars in the figures mark values the paper states.</p>"
     ]
-    head = headline(folder)
-    parts.append("<h2>Headline: ours beside the paper</h2>")
-    parts.append(_table(["quantity", "ours", "paper"], [[k, v["ours"], v["paper"]] for k, v in head.items()]))
+    parts.append(_provenance(folder))
+    parts += _headline(headline(folder))
     if "design" in res:
         parts.append("<h2>Design (Figs. 3–5)</h2>")
         rows = []
@@ -102,7 +131,7 @@ def _build(folder: Path, res: dict) -> Path:
                     max(abs(x) for x in pr["delta_zeta"]),
                     pr["fit"]["slope_s_per_rad"],
                     m.get("gain_margin_db"),
-                    m.get("phase_margin_deg"),
+                    m.get("modulus_margin"),
                 ]
             )
         parts.append(
@@ -112,11 +141,17 @@ def _build(folder: Path, res: dict) -> Path:
                     "max |δζ| 2–8 rad/s",
                     "δζ slope [s/rad]",
                     "gain margin [dB]",
-                    "phase margin [deg]",
+                    "modulus margin (min |1 + L|)",
                 ],
                 rows,
             )
         )
+        if all(d["margins"].get("phase_margin_deg") is None for d in res["design"].values()):
+            parts.append(
+                "<p class=note>No phase margin: the loop gain |L| stays below 1 at every frequency for "
+                "every design, so there is no crossover to read one at (docs/design.md, Margins); the "
+                "modulus margin gives the distance to instability instead.</p>"
+            )
         parts += _imgs(sorted(figdir.glob("fig*.png")), {3, 4, 5})
     if "freqresp" in res:
         fr = res["freqresp"]

@@ -14,6 +14,9 @@ calibration  the water model's peak free-vibration A/D (m* = 4, auto compensatio
           ω_n = 3.5–4.25 rad/s) against Govardhan & Williamson (2006) over ζ = 0.002–0.2 and
           Re = 3 000–30 000 (tests/test_water.py asserts these within 10 %).
 realtime  the loop at 1 kHz for 60 s on the wall clock: period jitter and compute per tick.
+demo      the full `vivrig demo` as a user types it, into a fresh folder: wall time and the folder's
+          size (targets 60 s on 2 cores and 100 MB), beside the bare twin's 600 s run in the same
+          process for the machine's speed that day.
 cli       start-up of `vivrig --version` and `vivrig --help` as a user types them (a new Python
           process each), beside a bare `python -c pass` in the same run: target under 0.3 s.
 
@@ -251,6 +254,32 @@ def bench_realtime(duration: float = 60.0) -> dict:
     }
 
 
+def bench_demo() -> dict:
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    from vivrig.runtime.experiment import load_experiment
+
+    twin = load_experiment("examples/vcta/pluck.toml", ["duration_s=600", "mode=free"])
+    t_twin = min(_sim_wall(twin) for _ in range(3))
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "demo"
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "vivrig.cli", "demo", "--out", str(out)], check=True,
+                       capture_output=True)  # fmt: skip
+        wall = time.perf_counter() - t0
+        size = sum(f.stat().st_size for f in out.rglob("*") if f.is_file())
+    return {
+        "demo_wall_s": wall,
+        "demo_output_mb": size / 1e6,
+        "bare_twin_600s_wall_s": t_twin,
+        "demo_over_bare_twin": wall / t_twin,
+        "targets": {"wall_s": 60.0, "output_mb": 100.0},
+    }
+
+
 def bench_cli(repeats: int = 7) -> dict:
     import subprocess
     import sys
@@ -282,5 +311,6 @@ if __name__ == "__main__":
         "calibration": bench_calibration,
         "realtime": bench_realtime,
         "cli": bench_cli,
+        "demo": bench_demo,
     }
     print(json.dumps({k: benches[k]() for k in which}, indent=2))

@@ -63,6 +63,22 @@ def test_rerun_skips_complete_runs_and_redoes_a_lost_one(tmp_path):
     assert summaries(first) == summaries(again)
 
 
+def test_runs_analysed_in_memory_keep_their_rows_not_their_records(tmp_path):
+    """The demo's water series left 0.6 GB of records; a job without `keep_record` gives the
+    same results, writes no record, and a rerun keeps its row instead of running again."""
+    from dataclasses import replace
+
+    kept = run_jobs(jobs((3.0, 4.0)), tmp_path / "kept")
+    light = [replace(j, keep_record=False) for j in jobs((3.0, 4.0))]
+    first = run_jobs(light, tmp_path / "light")
+    assert summaries(first) == summaries(kept) and all(r["path"] == "" for r in first)
+    assert not list((tmp_path / "light").rglob("*.h5"))
+    again = run_jobs(light, tmp_path / "light")
+    assert [r.get("skipped", False) for r in again] == [True, True]
+    wanted = run_jobs(jobs((3.0,)), tmp_path / "light")  # asked for the record now: it runs
+    assert not wanted[0].get("skipped") and (tmp_path / "light" / wanted[0]["path"]).is_file()
+
+
 def test_a_broken_run_is_reported_and_the_others_finish(tmp_path):
     js = [*jobs((3.0, 4.0)), Job("broken", FR, ("forcing.omega_rad_s=-2",), ANALYSIS),
           Job("aborts", FR, ("duration_s=30", "forcing.amplitude=5000"), ANALYSIS)]  # fmt: skip

@@ -88,6 +88,9 @@ def test_demo_quick_writes_report_and_headline(quick_demo):
     assert (
         head["damping_correction_max_error_auto"]["ours"] < head["damping_correction_max_error_auto"]["paper"]
     )
+    # records only where asked: the water series keep their rows and results (0.6 GB once)
+    assert not list(out.rglob("*.h5"))
+    assert sum(f.stat().st_size for f in out.rglob("*") if f.is_file()) < 20e6
     html = (out / "report.html").read_text()
     assert html.count("data:image/png;base64") >= 10 and "Fig. 15" in html and "0.018" in html
     assert "headline" in p.stdout

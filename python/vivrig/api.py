@@ -124,11 +124,10 @@ class RunData:
     def record(self):
         """The run as an analysis record (`vivrig.analysis.Record`), as `load_record` would read
         it from the HDF5 file."""
-        from vivrig.analysis.record import CHANNELS_OPTIONAL, CHANNELS_REQUIRED, record_from
+        from vivrig.analysis.record import record_in_memory
 
-        names = [n for n in (*CHANNELS_REQUIRED, *CHANNELS_OPTIONAL) if f"channels/{n}" in self.channels]
         source = str(self.path or "<run in memory>")
-        return record_from({n: self[n] for n in names}, {**self.attrs, "verdict": self.verdict}, source)
+        return record_in_memory(self.channels, {**self.attrs, "verdict": self.verdict}, source)
 
     def __repr__(self) -> str:
         t = self.channels["channels/t"]

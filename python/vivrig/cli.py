@@ -155,12 +155,27 @@ def demo(
         str | None,
         typer.Option("--only", help="comma-separated stages: design,freqresp,correction,pluck,free,forced"),
     ] = None,
+    keep_records: Annotated[
+        bool,
+        typer.Option(
+            "--keep-records", help="keep every water run's HDF5 record (about 0.6 GB for the full demo)"
+        ),
+    ] = False,
 ) -> None:
     """Main job on the built-in reference rig and water model: the paper's whole evaluation
     (design, frequency response and δζ, damping correction, plucks, free and forced vibration),
     the HTML report, and the headline numbers beside the paper's in summary.json. `--only`
     runs some stages on their own, adding to what the folder holds."""
     import time
+
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     from vivrig.campaign import make_executor
     from vivrig.config import reference_rig_path
@@ -169,12 +184,27 @@ def demo(
 
     ex = make_executor(executor or ("processes" if workers > 1 else "serial"), workers, None)
     t0 = time.perf_counter()
-    with console.status("the paper's evaluation on the twin") as status:
+    columns = (TextColumn("{task.description}", markup=False), BarColumn(), MofNCompleteColumn(),
+               TextColumn("runs"), TimeElapsedColumn(), TextColumn("left"),
+               TimeRemainingColumn())  # fmt: skip
+    with Progress(*columns, console=console) as bar:
+        task = None
+
+        def started(label: str) -> None:
+            nonlocal task
+            if task is not None:
+                bar.update(task, completed=bar.tasks[task].total or 1, total=bar.tasks[task].total or 1)
+            task = bar.add_task(label, total=None)
+
+        def ran(done: int, total: int) -> None:
+            bar.update(task, completed=done, total=total)
+
         stages = tuple(x.strip() for x in only.split(",")) if only else None
-        head = run_all(reference_rig_path(), out, QUICK if quick else FULL, ex,
-                       stage=lambda s: status.update(f"{s} …"), only=stages)  # fmt: skip
-        status.update("report …")
+        head = run_all(reference_rig_path(), out, QUICK if quick else FULL, ex, stage=started, only=stages,
+                       keep_records=keep_records, progress=ran)  # fmt: skip
+        started("report")
         report = build_report(out)
+        bar.update(task, completed=1, total=1)
     from vivrig.report.verdicts import reading, verdict
 
     t = Table(title=f"headline ({'quick' if quick else 'full'} demo, {time.perf_counter() - t0:.0f} s)")

@@ -447,6 +447,13 @@ def _read_h5(p: Path, overrides: dict[str, float] | None) -> Record:
     return record_from(cols, attrs, str(p), overrides)
 
 
+def record_in_memory(channels: dict[str, np.ndarray], attrs: dict[str, Any], source: str) -> Record:
+    """A record from a run's channels held in memory, keyed by record path (`channels/y`), and
+    its record attributes: what `load_record` would read had the run been written to a file."""
+    names = [n for n in (*CHANNELS_REQUIRED, *CHANNELS_OPTIONAL) if f"channels/{n}" in channels]
+    return record_from({n: channels[f"channels/{n}"] for n in names}, attrs, source)
+
+
 def record_from(
     cols: dict[str, np.ndarray], attrs: dict[str, Any], source: str, overrides: dict[str, Any] | None = None
 ) -> Record:

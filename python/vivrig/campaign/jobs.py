@@ -20,6 +20,7 @@ from vivrig.analysis import Options, analyze, load_record
 from vivrig.errors import DataError, VivrigError
 from vivrig.runtime.experiment import RunRequest, load_experiment
 from vivrig.runtime.run import execute
+from vivrig.runtime.sinks import ArraySink
 
 
 @dataclass(frozen=True)
@@ -32,6 +33,9 @@ class Job:
     sets: tuple[str, ...]
     analysis: dict[str, Any] = field(default_factory=dict)  # vivrig.analysis.Options fields
     updates: tuple[tuple[str, Any], ...] = ()
+    # False: run and analyse in memory and keep only the catalog row (the demo's water series,
+    # 0.6 GB of records otherwise); the row is the result, and a resume does not rerun it
+    keep_record: bool = True
 
     def request(self) -> RunRequest:
         return load_experiment(self.experiment, list(self.sets), dict(self.updates))
@@ -53,8 +57,8 @@ class Job:
 
 def _row(job: Job, key: str, path: Path) -> dict[str, Any]:
     # the record's path relative to the campaign folder, so the folder can move
-    rel = Path(path.parent.name) / path.name
-    return {"hash": key, "name": job.name, "sets": job.labels(), "path": str(rel), "summary": {}}
+    rel = str(Path(path.parent.name) / path.name) if job.keep_record else ""
+    return {"hash": key, "name": job.name, "sets": job.labels(), "path": rel, "summary": {}}
 
 
 def row_file(runs_dir: Path, key: str) -> Path:
@@ -75,13 +79,15 @@ def run_job(job: Job, key: str, runs_dir: Path) -> dict[str, Any]:
     row = _row(job, key, path)
     t0 = time.perf_counter()
     try:
+        memory = ArraySink()
         # the campaign owns runs/: whatever a killed run left there is replaced
-        res = execute(job.request(), path, force=True)
+        res = execute(job.request(), path if job.keep_record else None, sinks=[memory], force=True)
         row.update(verdict=res.verdict, reason=res.abort_reason)
         if res.verdict == "aborted":
             row["status"] = "aborted"
         else:
-            a = analyze(load_record(path), Options(**job.analysis))
+            rec = load_record(path) if job.keep_record else memory.record(str(path))
+            a = analyze(rec, Options(**job.analysis))
             row["summary"] = {k: [v[0], v[1]] for k, v in a.summary.items()}
             row["summary"]["n_cycles"] = [a.n_cycles, 0.0]
             row["status"] = "done"
@@ -107,6 +113,9 @@ def run_batch(batch: list[tuple[dict[str, Any], str]], runs_dir: str) -> list[di
     rows = []
     for jd, key in batch:
         updates = tuple((k, v) for k, v in jd.get("updates", ()))
-        job = Job(jd["name"], jd["experiment"], tuple(jd["sets"]), dict(jd.get("analysis", {})), updates)
+        job = Job(
+            jd["name"], jd["experiment"], tuple(jd["sets"]), dict(jd.get("analysis", {})), updates,
+            jd.get("keep_record", True),
+        )  # fmt: skip
         rows.append(run_job(job, key, out))
     return rows

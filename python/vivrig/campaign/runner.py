@@ -120,7 +120,8 @@ def _run_locked(jobs, out: Path, ex: Executor, batch, progress, prov) -> list[di
                 rows[key] = row
                 continue
             prev = cat.get(key)
-            if prev and prev["status"] == "done" and record_complete(out / prev["path"]):
+            kept = record_complete(out / prev["path"]) if prev and j.keep_record else True
+            if prev and prev["status"] == "done" and kept:
                 rows[key] = prev | {"skipped": True}
                 continue
             # anything else runs (again): a record without its row, from a crash between the two, too

@@ -14,6 +14,7 @@ damping, so ζ_c = ζ_target and no series is needed first.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -84,6 +85,8 @@ def free_vibration_correction(
     target: float = paper_values.CORRECTION_TARGET,
     sets: list[str] | None = None,
     executor: Executor | None = None,
+    keep_records: bool = True,
+    progress: Callable[[], Callable[..., None]] | None = None,
 ) -> dict:
     """Constant-ζ_c series, then the corrected constant-ζ_s series (paper's controller), and the
     same target with `auto`; returns what each achieved."""
@@ -95,11 +98,20 @@ def free_vibration_correction(
         sets=sets,
         updates=none,
         executor=executor,
+        keep_records=keep_records,
+        progress=progress() if progress else None,
     )
     wn_tab, wf_tab = omega_f_relation(first)
     plan = freevib.plan((target,), omega_ns, zeta_c_for=lambda z, w: paper_zeta_c(line, z, w, wn_tab, wf_tab))
     corrected = freevib.run_series(
-        experiment, plan, out_dir / "paper_corrected", sets=sets, updates=none, executor=executor
+        experiment,
+        plan,
+        out_dir / "paper_corrected",
+        sets=sets,
+        updates=none,
+        executor=executor,
+        keep_records=keep_records,
+        progress=progress() if progress else None,
     )
     auto = freevib.run_series(
         experiment,
@@ -108,6 +120,8 @@ def free_vibration_correction(
         sets=sets,
         updates={"design.compensation": "auto"},
         executor=executor,
+        keep_records=keep_records,
+        progress=progress() if progress else None,
     )
     return {
         "line": {"slope_s_per_rad": line.slope, "intercept": line.intercept},

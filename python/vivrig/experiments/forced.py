@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,8 @@ def run_series(
     duration_s: float = 110.0,
     sets: list[str] | None = None,
     executor: Executor | None = None,
+    keep_records: bool = True,
+    progress: Callable[[int, int, dict], None] | None = None,
 ) -> list[dict]:
     jobs = []
     for v in v_rs:
@@ -47,9 +50,10 @@ def run_series(
                         ("forcing.amplitude", float(a * diameter)),
                         ("duration_s", float(duration_s)),
                     ),
+                    keep_records,
                 )
             )
-    rows = run_jobs(jobs, out_dir, executor)
+    rows = run_jobs(jobs, out_dir, executor, progress=progress)
     out = []
     for (v, a), row in zip(((v, a) for v in v_rs for a in amplitudes), rows, strict=True):
         out.append(flat_row(row) | {"V_r": v, "A_D_commanded": a, "status": row["status"]})

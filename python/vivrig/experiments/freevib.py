@@ -79,14 +79,16 @@ def jobs_for(
     sets: list[str] | None = None,
     updates: dict | None = None,
     skip_s: float = SKIP_S,
+    keep_records: bool = True,
 ) -> list[Job]:
-    """One campaign job per run: `sets` are CLI overrides, `updates` typed ones."""
+    """One campaign job per run: `sets` are CLI overrides, `updates` typed ones; without
+    `keep_records` each run is analysed in memory and only its catalog row is kept."""
     base, extra = tuple(sets or ()), dict(updates or {})
     free = {"tow.speed_m_s": float(speed), "fluid": "water", "mode": "free"}
     dur = tank_duration(experiment, list(base), {**extra, **free})
     return [
         Job(r.name, str(experiment), base, {"skip_s": skip_s},
-            tuple({**extra, **r.updates(m_star, speed), "duration_s": dur}.items()))
+            tuple({**extra, **r.updates(m_star, speed), "duration_s": dur}.items()), keep_records)
         for r in runs
     ]  # fmt: skip
 
@@ -102,9 +104,11 @@ def run_series(
     updates: dict | None = None,
     executor: Executor | None = None,
     progress: Callable[[int, int, dict], None] | None = None,
+    keep_records: bool = True,
 ) -> list[dict]:
     """Run the matrix; one flat row per run (set keys, coefficients and their std, status)."""
-    js = jobs_for(experiment, runs, m_star=m_star, speed=speed, sets=sets, updates=updates)
+    js = jobs_for(experiment, runs, m_star=m_star, speed=speed, sets=sets, updates=updates,
+                  keep_records=keep_records)  # fmt: skip
     rows = run_jobs(js, out_dir, executor, progress=progress)
     out = []
     for r, fr, row in zip(runs, js, rows, strict=True):

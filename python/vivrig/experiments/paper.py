@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from vivrig import paper_values
@@ -93,6 +93,28 @@ def _save(out: Path, name: str, data) -> None:
     (out / "results" / f"{name}.json").write_text(json.dumps(data, indent=1, default=float, allow_nan=True))
 
 
+class StageProgress:
+    """Runs done and runs known of the stage under way, across the several series a stage
+    may run; reported as (done, total) to whoever shows progress."""
+
+    def __init__(self, report: Callable[[int, int], None] | None = None):
+        self.done, self.total, self.report = 0, 0, report
+
+    def series(self) -> Callable[..., None]:
+        """A progress callback for one series: `(done, total, ...)` of that series."""
+        seen, counted = 0, False
+
+        def landed(done: int, total: int, *_row) -> None:
+            nonlocal seen, counted
+            if not counted:
+                self.total, counted = self.total + total, True
+            self.done, seen = self.done + done - seen, done
+            if self.report:
+                self.report(self.done, self.total)
+
+        return landed
+
+
 @dataclass
 class Context:
     out: Path
@@ -100,6 +122,8 @@ class Context:
     scope: Scope
     executor: Executor | None
     experiments: dict[str, Path]
+    keep_records: bool = False
+    progress: StageProgress = field(default_factory=StageProgress)
 
 
 def _design(c: Context):
@@ -121,6 +145,7 @@ def _freqresp(c: Context):
             omegas=c.scope.omegas,
             min_cycles=c.scope.min_cycles,
             updates={**AIR, "design.compensation": comp},
+            progress=c.progress.series(),
         )
         res[comp] = {
             "points": [asdict(p) for p in pts],
@@ -148,6 +173,7 @@ def _correction(c: Context):
                 omegas=(w_f,),
                 min_cycles=c.scope.min_cycles,
                 updates={**AIR, "design.compensation": comp},
+                progress=c.progress.series(),
             )
             known.append({"compensation": comp, "omega_f": w_f, "zeta_c": z, "zeta_s": p.zeta_s})
     free = correction.free_vibration_correction(
@@ -156,6 +182,8 @@ def _correction(c: Context):
         c.out / "campaigns" / "correction",
         c.scope.correction_omega_ns,
         executor=c.executor,
+        keep_records=c.keep_records,
+        progress=c.progress.series,
     )
     return {"line_from": "measured" if fr else "model", "known_forcing": known, "free_vibration": free}
 
@@ -166,7 +194,8 @@ def _pluck(c: Context):
 
 def _free(c: Context):
     plan = freevib.plan(c.scope.free_zetas, c.scope.free_omega_ns)
-    return freevib.run_series(c.experiments["free"], plan, c.out / "campaigns" / "free", executor=c.executor)
+    return freevib.run_series(c.experiments["free"], plan, c.out / "campaigns" / "free", executor=c.executor,
+                              keep_records=c.keep_records, progress=c.progress.series())  # fmt: skip
 
 
 def _forced(c: Context):
@@ -176,6 +205,8 @@ def _forced(c: Context):
         c.scope.forced_v_r,
         c.scope.forced_a_d,
         executor=c.executor,
+        keep_records=c.keep_records,
+        progress=c.progress.series(),
     )
     free = load_result(c.out, "free") or []
     low = [r for r in free if r["zeta_target"] == min((r["zeta_target"] for r in free), default=0)]
@@ -204,19 +235,27 @@ def run_all(
     executor: Executor | None = None,
     stage: Callable[[str], None] | None = None,
     only: tuple[str, ...] | None = None,
+    *,
+    keep_records: bool = False,
+    progress: Callable[[int, int], None] | None = None,
 ) -> dict:
     """The stages of the paper's evaluation (all, or `only` these), each saving its results;
-    returns the headline numbers of everything the folder now holds."""
+    returns the headline numbers of everything the folder now holds. `stage` hears each
+    stage's name as it starts and `progress` its runs (done, total); without `keep_records`
+    the water series keep their catalog rows and results, not their run records."""
     unknown = [s for s in only or () if s not in STAGES]
     if unknown:
         raise ConfigError(f"--only {','.join(unknown)}: unknown stage; allowed: {', '.join(STAGES)}")
     say = stage or (lambda _s: None)
-    c = Context(out, rig_path, scope, executor, write_experiments(rig_path, out / "experiments"))
+    c = Context(
+        out, rig_path, scope, executor, write_experiments(rig_path, out / "experiments"), keep_records
+    )
     timing = load_result(out, "timing") or {}
     for name, (label, fn) in STAGES.items():
         if only and name not in only:
             continue
         say(label)
+        c.progress = StageProgress(progress)
         t0 = time.perf_counter()
         _save(out, name, fn(c))
         timing[label] = time.perf_counter() - t0

@@ -83,6 +83,14 @@ class ArraySink:
     def data(self) -> np.ndarray:
         return np.vstack(self.blocks) if self.blocks else np.zeros((0, len(self.channels)))
 
+    def record(self, source: str = "<run in memory>"):
+        """The run as an analysis record, as `load_record` would read it from its file."""
+        from vivrig.analysis.record import record_in_memory
+
+        data = self.data
+        channels = {c.key: data[:, c.column] for c in self.channels}
+        return record_in_memory(channels, {**self.attrs, "verdict": self.verdict}, source)
+
     def __getitem__(self, key: str) -> np.ndarray:
         for c in self.channels:
             if c.key == key:

@@ -4,7 +4,7 @@ PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
 OUT     ?= out/demo
 
-.PHONY: demo test install system-deps lint bench clean
+.PHONY: demo test install system-deps lint bench docs clean
 
 $(PY):
 	@echo "make: creating $(VENV) (python3 -m venv)"
@@ -47,6 +47,11 @@ lint: install
 	$(VENV)/bin/ruff format --check python tests benchmarks
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets -- -D warnings
+
+# The API reference from the docstrings (Sphinx, offline): out/docs/index.html
+docs: install
+	$(PY) -m sphinx -W -q -b html docs/api out/docs
+	@echo "make: wrote out/docs/index.html"
 
 bench: install
 	$(PY) benchmarks/run.py

@@ -96,3 +96,48 @@ def test_a_campaign_returns_one_row_per_run(tmp_path):
     assert 0.9 < low < 1.3 and high < low  # more damping, less response
     again = vivrig.run_campaign("vcta/campaign.toml", tmp_path / "c")  # resumed: nothing reruns
     assert (again["hash"] == df["hash"]).all()
+
+
+def test_every_public_function_and_class_says_what_it_is():
+    """About half the public functions had no docstring (run_series, run_plucks, Analysis,
+    Design); a dataclass's generated signature does not count as one."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    missing = []
+    for m in pkgutil.walk_packages(vivrig.__path__, "vivrig."):
+        if m.name == "vivrig._core":
+            continue
+        mod = importlib.import_module(m.name)
+        for name, obj in vars(mod).items():
+            public = not name.startswith("_") and getattr(obj, "__module__", "") == m.name
+            if public and (inspect.isfunction(obj) or inspect.isclass(obj)):
+                doc = obj.__doc__ or ""
+                if not doc.strip() or doc.startswith(f"{obj.__name__}("):
+                    missing.append(f"{m.name}.{name}")
+    assert not missing, missing
+
+
+@pytest.mark.slow
+def test_the_api_reference_builds_offline_without_a_warning(tmp_path):
+    """`make docs`: Sphinx from the docstrings, warnings as errors."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    cmd = [
+        sys.executable,
+        "-m",
+        "sphinx",
+        "-W",
+        "-q",
+        "-b",
+        "html",
+        str(root / "docs" / "api"),
+        str(tmp_path),
+    ]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr[-2000:]
+    index = (tmp_path / "index.html").read_text()
+    for name in ("design_for", "run_campaign", "RunData", "load_experiment", "Analysis", "execute"):
+        assert name in index, name

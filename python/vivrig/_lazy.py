@@ -27,6 +27,7 @@ def lazy_exports(package: str, where: dict[str, str]) -> tuple[Callable[[str], A
 
 
 def globals_of(package: str) -> dict[str, Any]:
+    """The namespace of the imported module `package`."""
     import sys
 
     return vars(sys.modules[package])

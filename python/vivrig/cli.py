@@ -548,6 +548,7 @@ def _print_decay(data: Path, rec, as_json: bool, skip_s: float) -> None:
 
 
 def main() -> None:
+    """The `vivrig` command: a `VivrigError` becomes one line on stderr and exit code 2."""
     try:
         app()
     except VivrigError as e:

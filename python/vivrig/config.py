@@ -138,6 +138,8 @@ class Loop(_Section):
 
 
 class Rolloff(_Section):
+    """One second-order rolloff of the controller (Eq. 28): frequency [Hz] and damping ratio."""
+
     freq_hz: Positive = Field(description="rolloff natural frequency ω_r/2π [Hz]")
     zeta: Annotated[float, Field(gt=0, le=2, allow_inf_nan=False)] = Field(
         description="rolloff damping ratio ζ_r"
@@ -270,6 +272,7 @@ def rig_from_dict(data: dict[str, Any], source: str = "<rig>") -> Rig:
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
+    """Parse a TOML file; a missing file or bad TOML is a `ConfigError` that says where."""
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f"{p}: no such file")
@@ -294,4 +297,5 @@ def reference_rig_path() -> Path:
 
 
 def reference_rig() -> Rig:
+    """The built-in VCTA reference rig (docs/reference-rig.md), loaded and checked."""
     return load_rig(reference_rig_path())

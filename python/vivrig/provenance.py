@@ -37,6 +37,7 @@ def git_commit() -> str:
 
 
 def file_sha256(path: str | Path) -> str:
+    """SHA-256 of a file's bytes, hex."""
     try:
         return hashlib.sha256(Path(path).read_bytes()).hexdigest()
     except OSError:

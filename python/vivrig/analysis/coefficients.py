@@ -57,6 +57,9 @@ CYCLE_COLUMNS = (
 
 @dataclass
 class Options:
+    """How a record is analysed: the filter cut-off, the fewest steady cycles, which force
+    the coefficients come from, the end cells' share of M_c, and a start-up to skip [s]."""
+
     cutoff_hz: float | None = None  # None: the automatic rule of signals.auto_cutoff_hz
     min_cycles: int = MIN_CYCLES
     # "lift" (load cells, corrected) or "f_ext" (software force); None: from the record's mode,
@@ -68,6 +71,10 @@ class Options:
 
 @dataclass
 class Analysis:
+    """A record's per-cycle force coefficients (the paper's Eqs. 1–7): `cycles` the steady
+    cycles' table, `summary` (mean, std) per quantity, the filter used and its amplitude
+    distortion (corrected), the steady window [s] and notes on what was assumed."""
+
     cycles: dict[str, np.ndarray]
     summary: dict[str, tuple[float, float]]
     n_cycles: int

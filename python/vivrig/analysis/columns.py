@@ -32,6 +32,8 @@ KIND = {
 
 
 class Column(BaseModel):
+    """One of a lab's CSV columns: its name and, where it is not SI, its unit."""
+
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
     name: str = Field(min_length=1)
     unit: str | None = None
@@ -61,6 +63,8 @@ class ColumnMap(BaseModel):
 
 
 def column_map(data: Any, where: str) -> ColumnMap:
+    """Check a sidecar's or the CLI's `[columns]` table; a bad entry is a `DataError` that names
+    it and what is allowed (`where` names the file)."""
     try:
         return ColumnMap.model_validate(data or {})
     except ValidationError as err:

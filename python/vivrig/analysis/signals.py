@@ -55,6 +55,8 @@ def amplitude_distortion(f_hz: float, cutoff_hz: float) -> float:
 
 
 def lowpass_sos(cutoff_hz: float, fs: float) -> np.ndarray:
+    """The analysis's Butterworth low-pass at `cutoff_hz` for sample rate `fs` [Hz], as
+    second-order sections; a cut-off outside (0, fs/2) is a `DataError`."""
     if not (0 < cutoff_hz < 0.5 * fs):
         raise DataError(
             f"filter cut-off {cutoff_hz:.4g} Hz must lie between 0 and the Nyquist frequency "
@@ -64,6 +66,7 @@ def lowpass_sos(cutoff_hz: float, fs: float) -> np.ndarray:
 
 
 def zero_phase(sos: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """`x` filtered forwards and backwards through `sos` (no phase shift, squared magnitude)."""
     return signal.sosfiltfilt(sos, x)
 
 

@@ -39,6 +39,10 @@ CREATE TABLE IF NOT EXISTS provenance (
 
 
 class Catalog:
+    """A campaign's SQLite catalog: one row per run (hash, name, set keys, status, verdict,
+    reason, record path, summary), written only by the campaign's own process, and its
+    provenance. Use as a context manager."""
+
     COLUMNS = (
         "hash",
         "name",

@@ -37,6 +37,9 @@ def die_with_parent() -> None:
 
 
 class Executor(Protocol):
+    """Where a campaign's batches run: `map(fn, batches, on_result)` calls `on_result` in
+    this process as each batch's rows come back."""
+
     name: str
     workers: int
 
@@ -46,6 +49,8 @@ class Executor(Protocol):
 
 
 class SerialExecutor:
+    """Every batch in this process, one after another."""
+
     name = "serial"
     workers = 1
 

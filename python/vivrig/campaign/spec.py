@@ -26,6 +26,8 @@ Scalar = float | int | str | bool
 
 
 class AnalysisSpec(BaseModel):
+    """A campaign file's `[analysis]` table: the `vivrig.analysis.Options` every run gets."""
+
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
     skip_s: Annotated[float, Field(ge=0)] = 0.0
     min_cycles: Annotated[int, Field(ge=1)] = 5
@@ -34,6 +36,9 @@ class AnalysisSpec(BaseModel):
 
 
 class CampaignSpec(BaseModel):
+    """A campaign file (docs/campaigns.md): its name, experiment, fixed `set` overrides,
+    repeats, the `[matrix]` of dotted keys and their lists, and the analysis."""
+
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
     name: str = "campaign"
     experiment: str
@@ -65,6 +70,8 @@ def _toml_value(v: Any) -> str:
 
 
 def load_campaign(path: str | Path) -> tuple[CampaignSpec, list[Job]]:
+    """Read and check a campaign file; returns it and its jobs, the cartesian product of the
+    matrix (times the repeats, seeded 1, 2, …). Errors name the key and what is allowed."""
     p = Path(path)
     try:
         spec = CampaignSpec.model_validate(read_toml(p))

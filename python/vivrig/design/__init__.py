@@ -33,6 +33,10 @@ POSITION_MODE_TOL = 1e-6
 
 @dataclass
 class Design:
+    """A checked controller design and what it will do: the rig, the controller, the loop's
+    margins, the predicted fidelity (δζ over 2–8 rad/s), and the largest pole radii of the
+    sampled closed loop and of the controller. Shows itself as a table in a notebook."""
+
     rig: Rig
     controller: Controller
     margins: Margins
@@ -110,6 +114,8 @@ def _json_safe(obj):
 
 
 def closed_loop_radius(rig: Rig, ctrl: Controller) -> float:
+    """Largest |z| of the sampled closed loop's poles, the position mode at z = 1 (the drive
+    integrates v_c and nothing observes the bracket's position) left out."""
     z = closed_loop_poles(rig, ctrl)
     z = z[np.abs(z - 1.0) > POSITION_MODE_TOL]
     return float(np.abs(z).max())

@@ -34,6 +34,8 @@ MIN_GAIN_MARGIN_DB = 6.0
 
 
 def default_band(omega_n: float) -> tuple[float, float]:
+    """The band [rad/s] `auto` matches the desired structure over: 0.3–3 ω_n, at least
+    2–8 rad/s (the paper's forcing range)."""
     return min(0.3 * omega_n, 2.0), max(3.0 * omega_n, 8.0)
 
 
@@ -55,6 +57,8 @@ def tune_auto(
     band: tuple[float, float] | None = None,
     prewarp: float | None = None,
 ) -> Controller:
+    """The `auto` controller for `structure` on `rig`: the delay-matched inertia compensation
+    and the amplifier's filter inverted in band (docs/design.md), fitted over `band` [rad/s]."""
     lo, hi = band or default_band(structure.omega_n)
     if not (0 < lo < hi):
         raise DesignError(f"compensation band ({lo}, {hi}) rad/s must satisfy 0 < low < high")

@@ -31,6 +31,8 @@ from vivrig.model.lti import Complex, cascade, differentiate, named, ss
 
 @dataclass(frozen=True)
 class Rolloff:
+    """A rolloff r(s) = s²/ω_r² + 2ζ_r s/ω_r + 1 (Eq. 28), ω_r [rad/s]."""
+
     omega: float  # rad/s
     zeta: float
 

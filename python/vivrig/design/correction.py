@@ -22,6 +22,8 @@ from vivrig.errors import DesignError
 
 @dataclass(frozen=True)
 class DeltaZetaLine:
+    """The δζ line δζ = slope·ω_mod + intercept (slope [s/rad]) the paper's correction uses."""
+
     slope: float  # dδζ/dω_mod [s/rad]
     intercept: float
 

@@ -34,6 +34,9 @@ def omega_mod(omega: ArrayLike, omega_n: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Prediction:
+    """What a design will achieve over a band of ω: the system damping ζ_s and its error δζ,
+    the magnitude ratio to the desired system, the δζ line, and the achieved ω_n."""
+
     omega: np.ndarray
     zeta_s: np.ndarray
     delta_zeta: np.ndarray

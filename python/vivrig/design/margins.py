@@ -24,6 +24,9 @@ STRUCTURAL_BAND = (50.0, 300.0)
 
 @dataclass(frozen=True)
 class Margins:
+    """Stability margins of the sampled loop from its frequency response (docs/design.md):
+    gain margin and where, phase margin where |L| crosses 1, and the modulus margin."""
+
     gain_margin: float | None  # ratio; None when the phase never crosses −180°
     gain_margin_db: float | None
     gain_margin_at_rad_s: float | None  # the phase crossover where the gain margin is read

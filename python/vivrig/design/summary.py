@@ -10,6 +10,7 @@ if TYPE_CHECKING:
 
 
 def design_rows(d: Design) -> list[tuple[str, str]]:
+    """(quantity, value with units) rows of a design's summary."""
     c, st, m, p = d.controller, d.controller.structure, d.margins, d.prediction
     return [
         ("simulated M, B, K", f"{st.M:.4g} kg, {st.B:.4g} N s/m, {st.K:.4g} N/m"),
@@ -38,4 +39,5 @@ def design_rows(d: Design) -> list[tuple[str, str]]:
 
 
 def design_title(d: Design) -> str:
+    """The title of a design's summary: the rig and the compensation."""
     return f"vivrig design: {d.rig.name}, compensation '{d.controller.compensation.value}'"

@@ -31,6 +31,8 @@ MIN_A_D = 0.2  # Eq. 7 needs a steady oscillation well above the noise
 
 @dataclass(frozen=True)
 class Achieved:
+    """What one method of reaching a target ζ_s achieved across a free-vibration series."""
+
     method: str
     target: float
     zeta_s: list[float]  # per run with steady motion
@@ -62,6 +64,8 @@ def omega_f_relation(rows: list[dict]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def paper_zeta_c(line: DeltaZetaLine, target: float, omega_n: float, wn_tab, wf_tab) -> float:
+    """The ζ_c the paper's correction commands for `target` at `omega_n`, from the δζ line at the
+    forcing frequency the uncorrected series found there (0 where the lag alone exceeds it)."""
     wf = float(np.interp(omega_n, wn_tab, wf_tab)) if len(wn_tab) else omega_n
     try:
         return corrected_zeta_c(line, target, wf, omega_n)

@@ -32,6 +32,8 @@ def run_series(
     keep_records: bool = True,
     progress: Callable[[int, int, dict], None] | None = None,
 ) -> list[dict]:
+    """The forced-vibration map in water (Fig. 15): every V_r and A/D as a campaign job in
+    `out_dir`; one flat row per run with its V_r, commanded A/D and coefficients."""
     jobs = []
     for v in v_rs:
         w = 2 * math.pi * speed / (v * diameter)

@@ -35,6 +35,9 @@ PAPER_OMEGAS = (2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0)
 
 @dataclass(frozen=True)
 class Point:
+    """One frequency-response run: the system, the forcing ω [rad/s], ζ_s measured and
+    predicted, |H/S| and phase, and the cycles analysed."""
+
     omega_n: float
     zeta_c: float
     omega: float
@@ -127,6 +130,8 @@ def fit_delta_zeta(points: list[Point]) -> dict[str, float]:
 
 
 def write_results(points: list[Point], out: Path) -> dict:
+    """Write a series' table (CSV), its δζ fit and model error (JSON) and its figure into
+    `out`; returns the summary."""
     out.mkdir(parents=True, exist_ok=True)
     with (out / "freqresp.csv").open("w", newline="") as fh:
         wr = csv.DictWriter(fh, fieldnames=list(asdict(points[0])))

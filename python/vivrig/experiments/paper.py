@@ -32,6 +32,9 @@ AIR = {"twin.backlash_m": 0.0}  # the paper's air tests: a rig without backlash
 
 @dataclass(frozen=True)
 class Scope:
+    """How much of the paper's evaluation the demo runs: systems, frequencies and matrices
+    (`FULL`, `QUICK`)."""
+
     systems: tuple[tuple[float, float], ...]
     omegas: tuple[float, ...]
     min_cycles: int
@@ -117,6 +120,9 @@ class StageProgress:
 
 @dataclass
 class Context:
+    """What every stage of the demo shares: the folder, the rig, the scope, the executor, the
+    experiment files, whether to keep records, and the stage's progress."""
+
     out: Path
     rig_path: Path
     scope: Scope

@@ -18,6 +18,9 @@ from vivrig.runtime.run import controller_for, execute
 
 @dataclass(frozen=True)
 class PluckResult:
+    """One pluck test: the controller, ζ_c, ζ measured by logarithmic decrement, the
+    dominant closed-loop poles' ζ, and the cycles used."""
+
     compensation: str
     zeta_c: float
     zeta_measured: float
@@ -64,4 +67,5 @@ def run_plucks(
 
 
 def as_rows(results: list[PluckResult]) -> list[dict]:
+    """The plucks as result rows, each with its discrepancy ζ − ζ_model."""
     return [asdict(r) | {"discrepancy": r.discrepancy} for r in results]

@@ -40,6 +40,8 @@ from vivrig.runtime.sinks import ArraySink
 
 @dataclass(frozen=True)
 class Estimate:
+    """An identified value with the half-width of its 95 % interval."""
+
     value: float
     ci95: float  # half-width
 
@@ -49,6 +51,9 @@ class Estimate:
 
 @dataclass(frozen=True)
 class Identification:
+    """What `vivrig calibrate` identified from an in-air sweep: delay, mass outside the load
+    cells, amplifier cut-off and order, the first held structural mode, and the fit's residual."""
+
     delay_s: Estimate
     inertia_mass_kg: Estimate
     filter_cutoff_hz: Estimate
@@ -65,6 +70,8 @@ class Identification:
 
 @dataclass(frozen=True)
 class SweepPoint:
+    """One sweep frequency's phasors: motion, command and lift."""
+
     omega: float
     y: complex
     y_cmd: complex
@@ -174,6 +181,8 @@ def _ci(res: optimize.OptimizeResult, n_obs: int) -> np.ndarray:
 
 
 def fit_sweep(points: list[SweepPoint], period: float, guess: Rig) -> Identification:
+    """Fit the rig's delay, filter and inertia to a sweep (at least 8 frequencies); `guess`
+    is the rig file the sweep ran on, `period` the control period [s]."""
     if len(points) < 8:
         raise DataError(f"a calibration needs at least 8 sweep frequencies, got {len(points)}")
     w = np.array([p.omega for p in points])

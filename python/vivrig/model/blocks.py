@@ -24,6 +24,7 @@ def butterworth(cutoff_hz: float, order: int) -> control.StateSpace:
 
 
 def butterworth_zpk(cutoff_hz: float, order: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """Zeros, poles and gain of an analog Butterworth low-pass at `cutoff_hz`, order `order`."""
     wc = 2.0 * np.pi * cutoff_hz
     z, p, k = signal.butter(order, wc, btype="low", analog=True, output="zpk")
     return z, p, float(k)

@@ -58,6 +58,7 @@ def freqresp(sys: control.StateSpace, omega: ArrayLike) -> Complex:
 
 
 def siso_freqresp(sys: control.StateSpace, omega: ArrayLike, out: int = 0, inp: int = 0) -> Complex:
+    """The frequency response of a single-input single-output system at `omega` [rad/s]."""
     return freqresp(sys, omega)[out, inp]
 
 

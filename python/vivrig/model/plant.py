@@ -21,6 +21,10 @@ from vivrig.model.lti import Complex, cascade, differentiate, freqresp, named, s
 
 
 class Variant(StrEnum):
+    """The plant variants of Fig. 3: (a) the amplifiers' filter on the inertial force of the
+    mass outside the load cells, (b) with the held structure, (c) with the drive, (d) the full
+    model with the loop delay."""
+
     a = "a"
     b = "b"
     c = "c"

@@ -117,6 +117,7 @@ def fig7_delta_zeta(rig: Rig) -> Figure:
 
 
 def write_bode_figures(rig: Rig, out: Path) -> list[Path]:
+    """Draw Figs. 3, 4, 5 and the predicted δζ of Fig. 7 for `rig` into `out`; returns the PNGs."""
     out.mkdir(parents=True, exist_ok=True)
     figs = {
         "fig3_plant.png": fig3_plant(rig),

@@ -174,6 +174,7 @@ def figs9_10_frequencies(rows: list[dict]) -> tuple[Figure, Figure]:
 
 
 def figs11_12_low_damping(rows: list[dict]) -> tuple[Figure, Figure]:
+    """Figs. 11 and 12 at the lowest damping: C_l and φ, C_lv and C_la against V_rm."""
     low = [r for r in rows if r["zeta_target"] == min(r["zeta_target"] for r in rows)]
     figs = []
     for keys, title in (
@@ -191,7 +192,7 @@ def figs11_12_low_damping(rows: list[dict]) -> tuple[Figure, Figure]:
 
 
 def figs13_14_free(rows: list[dict], x: str, title: str) -> Figure:
-
+    """Figs. 13 and 14: the free-vibration coefficients against `x` (V_rm or V_f)."""
     fig, axes = figure(3, 2, figsize=(11, 10))
     panels = (
         ("A_D", "A/D", {5.2: paper_values.PEAK_A_D[0.01]}),
@@ -228,7 +229,8 @@ def figs13_14_free(rows: list[dict], x: str, title: str) -> Figure:
 
 
 def fig15_forced(forced: dict, free_rows: list[dict]) -> Figure:
-
+    """Fig. 15: C_lv against A/D of the forced map, with the free series and the paper's zero
+    crossings."""
     fig, ax = figure(figsize=(7, 4.6))
     rows = [r for r in forced["rows"] if r["status"] == "done"]
     for v in sorted({r["V_r"] for r in rows}):
@@ -276,6 +278,7 @@ def all_figures(res: dict) -> dict[str, Figure]:
 
 
 def write_all(res: dict, out: Path) -> list[Path]:
+    """Draw every figure the results support into `out` as PNG; returns their paths."""
     out.mkdir(parents=True, exist_ok=True)
     return [save(fig, out / name) for name, fig in all_figures(res).items()]
 

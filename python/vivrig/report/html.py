@@ -19,6 +19,8 @@ STAGES = ("design", "freqresp", "correction", "pluck", "free", "forced", "timing
 
 
 def load_results(folder: Path) -> dict:
+    """A demo folder's stage results (`results/*.json`); a damaged or missing one is a
+    `DataError` naming the stage to rerun."""
     res = {}
     for name in STAGES:
         p = folder / "results" / f"{name}.json"

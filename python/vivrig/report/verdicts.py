@@ -10,6 +10,9 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Reading:
+    """How a headline number reads: name, unit, the paper's value's source, the rule and its
+    tolerance, and why we miss where we do."""
+
     name: str
     unit: str
     source: str  # where the paper's value comes from
@@ -62,6 +65,7 @@ RULES: list[tuple[str, object]] = [
 
 
 def reading(key: str) -> Reading:
+    """The reading of the headline number `key`."""
     for pattern, make in RULES:
         m = re.fullmatch(pattern, key)
         if m:
@@ -82,6 +86,7 @@ def verdict(r: Reading, ours: float | None, paper: float | None) -> tuple[float 
 
 
 def tolerance_text(r: Reading) -> str:
+    """The rule of `r` in words, for the table's 'agree if' column."""
     if r.rule == "close":
         return f"within {r.tol:.0%}"
     if r.rule == "within":

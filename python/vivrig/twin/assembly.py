@@ -32,6 +32,9 @@ TWIN_OUTPUTS = ("y", "y_c", "F_f_a", "F_f_b")
 
 @dataclass(frozen=True)
 class TwinPlant:
+    """The twin's continuous plant: its state-space matrices with the inputs (command, encoder
+    error, the two cells' fluid forces) and outputs (position, cylinder position, cells' forces)."""
+
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray  # rows: y, y_c, F_k,a, F_k,b

@@ -90,6 +90,11 @@ def test_shipped_examples_run_from_any_directory(tmp_path):
          "--out", "p.h5"], capture_output=True, text=True, cwd=tmp_path,
     )  # fmt: skip
     assert run.returncode == 0 and (tmp_path / "p.h5").is_file(), run.stderr
+    by_name = subprocess.run(
+        [sys.executable, "-m", "vivrig.cli", "run", "vcta/pluck.toml", "--set", "duration_s=3",
+         "--out", "q.h5"], capture_output=True, text=True, cwd=tmp_path,
+    )  # fmt: skip
+    assert by_name.returncode == 0 and (tmp_path / "q.h5").is_file(), by_name.stderr
 
 
 @pytest.mark.slow

@@ -303,14 +303,12 @@ def _rig(rig: Any):
 
 
 def _experiment_path(source: PathLike) -> Path:
-    p = Path(source)
-    if p.is_file():
-        return p
-    from vivrig.shipped import EXAMPLES, example
+    from vivrig.shipped import find
 
-    if (EXAMPLES / p).is_file():
-        return example(str(p))
-    raise ConfigError(f"{source}: no such experiment file, nor a shipped example (vivrig.shipped.names())")
+    p = find(source)
+    if not p.is_file():
+        raise ConfigError(f"{source}: no such experiment file, nor a shipped example (see vivrig.shipped)")
+    return p
 
 
 def _dotted(keys: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:

@@ -317,7 +317,9 @@ def analyze(
 
 @app.command()
 def run(
-    experiment: Annotated[Path, typer.Argument(help="experiment TOML, e.g. examples/vcta/freqresp.toml")],
+    experiment: Annotated[
+        Path, typer.Argument(help="experiment TOML, or a shipped one by name, e.g. vcta/freqresp.toml")
+    ],
     out: Annotated[Path, typer.Option("--out", help="run record to write (HDF5)")] = Path("run.h5"),
     set_: Annotated[
         list[str] | None,
@@ -335,8 +337,9 @@ def run(
 
     from vivrig.runtime.experiment import load_experiment
     from vivrig.runtime.run import execute
+    from vivrig.shipped import find
 
-    L = load_experiment(experiment, set_ or [])
+    L = load_experiment(find(experiment), set_ or [])
     total = L.exp.duration_s
     with Progress(
         TextColumn("{task.description}", style="bold", markup=False),
@@ -394,8 +397,9 @@ def freqresp_series(
     from rich.progress import Progress
 
     from vivrig.experiments.freqresp import PAPER_OMEGAS, PAPER_SYSTEMS, run_series, write_results
+    from vivrig.shipped import find
 
-    experiment = experiment or example("vcta/freqresp.toml")
+    experiment = find(experiment) if experiment else example("vcta/freqresp.toml")
     systems = ((5.0, 0.01),) if quick else PAPER_SYSTEMS
     omegas = (2.0, 5.0, 8.0) if quick else PAPER_OMEGAS
     with Progress(console=console, transient=True) as bar:

@@ -29,6 +29,15 @@ def example(name: str) -> Path:
     return p
 
 
+def find(path: str | Path) -> Path:
+    """`path` where it exists; else the shipped example of that name (``vcta/pluck.toml``
+    from any directory); else `path` as given, for the reader to refuse by name."""
+    p = Path(path)
+    if p.exists() or not (EXAMPLES / p).is_file():
+        return p
+    return EXAMPLES / p
+
+
 def names() -> list[str]:
     """Every shipped example, as a path relative to the examples folder."""
     return sorted(str(p.relative_to(EXAMPLES)) for p in EXAMPLES.rglob("*") if p.is_file())

@@ -184,3 +184,20 @@ def test_malformed_rig_file_names_the_key(tmp_path):
     bad.write_text(RIG.read_text().replace("M_c = 8.0", "M_c = 0.0"))
     p = vivrig("design", str(bad), "--m-star", "4", "--zeta", "0.05", "--omega-n", "5", check=False)
     assert p.returncode == 2 and "cylinder.M_c" in p.stderr and "Traceback" not in p.stderr
+
+
+@pytest.mark.slow
+def test_freqresp_series_says_its_twin_and_matches_the_readme(tmp_path):
+    """The README quoted 5e-4 for `vivrig freqresp-series`, which held only without the rig's
+    1 mm backlash that the shipped twin carries."""
+    helptext = vivrig("freqresp-series", "--help").stdout
+    assert "backlash" in helptext and "twin.backlash_m=0" in helptext
+
+    def worst(*sets):
+        vivrig("freqresp-series", "--quick", "--out", str(tmp_path / str(len(sets))), *sets)
+        return json.loads((tmp_path / str(len(sets)) / "freqresp.json").read_text())[
+            "max_abs_measured_minus_model"
+        ]
+
+    assert worst() > 2e-3  # the backlash reads as damping: 5.3e-3 on the quick series
+    assert worst("--set", "twin.backlash_m=0") < 5e-4

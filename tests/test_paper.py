@@ -93,6 +93,8 @@ def test_demo_quick_writes_report_and_headline(quick_demo):
     assert sum(f.stat().st_size for f in out.rglob("*") if f.is_file()) < 20e6
     html = (out / "report.html").read_text()
     assert html.count("data:image/png;base64") >= 10 and "Fig. 15" in html and "0.018" in html
+    # derived paper values say so, and an empty margin column says why
+    assert "derived: −τ/2 with τ = 1/W" in html and "No phase margin" in html
     assert "headline" in p.stdout
 
 

@@ -331,6 +331,18 @@ def run(
     force: Annotated[
         bool, typer.Option("--force", help="replace --out even if it is not a vivrig run record")
     ] = False,
+    monitor: Annotated[
+        bool, typer.Option("--monitor", help="serve a live page of the run (docs/monitor.md)")
+    ] = False,
+    monitor_at: Annotated[
+        str, typer.Option("--monitor-at", help="HOST:PORT of the page; 127.0.0.1 unless told otherwise")
+    ] = "127.0.0.1:8765",
+    allow_stop: Annotated[
+        bool, typer.Option("--allow-stop", help="offer the supervisor's controlled stop on the page (token)")
+    ] = False,
+    linger: Annotated[
+        float, typer.Option("--linger", min=0.0, help="keep the page up after the run [s]")
+    ] = 0.0,
 ) -> None:
     """Run an experiment through the fixed-rate loop on the digital twin and record it."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
@@ -341,6 +353,17 @@ def run(
 
     L = load_experiment(find(experiment), set_ or [])
     total = L.exp.duration_s
+    sinks, server = [], None
+    if monitor:
+        from vivrig.monitor.serve import start_monitor
+
+        sink, server = start_monitor(L, monitor_at, allow_stop)
+        sinks.append(sink)
+        console.print(f"monitor: {server.url}", highlight=False)
+        if allow_stop:
+            console.print(
+                f"  stop token: {server.token} (or open {server.url}?token={server.token})", highlight=False
+            )
     with Progress(
         TextColumn("{task.description}", style="bold", markup=False),
         BarColumn(),
@@ -351,6 +374,7 @@ def run(
         res = execute(
             L,
             out,
+            sinks=sinks,
             realtime=realtime,
             force=force,
             progress=lambda t: bar.update(task, completed=min(t, total)),
@@ -376,6 +400,13 @@ def run(
             f"{'yes' if res.timing.get('sched_fifo') else 'no'}, "
             f"mlockall {'yes' if res.timing.get('mlockall') else 'no'}"
         )
+    if server is not None:
+        if linger > 0:
+            import time
+
+            console.print(f"monitor: the page stays up for {linger:g} s", highlight=False)
+            time.sleep(linger)
+        server.stop()
 
 
 @app.command("freqresp-series")

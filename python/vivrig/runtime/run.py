@@ -136,7 +136,8 @@ def _mode(L: RunRequest, hold: float) -> cc.Free | cc.Forced | cc.FreqResp | cc.
     return cc.Free()
 
 
-def _limits(L: RunRequest) -> cc.Limits:
+def limits_for(L: RunRequest) -> cc.Limits:
+    """The supervisor's limits for this request, in the core's terms (docs/runtime.md, Supervisor)."""
     sv, T = L.exp.supervisor, L.rig.loop.period
     return cc.Limits(
         soft_travel=sv.soft_travel_m, hard_travel=sv.hard_travel_m, max_velocity=sv.max_velocity_m_s,
@@ -169,7 +170,7 @@ def run_config(L: RunRequest, ctrl: Controller) -> cc.RunConfig:
     law = ctrl.law
     return cc.RunConfig(
         period=T, duration=exp.duration_s, log_period=1.0 / rig.loop.log_rate_hz, after_stop=0.5,
-        time_every=64, ring_capacity=4 * CHUNK, mode=_mode(L, hold), carriage=carriage, limits=_limits(L),
+        time_every=64, ring_capacity=4 * CHUNK, mode=_mode(L, hold), carriage=carriage, limits=limits_for(L),
         law=cc.Law(prewarp=ctrl.prewarp, **law.config()),
         soft_filter_sos=software_filter_sos(rig).tolist(), y_cmd0=y_cmd0,
         faults=[cc.Fault(**f) for f in _faults(L, ctrl.structure.K)],
@@ -272,6 +273,9 @@ def execute(
         sinks.insert(0, RecordSink(out, provenance=provenance(L.inputs)))
     run, attrs = build_run(L, controller)
     attrs["clock"] = "realtime" if realtime else "simulated"
+    for s in sinks:  # a sink that offers a stop (the monitor's) may ask the supervisor for one
+        if hasattr(s, "attach_stop"):
+            s.attach_stop(run.request_stop)
     channels = recorded(axes=1)
     opened: list[Sink] = []
     try:

@@ -1,0 +1,169 @@
+"""The monitor's web server: the page, its static files and one websocket per client, on a
+thread of its own with its own event loop.
+
+Security, by default: it binds to 127.0.0.1; it is read-only; the one control (the
+supervisor's controlled stop) exists only with `allow_stop` and needs the run's token; a
+websocket whose Origin is not this server's is refused (cross-site websocket hijacking); the
+page puts every value from a run into the document as text, never as markup.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import secrets
+import struct
+import threading
+from importlib import resources
+
+from aiohttp import WSMsgType, web
+
+from vivrig.monitor.store import RunStore
+
+STATIC = {"monitor.js": "text/javascript", "uPlot.iife.min.js": "text/javascript",
+          "uPlot.min.css": "text/css", "monitor.css": "text/css", "uPlot.LICENSE": "text/plain"}  # fmt: skip
+FRAME_HZ = 20.0
+SEND_TIMEOUT_S = 1.0  # a client that cannot take a frame in this long has stopped reading
+
+
+class MonitorServer:
+    """Serve `store` at http://host:port/ until `stop()`."""
+
+    def __init__(self, store: RunStore, host: str = "127.0.0.1", port: int = 8765, allow_stop: bool = False):
+        self.store, self.host, self.port, self.allow_stop = store, host, port, allow_stop
+        self.token = secrets.token_urlsafe(16)
+        self.clients = 0
+        self.dropped_clients = 0
+        self.frames_sent = 0
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._ready = threading.Event()
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._serve, name="vivrig-monitor", daemon=True)
+
+    @property
+    def url(self) -> str:
+        return f"http://{self.host}:{self.port}/"
+
+    def start(self) -> MonitorServer:
+        self._thread.start()
+        self._ready.wait(10.0)
+        if self._error is not None:
+            raise OSError(f"monitor: cannot serve on {self.host}:{self.port}: {self._error}")
+        return self
+
+    def stop(self) -> None:
+        if self._loop is not None:
+            self._loop.call_soon_threadsafe(self._stopping.set)
+        self._thread.join(10.0)
+
+    # --- the server's own thread ------------------------------------------------------------
+    def _serve(self) -> None:
+        self._loop = asyncio.new_event_loop()
+        try:
+            self._loop.run_until_complete(self._main())
+        except BaseException as err:  # reported to start(); the run itself goes on without us
+            self._error = err
+            self._ready.set()
+
+    async def _main(self) -> None:
+        self._stopping = asyncio.Event()
+        app = web.Application()
+        app.add_routes([web.get("/", self._index), web.get("/static/{name}", self._static),
+                        web.get("/ws", self._ws), web.post("/stop", self._stop)])  # fmt: skip
+        runner = web.AppRunner(app, access_log=None)
+        await runner.setup()
+        site = web.TCPSite(runner, self.host, self.port)
+        await site.start()
+        self.port = site._server.sockets[0].getsockname()[1]  # the port chosen for port 0
+        self._ready.set()
+        await self._stopping.wait()
+        await runner.cleanup()
+
+    async def _index(self, request: web.Request) -> web.Response:
+        page = resources.files("vivrig.monitor").joinpath("static/index.html").read_text(encoding="utf-8")
+        return web.Response(text=page, content_type="text/html", headers=_NO_FRAMING)
+
+    async def _static(self, request: web.Request) -> web.Response:
+        name = request.match_info["name"]
+        if name not in STATIC:
+            raise web.HTTPNotFound()
+        body = resources.files("vivrig.monitor").joinpath(f"static/{name}").read_bytes()
+        return web.Response(body=body, content_type=STATIC[name], headers=_NO_FRAMING)
+
+    def _same_origin(self, request: web.Request) -> bool:
+        origin = request.headers.get("Origin")
+        # a browser always sends Origin on a websocket; a script without one is not a page
+        # another site could have opened, so it cannot be the hijacking this check defeats
+        return origin is None or origin == f"http://{request.host}"
+
+    async def _stop(self, request: web.Request) -> web.Response:
+        if not self.allow_stop:
+            raise web.HTTPForbidden(text="this monitor is read-only (start it with --allow-stop)")
+        if not self._same_origin(request):
+            raise web.HTTPForbidden(text="cross-origin request refused")
+        if not secrets.compare_digest(request.headers.get("X-Vivrig-Token", ""), self.token):
+            raise web.HTTPForbidden(text="wrong or missing token")
+        if not self.store.request_stop():
+            raise web.HTTPConflict(text="no run to stop")
+        return web.json_response({"stopping": True})
+
+    async def _ws(self, request: web.Request) -> web.WebSocketResponse:
+        if not self._same_origin(request):
+            raise web.HTTPForbidden(text="cross-origin websocket refused")
+        ws = web.WebSocketResponse(heartbeat=10.0)
+        await ws.prepare(request)
+        self.clients += 1
+        want = {"window": 10.0, "bins": 600}
+        hello = {"hello": True, "allow_stop": self.allow_stop, "frame_hz": FRAME_HZ}
+        await ws.send_str(json.dumps(hello))
+        reader = asyncio.ensure_future(self._read(ws, want))
+        sent_version, sent_want = -1, None
+        try:
+            while not ws.closed and not self._stopping.is_set():
+                if self.store.version != sent_version or want != sent_want:
+                    sent_version, sent_want = self.store.version, dict(want)
+                    self.store.server_stats = {
+                        "clients": self.clients,
+                        "dropped_clients": self.dropped_clients,
+                    }
+                    header, payload = self.store.frame(want["window"], want["bins"])
+                    head = json.dumps(_finite(header), allow_nan=False).encode()
+                    msg = struct.pack("<I", len(head)) + head + payload.tobytes()
+                    try:
+                        await asyncio.wait_for(ws.send_bytes(msg), SEND_TIMEOUT_S)
+                    except (TimeoutError, ConnectionError):
+                        self.dropped_clients += 1
+                        break
+                    self.frames_sent += 1
+                await asyncio.sleep(1.0 / FRAME_HZ)
+        finally:
+            reader.cancel()
+            self.clients -= 1
+            await ws.close()
+        return ws
+
+    async def _read(self, ws: web.WebSocketResponse, want: dict) -> None:
+        async for msg in ws:
+            if msg.type != WSMsgType.TEXT:
+                continue
+            try:
+                ask = json.loads(msg.data)
+                want["window"] = min(max(float(ask.get("window", want["window"])), 0.0), 1e6)
+                want["bins"] = int(min(max(int(ask.get("bins", want["bins"])), 10), 4000))
+            except (ValueError, TypeError, AttributeError):
+                continue  # a malformed request changes nothing
+
+
+_NO_FRAMING = {"X-Frame-Options": "DENY", "Content-Security-Policy": "default-src 'self'; connect-src 'self'",
+               "X-Content-Type-Options": "nosniff"}  # fmt: skip
+
+
+def _finite(x):
+    """JSON has no NaN: a non-finite reading (a sensor fault) travels as null."""
+    if isinstance(x, float):
+        return x if x == x and abs(x) != float("inf") else None
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_finite(v) for v in x]
+    return x

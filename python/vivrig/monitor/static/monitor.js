@@ -1,0 +1,135 @@
+// vivrig monitor page. Every value from the run goes into the page as text (textContent),
+// never as markup. State for tests and for the curious: window.vivrig.
+"use strict";
+const GROUPS = [
+  { title: "cross-flow position", unit: "m", channels: ["y", "y_cmd"], limits: ["soft_travel", "hard_travel"] },
+  { title: "lift, both load cells", unit: "N", channels: ["lift_a", "lift_b"] },
+  { title: "drag", unit: "N", channels: ["drag"] },
+  { title: "velocity command", unit: "m/s", channels: ["v_cmd"], limits: ["max_velocity"] },
+];
+const COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"];
+const state = { frames: 0, header: null, centres: null, mins: {}, maxs: {}, charts: {}, window: 10,
+                allowStop: false, connected: false, drawnAt: 0, latency: [] };
+window.vivrig = state;
+
+function text(el, s) { el.textContent = s; }
+function fmt(x) { return x === null || x === undefined ? "—" : Math.abs(x) >= 1e4 || (Math.abs(x) < 1e-3 && x !== 0) ? x.toExponential(3) : x.toPrecision(4); }
+
+function groupsFor(channels) {
+  const used = new Set(GROUPS.flatMap(g => g.channels).concat(["t"]));
+  const rest = channels.filter(c => !used.has(c)).map(c => ({ title: c, channels: [c], small: true }));
+  return GROUPS.filter(g => g.channels.some(c => channels.includes(c))).concat(rest);
+}
+
+function makeChart(g, h) {
+  const series = [{}];
+  const bands = [];
+  g.channels.filter(c => h.channels.includes(c)).forEach((c, i) => {
+    const col = COLORS[i % COLORS.length];
+    series.push({ label: `${c} min [${h.units[c] || ""}]`, stroke: col, width: 1 });
+    series.push({ label: `${c} max`, stroke: col, width: 1 });
+    bands.push({ series: [series.length - 1, series.length - 2], fill: col + "33" });
+  });
+  for (const name of g.limits || []) {
+    const v = h.limits[name];
+    if (v === undefined || v === null) continue;
+    series.push({ label: `+${name}`, stroke: "#000", dash: [4, 4], width: 1 });
+    series.push({ label: `−${name}`, stroke: "#000", dash: [4, 4], width: 1 });
+  }
+  const div = document.createElement("div");
+  document.getElementById("charts").appendChild(div);
+  const opts = { title: `${g.title}${g.unit ? " [" + g.unit + "]" : ""}`, width: Math.min(1100, window.innerWidth - 40),
+                 height: g.small ? 110 : 190, series, bands, scales: { x: { time: false } },
+                 axes: [{ label: "run time [s]" }, {}] };
+  return { plot: new uPlot(opts, [[]].concat(series.slice(1).map(() => [])), div), group: g };
+}
+
+function draw() {
+  const h = state.header;
+  if (!h) return;
+  if (!Object.keys(state.charts).length) {
+    for (const g of groupsFor(h.channels)) state.charts[g.title] = makeChart(g, h);
+  }
+  for (const { plot, group } of Object.values(state.charts)) {
+    const cols = [Array.from(state.centres)];
+    for (const c of group.channels.filter(c => h.channels.includes(c))) {
+      cols.push(Array.from(state.mins[c], v => Number.isNaN(v) ? null : v));
+      cols.push(Array.from(state.maxs[c], v => Number.isNaN(v) ? null : v));
+    }
+    for (const name of group.limits || []) {
+      const v = h.limits[name];
+      if (v === undefined || v === null) continue;
+      cols.push(cols[0].map(() => v));
+      cols.push(cols[0].map(() => -v));
+    }
+    plot.setData(cols);
+  }
+  const nums = document.getElementById("numbers");
+  nums.replaceChildren(...h.channels.map(c => {
+    const d = document.createElement("div");
+    d.dataset.channel = c;
+    text(d, `${c} = ${fmt(h.latest[c])} ${h.units[c] || ""}`);
+    return d;
+  }));
+  const banner = document.getElementById("banner");
+  if (h.trips.length) {
+    banner.hidden = false;
+    text(banner, h.trips.map(t => `supervisor: ${t.phase} at t = ${t.t.toFixed(3)} s`).join("; "));
+  }
+  const done = h.verdict ? `; run over: ${h.verdict}${h.reason ? " (" + h.reason + ")" : ""}` : "";
+  const drops = h.dropped_samples ? `; ${h.dropped_samples} samples missed by the monitor` : "";
+  text(document.getElementById("status"), `t = ${h.t_run.toFixed(2)} s, ${h.samples} samples${done}${drops}`);
+  text(document.getElementById("title"), `vivrig monitor${h.title ? ": " + h.title : ""}`);
+  state.drawnAt = performance.now();
+  if (typeof h.start_wall === "number" && !h.verdict) {  // display latency: drawn now, made at start + t_run
+    state.latency.push(Date.now() / 1000 - (h.start_wall + h.t_run));
+    if (state.latency.length > 2000) state.latency.shift();
+  }
+}
+
+function onFrame(buf) {
+  const dv = new DataView(buf);
+  const n = dv.getUint32(0, true);
+  const h = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 4, n)));
+  const arr = new Float32Array(buf.slice(4 + n));
+  const b = h.bins, k = h.channels.length;
+  state.centres = arr.subarray(0, b);
+  h.channels.forEach((c, i) => {
+    state.mins[c] = arr.subarray(b + i * b, b + (i + 1) * b);
+    state.maxs[c] = arr.subarray(b + k * b + i * b, b + k * b + (i + 1) * b);
+  });
+  state.header = h;
+  state.frames += 1;
+  requestAnimationFrame(draw);
+}
+
+function connect() {
+  const ws = new WebSocket(`ws://${location.host}/ws`);
+  ws.binaryType = "arraybuffer";
+  ws.onopen = () => { state.connected = true; ws.send(JSON.stringify({ window: state.window, bins: 600 })); };
+  ws.onmessage = ev => {
+    if (typeof ev.data === "string") {
+      const hello = JSON.parse(ev.data);
+      state.allowStop = !!hello.allow_stop;
+      document.getElementById("control").hidden = !state.allowStop;
+      return;
+    }
+    onFrame(ev.data);
+  };
+  ws.onclose = () => { state.connected = false; text(document.getElementById("status"), "connection lost: reconnecting…"); setTimeout(connect, 1000); };
+  state.ws = ws;
+}
+
+for (const b of document.querySelectorAll("#windows button")) {
+  b.addEventListener("click", () => {
+    state.window = Number(b.dataset.window);
+    if (state.ws && state.ws.readyState === 1) state.ws.send(JSON.stringify({ window: state.window }));
+  });
+}
+const params = new URLSearchParams(location.search);
+if (params.get("token")) document.getElementById("token").value = params.get("token");
+document.getElementById("stop").addEventListener("click", async () => {
+  const r = await fetch("/stop", { method: "POST", headers: { "X-Vivrig-Token": document.getElementById("token").value } });
+  text(document.getElementById("stop-result"), r.ok ? "stop requested" : `refused: ${await r.text()}`);
+});
+connect();

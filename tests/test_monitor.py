@@ -1,0 +1,232 @@
+"""The live monitor against a twin run that is going on, in real Chromium (Playwright, Debian's
+chromium, no `playwright install`), and its server's security and load behaviour."""
+
+import asyncio
+import shutil
+import socket
+import subprocess
+import sys
+import time
+
+import aiohttp
+import h5py
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from vivrig.errors import ConfigError
+from vivrig.monitor.envelope import envelope
+from vivrig.monitor.serve import parse_address
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    n=st.integers(1, 3000),
+    bins=st.integers(1, 700),
+    seed=st.integers(0, 2**31),
+    lo=st.floats(0.0, 0.9),
+    width=st.floats(0.05, 1.0),
+)
+def test_the_envelope_keeps_every_peak(n, bins, seed, lo, width):
+    """Per bin min/max: over any window the bins' extremes are the samples' extremes."""
+    rng = np.random.default_rng(seed)
+    t = np.sort(rng.uniform(0.0, 1.0, n))
+    x = rng.normal(size=(n, 3)) * [1.0, 1e-3, 1e3]
+    t0, t1 = lo, min(lo + width, 1.0)
+    _, mins, maxs = envelope(t, x, t0, t1, bins)
+    inside = (t >= t0) & (t <= t1)
+    if inside.any():
+        np.testing.assert_array_equal(np.nanmax(maxs, axis=0), x[inside].max(axis=0))
+        np.testing.assert_array_equal(np.nanmin(mins, axis=0), x[inside].min(axis=0))
+    else:
+        assert np.isnan(maxs).all()
+
+
+def test_a_bad_address_is_named():
+    assert parse_address("127.0.0.1:0") == ("127.0.0.1", 0)
+    for bad in ("8765", "localhost:http", ":80", "host:70000"):
+        with pytest.raises(ConfigError, match="HOST:PORT"):
+            parse_address(bad)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _start(tmp_path, name, sets, *flags):
+    port = _free_port()
+    out = tmp_path / f"{name}.h5"
+    cmd = [sys.executable, "-m", "vivrig.cli", "run", "vcta/free.toml", "--realtime", "--out", str(out),
+           "--monitor", "--monitor-at", f"127.0.0.1:{port}", "--linger", "30", *flags]  # fmt: skip
+    for s in sets:
+        cmd += ["--set", s]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    url = f"http://127.0.0.1:{port}/"
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=0.5):
+                break
+        except OSError:
+            time.sleep(0.2)
+    else:
+        proc.kill()
+        raise AssertionError(f"the monitor never came up: {proc.stderr.read()[-2000:]}")
+    return proc, url, out
+
+
+def _token(proc) -> str:
+    line = proc.stdout.readline()
+    while line and "stop token:" not in line:
+        line = proc.stdout.readline()
+    return line.split("stop token:")[1].split()[0]
+
+
+def _browser(pw):
+    chromium = shutil.which("chromium")
+    assert chromium, "Debian's chromium is missing: `make test` installs it (apt-get install chromium)"
+    return pw.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
+
+
+async def _clients(url: str, n: int, seconds: float) -> dict:
+    """`n` clients reading frames and one that connects and never reads."""
+    ws_url = url.replace("http", "ws") + "ws"
+    frames = [0] * n
+
+    async def reader(i):
+        async with aiohttp.ClientSession() as s, s.ws_connect(ws_url) as ws:
+            end = time.time() + seconds
+            while time.time() < end:
+                m = await ws.receive(timeout=5)
+                frames[i] += m.type == aiohttp.WSMsgType.BINARY
+
+    async def stalled():
+        async with aiohttp.ClientSession() as s, s.ws_connect(ws_url, max_msg_size=0) as ws:
+            ws._response.connection.transport.pause_reading()  # reads nothing from now on
+            await asyncio.sleep(seconds)
+
+    await asyncio.gather(*(reader(i) for i in range(n)), stalled())
+    return {"frames": frames}
+
+
+def _aside(coro):
+    """Run a coroutine on a thread of its own: Playwright's sync API holds this thread's loop."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(1) as ex:
+        return ex.submit(asyncio.run, coro).result()
+
+
+async def _cross_origin(url: str) -> int:
+    async with aiohttp.ClientSession() as s:
+        try:
+            async with s.ws_connect(
+                url.replace("http", "ws") + "ws", headers={"Origin": "http://evil.example"}
+            ):
+                return 101
+        except aiohttp.WSServerHandshakeError as err:
+            return err.status
+
+
+@pytest.mark.slow
+def test_a_running_twin_in_the_browser(tmp_path):
+    """One real-time run with --allow-stop: every channel shown, the envelope's extremes equal
+    the record's, a reconnect, 20 clients and a stalled one, cross-origin refused, the wrong
+    token refused and the right one stopping the run through the supervisor."""
+    from playwright.sync_api import sync_playwright
+
+    proc, url, out = _start(tmp_path, "run", ["duration_s=60"], "--allow-stop")  # the stop ends it
+    try:
+        token = _token(proc)
+        with sync_playwright() as pw:
+            browser = _browser(pw)
+            page = browser.new_page(
+                viewport={"width": 1280, "height": 900}, bypass_csp=True
+            )  # lets the test wait on page state
+            page.goto(url)
+            page.wait_for_function("window.vivrig.frames > 5", timeout=20000)
+            channels = page.evaluate("window.vivrig.header.channels")
+            shown = page.eval_on_selector_all("#numbers div", "els => els.map(e => e.dataset.channel)")
+            assert (
+                shown == channels
+                and len(channels) >= 15
+                and {"y", "lift_a", "lift_b", "drag", "v_cmd"} <= set(channels)
+            )
+            assert page.is_visible("#stop")
+            # a page that loses its socket reconnects and carries on
+            before = page.evaluate("window.vivrig.frames")
+            page.evaluate("window.vivrig.ws.close()")
+            page.wait_for_function(
+                f"window.vivrig.connected && window.vivrig.frames > {before + 5}", timeout=10000
+            )
+            load = _aside(_clients(url, 20, 6.0))
+            assert min(load["frames"]) > 20, load
+            assert _aside(_cross_origin(url)) == 403
+            # the wrong token does nothing; the right one asks the supervisor for its stop
+            wrong = page.evaluate(
+                "fetch('/stop', {method: 'POST', headers: {'X-Vivrig-Token': 'nope'}}).then(r => r.status)"
+            )
+            assert wrong == 403
+            assert page.evaluate("window.vivrig.header.verdict") == ""
+            page.fill("#token", token)
+            page.click("#stop")
+            page.wait_for_function("window.vivrig.header.verdict !== ''", timeout=20000)
+            header = page.evaluate("window.vivrig.header")
+            assert header["verdict"] == "aborted" and "requested" in header["reason"]
+            assert header["dropped_clients"] >= 1 and header["dropped_samples"] == 0
+            latency = page.evaluate("window.vivrig.latency")
+            # the whole run, against its record
+            page.click("button[data-window='0']")
+            page.wait_for_function("window.vivrig.header.window[0] === 0", timeout=10000)
+            page.wait_for_timeout(500)
+            got = page.evaluate(
+                "(() => { const v = window.vivrig, h = v.header; const r = {}; for (const c of h.channels)"
+                " r[c] = [Math.min(...v.mins[c].filter(x => !isNaN(x))), Math.max(...v.maxs[c].filter(x => !isNaN(x)))];"
+                " return [h.window, r]; })()"
+            )
+            page.screenshot(path=str(tmp_path / "monitor.png"), full_page=True)
+            browser.close()
+        with h5py.File(out) as f:
+            t = f["channels/t"][...]
+            (t0, t1), extremes = got
+            inside = (t >= t0) & (t <= t1)
+            for c, (lo, hi) in extremes.items():
+                v = f[c if "/" in c else f"channels/{c}"][...][inside]
+                assert lo == pytest.approx(v.min(), rel=1e-6, abs=1e-9), c
+                assert hi == pytest.approx(v.max(), rel=1e-6, abs=1e-9), c
+            assert f.attrs["verdict"] == "aborted"
+        assert len(latency) > 20 and np.percentile(latency, 95) < 1.0  # the benchmark quotes it
+    finally:
+        proc.kill()
+
+
+@pytest.mark.slow
+def test_a_trip_shows_in_the_banner_within_a_second_and_the_page_is_read_only(tmp_path):
+    """A travel runaway injected through the fault wrapper; no --allow-stop: no control."""
+    from playwright.sync_api import sync_playwright
+
+    proc, url, _ = _start(tmp_path, "trip", ["duration_s=8", 'faults=[{kind="velocity",at_s=3.0}]'])
+    try:
+        with sync_playwright() as pw:
+            browser = _browser(pw)
+            page = browser.new_page(bypass_csp=True)
+            page.goto(url)
+            page.wait_for_function("window.vivrig.frames > 2", timeout=20000)
+            assert page.is_hidden("#control")
+            status = page.evaluate(
+                "fetch('/stop', {method: 'POST', headers: {'X-Vivrig-Token': 'x'}}).then(r => r.status)"
+            )
+            assert status == 403
+            page.wait_for_selector("#banner:not([hidden])", timeout=20000)
+            seen = time.time()
+            h = page.evaluate("window.vivrig.header")
+            browser.close()
+        trip = h["trips"][0]
+        assert trip["phase"] in ("stopping", "e-stopped")
+        assert seen - (h["start_wall"] + trip["t"]) < 1.0
+        assert 3.0 <= trip["t"] < 4.0
+    finally:
+        proc.kill()

@@ -20,6 +20,8 @@ STOPPING = {3: "stopping", 4: "e-stopped", 6: "faulted"}
 
 @dataclass
 class Trip:
+    """The run entering a stop (the supervisor's or a requested one), as the monitor saw it."""
+
     t: float  # run time [s]
     phase: str
     seen_wall: float  # wall-clock time the monitor learned of it

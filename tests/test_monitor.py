@@ -230,3 +230,31 @@ def test_a_trip_shows_in_the_banner_within_a_second_and_the_page_is_read_only(tm
         assert 3.0 <= trip["t"] < 4.0
     finally:
         proc.kill()
+
+
+@pytest.mark.slow
+def test_a_record_is_followed_as_it_is_written_and_to_its_seal(tmp_path):
+    """`vivrig monitor RUN.h5`: the follower sees the record grow while the run writes it (the
+    recorder flushes at least every second) and ends with every sample and the verdict."""
+    from vivrig.monitor.follow import follow
+    from vivrig.monitor.store import RunStore
+
+    out = tmp_path / "live.h5"
+    cmd = [sys.executable, "-m", "vivrig.cli", "run", "vcta/free.toml", "--realtime", "--set", "duration_s=8",
+           "--out", str(out)]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    store = RunStore()
+    follower = follow(out, store)
+    seen = set()
+    deadline = time.time() + 60
+    while follower.is_alive() and time.time() < deadline:
+        seen.add(len(store.data()))
+        time.sleep(0.2)
+    proc.wait(30)
+    assert proc.returncode == 0, proc.stderr.read()[-2000:]
+    assert len({n for n in seen if n > 0}) >= 3  # grew in steps while the run went on
+    with h5py.File(out) as f:
+        n = len(f["channels/t"])
+        np.testing.assert_array_equal(store.data()[:, store.channels.index("y")], f["channels/y"][...])
+        assert store.verdict == f.attrs["verdict"] and n == len(store.data())
+    assert "truth/y_c" in store.channels and store.units["y"] == "m"

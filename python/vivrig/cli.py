@@ -488,6 +488,43 @@ def calibrate(
     console.print(f"wrote {out}")
 
 
+@app.command("monitor")
+def monitor_cmd(
+    record: Annotated[Path, typer.Argument(help="a run record (HDF5) being written, or written")],
+    at: Annotated[
+        str, typer.Option("--at", help="HOST:PORT of the page; 127.0.0.1 unless told otherwise")
+    ] = ("127.0.0.1:8765"),
+    linger: Annotated[
+        float, typer.Option("--linger", min=0.0, help="keep the page up after the record is sealed [s]")
+    ] = 60.0,
+) -> None:
+    """Serve a live page of a run record as it is written (SWMR), read-only."""
+    import time
+
+    from vivrig.monitor.follow import follow
+    from vivrig.monitor.serve import parse_address
+    from vivrig.monitor.server import MonitorServer
+    from vivrig.monitor.store import RunStore
+
+    if not record.exists():
+        raise DataError(f"{record}: no such run record")
+    host, port = parse_address(at)
+    store = RunStore()
+    server = MonitorServer(store, host, port).start()
+    console.print(f"monitor: {server.url} following {record}", highlight=False)
+    follower = follow(record, store)
+    try:
+        while follower.is_alive():
+            time.sleep(0.2)
+        console.print(f"{record}: sealed, verdict {store.verdict}; the page stays up for {linger:g} s")
+        time.sleep(linger)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        follower.stop()
+        server.stop()
+
+
 @app.command()
 def examples(
     dest: Annotated[Path, typer.Argument(help="folder to copy the shipped examples into")] = Path(

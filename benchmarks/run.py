@@ -17,6 +17,10 @@ realtime  the loop at 1 kHz for 60 s on the wall clock: period jitter and comput
 demo      the full `vivrig demo` as a user types it, into a fresh folder: wall time and the folder's
           size (targets 60 s on 2 cores and 100 MB), beside the bare twin's 600 s run in the same
           process for the machine's speed that day.
+monitor   the live monitor: its server's CPU at 1 kHz with 12 channels and 5 clients (clients in
+          another process; the same feed without clients as the baseline), the display
+          latency in Chromium from the run's time stamp to the drawn frame during a real-time
+          twin run, and the loop's compute per tick with the monitor on against off.
 cli       start-up of `vivrig --version` and `vivrig --help` as a user types them (a new Python
           process each), beside a bare `python -c pass` in the same run: target under 0.3 s.
 
@@ -280,6 +284,105 @@ def bench_demo() -> dict:
     }
 
 
+_CLIENTS = """
+import asyncio, sys, aiohttp
+async def one(url):
+    async with aiohttp.ClientSession() as s, s.ws_connect(url) as ws:
+        async for _ in ws:
+            pass
+async def main():
+    await asyncio.gather(*(one(sys.argv[1]) for _ in range(int(sys.argv[2]))))
+asyncio.run(main())
+"""
+
+
+def _server_cpu(clients: int, seconds: float = 8.0) -> float:
+    """CPU of this process (the server's thread and a 1 kHz feed of 12 channels) as a share
+    of one core, with `clients` reading from another process."""
+    import subprocess
+    import sys
+
+    from vivrig.monitor.server import MonitorServer
+    from vivrig.monitor.store import RunStore
+
+    names = ["t", *(f"c{i}" for i in range(11))]
+    store = RunStore()
+    store.start(names, dict.fromkeys(names, "1"), "benchmark")
+    server = MonitorServer(store, "127.0.0.1", 0).start()
+    proc = None
+    if clients:
+        proc = subprocess.Popen([sys.executable, "-c", _CLIENTS, server.url.replace("http", "ws") + "ws",
+                                 str(clients)])  # fmt: skip
+        time.sleep(2.0)
+    k, c0, w0 = 0, time.process_time(), time.perf_counter()
+    while time.perf_counter() - w0 < seconds:  # blocks of 50 samples, 20 times a second: 1 kHz
+        t = (k + np.arange(50)) / 1000.0
+        block = np.column_stack([t, *(np.sin(2 * np.pi * (i + 1) * t) for i in range(11))])
+        store.append(block)
+        k += 50
+        time.sleep(max(0.0, w0 + k / 1000.0 - time.perf_counter()))
+    share = (time.process_time() - c0) / (time.perf_counter() - w0)
+    if proc is not None:
+        proc.kill()
+    server.stop()
+    return share
+
+
+def _compute_per_tick(monitor: bool, duration: float = 15.0) -> dict:
+    from vivrig.monitor.serve import start_monitor
+    from vivrig.runtime.experiment import load_experiment
+    from vivrig.runtime.run import execute
+
+    L = load_experiment("examples/vcta/free.toml", [f"duration_s={duration}"])
+    sinks, server = [], None
+    if monitor:
+        sink, server = start_monitor(L, "127.0.0.1:0", False)
+        sinks = [sink]
+    res = execute(L, sinks=sinks, realtime=True)
+    if server is not None:
+        server.stop()
+    return {k: res.timing["compute_s"][k] * 1e6 for k in ("p50", "p99")}
+
+
+def _display_latency(duration: float = 15.0) -> dict:
+    import shutil
+    import subprocess
+    import sys
+
+    from playwright.sync_api import sync_playwright
+
+    cmd = [sys.executable, "-m", "vivrig.cli", "run", "examples/vcta/free.toml", "--realtime",
+           "--set", f"duration_s={duration}", "--monitor", "--monitor-at", "127.0.0.1:8797",
+           "--linger", "5"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    time.sleep(3.0)
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=shutil.which("chromium"), args=["--no-sandbox"])
+        page = browser.new_page()
+        page.goto("http://127.0.0.1:8797/")
+        page.wait_for_timeout(duration * 1000 - 5000)
+        lat = page.evaluate("window.vivrig.latency")
+        browser.close()
+    proc.wait(60)
+    return {"frames": len(lat), "p50_ms": float(np.percentile(lat, 50) * 1e3),
+            "p95_ms": float(np.percentile(lat, 95) * 1e3)}  # fmt: skip
+
+
+def bench_monitor() -> dict:
+    base, five = _server_cpu(0), _server_cpu(5)
+    off, on = _compute_per_tick(False), _compute_per_tick(True)
+    return {
+        "feed_only_core_share": base,
+        "server_5_clients_core_share": five,
+        "server_cost_core_share": five - base,
+        "display_latency": _display_latency(),
+        "compute_per_tick_us_monitor_off": off,
+        "compute_per_tick_us_monitor_on": on,
+        "compute_p50_on_over_off": on["p50"] / off["p50"],
+        "targets": {"server_core_share": 0.05, "latency_p95_ms": 150.0, "compute_ratio": 1.05},
+    }
+
+
 def bench_cli(repeats: int = 7) -> dict:
     import subprocess
     import sys
@@ -312,5 +415,6 @@ if __name__ == "__main__":
         "realtime": bench_realtime,
         "cli": bench_cli,
         "demo": bench_demo,
+        "monitor": bench_monitor,
     }
     print(json.dumps({k: benches[k]() for k in which}, indent=2))

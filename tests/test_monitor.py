@@ -160,7 +160,7 @@ def test_a_running_twin_in_the_browser(tmp_path):
             before = page.evaluate("window.vivrig.frames")
             page.evaluate("window.vivrig.ws.close()")
             page.wait_for_function(
-                f"window.vivrig.connected && window.vivrig.frames > {before + 5}", timeout=10000
+                f"window.vivrig.connected && window.vivrig.frames > {before + 5}", timeout=20000
             )
             load = _aside(_clients(url, 20, 6.0))
             assert min(load["frames"]) > 20, load

@@ -35,6 +35,7 @@ class MonitorServer:
         self.clients = 0
         self.dropped_clients = 0
         self.frames_sent = 0
+        self._frames: dict[tuple[int, float, int], bytes] = {}
         self._loop: asyncio.AbstractEventLoop | None = None
         self._ready = threading.Event()
         self._error: BaseException | None = None
@@ -122,13 +123,7 @@ class MonitorServer:
             while not ws.closed and not self._stopping.is_set():
                 if self.store.version != sent_version or want != sent_want:
                     sent_version, sent_want = self.store.version, dict(want)
-                    self.store.server_stats = {
-                        "clients": self.clients,
-                        "dropped_clients": self.dropped_clients,
-                    }
-                    header, payload = self.store.frame(want["window"], want["bins"])
-                    head = json.dumps(_finite(header), allow_nan=False).encode()
-                    msg = struct.pack("<I", len(head)) + head + payload.tobytes()
+                    msg = self._frame(sent_version, want["window"], want["bins"])
                     try:
                         await asyncio.wait_for(ws.send_bytes(msg), SEND_TIMEOUT_S)
                     except (TimeoutError, ConnectionError):
@@ -141,6 +136,19 @@ class MonitorServer:
             self.clients -= 1
             await ws.close()
         return ws
+
+    def _frame(self, version: int, window: float, bins: int) -> bytes:
+        """One frame message, made once per store version and view and shared by every client
+        that shows that view (five clients cost one envelope, not five)."""
+        key = (version, window, bins)
+        if key not in self._frames:
+            if self._frames and next(iter(self._frames))[0] != version:
+                self._frames.clear()
+            self.store.server_stats = {"clients": self.clients, "dropped_clients": self.dropped_clients}
+            header, payload = self.store.frame(window, bins)
+            head = json.dumps(_finite(header), allow_nan=False).encode()
+            self._frames[key] = struct.pack("<I", len(head)) + head + payload.tobytes()
+        return self._frames[key]
 
     async def _read(self, ws: web.WebSocketResponse, want: dict) -> None:
         async for msg in ws:

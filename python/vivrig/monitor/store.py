@@ -40,6 +40,7 @@ class RunStore:
         self._lock = threading.Lock()
         self._blocks: list[np.ndarray] = []
         self._data = np.zeros((0, max(len(self.channels), 1)))
+        self._n = 0
         self.trips: list[Trip] = []
         self.verdict = ""
         self.reason = ""
@@ -55,7 +56,7 @@ class RunStore:
     def start(self, channels: list[str], units: dict[str, str], title: str) -> None:
         with self._lock:
             self.channels, self.units, self.title = list(channels), dict(units), title
-            self._data = np.zeros((0, len(channels)))
+            self._data, self._n = np.zeros((0, len(channels))), 0
             self.version += 1
 
     def append(self, block: np.ndarray) -> None:
@@ -84,11 +85,20 @@ class RunStore:
             self.version += 1
 
     def data(self) -> np.ndarray:
+        """Every sample so far (a view: samples × channels). The buffer doubles when full, so a
+        run of hours is copied a few times in all, not at every frame."""
         with self._lock:
             if self._blocks:
-                self._data = np.vstack([self._data, *self._blocks])
+                add = sum(len(b) for b in self._blocks)
+                if self._n + add > len(self._data):
+                    grown = np.empty((max(2 * len(self._data), self._n + add, 4096), self._data.shape[1]))
+                    grown[: self._n] = self._data[: self._n]
+                    self._data = grown
+                for b in self._blocks:
+                    self._data[self._n : self._n + len(b)] = b
+                    self._n += len(b)
                 self._blocks.clear()
-            return self._data
+            return self._data[: self._n]
 
     def frame(self, window_s: float, bins: int) -> tuple[dict[str, Any], np.ndarray]:
         """The header and the envelope (centres, then min and max per channel) of the last

@@ -258,3 +258,59 @@ def test_a_record_is_followed_as_it_is_written_and_to_its_seal(tmp_path):
         np.testing.assert_array_equal(store.data()[:, store.channels.index("y")], f["channels/y"][...])
         assert store.verdict == f.attrs["verdict"] and n == len(store.data())
     assert "truth/y_c" in store.channels and store.units["y"] == "m"
+
+
+@pytest.mark.slow
+def test_a_campaign_view_counts_runs_as_they_land(tmp_path):
+    """`vivrig monitor DIR`: done, failed with its reason, running, left, and a record to click."""
+    from playwright.sync_api import sync_playwright
+
+    from vivrig.shipped import example
+
+    camp = tmp_path / "c.toml"
+    camp.write_text(
+        f'experiment = "{example("vcta/free.toml")}"\n[matrix]\n'
+        '"structure.omega_n" = [3.0, 3.25, 3.5, 3.75, 4.0, 4.25, 4.5, 4.75, 5.0, 5.25, 5.5, 5.75, -1.0]\n'
+    )
+    folder = tmp_path / "c"
+    runner = subprocess.Popen([sys.executable, "-m", "vivrig.cli", "campaign", "run", str(camp), "--out", str(folder)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    deadline = time.time() + 60
+    while not (folder / "plan.json").exists() and time.time() < deadline:
+        time.sleep(0.1)
+    port = _free_port()
+    mon = subprocess.Popen([sys.executable, "-m", "vivrig.cli", "monitor", str(folder), "--at", f"127.0.0.1:{port}"],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        with sync_playwright() as pw:
+            browser = _browser(pw)
+            page = browser.new_page(bypass_csp=True)
+            for _ in range(100):
+                try:
+                    page.goto(f"http://127.0.0.1:{port}/")
+                    break
+                except Exception:
+                    time.sleep(0.2)
+            seen = []
+            while True:
+                page.wait_for_function(f"window.vivrig.polls > {len(seen)}", timeout=10000)
+                st = page.evaluate("window.vivrig.status")
+                seen.append(st)
+                if st["left"] == 0 and st["running"] == 0:
+                    break
+            shown = page.eval_on_selector_all("#runs tbody tr", "rs => rs.map(r => r.dataset.state)")
+            reason = page.text_content("#runs tbody tr[data-state='failed'] td:nth-child(6)")
+            link = page.get_attribute("#runs tbody tr[data-state='done'] a", "href")
+            head = page.evaluate(
+                f"fetch('{link}').then(r => r.arrayBuffer()).then(b => Array.from(new Uint8Array(b, 0, 8)))"
+            )
+            browser.close()
+        runner.wait(60)
+        done = [s["done"] for s in seen]
+        assert done == sorted(done) and any(0 < d < 12 for d in done), done  # counted as they landed
+        assert seen[-1]["done"] == 12 and seen[-1]["failed"] == 1 and seen[-1]["total"] == 13
+        assert sorted(shown) == ["done"] * 12 + ["failed"] and "omega_n" in reason
+        assert head == [0x89, 0x48, 0x44, 0x46, 0x0D, 0x0A, 0x1A, 0x0A]  # an HDF5 file
+    finally:
+        mon.kill()
+        runner.kill()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from functools import partial
@@ -90,6 +91,18 @@ def run_jobs(
         return _run_locked(jobs, out, executor or SerialExecutor(), batch, progress, provenance(files))
 
 
+PLAN = "plan.json"
+
+
+def _write_plan(out: Path, keyed: list[tuple[Job, str | None, str]]) -> None:
+    """Every run this campaign means to have, by hash and name, for a watcher to count what
+    is left (`vivrig monitor DIR`); written atomically before any run starts."""
+    plan = [{"hash": k or "invalid-" + j.name, "name": j.name} for j, k, _ in keyed]
+    tmp = out / f".{PLAN}.tmp"
+    tmp.write_text(json.dumps({"runs": plan, "started_at": time.time()}))
+    os.replace(tmp, out / PLAN)
+
+
 def _run_locked(jobs, out: Path, ex: Executor, batch, progress, prov) -> list[dict[str, Any]]:
     runs_dir = out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
@@ -99,6 +112,7 @@ def _run_locked(jobs, out: Path, ex: Executor, batch, progress, prov) -> list[di
             keyed.append((j, j.config_hash(), ""))
         except VivrigError as err:  # a broken run config: recorded, the others go on
             keyed.append((j, None, " ".join(str(err).split())))
+    _write_plan(out, keyed)
     rows: dict[str, dict[str, Any]] = {}
     with Catalog(out / CATALOG) as cat:
         cat.add_provenance(prov)

@@ -11,17 +11,21 @@ from __future__ import annotations
 
 import asyncio
 import json
+import re
 import secrets
 import struct
 import threading
 from importlib import resources
+from pathlib import Path
 
 from aiohttp import WSMsgType, web
 
+from vivrig.monitor.campaign import campaign_status
 from vivrig.monitor.store import RunStore
 
 STATIC = {"monitor.js": "text/javascript", "uPlot.iife.min.js": "text/javascript",
-          "uPlot.min.css": "text/css", "monitor.css": "text/css", "uPlot.LICENSE": "text/plain"}  # fmt: skip
+          "campaign.js": "text/javascript", "uPlot.min.css": "text/css", "monitor.css": "text/css",
+          "uPlot.LICENSE": "text/plain"}  # fmt: skip
 FRAME_HZ = 20.0
 SEND_TIMEOUT_S = 1.0  # a client that cannot take a frame in this long has stopped reading
 
@@ -29,8 +33,17 @@ SEND_TIMEOUT_S = 1.0  # a client that cannot take a frame in this long has stopp
 class MonitorServer:
     """Serve `store` at http://host:port/ until `stop()`."""
 
-    def __init__(self, store: RunStore, host: str = "127.0.0.1", port: int = 8765, allow_stop: bool = False):
-        self.store, self.host, self.port, self.allow_stop = store, host, port, allow_stop
+    def __init__(
+        self,
+        store: RunStore | None,
+        host: str = "127.0.0.1",
+        port: int = 8765,
+        allow_stop: bool = False,
+        campaign: Path | None = None,
+    ):
+        """Serve a run's `store`, or with `campaign` (and no store) a campaign folder's progress."""
+        self.store, self.host, self.port, self.allow_stop = store or RunStore(), host, port, allow_stop
+        self.campaign = campaign
         self.token = secrets.token_urlsafe(16)
         self.clients = 0
         self.dropped_clients = 0
@@ -70,7 +83,9 @@ class MonitorServer:
         self._stopping = asyncio.Event()
         app = web.Application()
         app.add_routes([web.get("/", self._index), web.get("/static/{name}", self._static),
-                        web.get("/ws", self._ws), web.post("/stop", self._stop)])  # fmt: skip
+                        web.get("/ws", self._ws), web.post("/stop", self._stop),
+                        web.get("/campaign.json", self._campaign),
+                        web.get("/records/{name}", self._record)])  # fmt: skip
         runner = web.AppRunner(app, access_log=None)
         await runner.setup()
         site = web.TCPSite(runner, self.host, self.port)
@@ -81,7 +96,8 @@ class MonitorServer:
         await runner.cleanup()
 
     async def _index(self, request: web.Request) -> web.Response:
-        page = resources.files("vivrig.monitor").joinpath("static/index.html").read_text(encoding="utf-8")
+        name = "campaign.html" if self.campaign is not None else "index.html"
+        page = resources.files("vivrig.monitor").joinpath(f"static/{name}").read_text(encoding="utf-8")
         return web.Response(text=page, content_type="text/html", headers=_NO_FRAMING)
 
     async def _static(self, request: web.Request) -> web.Response:
@@ -90,6 +106,22 @@ class MonitorServer:
             raise web.HTTPNotFound()
         body = resources.files("vivrig.monitor").joinpath(f"static/{name}").read_bytes()
         return web.Response(body=body, content_type=STATIC[name], headers=_NO_FRAMING)
+
+    async def _campaign(self, request: web.Request) -> web.Response:
+        if self.campaign is None:
+            raise web.HTTPNotFound()
+        status = await asyncio.get_running_loop().run_in_executor(None, campaign_status, self.campaign)
+        return web.json_response(_finite(status), headers=_NO_FRAMING)
+
+    async def _record(self, request: web.Request) -> web.StreamResponse:
+        """A campaign run's record, by its file name in runs/ (nothing else is served)."""
+        name = request.match_info["name"]
+        if self.campaign is None or not re.fullmatch(r"[0-9a-f]{16}\.h5", name):
+            raise web.HTTPNotFound()
+        path = self.campaign / "runs" / name
+        if not path.is_file():
+            raise web.HTTPNotFound()
+        return web.FileResponse(path, headers={"Content-Disposition": f"attachment; filename={name}"})
 
     def _same_origin(self, request: web.Request) -> bool:
         origin = request.headers.get("Origin")

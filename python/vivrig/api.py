@@ -267,29 +267,13 @@ def run_campaign(path: PathLike, out: PathLike | None = None, *, workers: int = 
     import pandas as pd
 
     from vivrig.campaign import load_campaign, make_executor, run_jobs
+    from vivrig.campaign.catalog import flat_row
 
     p = _experiment_path(path)
     _, jobs = load_campaign(p)
     folder = Path(out) if out is not None else p.with_suffix("")
     rows = run_jobs(jobs, folder, make_executor(None, workers, None), inputs={"campaign": p})
-    return pd.DataFrame([_flat_row(r) for r in rows])
-
-
-def _flat_row(row: Mapping[str, Any]) -> dict[str, Any]:
-    out = {k: v for k, v in row.items() if k not in ("summary", "sets")}
-    for kv in row.get("sets", []):
-        key, _, value = kv.partition("=")
-        out[key] = _number(value)
-    for k, (mean, std) in row.get("summary", {}).items():  # the catalog keeps (mean, std) pairs
-        out[k], out[f"{k}_std"] = mean, std
-    return out
-
-
-def _number(text: str) -> Any:
-    try:
-        return float(text)
-    except ValueError:
-        return text
+    return pd.DataFrame([flat_row(r) for r in rows])
 
 
 def _rig(rig: Any):

@@ -94,39 +94,18 @@ def free_vibration_correction(
 ) -> dict:
     """Constant-ζ_c series, then the corrected constant-ζ_s series (paper's controller), and the
     same target with `auto`; returns what each achieved."""
-    none = {"design.compensation": "none"}
-    first = freevib.run_series(
-        experiment,
-        freevib.plan((target,), omega_ns),
-        out_dir / "constant_zeta_c",
-        sets=sets,
-        updates=none,
-        executor=executor,
-        keep_records=keep_records,
-        progress=progress() if progress else None,
-    )
+
+    def series(plan, folder: str, compensation: str) -> list[dict]:
+        return freevib.run_series(
+            experiment, plan, out_dir / folder, sets=sets, updates={"design.compensation": compensation},
+            executor=executor, keep_records=keep_records, progress=progress() if progress else None,
+        )  # fmt: skip
+
+    first = series(freevib.plan((target,), omega_ns), "constant_zeta_c", "none")
     wn_tab, wf_tab = omega_f_relation(first)
     plan = freevib.plan((target,), omega_ns, zeta_c_for=lambda z, w: paper_zeta_c(line, z, w, wn_tab, wf_tab))
-    corrected = freevib.run_series(
-        experiment,
-        plan,
-        out_dir / "paper_corrected",
-        sets=sets,
-        updates=none,
-        executor=executor,
-        keep_records=keep_records,
-        progress=progress() if progress else None,
-    )
-    auto = freevib.run_series(
-        experiment,
-        freevib.plan((target,), omega_ns),
-        out_dir / "auto",
-        sets=sets,
-        updates={"design.compensation": "auto"},
-        executor=executor,
-        keep_records=keep_records,
-        progress=progress() if progress else None,
-    )
+    corrected = series(plan, "paper_corrected", "none")
+    auto = series(freevib.plan((target,), omega_ns), "auto", "auto")
     return {
         "line": {"slope_s_per_rad": line.slope, "intercept": line.intercept},
         "omega_f_relation": {"omega_n": wn_tab.tolist(), "omega_f": wf_tab.tolist()},

@@ -5,7 +5,7 @@ says whether we agree, with its tolerance. A miss carries its reason."""
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 
 @dataclass(frozen=True)
@@ -21,55 +21,54 @@ class Reading:
     why_miss: str = ""
 
 
-def _forced(v: str) -> Reading:
-    return Reading(
-        f"forced motion: A/D where C_lv crosses zero, V_r = {v}", "–", "read off Fig. 15", "close", 0.15,
-        "the twin's water model makes the forced map too strong and too broad: its C_lv stays "
-        "positive to A/D ≈ 1.2 at every V_r (docs/fluid-models.md; the water issue reworks it)",
-    )  # fmt: skip
+FORCED_MISS = (
+    "the twin's water model makes the forced map too strong and too broad: its C_lv stays "
+    "positive to A/D ≈ 1.2 at every V_r (docs/fluid-models.md; the water issue reworks it)"
+)
+SPREAD = "stated: ζ_s = 0.018 ± 0.003"
 
-
-RULES: list[tuple[str, object]] = [
-    (r"peak_A_D_zeta_s_(.+)", lambda z: Reading(
-        f"free vibration: peak A/D, ζ_s = {z}", "–", "read off Fig. 12", "close", 0.10)),
-    (r"peak_C_lv_zeta_s_(.+)", lambda z: Reading(
-        f"free vibration: peak C_lv, ζ_s = {z}", "–", "read off Fig. 12", "close", 0.15)),
-    (r"delta_zeta_slope_ms_per_rad_paper_controller", lambda: Reading(
+# key pattern → Reading, `{0}` in its name standing for the pattern's group
+RULES: list[tuple[str, Reading]] = [
+    (r"peak_A_D_zeta_s_(.+)", Reading(
+        "free vibration: peak A/D, ζ_s = {0}", "–", "read off Fig. 12", "close", 0.10)),
+    (r"peak_C_lv_zeta_s_(.+)", Reading(
+        "free vibration: peak C_lv, ζ_s = {0}", "–", "read off Fig. 12", "close", 0.15)),
+    (r"delta_zeta_slope_ms_per_rad_paper_controller", Reading(
         "δζ against ω_mod: slope, the paper's controller", "ms/rad",
         "derived: −τ/2 with τ = 1/W, W = 180 rad/s the lead that cancels it (Eqs. 31–32)", "close", 0.15)),
-    (r"delta_zeta_slope_ms_per_rad_auto", lambda: Reading(
+    (r"delta_zeta_slope_ms_per_rad_auto", Reading(
         "δζ against ω_mod: slope, auto compensation", "ms/rad",
         "the paper's controller's slope, derived as above: auto must be flatter", "within")),
-    (r"max_abs_delta_zeta_air_omega_n_5_none", lambda: Reading(
+    (r"max_abs_delta_zeta_air_omega_n_5_none", Reading(
         "frequency response in air, ω_n = 5 rad/s: max |ζ_s − ζ_c|, the paper's controller", "–",
         "read off Fig. 7 (about 0.02 over 2–8 rad/s)", "close", 0.25)),
-    (r"max_abs_delta_zeta_air_omega_n_5_auto", lambda: Reading(
+    (r"max_abs_delta_zeta_air_omega_n_5_auto", Reading(
         "frequency response in air, ω_n = 5 rad/s: max |ζ_s − ζ_c|, auto", "–",
         "the paper's controller's, read off Fig. 7: auto must be smaller", "within")),
-    (r"damping_correction_max_error_auto", lambda: Reading(
-        "damping correction, free vibration in water: max |ζ_s − 0.018|, auto", "–",
-        "stated: ζ_s = 0.018 ± 0.003", "within")),
-    (r"damping_correction_max_error_paper_method", lambda: Reading(
-        "damping correction, free vibration in water: max |ζ_s − 0.018|, the paper's method", "–",
-        "stated: ζ_s = 0.018 ± 0.003", "within")),
-    (r"damping_correction_known_forcing_max_error", lambda: Reading(
-        "damping correction, known forcing in air: max |ζ_s − 0.018|", "–",
-        "stated: ζ_s = 0.018 ± 0.003", "within")),
-    (r"pluck_zeta_at_zeta_c_0_none", lambda: Reading(
+    (r"damping_correction_max_error_auto", Reading(
+        "damping correction, free vibration in water: max |ζ_s − 0.018|, auto", "–", SPREAD, "within")),
+    (r"damping_correction_max_error_paper_method", Reading(
+        "damping correction, free vibration in water: max |ζ_s − 0.018|, the paper's method", "–", SPREAD,
+        "within")),
+    (r"damping_correction_known_forcing_max_error", Reading(
+        "damping correction, known forcing in air: max |ζ_s − 0.018|", "–", SPREAD, "within")),
+    (r"pluck_zeta_at_zeta_c_0_none", Reading(
         "pluck in air at ζ_c = 0: ζ by logarithmic decrement, the paper's controller", "–",
         "stated: about 0.002", "close", 0.20)),
-    (r"pluck_zeta_at_zeta_c_0_auto", lambda: Reading(
+    (r"pluck_zeta_at_zeta_c_0_auto", Reading(
         "pluck in air at ζ_c = 0: |ζ|, auto", "–", "the paper's 0.002: auto must be nearer zero", "within")),
-    (r"forced_zero_crossing_A_D_V_r_(.+)", _forced),
+    (r"forced_zero_crossing_A_D_V_r_(.+)", Reading(
+        "forced motion: A/D where C_lv crosses zero, V_r = {0}", "–", "read off Fig. 15", "close", 0.15,
+        FORCED_MISS)),
 ]  # fmt: skip
 
 
 def reading(key: str) -> Reading:
     """The reading of the headline number `key`."""
-    for pattern, make in RULES:
+    for pattern, r in RULES:
         m = re.fullmatch(pattern, key)
         if m:
-            return make(*m.groups())  # type: ignore[operator]
+            return replace(r, name=r.name.format(*m.groups()))
     return Reading(key, "", "", "none")
 
 

@@ -50,6 +50,18 @@ def test_a_bad_address_is_named():
             parse_address(bad)
 
 
+def test_a_busy_port_is_a_message_not_a_traceback():
+    from vivrig.monitor.server import MonitorServer
+    from vivrig.monitor.store import RunStore
+
+    first = MonitorServer(RunStore(), "127.0.0.1", 0).start()
+    try:
+        with pytest.raises(ConfigError, match=f"127.0.0.1:{first.port}.*another HOST:PORT"):
+            MonitorServer(RunStore(), "127.0.0.1", first.port).start()
+    finally:
+        first.stop()
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from aiohttp import WSMsgType, web
 
+from vivrig.errors import ConfigError
 from vivrig.monitor.campaign import campaign_status
 from vivrig.monitor.store import RunStore
 
@@ -62,7 +63,9 @@ class MonitorServer:
         self._thread.start()
         self._ready.wait(10.0)
         if self._error is not None:
-            raise OSError(f"monitor: cannot serve on {self.host}:{self.port}: {self._error}")
+            raise ConfigError(
+                f"monitor: cannot serve on {self.host}:{self.port} ({self._error}); pick another HOST:PORT"
+            )
         return self
 
     def stop(self) -> None:

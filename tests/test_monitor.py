@@ -50,6 +50,29 @@ def test_a_bad_address_is_named():
             parse_address(bad)
 
 
+def test_the_monitor_shows_the_analysis_of_the_run_so_far():
+    """Once the motion is steady the page gets the per-cycle A/D and C_lv (Eqs. 1–7): at the
+    end of a run, the same numbers the analysis of its record gives."""
+    from vivrig.analysis import Options, analyze
+    from vivrig.monitor.sink import MonitorSink
+    from vivrig.monitor.store import RunStore
+    from vivrig.runtime.experiment import load_experiment
+    from vivrig.runtime.run import execute
+    from vivrig.runtime.sinks import ArraySink
+    from vivrig.shipped import example
+
+    store, memory = RunStore(), ArraySink()
+    L = load_experiment(example("vcta/free.toml"), ["duration_s=100", "structure.omega_n=4.0"])
+    execute(L, sinks=[MonitorSink(store), memory])
+    st = store.steady
+    want = analyze(memory.record(), Options(skip_s=0.0))
+    assert st["cycles"] == want.n_cycles > 10
+    assert st["mean"]["A_D"] == want.summary["A_D"][0] and 0.9 < st["mean"]["A_D"] < 1.3
+    assert st["last"]["C_lv"] == float(want.cycles["C_lv"][-1])
+    header, _ = store.frame(10.0, 100)
+    assert header["steady"] == st
+
+
 def test_a_busy_port_is_a_message_not_a_traceback():
     from vivrig.monitor.server import MonitorServer
     from vivrig.monitor.store import RunStore

@@ -71,6 +71,10 @@ function draw() {
     text(d, `${c} = ${fmt(h.latest[c])} ${h.units[c] || ""}`);
     return d;
   }));
+  const st = h.steady || {};
+  text(document.getElementById("steady"), st.cycles
+    ? `per cycle (Eqs. 1–7), ${st.cycles} steady cycles: last A/D = ${fmt(st.last.A_D)}, C_lv = ${fmt(st.last.C_lv)}; mean A/D = ${fmt(st.mean.A_D)}, C_lv = ${fmt(st.mean.C_lv)}`
+    : `per cycle (Eqs. 1–7): ${st.why || "waiting for steady motion"}`);
   const banner = document.getElementById("banner");
   if (h.trips.length) {
     banner.hidden = false;

@@ -135,7 +135,7 @@ async def _clients(url: str, n: int, seconds: float) -> dict:
         async with aiohttp.ClientSession() as s, s.ws_connect(ws_url) as ws:
             end = time.time() + seconds
             while time.time() < end:
-                m = await ws.receive(timeout=5)
+                m = await ws.receive(timeout=20)  # frames come at 20 Hz; a busy 2-core VM may lag
                 frames[i] += m.type == aiohttp.WSMsgType.BINARY
 
     async def stalled():
@@ -191,6 +191,11 @@ def test_a_running_twin_in_the_browser(tmp_path):
                 and {"y", "lift_a", "lift_b", "drag", "v_cmd"} <= set(channels)
             )
             assert page.is_visible("#stop")
+            # the loop's timing as it accumulates: ticks, compute, lateness, overruns
+            page.wait_for_function("window.vivrig.header.timing.ticks > 1000", timeout=20000)
+            assert "compute p50" in page.text_content("#timing") and "overruns" in page.text_content(
+                "#timing"
+            )
             # a page that loses its socket reconnects and carries on
             before = page.evaluate("window.vivrig.frames")
             page.evaluate("window.vivrig.ws.close()")

@@ -12,7 +12,7 @@
 //! run in simulated time (`run_chunk`) or on a real-time thread (`spawn_realtime`).
 
 use std::f64::consts::PI;
-use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicU8, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Instant;
@@ -242,11 +242,60 @@ pub const MAX_TRANSITIONS: usize = 16;
 pub struct Shared {
     phase: AtomicU8,
     stop: AtomicBool,
+    // the loop's timing so far, published every `LIVE_EVERY` ticks as f64 bits (no lock)
+    live: [AtomicU64; LIVE_FIELDS],
+}
+
+/// Ticks between two publications of the loop's timing to `Shared`.
+pub const LIVE_EVERY: u64 = 256;
+const LIVE_FIELDS: usize = 7;
+
+/// The loop's timing while it runs, as the last publication left it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LiveTiming {
+    pub ticks: u64,
+    pub overruns: u64,
+    pub missed_deadlines: u64,
+    /// Compute per tick, p50 and p99 [s] (upper bin edges, as the outcome's).
+    pub compute_p50: f64,
+    pub compute_p99: f64,
+    /// Wake-up lateness, p99 and max [s].
+    pub lateness_p99: f64,
+    pub lateness_max: f64,
 }
 
 impl Shared {
     pub fn phase(&self) -> Phase {
         Phase::from_code(self.phase.load(Ordering::Acquire))
+    }
+
+    /// The loop's timing as last published (every `LIVE_EVERY` ticks, and at the end).
+    pub fn live_timing(&self) -> LiveTiming {
+        let f = |i: usize| f64::from_bits(self.live[i].load(Ordering::Relaxed));
+        LiveTiming {
+            ticks: self.live[0].load(Ordering::Relaxed),
+            overruns: self.live[1].load(Ordering::Relaxed),
+            missed_deadlines: self.live[2].load(Ordering::Relaxed),
+            compute_p50: f(3),
+            compute_p99: f(4),
+            lateness_p99: f(5),
+            lateness_max: f(6),
+        }
+    }
+
+    fn publish(&self, s: &Stats) {
+        let bits = [
+            s.ticks,
+            s.overruns,
+            s.missed_deadlines,
+            s.compute.quantile(0.5).to_bits(),
+            s.compute.quantile(0.99).to_bits(),
+            s.lateness.quantile(0.99).to_bits(),
+            s.lateness.max().to_bits(),
+        ];
+        for (slot, v) in self.live.iter().zip(bits) {
+            slot.store(v, Ordering::Relaxed);
+        }
     }
 
     /// Ask for a controlled stop; the supervisor plans it on the next tick.
@@ -561,6 +610,9 @@ impl<B: Backend, C: Clock, L: Law> Run<B, C, L> {
         }
         self.stats.ticks += 1;
         self.stats.missed_deadlines = self.sup.missed_total;
+        if self.stats.ticks.is_multiple_of(LIVE_EVERY) {
+            self.shared.publish(&self.stats);
+        }
 
         self.backend.advance(self.spec.profile.at(t));
         self.k += 1;
@@ -600,6 +652,7 @@ impl<B: Backend, C: Clock, L: Law> Run<B, C, L> {
 
     fn finish(&mut self) {
         self.done = true;
+        self.shared.publish(&self.stats);
         self.backend.disable();
         if self.fault.is_some() {
             self.go(Phase::Faulted, "backend fault");
@@ -869,6 +922,27 @@ mod tests {
             r.enable().is_err(),
             "a finished run cannot be enabled again"
         );
+    }
+
+    #[test]
+    fn the_loops_timing_is_published_while_it_runs_and_at_the_end() {
+        let ring = Ring::new(1 << 14);
+        let mut r = sim(Drive::new(1.0), law(10.0, 250.0), Mode::Free, 1.0, 0.0);
+        let shared = r.shared();
+        r.enable().unwrap();
+        for _ in 0..600 {
+            r.tick(&ring);
+        }
+        let mid = shared.live_timing();
+        // published every LIVE_EVERY ticks: after 600 ticks, the 512th's figures
+        assert_eq!(mid.ticks, 2 * LIVE_EVERY);
+        assert!(mid.compute_p50 > 0.0 && mid.compute_p99 >= mid.compute_p50);
+        while r.tick(&ring) {}
+        let end = shared.live_timing();
+        let out = r.outcome(&ring);
+        assert_eq!(end.ticks, out.stats.ticks);
+        assert_eq!(end.overruns, out.stats.overruns);
+        assert_eq!(end.compute_p99, out.stats.compute.quantile(0.99));
     }
 
     #[test]

@@ -250,6 +250,20 @@ impl PyTwinRun {
         self.shared.request_stop();
     }
 
+    /// The loop's timing so far, as the loop last published it (every 256 ticks).
+    fn live_timing<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let t = self.shared.live_timing();
+        let d = PyDict::new(py);
+        d.set_item("ticks", t.ticks)?;
+        d.set_item("overruns", t.overruns)?;
+        d.set_item("missed_deadlines", t.missed_deadlines)?;
+        d.set_item("compute_p50_s", t.compute_p50)?;
+        d.set_item("compute_p99_s", t.compute_p99)?;
+        d.set_item("lateness_p99_s", t.lateness_p99)?;
+        d.set_item("lateness_max_s", t.lateness_max)?;
+        Ok(d)
+    }
+
     /// Move up to `max_records` log records out of the ring, as an array (k, len(CHANNELS)).
     fn drain<'py>(&self, py: Python<'py>, max_records: usize) -> Bound<'py, PyArray2<f64>> {
         // sized by what waits, not by the limit: a drain of an empty ring is free. This is the

@@ -28,7 +28,7 @@ STATIC = {"monitor.js": "text/javascript", "uPlot.iife.min.js": "text/javascript
           "campaign.js": "text/javascript", "uPlot.min.css": "text/css", "monitor.css": "text/css",
           "uPlot.LICENSE": "text/plain"}  # fmt: skip
 FRAME_HZ = 20.0
-SEND_TIMEOUT_S = 1.0  # a client that cannot take a frame in this long has stopped reading
+SEND_TIMEOUT_S = 3.0  # a client that cannot take a frame in this long has stopped reading
 
 
 class MonitorServer:

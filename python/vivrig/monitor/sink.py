@@ -38,6 +38,9 @@ class MonitorSink(LiveSink):
     def attach_stop(self, stop: Callable[[], None]) -> None:
         self.store.attach_stop(stop)
 
+    def attach_timing(self, timing: Callable[[], dict[str, float]]) -> None:
+        self.store.timing = timing
+
     def consume(self, block: np.ndarray) -> None:
         self.store.append(block[:, self.columns])
         if time.monotonic() - self._analysed_at > ANALYSIS_EVERY_S:

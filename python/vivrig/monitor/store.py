@@ -53,6 +53,7 @@ class RunStore:
         self.start_wall = float("inf")
         self.server_stats: dict[str, int] = {}
         self.steady: dict[str, Any] = {}  # the per-cycle analysis of the run so far (MonitorSink)
+        self.timing: Callable[[], dict[str, float]] | None = None  # the loop's, as it accumulates
 
     def start(self, channels: list[str], units: dict[str, str], title: str) -> None:
         with self._lock:
@@ -117,7 +118,8 @@ class RunStore:
             "t_run": t_end, "window": [t0, t1], "bins": len(centres), "latest": latest,
             "trips": [{"t": tr.t, "phase": tr.phase} for tr in self.trips],
             "verdict": self.verdict, "reason": self.reason, "dropped_samples": self.dropped_samples,
-            "samples": len(t), "start_wall": self.start_wall, "steady": self.steady, **self.server_stats,
+            "samples": len(t), "start_wall": self.start_wall, "steady": self.steady,
+            "timing": self.timing() if self.timing else {}, **self.server_stats,
         }  # fmt: skip
         # float32 on the wire: 7 significant figures, half the bytes of 20 Hz frames to every client
         payload = np.concatenate([centres, mins.T.ravel(), maxs.T.ravel()]).astype("<f4")

@@ -276,6 +276,8 @@ def execute(
     for s in sinks:  # a sink that offers a stop (the monitor's) may ask the supervisor for one
         if hasattr(s, "attach_stop"):
             s.attach_stop(run.request_stop)
+        if hasattr(s, "attach_timing"):  # and read the loop's timing as it accumulates
+            s.attach_timing(run.live_timing)
     channels = recorded(axes=1)
     opened: list[Sink] = []
     try:

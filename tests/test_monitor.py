@@ -63,7 +63,10 @@ def test_the_monitor_shows_the_analysis_of_the_run_so_far():
 
     store, memory = RunStore(), ArraySink()
     L = load_experiment(example("vcta/free.toml"), ["duration_s=100", "structure.omega_n=4.0"])
-    execute(L, sinks=[MonitorSink(store), memory])
+    # simulated time outruns any live sink, which then drops blocks (counted); a queue long
+    # enough for the whole run keeps every sample, so the two analyses see the same data
+    execute(L, sinks=[MonitorSink(store, max_blocks=100_000), memory])
+    assert store.dropped_samples == 0
     st = store.steady
     want = analyze(memory.record(), Options(skip_s=0.0))
     assert st["cycles"] == want.n_cycles > 10
@@ -71,6 +74,10 @@ def test_the_monitor_shows_the_analysis_of_the_run_so_far():
     assert st["last"]["C_lv"] == float(want.cycles["C_lv"][-1])
     header, _ = store.frame(10.0, 100)
     assert header["steady"] == st
+    y, y_cmd = memory["channels/y"], memory["channels/y_cmd"]
+    last = memory["channels/t"] >= memory["channels/t"][-1] - 10.0
+    assert header["following_error"]["now"] == pytest.approx(y_cmd[-1] - y[-1])
+    assert header["following_error"]["max_abs_window"] == pytest.approx(np.max(np.abs(y_cmd - y)[last]))
 
 
 def test_a_busy_port_is_a_message_not_a_traceback():

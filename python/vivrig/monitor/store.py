@@ -113,13 +113,19 @@ class RunStore:
         t1 = max(t_end, t0 + 1e-9)
         centres, mins, maxs = envelope(t, d, t0, t1, bins)
         latest = {c: float(d[-1, i]) for i, c in enumerate(self.channels)} if len(t) else {}
+        following = None
+        if len(t) and {"y", "y_cmd"} <= set(self.channels):  # the drive's: command less position
+            err = d[:, self.channels.index("y_cmd")] - d[:, self.channels.index("y")]
+            inside = (t >= t0) & (t <= t1)
+            following = {"now": float(err[-1]), "max_abs_window": float(np.max(np.abs(err[inside])))}
         header = {
             "title": self.title, "channels": self.channels, "units": self.units, "limits": self.limits,
             "t_run": t_end, "window": [t0, t1], "bins": len(centres), "latest": latest,
             "trips": [{"t": tr.t, "phase": tr.phase} for tr in self.trips],
             "verdict": self.verdict, "reason": self.reason, "dropped_samples": self.dropped_samples,
             "samples": len(t), "start_wall": self.start_wall, "steady": self.steady,
-            "timing": self.timing() if self.timing else {}, **self.server_stats,
+            "following_error": following, "timing": self.timing() if self.timing else {},
+            **self.server_stats,
         }  # fmt: skip
         # float32 on the wire: 7 significant figures, half the bytes of 20 Hz frames to every client
         payload = np.concatenate([centres, mins.T.ravel(), maxs.T.ravel()]).astype("<f4")

@@ -75,6 +75,9 @@ function draw() {
   text(document.getElementById("steady"), st.cycles
     ? `per cycle (Eqs. 1–7), ${st.cycles} steady cycles: last A/D = ${fmt(st.last.A_D)}, C_lv = ${fmt(st.last.C_lv)}; mean A/D = ${fmt(st.mean.A_D)}, C_lv = ${fmt(st.mean.C_lv)}`
     : `per cycle (Eqs. 1–7): ${st.why || "waiting for steady motion"}`);
+  const fe = h.following_error;
+  text(document.getElementById("following"), fe
+    ? `following error y_cmd − y = ${fmt(fe.now)} m (largest in the window ${fmt(fe.max_abs_window)} m)` : "");
   const tm = h.timing || {};
   text(document.getElementById("timing"), tm.ticks
     ? `loop: ${tm.ticks} ticks, compute p50 ${(tm.compute_p50_s * 1e6).toFixed(1)} µs, p99 ${(tm.compute_p99_s * 1e6).toFixed(1)} µs; lateness p99 ${(tm.lateness_p99_s * 1e6).toFixed(0)} µs, max ${(tm.lateness_max_s * 1e6).toFixed(0)} µs; overruns ${tm.overruns}, missed deadlines ${tm.missed_deadlines}`

@@ -161,8 +161,10 @@ class MonitorServer:
                     msg = self._frame(sent_version, want["window"], want["bins"])
                     try:
                         await asyncio.wait_for(ws.send_bytes(msg), SEND_TIMEOUT_S)
-                    except (TimeoutError, ConnectionError):
+                    except TimeoutError:  # it stopped reading: dropped, and counted
                         self.dropped_clients += 1
+                        break
+                    except ConnectionError:  # it went away (a closed page, a lost link)
                         break
                     self.frames_sent += 1
                 await asyncio.sleep(1.0 / FRAME_HZ)

@@ -85,6 +85,10 @@ def test_experiments_from_a_dict_and_keywords_are_checked_like_files():
         vivrig.experiment("vcta/nowhere.toml")
     with pytest.raises(ConfigError, match=r"skip_ss.*allowed"):
         vivrig.analyze(data, skip_ss=1)
+    with pytest.raises(ConfigError, match="int given; allowed a TOML path"):
+        vivrig.experiment(123)
+    with pytest.raises(ConfigError, match="'bogus': allowed none, lead, filter-cutoff, auto"):
+        vivrig.design_for(4, 0.02, 5, compensation="bogus")
 
 
 @pytest.mark.slow

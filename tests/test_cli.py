@@ -95,6 +95,11 @@ def test_shipped_examples_run_from_any_directory(tmp_path):
          "--out", "q.h5"], capture_output=True, text=True, cwd=tmp_path,
     )  # fmt: skip
     assert by_name.returncode == 0 and (tmp_path / "q.h5").is_file(), by_name.stderr
+    design = subprocess.run(
+        [sys.executable, "-m", "vivrig.cli", "design", "vcta/rig.toml", "--m-star", "4", "--zeta", "0.02",
+         "--omega-n", "5", "--json"], capture_output=True, text=True, cwd=tmp_path,
+    )  # fmt: skip
+    assert design.returncode == 0 and json.loads(design.stdout)["stable"], design.stderr
 
 
 @pytest.mark.slow

@@ -57,8 +57,12 @@ def design_for(
     vivrig.design.Design
         Controller, margins, prediction; shows itself as a table in a notebook.
     """
+    from vivrig.choices import Compensation
     from vivrig.design import design_controller, from_nondimensional
 
+    if compensation not in {c.value for c in Compensation}:
+        allowed = ", ".join(c.value for c in Compensation)
+        raise ConfigError(f"compensation {compensation!r}: allowed {allowed}")
     r = _rig(rig)
     st = from_nondimensional(r, m_star, zeta_c, omega_n)
     return design_controller(r, st, compensation, allow_unstable_controller=allow_unstable_controller)
@@ -288,6 +292,12 @@ def _rig(rig: Any):
 
 def _experiment_path(source: PathLike) -> Path:
     from vivrig.shipped import find
+
+    if not isinstance(source, str | Path):
+        raise ConfigError(
+            f"experiment: {type(source).__name__} given; allowed a TOML path, a shipped example's "
+            "name, a dict or a run request"
+        )
 
     p = find(source)
     if not p.is_file():

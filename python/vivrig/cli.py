@@ -113,8 +113,9 @@ def design(
     """Design the Eq. 29 controller for a simulated structure and predict its fidelity."""
     from vivrig.config import load_rig
     from vivrig.design import design_controller
+    from vivrig.shipped import find
 
-    rig = load_rig(rig_file)
+    rig = load_rig(find(rig_file))
     st = _structure(rig, m_star, zeta, omega_n, M, B, K)
     d = design_controller(rig, st, compensation, allow_unstable_controller=allow_unstable_controller)
     if as_json:
@@ -131,8 +132,9 @@ def bode(
     """Write Bode diagrams equivalent to Figs. 3, 4, 5 and the δζ line of Fig. 7."""
     from vivrig.config import load_rig
     from vivrig.report.bode import write_bode_figures
+    from vivrig.shipped import find
 
-    rig = load_rig(rig_file)
+    rig = load_rig(find(rig_file))
     with console.status("drawing Figs. 3, 4, 5, 7"):
         paths = write_bode_figures(rig, out)
     for p in paths:
@@ -468,11 +470,14 @@ def calibrate(
     from rich.progress import Progress
 
     from vivrig.identify import calibrate as run_calibration
+    from vivrig.shipped import find
 
     n = 16
     with Progress(console=console, transient=True) as bar:
         task = bar.add_task("in-air sweep", total=n)
-        ident, toml = run_calibration(rig_file, set_ or [], progress=lambda k: bar.update(task, completed=k))
+        ident, toml = run_calibration(
+            find(rig_file), set_ or [], progress=lambda k: bar.update(task, completed=k)
+        )
     out.write_text(toml)
     t = Table(title=f"identified from {rig_file} (95 % intervals)")
     t.add_column("parameter")

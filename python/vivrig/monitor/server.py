@@ -48,7 +48,6 @@ class MonitorServer:
         self.token = secrets.token_urlsafe(16)
         self.clients = 0
         self.dropped_clients = 0
-        self.frames_sent = 0
         self._frames: dict[tuple[int, float, int], bytes] = {}
         self._loop: asyncio.AbstractEventLoop | None = None
         self._ready = threading.Event()
@@ -166,7 +165,6 @@ class MonitorServer:
                         break
                     except ConnectionError:  # it went away (a closed page, a lost link)
                         break
-                    self.frames_sent += 1
                 await asyncio.sleep(1.0 / FRAME_HZ)
         finally:
             reader.cancel()

@@ -24,7 +24,6 @@ class Trip:
 
     t: float  # run time [s]
     phase: str
-    seen_wall: float  # wall-clock time the monitor learned of it
 
 
 @dataclass
@@ -72,7 +71,7 @@ class RunStore:
                 ts = block[:, self.channels.index("t")]
                 for i in np.flatnonzero(np.r_[states[0] != self._phase, np.diff(states) != 0]):
                     if int(states[i]) in STOPPING and self._phase not in STOPPING:
-                        self.trips.append(Trip(float(ts[i]), STOPPING[int(states[i])], now))
+                        self.trips.append(Trip(float(ts[i]), STOPPING[int(states[i])]))
                     self._phase = int(states[i])
             self.version += 1
 

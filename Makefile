@@ -24,17 +24,23 @@ install: $(STAMP)
 demo: install
 	$(VENV)/bin/vivrig demo --out $(OUT)
 
-# What the browser tests need from the system: Debian's chromium (driven by Playwright from
-# PyPI, no `playwright install`). Installed when we are root, as CI is; otherwise named.
+# What the tests need from the system: Debian's chromium for the browser tests (driven by
+# Playwright from PyPI, no `playwright install`), and iproute2's `ip` for the EtherCAT tests'
+# network namespace and veth pair, which also need root. Installed when we are root, as CI
+# is; otherwise named.
 system-deps:
-	@command -v chromium >/dev/null 2>&1 || { \
+	@for need in chromium:chromium ip:iproute2; do \
+	  cmd=$${need%%:*}; pkg=$${need##*:}; \
+	  command -v $$cmd >/dev/null 2>&1 && continue; \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
-	    echo "make: installing Debian's chromium for the browser tests (apt-get, about a minute)"; \
-	    DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null || \
-	      { apt-get update -q >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null; }; \
+	    echo "make: installing Debian's $$pkg for the tests (apt-get)"; \
+	    DEBIAN_FRONTEND=noninteractive apt-get install -y -q $$pkg >/dev/null || \
+	      { apt-get update -q >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -q $$pkg >/dev/null; } || exit 1; \
 	  else \
-	    echo "make: the browser tests need Debian's chromium: run 'apt-get install chromium' as root" >&2; exit 1; \
-	  fi; }
+	    echo "make: the tests need Debian's $$pkg ($$cmd): run 'apt-get install $$pkg' as root" >&2; exit 1; \
+	  fi; \
+	done
+	@[ "$$(id -u)" = 0 ] || { echo "make: the EtherCAT tests make a network namespace and open raw sockets: run 'make test' as root (or with CAP_NET_ADMIN and CAP_NET_RAW)" >&2; exit 1; }
 
 test: install system-deps
 	cargo test --quiet

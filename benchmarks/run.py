@@ -21,6 +21,10 @@ monitor   the live monitor: its server's CPU at 1 kHz with 12 channels and 5 cli
           another process; the same feed without clients as the baseline), the display
           latency in Chromium from the run's time stamp to the drawn frame during a real-time
           twin run, and the loop's compute per tick with the monitor on against off.
+bus       plucks over the emulated EtherCAT bus (a veth pair in a network namespace, the
+          emulator in its own process, the loop on ethercrab) against the same pluck on the
+          in-process twin: ζ and ω_d of each, their spread over the runs, and the bus's round
+          trips and folded exchanges. Needs root (docs/bus.md).
 cli       start-up of `vivrig --version` and `vivrig --help` as a user types them (a new Python
           process each), beside a bare `python -c pass` in the same run: target under 0.3 s.
 
@@ -402,6 +406,62 @@ def bench_cli(repeats: int = 7) -> dict:
     }
 
 
+def bench_bus(runs: int = 5, duration: float = 14.0) -> dict:
+    import signal
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    import h5py
+
+    from vivrig.analysis import analyze_decay, load_record
+    from vivrig.api import experiment, run
+    from vivrig.bus.emulate import twin_counterpart
+    from vivrig.bus.vlink import VirtualLink
+    from vivrig.shipped import find
+
+    vivrig = str(Path(sys.executable).parent / "vivrig")
+    pluck = find("vcta-bus/pluck.toml")
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp, VirtualLink("vivrig") as link:
+        folder = Path(tmp)
+        run(experiment(twin_counterpart(pluck, folder), duration_s=duration), folder / "twin.h5")
+        trec = load_record(folder / "twin.h5")
+        d_twin = analyze_decay(trec, after_s=trec.extra["release_s"])
+        for i in range(runs):
+            emu = subprocess.Popen(link.in_namespace(["nice", "-n", "-15", vivrig, "bus", "emulate",
+                                                      link.sub_end, str(pluck)]),
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+            time.sleep(4.0)  # the emulator's start: imports and the twin's design
+            out = folder / f"bus{i}.h5"
+            subprocess.run([vivrig, "run", str(pluck), "--out", str(out), "--set", f"duration_s={duration}"],
+                           capture_output=True, text=True, timeout=300)  # fmt: skip
+            emu.send_signal(signal.SIGTERM)
+            emu.wait(30)
+            with h5py.File(out, "r") as f:
+                timing = json.loads(f.attrs["timing"])
+                verdict = str(f.attrs["verdict"])
+            rec = load_record(out)
+            d = analyze_decay(rec, after_s=rec.extra["release_s"]) if verdict != "aborted" else None
+            b = timing["bus"]
+            rows.append({
+                "verdict": verdict, "zeta": d.zeta if d else None, "omega_d": d.omega_d if d else None,
+                "round_trip_p50_ms": b["round_trip_s"]["p50"] * 1e3,
+                "round_trip_p99_ms": b["round_trip_s"]["p99"] * 1e3,
+                "folded_fraction": b["requests_coalesced"] / max(b["frames"] + b["requests_coalesced"], 1),
+                "frames_lost": b["frames_lost"], "wkc_errors": b["wkc_errors"],
+            })  # fmt: skip
+    ok = [r for r in rows if r["zeta"] is not None]
+    dz = [r["zeta"] - d_twin.zeta for r in ok]
+    dw = [r["omega_d"] / d_twin.omega_d - 1.0 for r in ok]
+    return {
+        "runs": rows, "completed": len(ok), "twin_zeta": d_twin.zeta, "twin_omega_d": d_twin.omega_d,
+        "delta_zeta_min": min(dz, default=None), "delta_zeta_max": max(dz, default=None),
+        "omega_d_ratio_error_max": max((abs(x) for x in dw), default=None),
+    }  # fmt: skip
+
+
 if __name__ == "__main__":
     import sys
 
@@ -416,5 +476,6 @@ if __name__ == "__main__":
         "cli": bench_cli,
         "demo": bench_demo,
         "monitor": bench_monitor,
+        "bus": bench_bus,
     }
     print(json.dumps({k: benches[k]() for k in which}, indent=2))

@@ -50,11 +50,12 @@ def test_every_numeric_flag_states_its_unit():
     import types
     import typing
 
+    from vivrig.bus.cli import bus_app
     from vivrig.campaign.cli import campaign_app
     from vivrig.cli import app
 
     missing, seen = [], 0
-    for typer_app in (app, campaign_app):
+    for typer_app in (app, campaign_app, bus_app):
         for cmd in typer_app.registered_commands:
             hints = typing.get_type_hints(cmd.callback, include_extras=True)
             for name, hint in hints.items():

@@ -17,6 +17,7 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from vivrig.bus.config import Backend, TwinBackend
 from vivrig.errors import ConfigError
 from vivrig.physics import displaced_mass
 
@@ -171,6 +172,7 @@ class Rig(_Section):
     load_cells: LoadCells
     loop: Loop
     controller: Controller = Field(default_factory=Controller)
+    backend: Backend = Field(default_factory=TwinBackend)
 
     @property
     def inertia_mass(self) -> float:

@@ -9,7 +9,7 @@ use serde::Deserialize;
 
 use crate::faults::{Channel, Fault, FaultList, FaultyBackend, FaultyClock, Kind};
 use crate::fluid::{Air, FluidModel};
-use crate::io::Clock;
+use crate::io::{Backend, Clock};
 use crate::lti::{DiscreteSs, SosCascade};
 use crate::run::{Mode, Prescribed, Run, RunSpec, SpeedProfile};
 use crate::structure::{Axes, Compensation, Controller, FaultyLaw, Law, Linear};
@@ -318,7 +318,8 @@ impl RunConfig {
         Ok(wrap(law))
     }
 
-    fn twin(&self) -> Result<Twin<Fluid>, String> {
+    /// The twin alone, as the bus emulator runs it behind its emulated drive.
+    pub fn twin(&self) -> Result<Twin<Fluid>, String> {
         let tw = &self.twin;
         let n = tw.phi.len();
         let m = tw.gamma.first().map_or(0, Vec::len);
@@ -355,6 +356,11 @@ impl RunConfig {
         &self,
         clock: C,
     ) -> Result<Run<TwinBackend, FaultyClock<C>, RunLaw>, String> {
+        self.check_timing()?;
+        self.run_on(self.twin()?, clock)
+    }
+
+    fn check_timing(&self) -> Result<(), String> {
         if !(self.period > 0.0 && self.log_period >= self.period && self.duration > 0.0) {
             return Err(format!(
                 "run configuration: period {} s, log_period {} s, duration {} s: allowed \
@@ -362,8 +368,19 @@ impl RunConfig {
                 self.period, self.log_period, self.duration
             ));
         }
+        Ok(())
+    }
+
+    /// A configured run on any backend (the twin, a bus to a rig), with the configuration's
+    /// faults wrapped around it, the clock and the law. The `twin` section is not used.
+    pub fn run_on<B: Backend, C: Clock>(
+        &self,
+        backend: B,
+        clock: C,
+    ) -> Result<Run<FaultyBackend<B>, FaultyClock<C>, RunLaw>, String> {
+        self.check_timing()?;
         let (outer, command) = self.faults()?;
-        let backend = FaultyBackend::new(self.twin()?, outer, self.period);
+        let backend = FaultyBackend::new(backend, outer, self.period);
         let clock = FaultyClock::new(clock, outer, self.period);
         let soft = SosCascade::new(&self.soft_filter_sos)
             .map_err(|e| format!("run configuration: soft_filter_sos: {e}"))?;

@@ -190,6 +190,14 @@ impl<B: Backend> Backend for FaultyBackend<B> {
         self.inner.disable()
     }
 
+    fn quick_stop(&mut self) {
+        self.inner.quick_stop()
+    }
+
+    fn report(&self) -> Option<serde_json::Value> {
+        self.inner.report()
+    }
+
     fn fault(&self) -> Option<&'static str> {
         self.inner.fault()
     }

@@ -44,6 +44,14 @@ pub trait Backend {
     }
     /// Disarm the drive once the run has stopped.
     fn disable(&mut self) {}
+    /// The supervisor e-stopped: stop the drive by its own quick stop (CiA 402), not by the
+    /// loop's command alone. Called once, from the loop.
+    fn quick_stop(&mut self) {}
+    /// What the backend measured of itself (a bus: frames, working-counter errors, round
+    /// trips), for the run's timing summary; read once the run is over.
+    fn report(&self) -> Option<serde_json::Value> {
+        None
+    }
     /// A fault the backend has seen since the last tick (a drive's fault state, a lost link);
     /// the supervisor e-stops on it.
     fn fault(&self) -> Option<&'static str> {

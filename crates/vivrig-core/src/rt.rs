@@ -154,9 +154,42 @@ mod os {
     }
 }
 
+/// What a latency test measured: every wake-up's lateness against its absolute deadline.
+pub struct Latency {
+    pub lateness: crate::timing::Histogram,
+    pub grant: RtGrant,
+}
+
+/// Wake at `period` for `duration` on a thread of its own at SCHED_FIFO `priority`, as the
+/// loop would, and record how late each wake-up came (cyclictest's measurement).
+pub fn latency_test(period: f64, duration: f64, priority: i32) -> std::io::Result<Latency> {
+    std::thread::Builder::new()
+        .name("vivrig-latency".into())
+        .spawn(move || {
+            let grant = request_realtime(priority);
+            let mut clock = RtClock::new(period);
+            let mut lateness = crate::timing::Histogram::default();
+            let n = (duration / period).round().max(1.0) as u64;
+            clock.start();
+            for _ in 0..n {
+                lateness.record(clock.wait_next().lateness);
+            }
+            Latency { lateness, grant }
+        })?
+        .join()
+        .map_err(|_| std::io::Error::other("the latency thread panicked"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_latency_test_records_every_wake_up() {
+        let l = latency_test(1e-3, 0.05, 10).unwrap();
+        assert_eq!(l.lateness.count(), 50);
+        assert!(l.lateness.max() >= l.lateness.quantile(0.5));
+    }
 
     #[test]
     fn absolute_deadlines_keep_the_average_period() {

@@ -327,6 +327,8 @@ pub struct Outcome {
     pub transitions: Vec<Transition>,
     /// Why the run faulted, where it did.
     pub fault: Option<String>,
+    /// The backend's own report (`Backend::report`), if it gives one.
+    pub backend: Option<serde_json::Value>,
 }
 
 fn histogram(h: &Histogram) -> serde_json::Value {
@@ -370,6 +372,9 @@ impl Outcome {
         if trip_time != 0.0 || self.trip.is_some() {
             out["trip_time"] = trip_time.into();
             out["trip_value"] = trip_value.into();
+        }
+        if let Some(b) = &self.backend {
+            out["bus"] = b.clone();
         }
         if let Some(g) = grant {
             out["sched_fifo"] = g.sched_fifo.into();
@@ -639,6 +644,9 @@ impl<B: Backend, C: Clock, L: Law> Run<B, C, L> {
                 self.go(Phase::Stopping, why);
             }
             State::EStopped => {
+                if self.phase != Phase::EStopped {
+                    self.backend.quick_stop();
+                }
                 let why = self
                     .sup
                     .events()
@@ -707,6 +715,7 @@ impl<B: Backend, C: Clock, L: Law> Run<B, C, L> {
             phase: self.phase,
             transitions: self.transitions().copied().collect(),
             fault: self.fault.clone(),
+            backend: self.backend.report(),
         }
     }
 }

@@ -59,6 +59,23 @@ impl Histogram {
         }
     }
 
+    /// The non-empty bins as (lower edge, upper edge, count) [s], in order.
+    pub fn bins(&self) -> impl Iterator<Item = (f64, f64, u64)> + '_ {
+        self.bins
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| **c > 0)
+            .map(|(i, c)| {
+                let hi = Self::LO * 2f64.powf(i as f64 / Self::PER_OCTAVE);
+                let lo = if i == 0 {
+                    0.0
+                } else {
+                    Self::LO * 2f64.powf((i - 1) as f64 / Self::PER_OCTAVE)
+                };
+                (lo, hi, *c)
+            })
+    }
+
     /// Upper edge of the bin holding quantile q (a conservative estimate, ≤ 9 % high).
     pub fn quantile(&self, q: f64) -> f64 {
         if self.count == 0 {
@@ -92,5 +109,9 @@ mod tests {
         assert_eq!(h.quantile(1.0), 1e-3);
         assert_eq!(h.count(), 1000);
         assert!((h.mean() - 500.5e-6).abs() < 1e-12);
+        let bins: Vec<_> = h.bins().collect();
+        assert_eq!(bins.iter().map(|b| b.2).sum::<u64>(), 1000);
+        assert!(bins.iter().all(|(lo, hi, _)| lo < hi));
+        assert!(bins.windows(2).all(|w| w[0].1 <= w[1].0 + 1e-18));
     }
 }

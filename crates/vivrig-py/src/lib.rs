@@ -5,6 +5,8 @@
 //! run's rules, lifecycle and threads all live in the core crate, where cargo tests them.
 //! The stub `python/vivrig/_core.pyi` states this module's interface.
 
+mod bus;
+
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
@@ -13,9 +15,12 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, P
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use vivrig_bus::cyclic::EthercatBackend;
+use vivrig_bus::master::{scan, BusConfig};
 use vivrig_core::channels::CHANNELS;
 use vivrig_core::config::{RunConfig, RunLaw, TwinBackend};
-use vivrig_core::faults::FaultyClock;
+use vivrig_core::faults::{FaultyBackend, FaultyClock};
+use vivrig_core::io::Backend;
 use vivrig_core::io::SimClock;
 use vivrig_core::ring::{LogRecord, Ring};
 use vivrig_core::rt::{RtClock, RtGrant};
@@ -107,6 +112,39 @@ fn sosfilt<'py>(
     Ok(out.into_pyarray(py))
 }
 
+/// Every SubDevice on `iface` (identity, AL state, PDOs), as JSON.
+#[pyfunction]
+fn bus_scan(py: Python<'_>, iface: &str) -> PyResult<String> {
+    py.allow_threads(|| scan(iface))
+        .map(|v| v.to_string())
+        .map_err(PyRuntimeError::new_err)
+}
+
+/// Wake-up latency at `period` for `duration` at SCHED_FIFO `priority`, as JSON: quantiles,
+/// maximum, the histogram's bins and what real-time scheduling was granted.
+#[pyfunction]
+fn latency_test(py: Python<'_>, period: f64, duration: f64, priority: i32) -> PyResult<String> {
+    if !(period > 0.0 && duration >= period) {
+        return Err(PyValueError::new_err(format!(
+            "latency test: period {period} s, duration {duration} s: allowed 0 < period <= duration"
+        )));
+    }
+    let l = py
+        .allow_threads(|| vivrig_core::rt::latency_test(period, duration, priority))
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let h = &l.lateness;
+    let bins: Vec<_> = h
+        .bins()
+        .map(|(lo, hi, c)| serde_json::json!([lo, hi, c]))
+        .collect();
+    Ok(serde_json::json!({
+        "period_s": period, "count": h.count(), "p50_s": h.quantile(0.5), "p99_s": h.quantile(0.99),
+        "p999_s": h.quantile(0.999), "max_s": h.max(), "mean_s": h.mean(), "bins": bins,
+        "sched_fifo": l.grant.sched_fifo, "priority": l.grant.priority, "mlockall": l.grant.mlockall,
+    })
+    .to_string())
+}
+
 #[pyfunction]
 fn stop_distance(v: f64, decel: f64, lag: f64, period: f64) -> f64 {
     vivrig_core::supervisor::stop_distance(v, decel, lag, period)
@@ -148,6 +186,21 @@ struct PyTwinRun {
     ring: Arc<Ring>,
     shared: Arc<Shared>,
     driver: Driver,
+}
+
+impl PyTwinRun {
+    /// Start a configured real-time run on its own thread, on any backend.
+    fn launch<B: Backend + Send + 'static>(
+        &mut self,
+        run: Run<FaultyBackend<B>, FaultyClock<RtClock>, RunLaw>,
+        priority: i32,
+    ) -> PyResult<()> {
+        self.shared = run.shared();
+        let handle = spawn_realtime(run, self.ring.clone(), priority)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        self.driver = Driver::Realtime(handle);
+        Ok(())
+    }
 }
 
 #[pymethods]
@@ -224,11 +277,31 @@ impl PyTwinRun {
             .config
             .twin_run(RtClock::new(period))
             .map_err(value_error)?;
-        self.shared = run.shared();
-        let handle = spawn_realtime(run, self.ring.clone(), priority)
-            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        self.driver = Driver::Realtime(handle);
-        Ok(())
+        self.launch(run, priority)
+    }
+
+    /// Run in real time over an EtherCAT bus instead of the twin: `bus_json` is the rig
+    /// file's `[backend]` (`vivrig_bus::master::BusConfig`). The bus is brought to OP here,
+    /// before the loop starts; an error says what on the bus did not match.
+    fn start_bus(&mut self, py: Python<'_>, bus_json: &str, priority: i32) -> PyResult<()> {
+        match &self.driver {
+            Driver::Sim(r) if r.phase() == Phase::Configured => {}
+            _ => {
+                return Err(PyRuntimeError::new_err(
+                    "start_bus: the run has already started",
+                ))
+            }
+        }
+        let bus = BusConfig::from_json(bus_json).map_err(value_error)?;
+        let backend = py
+            .allow_threads(|| EthercatBackend::open(bus))
+            .map_err(PyRuntimeError::new_err)?;
+        let period = self.config.period;
+        let run = self
+            .config
+            .run_on(backend, RtClock::new(period))
+            .map_err(value_error)?;
+        self.launch(run, priority)
     }
 
     fn is_done(&self) -> bool {
@@ -322,7 +395,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("PHASES", Phase::ALL.map(Phase::name).to_vec())?;
     m.add_class::<PySosCascade>()?;
     m.add_class::<PyTwinRun>()?;
+    m.add_class::<bus::PyBusEmulator>()?;
     m.add_function(wrap_pyfunction!(sosfilt, m)?)?;
+    m.add_function(wrap_pyfunction!(bus_scan, m)?)?;
+    m.add_function(wrap_pyfunction!(latency_test, m)?)?;
     m.add_function(wrap_pyfunction!(stop_distance, m)?)?;
     m.add_function(wrap_pyfunction!(linear_structure_sections, m)?)?;
     Ok(())

@@ -272,7 +272,10 @@ def execute(
         guard_output(out, list(L.inputs.values()), force=force)
         sinks.insert(0, RecordSink(out, provenance=provenance(L.inputs)))
     run, attrs = build_run(L, controller)
+    on_bus = L.rig.backend.kind == "ethercat"
+    realtime = realtime or on_bus  # a rig's time passes by itself
     attrs["clock"] = "realtime" if realtime else "simulated"
+    attrs["backend"] = L.rig.backend.kind
     for s in sinks:  # a sink that offers a stop (the monitor's) may ask the supervisor for one
         if hasattr(s, "attach_stop"):
             s.attach_stop(run.request_stop)
@@ -287,7 +290,14 @@ def execute(
         drain = _Drain(run, sinks, channels, progress)
         # the loop runs on a thread of its own (in simulated time as fast as the drain allows,
         # on another core), while this thread hands what it logs to the sinks
-        if realtime:
+        if on_bus:
+            from vivrig.bus.emulate import master_config
+
+            try:
+                run.start_bus(master_config(L), L.rig.backend.loop_priority)
+            except RuntimeError as e:
+                raise ConfigError(f"{L.rig_source}: [backend]: {e}") from None
+        elif realtime:
             run.start_realtime(80)
         else:
             run.start_simulated()

@@ -1,0 +1,440 @@
+//! The bus in the run loop: a thread of its own does each process-data exchange, so the loop
+//! never waits on the network.
+//!
+//! Each tick the loop's `write` stores the drive's controlword and target velocity in one
+//! atomic word and wakes the bus thread, which sends them in a frame and publishes what came
+//! back through a sequence lock. The next tick's `read` takes the latest inputs without
+//! waiting: a frame that is late shows as stale inputs (the supervisor counts those), not as
+//! a late loop. So the bus adds one control period to the loop's delay (the rig file's
+//! `loop.delay_s` includes it), and a network that stalls costs inputs, not deadlines.
+//!
+//! Nothing here allocates or locks in the loop: atomics, a futex wake (`Thread::unpark`),
+//! and a copy of 28 bytes.
+
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicU8, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use ethercrab::subdevice_group::Op;
+use ethercrab::MainDevice;
+use futures_lite::future::block_on;
+use vivrig_core::io::{Backend, Sensors, Truth};
+use vivrig_core::structure::Axes;
+use vivrig_core::timing::Histogram;
+
+use crate::devices::{AI_ERROR, AI_TOGGLE};
+use crate::emulator::Role;
+use crate::master::{bring_up, BusConfig, Group};
+
+const DRIVE_IN: usize = 12;
+const ANALOG_IN: usize = 16;
+const WORDS: usize = (DRIVE_IN + ANALOG_IN).div_ceil(8);
+
+/// Why the bus thread stopped trusting the bus, as a code the loop maps to its reason.
+const FAULT_NONE: u8 = 0;
+const FAULT_WKC: u8 = 1;
+const FAULT_LOST: u8 = 2;
+const FAULT_NOT_OP: u8 = 3;
+
+fn fault_reason(code: u8) -> Option<&'static str> {
+    match code {
+        FAULT_WKC => Some("working-counter mismatch"),
+        FAULT_LOST => Some("lost link: no EtherCAT frame came back"),
+        FAULT_NOT_OP => Some("a SubDevice left OP (AL state machine)"),
+        _ => None,
+    }
+}
+
+/// What the loop and the bus thread share.
+struct Shared {
+    /// Controlword (low 16 bits) and target velocity (next 32) for the next frame.
+    outputs: AtomicU64,
+    /// Exchanges asked for since the bus thread last looked.
+    requests: AtomicU32,
+    stop: AtomicBool,
+    /// Sequence lock over `inputs`: odd while the bus thread writes them.
+    seq: AtomicU64,
+    inputs: [AtomicU64; WORDS],
+    /// Frames that came back with the right working counter; the loop's freshness.
+    good_frames: AtomicU64,
+    fault: AtomicU8,
+    stats: Mutex<BusStats>,
+}
+
+#[derive(Clone, Debug, Default)]
+struct BusStats {
+    frames: u64,
+    lost: u64,
+    wkc_errors: u64,
+    /// Exchanges the loop asked for while one was still under way: sent late, as one.
+    coalesced: u64,
+    round_trip: Histogram,
+}
+
+impl Shared {
+    fn publish(&self, bytes: &[u8; WORDS * 8]) {
+        let s = self.seq.load(Ordering::Relaxed);
+        self.seq.store(s + 1, Ordering::Relaxed);
+        std::sync::atomic::fence(Ordering::Release);
+        for (w, chunk) in self.inputs.iter().zip(bytes.chunks_exact(8)) {
+            w.store(
+                u64::from_le_bytes(chunk.try_into().expect("8 bytes")),
+                Ordering::Relaxed,
+            );
+        }
+        self.seq.store(s + 2, Ordering::Release);
+    }
+
+    /// The inputs as the bus thread last published them, or `None` if it is writing them
+    /// right now (the loop never waits for it: it takes them on the next tick).
+    fn snapshot(&self) -> Option<[u8; WORDS * 8]> {
+        let mut out = [0u8; WORDS * 8];
+        let s0 = self.seq.load(Ordering::Acquire);
+        if s0 % 2 == 1 {
+            return None;
+        }
+        for (chunk, w) in out.chunks_exact_mut(8).zip(&self.inputs) {
+            chunk.copy_from_slice(&w.load(Ordering::Relaxed).to_le_bytes());
+        }
+        std::sync::atomic::fence(Ordering::Acquire);
+        (self.seq.load(Ordering::Relaxed) == s0).then_some(out)
+    }
+}
+
+/// The bus thread: waits for the loop's signal, exchanges, publishes; on stop, takes the
+/// bus back to INIT.
+fn bus_thread(
+    md: &'static MainDevice<'static>,
+    group: Group<Op>,
+    cfg: BusConfig,
+    expected_wkc: u16,
+    sh: Arc<Shared>,
+) {
+    let mut bad = 0u32;
+    let mut buf = [0u8; WORDS * 8];
+    while !sh.stop.load(Ordering::Acquire) {
+        let n = sh.requests.swap(0, Ordering::AcqRel);
+        if n == 0 {
+            std::thread::park_timeout(Duration::from_millis(50));
+            continue;
+        }
+        let out = sh.outputs.load(Ordering::Acquire);
+        if let Ok(d) = group.subdevice(md, cfg.drive.position) {
+            let mut o = d.outputs_raw_mut();
+            if o.len() >= 6 {
+                o[0..2].copy_from_slice(&(out as u16).to_le_bytes());
+                o[2..6].copy_from_slice(&((out >> 16) as u32).to_le_bytes());
+            }
+        }
+        let t0 = Instant::now();
+        let r = block_on(group.tx_rx(md));
+        let rtt = t0.elapsed().as_secs_f64();
+        let mut fault = FAULT_NONE;
+        let ok = match r {
+            Ok(resp) => {
+                let wkc_ok = resp.working_counter == expected_wkc;
+                if !resp.all_op() {
+                    fault = FAULT_NOT_OP;
+                }
+                if wkc_ok {
+                    if let (Ok(d), Ok(a)) = (
+                        group.subdevice(md, cfg.drive.position),
+                        group.subdevice(md, cfg.analog.position),
+                    ) {
+                        buf[..DRIVE_IN].copy_from_slice(&d.inputs_raw()[..DRIVE_IN]);
+                        buf[DRIVE_IN..DRIVE_IN + ANALOG_IN]
+                            .copy_from_slice(&a.inputs_raw()[..ANALOG_IN]);
+                        sh.publish(&buf);
+                        sh.good_frames.fetch_add(1, Ordering::AcqRel);
+                    }
+                }
+                if let Ok(mut st) = sh.stats.lock() {
+                    st.frames += 1;
+                    st.coalesced += u64::from(n - 1);
+                    st.round_trip.record(rtt);
+                    st.wkc_errors += u64::from(!wkc_ok);
+                }
+                if wkc_ok {
+                    Ok(())
+                } else {
+                    Err(FAULT_WKC)
+                }
+            }
+            Err(_) => {
+                if let Ok(mut st) = sh.stats.lock() {
+                    st.frames += 1;
+                    st.lost += 1;
+                }
+                Err(FAULT_LOST)
+            }
+        };
+        bad = if ok.is_ok() { 0 } else { bad + 1 };
+        if let Err(code) = ok {
+            if bad >= cfg.wkc_limit && fault == FAULT_NONE {
+                fault = code;
+            }
+        }
+        if fault != FAULT_NONE {
+            let _ =
+                sh.fault
+                    .compare_exchange(FAULT_NONE, fault, Ordering::AcqRel, Ordering::Acquire);
+        }
+    }
+    let _ = block_on(async move {
+        let g = group.into_safe_op(md).await?;
+        let g = g.into_pre_op(md).await?;
+        g.into_init(md).await.map(|_| ())
+    });
+}
+
+pub struct EthercatBackend {
+    cfg: BusConfig,
+    sh: Arc<Shared>,
+    thread: Option<JoinHandle<()>>,
+    waker: std::thread::Thread,
+    last_good: u64,
+    seq: u64,
+    toggles: u16,
+    status: u16,
+    position: i32,
+    error_code: u16,
+    analog: [(u16, i16); 4],
+    controlword: u16,
+    target: i32,
+    fault: Option<&'static str>,
+    /// Where the drive should be: the commands sent, integrated in time (the drive's time
+    /// passes with the wall clock's, as the loop's does).
+    y_integrated: f64,
+    /// Inputs came back since the last tick: the only ticks a following error can be judged on.
+    fresh: bool,
+}
+
+impl EthercatBackend {
+    /// Bring the bus to OP (`master::bring_up`) and start its thread. No process data flow
+    /// until `enable`: the drive's watchdog starts with the first exchange.
+    pub fn open(cfg: BusConfig) -> Result<Self, String> {
+        let (md, group, expected_wkc) = bring_up(&cfg)?;
+        let sh = Arc::new(Shared {
+            outputs: AtomicU64::new(0),
+            requests: AtomicU32::new(0),
+            stop: AtomicBool::new(false),
+            seq: AtomicU64::new(0),
+            inputs: Default::default(),
+            good_frames: AtomicU64::new(0),
+            fault: AtomicU8::new(FAULT_NONE),
+            stats: Mutex::new(BusStats::default()),
+        });
+        let (sh2, cfg2) = (sh.clone(), cfg.clone());
+        let thread = std::thread::Builder::new()
+            .name("vivrig-ethercat-cycle".into())
+            .spawn(move || {
+                if cfg2.priority > 0 {
+                    crate::rt::raise_priority(
+                        (cfg2.priority + crate::master::CYCLE_ABOVE_LOOP).min(98),
+                    );
+                }
+                bus_thread(md, group, cfg2, expected_wkc, sh2)
+            })
+            .map_err(|e| e.to_string())?;
+        Ok(EthercatBackend {
+            waker: thread.thread().clone(),
+            thread: Some(thread),
+            cfg,
+            sh,
+            last_good: 0,
+            seq: 0,
+            toggles: 0,
+            status: 0,
+            position: 0,
+            error_code: 0,
+            analog: [(0, 0); 4],
+            controlword: 0,
+            target: 0,
+            fault: None,
+            y_integrated: 0.0,
+            fresh: false,
+        })
+    }
+
+    /// Ask for one exchange with the outputs as they stand.
+    fn request(&self) {
+        let word = u64::from(self.controlword) | (u64::from(self.target as u32) << 16);
+        self.sh.outputs.store(word, Ordering::Release);
+        self.sh.requests.fetch_add(1, Ordering::AcqRel);
+        self.waker.unpark();
+    }
+
+    /// Take the latest inputs if a frame brought new ones since the last look.
+    fn take_inputs(&mut self) {
+        if let Some(why) = fault_reason(self.sh.fault.load(Ordering::Acquire)) {
+            self.fault.get_or_insert(why);
+        }
+        let good = self.sh.good_frames.load(Ordering::Acquire);
+        if good == self.last_good {
+            return;
+        }
+        let Some(b) = self.sh.snapshot() else { return };
+        self.last_good = good;
+        self.fresh = true;
+        self.status = u16::from_le_bytes([b[0], b[1]]);
+        self.position = i32::from_le_bytes([b[2], b[3], b[4], b[5]]);
+        self.error_code = u16::from_le_bytes([b[10], b[11]]);
+        let a = &b[DRIVE_IN..];
+        let mut toggles = 0u16;
+        for ch in 0..4 {
+            let st = u16::from_le_bytes([a[4 * ch], a[4 * ch + 1]]);
+            self.analog[ch] = (st, i16::from_le_bytes([a[4 * ch + 2], a[4 * ch + 3]]));
+            if st & AI_TOGGLE != 0 {
+                toggles |= 1 << ch;
+            }
+            if st & AI_ERROR != 0 {
+                self.fault
+                    .get_or_insert("an analog input reports an error (status bit)");
+            }
+        }
+        // a fresh conversion flips every channel's toggle bit: unchanged bits are stale data,
+        // which the supervisor counts through `seq`
+        if toggles != self.toggles || self.seq == 0 {
+            self.seq += 1;
+        }
+        self.toggles = toggles;
+        if self.status & 0x0008 != 0 {
+            self.fault
+                .get_or_insert("the drive reports a fault (CiA 402 statusword bit 3)");
+        }
+    }
+
+    fn y(&self) -> f64 {
+        f64::from(self.position) / self.cfg.scaling.counts_per_metre
+    }
+
+    /// Step the drive's device control with `cw` until its statusword shows `want` under
+    /// mask 0x6F, or time out (before the run: this may sleep).
+    fn command_until(&mut self, cw: u16, want: u16, what: &str) -> Result<(), String> {
+        let t0 = Instant::now();
+        self.controlword = cw;
+        while t0.elapsed() < Duration::from_secs(2) {
+            self.request();
+            std::thread::sleep(Duration::from_secs_f64(self.cfg.period));
+            self.take_inputs();
+            if self.last_good > 0 && self.status & 0x6F == want {
+                return Ok(());
+            }
+        }
+        Err(format!(
+            "the drive did not reach {what}: statusword {:#06x}, error code {:#06x}",
+            self.status, self.error_code
+        ))
+    }
+}
+
+impl Drop for EthercatBackend {
+    fn drop(&mut self) {
+        self.sh.stop.store(true, Ordering::Release);
+        self.waker.unpark();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Backend for EthercatBackend {
+    fn enable(&mut self) -> Result<(), String> {
+        self.target = 0;
+        self.controlword = 0;
+        let t0 = Instant::now();
+        while self.last_good == 0 && t0.elapsed() < Duration::from_secs(2) {
+            self.request();
+            std::thread::sleep(Duration::from_secs_f64(self.cfg.period));
+            self.take_inputs();
+        }
+        if self.last_good == 0 {
+            return Err("no process data came back from the bus".into());
+        }
+        if self.status & 0x0008 != 0 {
+            self.command_until(0x0080, 0x40, "switch on disabled after a fault reset")?;
+        }
+        self.command_until(0x0006, 0x21, "ready to switch on")?;
+        self.command_until(0x0007, 0x23, "switched on")?;
+        self.command_until(0x000F, 0x27, "operation enabled")?;
+        self.fault = None;
+        self.y_integrated = self.y();
+        Ok(())
+    }
+
+    fn disable(&mut self) {
+        self.target = 0;
+        // shutdown takes the drive out of operation enabled; the bus thread then goes to INIT
+        if self.controlword != 0x0002 {
+            let _ = self.command_until(0x0006, 0x21, "ready to switch on");
+        }
+        self.sh.stop.store(true, Ordering::Release);
+        self.waker.unpark();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+
+    fn quick_stop(&mut self) {
+        self.controlword = 0x0002;
+    }
+
+    fn fault(&self) -> Option<&'static str> {
+        self.fault
+    }
+
+    fn read(&mut self) -> Sensors {
+        self.take_inputs();
+        let mut s = Sensors {
+            seq: self.seq,
+            y: self.y(),
+            ..Sensors::default()
+        };
+        let sc = &self.cfg.scaling;
+        for ch in 0..4 {
+            let value = f64::from(self.analog[ch].1) / 32767.0 * 10.0 / sc.volts_per_unit[ch];
+            match sc.channels[ch] {
+                Role::LiftA => s.lift_a = value,
+                Role::LiftB => s.lift_b = value,
+                Role::Drag => s.drag = value,
+                Role::Carriage => s.u = value,
+            }
+        }
+        s
+    }
+
+    fn write(&mut self, v_cmd: &Axes) {
+        let v = v_cmd[0];
+        self.target = (v * self.cfg.scaling.counts_per_metre).round() as i32;
+        if self.controlword != 0x0002 {
+            self.controlword = 0x000F;
+        }
+        self.request();
+        self.y_integrated += v * self.cfg.period;
+        if std::mem::take(&mut self.fresh)
+            && (self.y_integrated - self.y()).abs() > self.cfg.following_window
+        {
+            self.fault
+                .get_or_insert("following error: the drive does not follow the command");
+        }
+    }
+
+    fn advance(&mut self, _carriage_speed: f64) {}
+
+    fn truth(&self) -> Option<Truth> {
+        None
+    }
+
+    fn report(&self) -> Option<serde_json::Value> {
+        let st = self.sh.stats.lock().ok()?.clone();
+        let h = &st.round_trip;
+        Some(serde_json::json!({
+            "kind": "ethercat", "interface": self.cfg.interface,
+            "frames": st.frames, "frames_lost": st.lost, "wkc_errors": st.wkc_errors,
+            "requests_coalesced": st.coalesced,
+            "round_trip_s": {"p50": h.quantile(0.5), "p99": h.quantile(0.99), "max": h.max(),
+                             "count": h.count()},
+        }))
+    }
+}

@@ -1,0 +1,526 @@
+//! The bus emulator: the rig's two SubDevices on one end of a link, with the digital twin as
+//! their load, so that vivrig's loop (or any MainDevice) runs the twin as hardware in the
+//! loop behind a real EtherCAT exchange.
+//!
+//! Timing. The emulated drive cycles on the MainDevice's frames, as drives without
+//! distributed clocks are run: a completed write of its outputs is one drive cycle (the twin
+//! steps one control period with the new target velocity, then the inputs are latched). A
+//! frame's logical read therefore returns what was latched on the previous cycle: the bus
+//! adds one period of delay. The drive's time still passes at the wall clock's rate: when a
+//! frame is late, the cycles it missed run first with the command held, and with no frame for
+//! 1.5 periods the drive runs on by itself. So a MainDevice that stops leaves a motor moving
+//! at its last command until the sync-manager watchdog expires and the drive ramps down at
+//! its quick-stop deceleration.
+
+use std::io::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use serde::Deserialize;
+use serde_json::json;
+use vivrig_core::config::{Fluid, RunConfig};
+use vivrig_core::io::Backend;
+use vivrig_core::run::SpeedProfile;
+use vivrig_core::twin::Twin;
+
+use crate::devices::{self, Cia402, DsState, AI_ERROR, AI_OVERRANGE, AI_TOGGLE, AI_UNDERRANGE};
+use crate::esc::{self, Esc};
+use crate::rawsock::RawSocket;
+use crate::wire::{self, Command};
+
+/// Which physical quantity an analog input carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    LiftA,
+    LiftB,
+    Drag,
+    Carriage,
+}
+
+/// The rig's scaling, shared with the MainDevice backend: counts per metre of the drive's
+/// position, and for each analog input (in order, 1 to 4) what it carries and its
+/// sensitivity in volts per SI unit (V/N for forces, V/(m/s) for the carriage speed).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scaling {
+    pub counts_per_metre: f64,
+    pub channels: [Role; 4],
+    pub volts_per_unit: [f64; 4],
+}
+
+/// A fault the emulator injects, at `at` seconds after the drive is first enabled.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum BusFault {
+    /// The drive raises its fault bit with this CiA 402 error code.
+    DriveFault { at: f64, code: u16 },
+    /// One analog channel (1–4) sets its error bit.
+    AnalogError { at: f64, channel: usize },
+    /// The terminal stops converting: values and toggle bits freeze.
+    AnalogStale { at: f64 },
+    /// The emulator answers none of the next `count` frames.
+    DropFrames { at: f64, count: u32 },
+    /// The drive's ESC ignores the next `count` logical datagrams (a working-counter
+    /// mismatch).
+    IgnoreProcessData { at: f64, count: u32 },
+    /// The slide jams: the motor no longer moves, whatever the command.
+    Jam { at: f64 },
+}
+
+impl BusFault {
+    fn at(&self) -> f64 {
+        match self {
+            BusFault::DriveFault { at, .. }
+            | BusFault::AnalogError { at, .. }
+            | BusFault::AnalogStale { at }
+            | BusFault::DropFrames { at, .. }
+            | BusFault::IgnoreProcessData { at, .. }
+            | BusFault::Jam { at } => *at,
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EmulatorConfig {
+    /// The twin run it stands for (the `twin`, `period` and `carriage` parts are used).
+    pub run: RunConfig,
+    pub scaling: Scaling,
+    /// The drive's velocity limit [m/s] and quick-stop deceleration [m/s²].
+    pub max_velocity: f64,
+    pub quick_stop_decel: f64,
+    #[serde(default)]
+    pub faults: Vec<BusFault>,
+}
+
+impl EmulatorConfig {
+    pub fn from_json(text: &str) -> Result<Self, String> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let cfg: Self = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let text = e.into_inner().to_string();
+            let inner = text.split(" at line ").next().unwrap_or(&text).to_string();
+            format!("bus emulator configuration: {path}: {inner}")
+        })?;
+        let s = &cfg.scaling;
+        if !(s.counts_per_metre > 0.0 && s.counts_per_metre.is_finite()) {
+            return Err("bus emulator configuration: scaling.counts_per_metre must be > 0".into());
+        }
+        if s.volts_per_unit
+            .iter()
+            .any(|v| !(v.is_finite() && *v != 0.0))
+        {
+            return Err(
+                "bus emulator configuration: scaling.volts_per_unit must be finite and non-zero"
+                    .into(),
+            );
+        }
+        for f in &cfg.faults {
+            if let BusFault::AnalogError { channel, .. } = f {
+                if !(1..=4).contains(channel) {
+                    return Err(format!("bus emulator configuration: faults: analog channel {channel}: allowed 1 to 4"));
+                }
+            }
+        }
+        if !(cfg.max_velocity > 0.0 && cfg.quick_stop_decel > 0.0) {
+            return Err(
+                "bus emulator configuration: max_velocity and quick_stop_decel must be > 0".into(),
+            );
+        }
+        Ok(cfg)
+    }
+}
+
+/// What the emulator saw, for its report at the end.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct EmulatorStats {
+    pub frames: u64,
+    pub frames_dropped: u64,
+    pub drive_cycles: u64,
+    pub free_run_cycles: u64,
+    pub watchdog_trips: u64,
+}
+
+pub struct Emulator {
+    drive: Esc,
+    analog: Esc,
+    cia: Cia402,
+    twin: Twin<Fluid>,
+    profile: SpeedProfile,
+    scaling: Scaling,
+    period: f64,
+    max_velocity: f64,
+    decel: f64,
+    faults: Vec<BusFault>,
+    fired: Vec<bool>,
+    started: Instant,
+    enabled_at: Option<Instant>,
+    last_outputs: Option<Instant>,
+    last_step: Instant,
+    y_prev: f64,
+    toggle: bool,
+    analog_stale: bool,
+    analog_error: [bool; 4],
+    drop_frames: u32,
+    ignore_pd: u32,
+    jammed: bool,
+    watchdog_tripped_at: Option<Instant>,
+    pub stats: EmulatorStats,
+    scratch: Vec<(usize, usize)>,
+}
+
+const ADC_FULL_SCALE: f64 = 10.0;
+
+impl Emulator {
+    pub fn new(cfg: &EmulatorConfig) -> Result<Self, String> {
+        let twin = cfg.run.twin()?;
+        let cpm = cfg.scaling.counts_per_metre;
+        let vmax_counts = (cfg.max_velocity * cpm).round().min(f64::from(u32::MAX)) as u32;
+        let decel_counts = (cfg.quick_stop_decel * cpm)
+            .round()
+            .min(f64::from(u32::MAX)) as u32;
+        let d = devices::drive(1, vmax_counts, decel_counts);
+        let a = devices::analog(2);
+        let drive = Esc::new(d.sii(), d.sms.clone(), d.dict, 0, 2);
+        let analog = Esc::new(a.sii(), a.sms.clone(), a.dict, 1, 2);
+        let now = Instant::now();
+        let spec = cfg.run.spec();
+        let mut e = Emulator {
+            drive,
+            analog,
+            cia: Cia402::default(),
+            twin,
+            profile: spec.profile,
+            scaling: cfg.scaling.clone(),
+            period: cfg.run.period,
+            max_velocity: cfg.max_velocity,
+            decel: cfg.quick_stop_decel,
+            fired: vec![false; cfg.faults.len()],
+            faults: cfg.faults.clone(),
+            started: now,
+            enabled_at: None,
+            last_outputs: None,
+            last_step: now,
+            y_prev: 0.0,
+            toggle: false,
+            analog_stale: false,
+            analog_error: [false; 4],
+            drop_frames: 0,
+            ignore_pd: 0,
+            jammed: false,
+            watchdog_tripped_at: None,
+            stats: EmulatorStats::default(),
+            scratch: Vec::with_capacity(16),
+        };
+        e.y_prev = e.twin.read().y;
+        e.latch_inputs();
+        Ok(e)
+    }
+
+    fn t(&self, at: Instant) -> f64 {
+        at.duration_since(self.started).as_secs_f64()
+    }
+
+    /// Run every datagram of `frame` through both SubDevices in chain order. Returns false
+    /// if the frame is to go unanswered (not EtherCAT, or an injected drop).
+    pub fn process(&mut self, frame: &mut [u8], out: &mut dyn FnMut(serde_json::Value)) -> bool {
+        let mut dgs = std::mem::take(&mut self.scratch);
+        if wire::datagrams(frame, &mut dgs).is_none() {
+            self.scratch = dgs;
+            return false;
+        }
+        self.stats.frames += 1;
+        if self.drop_frames > 0 {
+            self.drop_frames -= 1;
+            self.stats.frames_dropped += 1;
+            self.scratch = dgs;
+            return false;
+        }
+        for &(at, len) in &dgs {
+            let Some(cmd) = Command::from_code(frame[at]) else {
+                continue;
+            };
+            let (head, rest) = frame.split_at_mut(at + wire::DG_HEADER);
+            let addr = &mut head[at + 2..at + 6];
+            let (data, tail) = rest.split_at_mut(len);
+            let mut wkc = u16::from_le_bytes([tail[0], tail[1]]);
+            let logical = matches!(cmd, Command::Lrd | Command::Lwr | Command::Lrw);
+            if !(logical && self.ignore_pd > 0) {
+                wkc = wkc.wrapping_add(self.drive.datagram(cmd, addr, data));
+            }
+            wkc = wkc.wrapping_add(self.analog.datagram(cmd, addr, data));
+            if logical && self.ignore_pd > 0 {
+                self.ignore_pd -= 1;
+            }
+            tail[0..2].copy_from_slice(&wkc.to_le_bytes());
+        }
+        self.scratch = dgs;
+        self.show_mode();
+        // the first SubDevice marks the frame as returned (U/L bit of the source address)
+        frame[6] |= 0x02;
+        if self.drive.outputs_event {
+            self.drive.outputs_event = false;
+            let now = Instant::now();
+            if self.last_outputs.is_none() {
+                // the first process data: the drive's clock starts here
+                self.last_step = now - Duration::from_secs_f64(self.period);
+            }
+            self.last_outputs = Some(now);
+            if self.watchdog_tripped_at.take().is_some() {
+                self.drive.set_watchdog_expired(false);
+            }
+            // the cycles this frame is late for run first, on the command they had
+            let due = (now.duration_since(self.last_step).as_secs_f64() / self.period + 0.5).floor()
+                as u32;
+            for _ in 1..due.min(50) {
+                let at = self.last_step + Duration::from_secs_f64(self.period);
+                self.cycle(at, false, out);
+                self.stats.free_run_cycles += 1;
+            }
+            if due >= 1 {
+                self.cycle(now, true, out);
+            } else {
+                self.drive.unpack_outputs(); // applies from the next cycle
+            }
+        }
+        true
+    }
+
+    fn fire_faults(&mut self, now: Instant, out: &mut dyn FnMut(serde_json::Value)) {
+        let Some(t0) = self.enabled_at else { return };
+        let since = now.duration_since(t0).as_secs_f64();
+        for i in 0..self.faults.len() {
+            if self.fired[i] || since < self.faults[i].at() {
+                continue;
+            }
+            self.fired[i] = true;
+            let f = self.faults[i].clone();
+            match &f {
+                BusFault::DriveFault { code, .. } => self.cia.fault(*code),
+                BusFault::AnalogError { channel, .. } => self.analog_error[channel - 1] = true,
+                BusFault::AnalogStale { .. } => self.analog_stale = true,
+                BusFault::DropFrames { count, .. } => self.drop_frames = *count,
+                BusFault::IgnoreProcessData { count, .. } => self.ignore_pd = *count,
+                BusFault::Jam { .. } => self.jammed = true,
+            }
+            out(json!({"t": self.t(now), "event": "fault", "fault": format!("{f:?}")}));
+        }
+    }
+
+    /// One drive cycle: the outputs into the drive's device control, the twin one period on,
+    /// the inputs latched.
+    fn cycle(&mut self, now: Instant, fresh: bool, out: &mut dyn FnMut(serde_json::Value)) {
+        self.fire_faults(now, out);
+        let d = &mut self.drive;
+        if fresh {
+            d.unpack_outputs();
+        }
+        let dict = &d.dict;
+        let cw = dict.u32(devices::CONTROLWORD, 0).unwrap_or(0) as u16;
+        let mode = dict.u32(devices::MODES, 0).unwrap_or(0) as u8 as i8;
+        let target = f64::from(dict.u32(devices::TARGET_VELOCITY, 0).unwrap_or(0) as i32)
+            / self.scaling.counts_per_metre;
+        let esc_op = d.state() == esc::OP;
+        let before = self.cia.state;
+        let motion = devices::Motion {
+            dt: self.period,
+            decel: self.decel,
+            vmax: self.max_velocity,
+        };
+        let v = self.cia.cycle(cw, mode, target, esc_op, &motion);
+        if self.cia.state != before {
+            if self.cia.state == DsState::OperationEnabled && self.enabled_at.is_none() {
+                self.enabled_at = Some(now);
+            }
+            out(
+                json!({"t": self.t(now), "event": "drive", "state": self.cia.state.name(),
+                       "error_code": self.cia.error_code}),
+            );
+        }
+        let v_motor = if self.jammed { 0.0 } else { v };
+        self.twin.write(&[v_motor, 0.0]);
+        let t_run = self
+            .enabled_at
+            .map_or(0.0, |t0| now.duration_since(t0).as_secs_f64());
+        self.twin.advance(self.profile.at(t_run));
+        // the drive's clock ticks by whole periods, so its time keeps the wall clock's rate
+        // whatever the frames' rhythm
+        self.last_step += Duration::from_secs_f64(self.period);
+        self.stats.drive_cycles += 1;
+        self.latch_inputs();
+        if let Some(tw) = self.watchdog_tripped_at {
+            if self.cia.v_applied == 0.0 && self.cia.state == DsState::Fault {
+                let since = now.duration_since(tw).as_secs_f64();
+                let from_frame = self
+                    .last_outputs
+                    .map_or(0.0, |l| now.duration_since(l).as_secs_f64());
+                out(json!({"t": self.t(now), "event": "motor_stopped",
+                           "after_watchdog_s": since, "after_last_frame_s": from_frame}));
+                self.watchdog_tripped_at = None;
+            }
+        }
+    }
+
+    /// The mode in force (0x6061): the one asked for in 0x6060 if the drive has it (only
+    /// mode 9), else none. An SDO write of 0x6060 shows at once, as on a real drive.
+    fn show_mode(&mut self) -> u8 {
+        let d = &mut self.drive.dict;
+        let mode = d.u32(devices::MODES, 0).unwrap_or(0) as u8;
+        let display = if mode as i8 == devices::CSV { mode } else { 0 };
+        d.set_u32(devices::MODES_DISPLAY, 0, u32::from(display));
+        display
+    }
+
+    fn latch_inputs(&mut self) {
+        let s = self.twin.read();
+        let cpm = self.scaling.counts_per_metre;
+        let vel = (s.y - self.y_prev) / self.period;
+        self.y_prev = s.y;
+        let display = self.show_mode();
+        let d = &mut self.drive.dict;
+        let sw = self.cia.state.statusword()
+            | if self.cia.state == DsState::OperationEnabled && display as i8 == devices::CSV {
+                0x1000
+            } else {
+                0
+            };
+        d.set_u32(devices::STATUSWORD, 0, u32::from(sw));
+        d.set_u32(
+            devices::POSITION_ACTUAL,
+            0,
+            (s.y * cpm).round() as i64 as i32 as u32,
+        );
+        d.set_u32(
+            devices::VELOCITY_ACTUAL,
+            0,
+            (vel * cpm).round() as i64 as i32 as u32,
+        );
+        d.set_u32(devices::ERROR_CODE, 0, u32::from(self.cia.error_code));
+        self.drive.pack_inputs();
+        if !self.analog_stale {
+            self.toggle = !self.toggle;
+            for ch in 0..4 {
+                let value = match self.scaling.channels[ch] {
+                    Role::LiftA => s.lift_a,
+                    Role::LiftB => s.lift_b,
+                    Role::Drag => s.drag,
+                    Role::Carriage => s.u,
+                };
+                let volts = value * self.scaling.volts_per_unit[ch];
+                let counts = (volts / ADC_FULL_SCALE * 32767.0)
+                    .round()
+                    .clamp(-32767.0, 32767.0) as i16;
+                let mut status = 0u16;
+                if volts > ADC_FULL_SCALE {
+                    status |= AI_OVERRANGE | AI_ERROR;
+                } else if volts < -ADC_FULL_SCALE {
+                    status |= AI_UNDERRANGE | AI_ERROR;
+                }
+                if self.analog_error[ch] {
+                    status |= AI_ERROR;
+                }
+                if self.toggle {
+                    status |= AI_TOGGLE;
+                }
+                let base = 0x6000 + 0x10 * ch as u16;
+                self.analog.dict.set_u32(base, 1, u32::from(status));
+                self.analog.dict.set_u32(base, 0x11, counts as u16 as u32);
+            }
+        }
+        self.analog.pack_inputs();
+    }
+
+    /// Between frames: the sync-manager watchdog, and the drive's own clock once the
+    /// MainDevice has gone quiet.
+    pub fn idle(&mut self, now: Instant, out: &mut dyn FnMut(serde_json::Value)) {
+        let Some(last) = self.last_outputs else {
+            return;
+        };
+        let quiet = now.duration_since(last);
+        let wd = self.drive.watchdog_time();
+        if self.drive.state() >= esc::SAFEOP
+            && wd > 0.0
+            && quiet.as_secs_f64() > wd
+            && self.watchdog_tripped_at.is_none()
+            && self.cia.state != DsState::Fault
+        {
+            self.drive.fall_back(esc::SAFEOP, esc::AL_WATCHDOG);
+            self.drive.set_watchdog_expired(true);
+            self.cia.fault(0x8130);
+            self.watchdog_tripped_at = Some(now);
+            self.stats.watchdog_trips += 1;
+            out(
+                json!({"t": self.t(now), "event": "watchdog", "watchdog_s": wd,
+                       "after_last_frame_s": quiet.as_secs_f64(), "v_at_trip": self.cia.v_applied}),
+            );
+        }
+        // no frame for 1.5 periods: the drive's own clock goes on, on the command it has
+        let period = Duration::from_secs_f64(self.period);
+        let mut steps = 0;
+        while now.duration_since(self.last_step) >= period + period / 2 && steps < 50 {
+            let at = self.last_step + period;
+            self.cycle(at, false, out);
+            self.stats.free_run_cycles += 1;
+            steps += 1;
+        }
+        if steps == 50 {
+            self.last_step = now;
+        }
+    }
+
+    /// Serve frames on `iface` until `stop` is set. Events (state changes, faults, the
+    /// watchdog) go to `out` as JSON objects.
+    pub fn serve(
+        &mut self,
+        iface: &str,
+        stop: &AtomicBool,
+        out: &mut dyn FnMut(serde_json::Value),
+    ) -> Result<(), String> {
+        let sock = RawSocket::open(iface)?;
+        out(json!({"t": 0.0, "event": "listening", "interface": iface,
+                   "subdevices": [self.drive.dict.get(0x1008, 0).map(String::from_utf8_lossy),
+                                  self.analog.dict.get(0x1008, 0).map(String::from_utf8_lossy)]}));
+        let mut buf = vec![0u8; 1600];
+        let (mut drive_al, mut analog_al) = (self.drive.state(), self.analog.state());
+        while !stop.load(Ordering::Relaxed) {
+            match sock.recv(&mut buf, 1) {
+                Ok(Some(n)) => {
+                    if self.process(&mut buf[..n], out) {
+                        if let Err(e) = sock.send(&buf[..n]) {
+                            // a link set down: the frame is lost, as on a cut cable
+                            if e.raw_os_error() != Some(libc::ENETDOWN) {
+                                return Err(format!("sending on {iface}: {e}"));
+                            }
+                        }
+                    }
+                }
+                Ok(None) => {}
+                Err(e) => return Err(format!("receiving on {iface}: {e}")),
+            }
+            let now = Instant::now();
+            self.idle(now, out);
+            for (name, esc, prev) in [
+                ("drive", &self.drive, &mut drive_al),
+                ("analog", &self.analog, &mut analog_al),
+            ] {
+                if esc.state() != *prev {
+                    *prev = esc.state();
+                    out(
+                        json!({"t": self.started.elapsed().as_secs_f64(), "event": "al_state",
+                               "subdevice": name, "state": esc::state_name(esc.state()),
+                               "al_status_code": esc.al_code()}),
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Print events as JSON lines, flushed, for a supervising process to read.
+pub fn print_event(v: serde_json::Value) {
+    let mut o = std::io::stdout().lock();
+    let _ = writeln!(o, "{v}");
+    let _ = o.flush();
+}

@@ -1,0 +1,108 @@
+"""`vivrig bus emulate IFACE EXP.toml` and `vivrig bus scan IFACE`."""
+
+from __future__ import annotations
+
+import json
+import signal
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from vivrig.errors import ConfigError
+
+bus_app = typer.Typer(no_args_is_help=True, help="The EtherCAT bus: emulate a rig's SubDevices, scan a bus.")
+console = Console(markup=False)
+
+
+@bus_app.command("emulate")
+def emulate_cmd(
+    iface: Annotated[str, typer.Argument(help="network interface to serve on (one end of a veth pair)")],
+    experiment: Annotated[Path, typer.Argument(help="experiment TOML whose rig and twin to emulate")],
+    fault: Annotated[
+        list[str] | None,
+        typer.Option("--fault", help="inject KIND@T[:ARG], T after the drive is enabled [s]; repeatable"),
+    ] = None,
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override a dotted key")] = None,
+) -> None:
+    """Serve the rig's drive and analog terminal on IFACE with the twin as their load, until
+    interrupted. Events print as JSON lines."""
+    from vivrig import _core
+    from vivrig.bus.emulate import emulator_config, parse_fault
+    from vivrig.runtime.experiment import load_experiment
+    from vivrig.shipped import find
+
+    L = load_experiment(find(experiment), set_ or [])
+    faults = [parse_fault(f) for f in fault or []]
+    try:
+        emu = _core.BusEmulator(iface, emulator_config(L, faults))
+    except ValueError as e:
+        raise ConfigError(str(e)) from None
+    stop = {"now": False}
+
+    def _stop(*_: object) -> None:
+        stop["now"] = True
+
+    signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGINT, _stop)
+    emu.start()
+    while not stop["now"] and not emu.is_done():
+        time.sleep(0.05)
+    emu.stop()
+    try:
+        stats = json.loads(emu.join())
+    except RuntimeError as e:
+        raise ConfigError(f"bus emulator on {iface}: {e}") from None
+    typer.echo(json.dumps({"event": "stopped", **stats}))
+
+
+@bus_app.command("scan")
+def scan_cmd(
+    iface: Annotated[str, typer.Argument(help="network interface of the bus")],
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
+) -> None:
+    """The SubDevices on IFACE: position, identity, AL state and PDOs."""
+    from vivrig import _core
+
+    try:
+        found = json.loads(_core.bus_scan(iface))
+    except RuntimeError as e:
+        raise ConfigError(str(e)) from None
+    if as_json:
+        typer.echo(json.dumps(found, indent=2))
+        return
+    t = Table(title=f"EtherCAT on {iface}: {len(found['subdevices'])} SubDevice(s)")
+    for col in ("pos", "address", "name", "vendor", "product", "state", "PDOs"):
+        t.add_column(col)
+    for s in found["subdevices"]:
+        pdos = "; ".join(f"{p['direction']} {p['pdo']}: {', '.join(p['entries'])}" for p in s["pdos"])
+        t.add_row(str(s["position"]), s["address"], s["name"], s["vendor"], s["product"], s["state"], pdos)
+    console.print(t)
+
+
+@bus_app.command("tune")
+def tune_cmd(
+    priority: Annotated[
+        int, typer.Option("--priority", min=1, max=99, help="SCHED_FIFO priority [1–99]")
+    ] = 95,
+    check: Annotated[bool, typer.Option("--check", help="only report, change nothing")] = False,
+) -> None:
+    """Raise the kernel's network softirq threads (ksoftirqd) above the loop, so bus frames
+    are not held behind it (docs/bus.md, Timing). Lasts until reboot."""
+    from vivrig.bus.tuning import LOOP_PRIORITY, network_threads, raise_network_threads
+
+    if not check:
+        try:
+            raise_network_threads(priority)
+        except PermissionError as e:
+            raise ConfigError(str(e)) from None
+    t = Table(title=f"network softirq threads (the loop runs at SCHED_FIFO {LOOP_PRIORITY})")
+    for col in ("thread", "pid", "policy", "priority", "verdict"):
+        t.add_column(col)
+    for k in network_threads():
+        policy = "SCHED_FIFO" if k.policy == 1 else "SCHED_OTHER" if k.policy == 0 else str(k.policy)
+        t.add_row(k.name, str(k.pid), policy, str(k.priority), "below the loop" if k.below_loop else "ok")
+    console.print(t)

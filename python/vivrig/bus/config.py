@@ -1,0 +1,82 @@
+"""The rig file's `[backend]` table: the in-process twin (the default), or a rig on an
+EtherCAT bus, with what the bus must hold and how its counts and volts become SI units
+(docs/bus.md)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+Role = Literal["lift_a", "lift_b", "drag", "carriage"]
+
+
+class _B(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class TwinBackend(_B):
+    """The digital twin in this process."""
+
+    kind: Literal["twin"] = "twin"
+
+
+class SubDevice(_B):
+    """One SubDevice the rig needs: its position on the bus (0 next to the MainDevice) and
+    the identity its SII must show."""
+
+    position: Annotated[int, Field(ge=0, le=7)]
+    vendor: Annotated[int, Field(ge=0, lt=2**32)]
+    product: Annotated[int, Field(ge=0, lt=2**32)]
+
+
+# the emulated devices' identities (crates/vivrig-bus/src/devices.rs)
+EMULATED_VENDOR = 0x0F1D
+EMULATED_DRIVE = 0x0402_0009
+EMULATED_ANALOG = 0x0031_0004
+
+
+class EthercatBackend(_B):
+    """A CiA 402 drive in mode 9 and a 4-channel ±10 V input terminal on one EtherCAT bus."""
+
+    kind: Literal["ethercat"]
+    interface: str = Field(min_length=1, description="network interface of the bus")
+    drive: SubDevice = SubDevice(position=0, vendor=EMULATED_VENDOR, product=EMULATED_DRIVE)
+    analog: SubDevice = SubDevice(position=1, vendor=EMULATED_VENDOR, product=EMULATED_ANALOG)
+    counts_per_m: Positive = Field(description="drive position units per metre of slide travel")
+    channels: tuple[Role, Role, Role, Role] = ("lift_a", "lift_b", "drag", "carriage")
+    volts_per_unit: tuple[float, float, float, float] = Field(
+        description="each input's sensitivity, in order: V/N for forces, V/(m/s) for the carriage"
+    )
+    max_velocity_m_s: Positive = Field(1.5, description="the drive's velocity limit (0x607F)")
+    quick_stop_decel_m_s2: Positive = Field(30.0, description="the drive's quick-stop deceleration (0x6085)")
+    watchdog_s: Annotated[float, Field(ge=1e-4, le=6.5)] = Field(
+        0.1, description="sync-manager watchdog: the drive stops when process data stop this long"
+    )
+    wkc_limit: Annotated[int, Field(ge=1, le=1000)] = Field(
+        3, description="trip after this many consecutive cycles with a wrong working counter or no frame"
+    )
+    frame_timeout_s: Annotated[float, Field(gt=0, le=0.1)] = 0.002
+    following_window_m: Positive = Field(0.005, description="largest |commanded − measured| position")
+    loop_priority: Annotated[int, Field(ge=0, le=88)] = Field(
+        80,
+        description="SCHED_FIFO priority of the loop, its bus threads 5 and 10 above; 0: ordinary scheduling",
+    )
+
+    @model_validator(mode="after")
+    def _channels(self) -> EthercatBackend:
+        roles = list(self.channels)
+        if sorted(roles) != sorted(set(roles)) or not {"lift_a", "lift_b"} <= set(roles):
+            raise ValueError(
+                f"backend.channels {roles}: each role once, lift_a and lift_b required; "
+                "allowed roles: lift_a, lift_b, drag, carriage"
+            )
+        if any(v == 0 for v in self.volts_per_unit):
+            raise ValueError("backend.volts_per_unit: every sensitivity must be non-zero")
+        if self.drive.position == self.analog.position:
+            raise ValueError("backend.drive.position and backend.analog.position must differ")
+        return self
+
+
+Backend = Annotated[TwinBackend | EthercatBackend, Field(discriminator="kind")]

@@ -1,0 +1,321 @@
+"""vivrig on a real EtherCAT bus, with no hardware: a veth pair with one end in a network
+namespace, the project's emulated SubDevices (`vivrig bus emulate`) serving there in a
+process of their own, and two independent MainDevices on the other end: SOEM (through
+pysoem) and vivrig's own ethercrab backend running the loop (docs/bus.md).
+
+These tests need root (or CAP_NET_ADMIN and CAP_NET_RAW) and iproute2; without them they
+fail and say so, they are not skipped."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import signal
+import struct
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import h5py
+import pytest
+
+from vivrig.bus.vlink import VirtualLink, missing
+from vivrig.shipped import find
+
+VENV_BIN = Path(sys.executable).parent
+VIVRIG = str(VENV_BIN / "vivrig")
+BUS_PLUCK = find("vcta-bus/pluck.toml")
+BUS_FREQRESP = find("vcta-bus/freqresp.toml")
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def link():
+    lack = missing()
+    if lack is not None:
+        pytest.fail(f"the EtherCAT tests need {lack}; they are not skipped", pytrace=False)
+    with VirtualLink("vivrig") as vl:
+        yield vl
+
+
+class Emulator:
+    """`vivrig bus emulate` in the link's namespace; its JSON events collected as they come."""
+
+    def __init__(self, link: VirtualLink, experiment: Path, faults: tuple[str, ...] = ()):
+        # the emulator stands for hardware, which never waits for a CPU: it gets the CPU first
+        # among ordinary processes (docs/bus.md, Timing)
+        argv = ["nice", "-n", "-15", VIVRIG, "bus", "emulate", link.sub_end, str(experiment)]
+        for f in faults:
+            argv += ["--fault", f]
+        self.proc = subprocess.Popen(
+            link.in_namespace(argv), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+        self.events: list[dict] = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+        self.wait_for(lambda e: e["event"] == "listening", 60.0)
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            with contextlib.suppress(json.JSONDecodeError):
+                self.events.append(json.loads(line))
+
+    def wait_for(self, pred, timeout: float) -> dict:
+        deadline = time.time() + timeout
+        while time.time() < deadline:
+            for e in list(self.events):
+                if pred(e):
+                    return e
+            if self.proc.poll() is not None and not self._reader.is_alive():
+                break
+            time.sleep(0.02)
+        err = self.proc.stderr.read() if self.proc.poll() is not None and self.proc.stderr else ""
+        raise AssertionError(f"no such emulator event within {timeout} s; events {self.events}; stderr {err}")
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+
+
+@pytest.fixture
+def emulator(link):
+    started: list[Emulator] = []
+
+    def start(experiment: Path = BUS_PLUCK, *faults: str) -> Emulator:
+        e = Emulator(link, experiment, faults)
+        started.append(e)
+        return e
+
+    yield start
+    for e in started:
+        e.stop()
+
+
+def bus_run(experiment: Path, out: Path, *sets: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
+    """`vivrig run` over the bus, in a process of its own (one MainDevice per process)."""
+    argv = [VIVRIG, "run", str(experiment), "--out", str(out)]
+    for s in sets:
+        argv += ["--set", s]
+    return subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
+
+
+def timing_of(path: Path) -> dict:
+    with h5py.File(path, "r") as f:
+        return json.loads(f.attrs["timing"])
+
+
+def test_soem_brings_the_emulated_bus_to_op_and_exchanges_process_data(emulator, link):
+    import pysoem
+
+    emulator()
+    m = pysoem.Master()
+    m.open(link.main_end)
+    try:
+        assert m.config_init() == 2
+        drive, analog = m.slaves
+        # identity and name from the SII EEPROM
+        assert (drive.man, drive.id, drive.rev) == (0x0F1D, 0x04020009, 0x00010000)
+        assert (analog.man, analog.id) == (0x0F1D, 0x00310004)
+        assert drive.name == "vivrig CSV servo drive (emulated)"
+        # SDO upload (expedited and normal) and download, and an abort with its code
+        assert struct.unpack("<I", drive.sdo_read(0x1000, 0))[0] == 0x00020192
+        assert drive.sdo_read(0x1008, 0) == b"vivrig CSV servo drive (emulated)"
+        drive.sdo_write(0x6060, 0, bytes([9]))
+        assert drive.sdo_read(0x6061, 0) == bytes([9])
+        with pytest.raises(pysoem.SdoError) as err:
+            drive.sdo_write(0x6041, 0, struct.pack("<H", 1))
+        assert err.value.abort_code == 0x06010002
+        # PDOs from CoE: 6 bytes out, 12 + 16 in
+        assert m.config_map() == 34
+        assert m.state_check(pysoem.SAFEOP_STATE, 50_000) == pysoem.SAFEOP_STATE
+        m.state = pysoem.OP_STATE
+        m.write_state()
+        for _ in range(200):
+            m.send_processdata()
+            wkc = m.receive_processdata(2_000)
+            if m.state_check(pysoem.OP_STATE, 1_000) == pysoem.OP_STATE:
+                break
+        assert m.state_check(pysoem.OP_STATE, 50_000) == pysoem.OP_STATE
+        assert wkc == m.expected_wkc == 4  # drive: read + write (3), terminal: read (1)
+
+        def cycles(cw: int, counts_per_s: int, n: int) -> None:
+            drive.output = struct.pack("<Hi", cw, counts_per_s)
+            for _ in range(n):
+                m.send_processdata()
+                assert m.receive_processdata(2_000) == 4
+                time.sleep(0.0005)
+
+        for cw, status in ((0x06, 0x21), (0x07, 0x23), (0x0F, 0x27)):
+            cycles(cw, 0, 5)
+            assert struct.unpack("<HiiH", drive.input)[0] & 0x6F == status
+        # the drive follows 0.05 m/s (2e6 counts/m) in the wall clock's time
+        y0 = struct.unpack("<HiiH", drive.input)[1]
+        t0 = time.perf_counter()
+        cycles(0x0F, 100_000, 400)
+        elapsed = time.perf_counter() - t0
+        _, y1, v, err_code = struct.unpack("<HiiH", drive.input)
+        travelled = (y1 - y0) / 2.0e6
+        # less the motion still in the rig's 3.5 ms delay, the servo's lag and the inputs'
+        # one cycle of age: at most 15 ms of it
+        assert 0.05 * (elapsed - 0.015) < travelled < 0.05 * elapsed * 1.01, (travelled, elapsed)
+        assert abs(v - 100_000) < 2_000 and err_code == 0
+        # the terminal converts every drive cycle: its toggle bits take both values
+        seen = set()
+        for _ in range(20):
+            cycles(0x0F, 0, 1)
+            seen.add(tuple(s & 0x8000 for s in struct.unpack("<" + "Hh" * 4, analog.input)[::2]))
+        assert seen == {(0x8000,) * 4, (0,) * 4}
+    finally:
+        m.state = pysoem.INIT_STATE
+        m.write_state()
+        m.close()
+
+
+def test_the_ethercrab_scan_lists_identities_states_and_pdos(emulator, link):
+    emulator()
+    r = subprocess.run(
+        [VIVRIG, "bus", "scan", link.main_end, "--json"], capture_output=True, text=True, timeout=60
+    )
+    assert r.returncode == 0, r.stderr
+    found = json.loads(r.stdout)["subdevices"]
+    assert [(s["vendor"], s["product"]) for s in found] == [
+        ("0x00000f1d", "0x04020009"),
+        ("0x00000f1d", "0x00310004"),
+    ]
+    drive_pdos = {p["pdo"]: p["entries"] for p in found[0]["pdos"]}
+    assert drive_pdos["0x1600"] == ["0x6040:0x00 (16 bits)", "0x60ff:0x00 (32 bits)"]
+    assert len(found[1]["pdos"]) == 4
+
+
+def test_a_scan_of_an_empty_link_says_nothing_answered(link):
+    r = subprocess.run([VIVRIG, "bus", "scan", link.main_end], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2
+    assert "error:" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_pluck_over_the_bus_decays_as_the_same_pluck_on_the_in_process_twin(emulator, tmp_path):
+    from vivrig.analysis import analyze_decay, load_record
+    from vivrig.api import experiment, run
+    from vivrig.bus.emulate import twin_counterpart
+
+    emulator(BUS_PLUCK)
+    r = bus_run(BUS_PLUCK, tmp_path / "bus.h5", "duration_s=14")
+    timing = timing_of(tmp_path / "bus.h5")
+    assert "verdict aborted" not in r.stdout, (r.stdout, timing["fault"], timing["bus"])
+    bus = load_record(tmp_path / "bus.h5")
+    b = timing["bus"]
+    # one exchange asked for per tick: sent, or folded into the next when the last was late
+    assert b["kind"] == "ethercat" and b["frames"] + b["requests_coalesced"] >= 13_990
+    # on a virtual machine a frame now and then comes back after its retry: a stray count
+    assert b["wkc_errors"] <= b["frames"] // 1000 and b["round_trip_s"]["p50"] < 2e-3
+
+    exp = twin_counterpart(BUS_PLUCK, tmp_path)
+    twin = run(experiment(exp, duration_s=14.0), tmp_path / "twin.h5")
+    assert twin.attrs["backend"] == "twin" and twin.verdict != "aborted"
+    d_bus = analyze_decay(bus, after_s=bus.extra["release_s"])
+    d_twin = analyze_decay(load_record(tmp_path / "twin.h5"), after_s=bus.extra["release_s"])
+    print(f"pluck ζ: bus {d_bus.zeta:.5f}, twin {d_twin.zeta:.5f}; ω_d: bus {d_bus.omega_d:.4f}, "
+          f"twin {d_twin.omega_d:.4f} rad/s")  # fmt: skip
+    # the bound holds on a loaded 2-core machine, whose frame stalls hold commands a period
+    # longer now and then (benchmarks/run.py bus gives the spread)
+    assert abs(d_bus.zeta - d_twin.zeta) < 4e-3
+    assert abs(d_bus.omega_d / d_twin.omega_d - 1.0) < 0.01
+
+
+@pytest.mark.parametrize(
+    ("experiment", "fault", "reason"),
+    [
+        (BUS_FREQRESP, "drive_fault@1.0:0x2310", "the drive reports a fault"),
+        (BUS_FREQRESP, "analog_error@1.0:2", "an analog input reports an error"),
+        (BUS_FREQRESP, "ignore_process_data@1.0:300", "working-counter mismatch"),
+        (BUS_FREQRESP, "drop_frames@1.0:3000", "lost link"),
+        # the pluck's release asks for 30 mm of travel that a jammed slide cannot make
+        (BUS_PLUCK, "jam@1.0", "following error"),
+    ],
+)
+def test_each_bus_fault_ends_in_a_controlled_stop_with_its_reason_and_the_data_kept(
+    emulator, tmp_path, experiment, fault, reason
+):
+    emulator(experiment, fault)
+    out = tmp_path / "fault.h5"
+    bus_run(experiment, out, "duration_s=6")
+    with h5py.File(out, "r") as f:
+        assert f.attrs["verdict"] == "aborted"
+        t = f["channels/t"][...]
+        state = f["channels/state"][...]
+    timing = timing_of(out)
+    assert reason in (timing["fault"] or ""), timing["fault"]
+    assert timing["trip"] == "backend fault"
+    # the record holds the run up to the fault and through the stop after it
+    assert t[0] == 0.0 and t[-1] > 1.0
+    assert state[-1] != 0
+
+
+def test_a_link_set_down_mid_run_trips_as_a_lost_link(emulator, link, tmp_path):
+    emulator(BUS_FREQRESP)
+    out = tmp_path / "down.h5"
+    proc = subprocess.Popen([VIVRIG, "run", str(BUS_FREQRESP), "--out", str(out), "--set", "duration_s=8"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        from conftest import wait_for_samples
+
+        assert wait_for_samples(out, 800, proc) >= 800  # 2 s at 400 Hz
+        link.set_main_end(False)
+        proc.wait(60)
+    finally:
+        link.set_main_end(True)
+    timing = timing_of(out)
+    assert "lost link" in (timing["fault"] or ""), timing["fault"]
+    with h5py.File(out, "r") as f:
+        assert f["channels/t"][-1] > 2.0
+
+
+def test_killing_the_maindevice_leaves_the_drive_watchdog_to_stop_the_motor(emulator, tmp_path):
+    emu = emulator(BUS_FREQRESP)
+    out = tmp_path / "killed.h5"
+    proc = subprocess.Popen([VIVRIG, "run", str(BUS_FREQRESP), "--out", str(out), "--set", "duration_s=20"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    from conftest import wait_for_samples
+
+    assert wait_for_samples(out, 1600, proc) >= 1600  # 4 s: the forcing is under way
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(10)
+    wd = emu.wait_for(lambda e: e["event"] == "watchdog", 10.0)
+    stopped = emu.wait_for(lambda e: e["event"] == "motor_stopped", 10.0)
+    print(f"watchdog after {wd['after_last_frame_s'] * 1e3:.1f} ms without process data; motor "
+          f"stopped {stopped['after_last_frame_s'] * 1e3:.1f} ms after the last frame")  # fmt: skip
+    # the configured 100 ms, then a quick-stop ramp from at most the drive's velocity limit
+    assert 0.1 <= wd["after_last_frame_s"] < 0.1 + 0.05
+    assert stopped["after_last_frame_s"] < 0.1 + 0.05 + 1.5 / 30.0
+    # and the record written until the kill is readable
+    with h5py.File(out, "r", swmr=True) as f:
+        assert len(f["channels/t"]) >= 1600
+    assert not math.isnan(wd["v_at_trip"])
+
+
+def test_an_emulator_restarted_mid_run_trips_the_run(emulator, tmp_path):
+    emu = emulator(BUS_FREQRESP)
+    out = tmp_path / "restart.h5"
+    proc = subprocess.Popen([VIVRIG, "run", str(BUS_FREQRESP), "--out", str(out), "--set", "duration_s=10"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    from conftest import wait_for_samples
+
+    assert wait_for_samples(out, 800, proc) >= 800
+    emu.stop()
+    emulator(BUS_FREQRESP)
+    proc.wait(60)
+    timing = timing_of(out)
+    assert timing["trip"] == "backend fault"
+    assert any(k in (timing["fault"] or "") for k in ("lost link", "working-counter", "left OP")), timing[
+        "fault"
+    ]

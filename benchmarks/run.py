@@ -25,6 +25,10 @@ bus       plucks over the emulated EtherCAT bus (a veth pair in a network namesp
           emulator in its own process, the loop on ethercrab) against the same pluck on the
           in-process twin: ζ and ω_d of each, their spread over the runs, and the bus's round
           trips and folded exchanges. Needs root (docs/bus.md).
+veth      raw-socket round trips over the veth pair the bus tests use (an echo in the namespace,
+          5 000 frames at 1.25 kHz), with the sender at ordinary priority, at SCHED_FIFO 80,
+          and at SCHED_FIFO 80 with the kernel's ksoftirqd threads raised to SCHED_FIFO 95: what
+          real-time priority does to a frame on this kernel (docs/bus.md, Timing). Needs root.
 cli       start-up of `vivrig --version` and `vivrig --help` as a user types them (a new Python
           process each), beside a bare `python -c pass` in the same run: target under 0.3 s.
 
@@ -406,6 +410,18 @@ def bench_cli(repeats: int = 7) -> dict:
     }
 
 
+def _bus_variant(folder, exchange: str):
+    """The shipped bus pluck, its rig set to `exchange`, written into `folder`."""
+    from vivrig.shipped import find
+
+    pluck = find("vcta-bus/pluck.toml")
+    rig = (pluck.parent / "rig.toml").read_text()
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "rig.toml").write_text(rig.replace('exchange = "lockstep"', f'exchange = "{exchange}"'))
+    (folder / "pluck.toml").write_text(pluck.read_text())
+    return folder / "pluck.toml"
+
+
 def bench_bus(runs: int = 5, duration: float = 14.0) -> dict:
     import signal
     import subprocess
@@ -422,44 +438,112 @@ def bench_bus(runs: int = 5, duration: float = 14.0) -> dict:
     from vivrig.shipped import find
 
     vivrig = str(Path(sys.executable).parent / "vivrig")
-    pluck = find("vcta-bus/pluck.toml")
-    rows = []
+    out: dict = {}
     with tempfile.TemporaryDirectory() as tmp, VirtualLink("vivrig") as link:
         folder = Path(tmp)
-        run(experiment(twin_counterpart(pluck, folder), duration_s=duration), folder / "twin.h5")
+        twin_exp = twin_counterpart(find("vcta-bus/pluck.toml"), folder)
+        run(experiment(twin_exp, duration_s=duration), folder / "twin.h5")
         trec = load_record(folder / "twin.h5")
         d_twin = analyze_decay(trec, after_s=trec.extra["release_s"])
-        for i in range(runs):
-            emu = subprocess.Popen(link.in_namespace(["nice", "-n", "-15", vivrig, "bus", "emulate",
-                                                      link.sub_end, str(pluck)]),
-                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
-            time.sleep(4.0)  # the emulator's start: imports and the twin's design
-            out = folder / f"bus{i}.h5"
-            subprocess.run([vivrig, "run", str(pluck), "--out", str(out), "--set", f"duration_s={duration}"],
-                           capture_output=True, text=True, timeout=300)  # fmt: skip
-            emu.send_signal(signal.SIGTERM)
-            emu.wait(30)
-            with h5py.File(out, "r") as f:
-                timing = json.loads(f.attrs["timing"])
-                verdict = str(f.attrs["verdict"])
-            rec = load_record(out)
-            d = analyze_decay(rec, after_s=rec.extra["release_s"]) if verdict != "aborted" else None
-            b = timing["bus"]
-            rows.append({
-                "verdict": verdict, "zeta": d.zeta if d else None, "omega_d": d.omega_d if d else None,
-                "round_trip_p50_ms": b["round_trip_s"]["p50"] * 1e3,
-                "round_trip_p99_ms": b["round_trip_s"]["p99"] * 1e3,
-                "folded_fraction": b["requests_coalesced"] / max(b["frames"] + b["requests_coalesced"], 1),
-                "frames_lost": b["frames_lost"], "wkc_errors": b["wkc_errors"],
-            })  # fmt: skip
-    ok = [r for r in rows if r["zeta"] is not None]
-    dz = [r["zeta"] - d_twin.zeta for r in ok]
-    dw = [r["omega_d"] / d_twin.omega_d - 1.0 for r in ok]
+        out["twin"] = {"zeta": d_twin.zeta, "omega_d": d_twin.omega_d}
+        for exchange in ("lockstep", "async"):
+            pluck = _bus_variant(folder / exchange, exchange)
+            rows = []
+            for i in range(runs):
+                argv = ["nice", "-n", "-15", vivrig, "bus", "emulate", link.sub_end, str(pluck)]
+                quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+                emu = subprocess.Popen(link.in_namespace(argv), **quiet)
+                time.sleep(4.0)  # the emulator's start: imports and the twin's design
+                rec_path = folder / exchange / f"bus{i}.h5"
+                cmd = [vivrig, "run", str(pluck), "--out", str(rec_path), "--set", f"duration_s={duration}"]
+                subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+                emu.send_signal(signal.SIGTERM)
+                emu.wait(30)
+                with h5py.File(rec_path, "r") as f:
+                    timing = json.loads(f.attrs["timing"])
+                    verdict = str(f.attrs["verdict"])
+                rec = load_record(rec_path)
+                d = analyze_decay(rec, after_s=rec.extra["release_s"]) if verdict != "aborted" else None
+                b = timing["bus"]
+                rows.append({
+                    "verdict": verdict, "zeta": d.zeta if d else None, "omega_d": d.omega_d if d else None,
+                    "round_trip_p50_ms": b["round_trip_s"]["p50"] * 1e3,
+                    "round_trip_p99_ms": b["round_trip_s"]["p99"] * 1e3,
+                    "folded_fraction": b["requests_coalesced"]
+                    / max(b["frames"] + b["requests_coalesced"], 1),
+                    "frames_lost": b["frames_lost"], "wkc_errors": b["wkc_errors"],
+                })  # fmt: skip
+            ok = [r for r in rows if r["zeta"] is not None]
+            dz = [r["zeta"] - d_twin.zeta for r in ok]
+            dw = [abs(r["omega_d"] / d_twin.omega_d - 1.0) for r in ok]
+            out[exchange] = {
+                "runs": rows, "completed": len(ok),
+                "delta_zeta_min": min(dz, default=None), "delta_zeta_max": max(dz, default=None),
+                "omega_d_ratio_error_max": max(dw, default=None),
+            }  # fmt: skip
+    return out
+
+
+_ECHO = """
+import socket, sys
+s = socket.socket(socket.AF_PACKET, socket.SOCK_RAW, socket.htons(0x88A4))
+s.bind((sys.argv[1], 0x88A4))
+s.setsockopt(263, 23, 1)  # PACKET_IGNORE_OUTGOING: not our own replies
+while True:
+    s.send(s.recv(1600))
+"""
+
+
+def _round_trips(iface: str, fifo: int, frames: int = 5000) -> dict:
+    import socket
+
+    s = socket.socket(socket.AF_PACKET, socket.SOCK_RAW, socket.htons(0x88A4))
+    s.bind((iface, 0x88A4))
+    s.setsockopt(263, 23, 1)
+    s.settimeout(0.05)
+    frame = b"\xff" * 6 + b"\x10" * 6 + (0x88A4).to_bytes(2, "big") + bytes(46)
+    before = os.sched_getscheduler(0), os.sched_getparam(0)
+    if fifo:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(fifo))
+    try:
+        rtt = []
+        for _ in range(frames):
+            t0 = time.perf_counter()
+            s.send(frame)
+            try:
+                s.recv(1600)
+                rtt.append(time.perf_counter() - t0)
+            except TimeoutError:
+                rtt.append(math.inf)
+            time.sleep(0.0008)
+    finally:
+        os.sched_setscheduler(0, *before)
+    r = np.sort(np.array(rtt))
     return {
-        "runs": rows, "completed": len(ok), "twin_zeta": d_twin.zeta, "twin_omega_d": d_twin.omega_d,
-        "delta_zeta_min": min(dz, default=None), "delta_zeta_max": max(dz, default=None),
-        "omega_d_ratio_error_max": max((abs(x) for x in dw), default=None),
+        "p50_ms": r[len(r) // 2] * 1e3, "p99_ms": r[int(0.99 * len(r))] * 1e3,
+        "max_ms": float(r[np.isfinite(r)].max()) * 1e3, "over_2ms": int((r > 2e-3).sum()),
+        "lost": int(np.isinf(r).sum()),
     }  # fmt: skip
+
+
+def bench_veth() -> dict:
+    import subprocess
+    import sys
+
+    from vivrig.bus.tuning import network_threads_raised
+    from vivrig.bus.vlink import VirtualLink
+
+    with VirtualLink("vivrig") as link:
+        echo = subprocess.Popen(link.in_namespace([sys.executable, "-c", _ECHO, link.sub_end]))
+        try:
+            time.sleep(1.0)
+            out = {"ordinary": _round_trips(link.main_end, 0), "fifo80": _round_trips(link.main_end, 80)}
+            with network_threads_raised():
+                out["fifo80_ksoftirqd95"] = _round_trips(link.main_end, 80)
+        finally:
+            echo.kill()
+            echo.wait()
+    return out
 
 
 if __name__ == "__main__":
@@ -477,5 +561,6 @@ if __name__ == "__main__":
         "demo": bench_demo,
         "monitor": bench_monitor,
         "bus": bench_bus,
+        "veth": bench_veth,
     }
     print(json.dumps({k: benches[k]() for k in which}, indent=2))

@@ -158,16 +158,15 @@ def test_soem_brings_the_emulated_bus_to_op_and_exchanges_process_data(emulator,
         for cw, status in ((0x06, 0x21), (0x07, 0x23), (0x0F, 0x27)):
             cycles(cw, 0, 5)
             assert struct.unpack("<HiiH", drive.input)[0] & 0x6F == status
-        # the drive follows 0.05 m/s (2e6 counts/m) in the wall clock's time
+        # the drive follows 0.05 m/s (2e6 counts/m); the shipped bus rig is in lockstep, so
+        # the emulated drive makes one 1 ms cycle per exchange
         y0 = struct.unpack("<HiiH", drive.input)[1]
-        t0 = time.perf_counter()
         cycles(0x0F, 100_000, 400)
-        elapsed = time.perf_counter() - t0
         _, y1, v, err_code = struct.unpack("<HiiH", drive.input)
         travelled = (y1 - y0) / 2.0e6
-        # less the motion still in the rig's 3.5 ms delay, the servo's lag and the inputs'
-        # one cycle of age: at most 15 ms of it
-        assert 0.05 * (elapsed - 0.015) < travelled < 0.05 * elapsed * 1.01, (travelled, elapsed)
+        # 400 cycles at 0.05 m/s less the motion still in the rig's 3.5 ms delay, the servo's
+        # lag and the inputs' one cycle of age: at most 15 cycles of it
+        assert 0.05 * 0.385 < travelled <= 0.05 * 0.400 * 1.001, travelled
         assert abs(v - 100_000) < 2_000 and err_code == 0
         # the terminal converts every drive cycle: its toggle bits take both values
         seen = set()
@@ -226,10 +225,11 @@ def test_a_pluck_over_the_bus_decays_as_the_same_pluck_on_the_in_process_twin(em
     d_twin = analyze_decay(load_record(tmp_path / "twin.h5"), after_s=bus.extra["release_s"])
     print(f"pluck ζ: bus {d_bus.zeta:.5f}, twin {d_twin.zeta:.5f}; ω_d: bus {d_bus.omega_d:.4f}, "
           f"twin {d_twin.omega_d:.4f} rad/s")  # fmt: skip
-    # the bound holds on a loaded 2-core machine, whose frame stalls hold commands a period
-    # longer now and then (benchmarks/run.py bus gives the spread)
-    assert abs(d_bus.zeta - d_twin.zeta) < 4e-3
-    assert abs(d_bus.omega_d / d_twin.omega_d - 1.0) < 0.01
+    # in lockstep the emulated drive cycles on the loop's frames, so only a stall longer than
+    # 50 ms (when the drive runs on by itself) and the terminal's 16 bits tell the two apart;
+    # the bound holds on a loaded 2-core machine (benchmarks/run.py bus gives the spread)
+    assert abs(d_bus.zeta - d_twin.zeta) < 1e-3
+    assert abs(d_bus.omega_d / d_twin.omega_d - 1.0) < 0.005
 
 
 @pytest.mark.parametrize(

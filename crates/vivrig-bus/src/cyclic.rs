@@ -58,6 +58,10 @@ struct Shared {
     inputs: [AtomicU64; WORDS],
     /// Frames that came back with the right working counter; the loop's freshness.
     good_frames: AtomicU64,
+    /// Exchanges finished, well or not.
+    exchanges: AtomicU64,
+    /// In lockstep, the loop's thread, woken when its exchange is done.
+    waiter: std::sync::OnceLock<std::thread::Thread>,
     fault: AtomicU8,
     stats: Mutex<BusStats>,
 }
@@ -180,6 +184,10 @@ fn bus_thread(
                 sh.fault
                     .compare_exchange(FAULT_NONE, fault, Ordering::AcqRel, Ordering::Acquire);
         }
+        sh.exchanges.fetch_add(1, Ordering::AcqRel);
+        if let Some(t) = sh.waiter.get() {
+            t.unpark();
+        }
     }
     let _ = block_on(async move {
         let g = group.into_safe_op(md).await?;
@@ -222,6 +230,8 @@ impl EthercatBackend {
             seq: AtomicU64::new(0),
             inputs: Default::default(),
             good_frames: AtomicU64::new(0),
+            exchanges: AtomicU64::new(0),
+            waiter: std::sync::OnceLock::new(),
             fault: AtomicU8::new(FAULT_NONE),
             stats: Mutex::new(BusStats::default()),
         });
@@ -410,7 +420,22 @@ impl Backend for EthercatBackend {
         if self.controlword != 0x0002 {
             self.controlword = 0x000F;
         }
+        let before = self.sh.exchanges.load(Ordering::Acquire);
         self.request();
+        if self.cfg.lockstep {
+            // the tick sleeps until its own frame is done (two attempts at most): the bus
+            // thread wakes it; no lock, no allocation (the handle is set on the first tick)
+            self.sh.waiter.get_or_init(std::thread::current);
+            let t0 = Instant::now();
+            let limit = Duration::from_secs_f64(4.0 * self.cfg.frame_timeout);
+            while self.sh.exchanges.load(Ordering::Acquire) == before {
+                let left = limit.saturating_sub(t0.elapsed());
+                if left.is_zero() {
+                    break;
+                }
+                std::thread::park_timeout(left);
+            }
+        }
         self.y_integrated += v * self.cfg.period;
         if std::mem::take(&mut self.fresh)
             && (self.y_integrated - self.y()).abs() > self.cfg.following_window

@@ -92,7 +92,23 @@ pub struct EmulatorConfig {
     pub quick_stop_decel: f64,
     #[serde(default)]
     pub faults: Vec<BusFault>,
+    /// `wall` (the default): the drive's time passes at the wall clock's rate. `frames`: one
+    /// drive cycle per frame, in lockstep with a MainDevice that waits for each of its frames.
+    #[serde(default)]
+    pub clock: DriveClock,
 }
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DriveClock {
+    #[default]
+    Wall,
+    Frames,
+}
+
+/// In lockstep, how long without a frame before the drive runs on by itself: the
+/// MainDevice has stopped.
+const LOCKSTEP_QUIET: Duration = Duration::from_millis(50);
 
 impl EmulatorConfig {
     pub fn from_json(text: &str) -> Result<Self, String> {
@@ -166,6 +182,7 @@ pub struct Emulator {
     ignore_pd: u32,
     jammed: bool,
     watchdog_tripped_at: Option<Instant>,
+    clock: DriveClock,
     pub stats: EmulatorStats,
     scratch: Vec<(usize, usize)>,
 }
@@ -210,6 +227,7 @@ impl Emulator {
             ignore_pd: 0,
             jammed: false,
             watchdog_tripped_at: None,
+            clock: cfg.clock,
             stats: EmulatorStats::default(),
             scratch: Vec::with_capacity(16),
         };
@@ -269,6 +287,11 @@ impl Emulator {
             self.last_outputs = Some(now);
             if self.watchdog_tripped_at.take().is_some() {
                 self.drive.set_watchdog_expired(false);
+            }
+            if self.clock == DriveClock::Frames {
+                self.cycle(now, true, out);
+                self.last_step = now;
+                return true;
             }
             // the cycles this frame is late for run first, on the command they had
             let due = (now.duration_since(self.last_step).as_secs_f64() / self.period + 0.5).floor()
@@ -455,8 +478,12 @@ impl Emulator {
                        "after_last_frame_s": quiet.as_secs_f64(), "v_at_trip": self.cia.v_applied}),
             );
         }
-        // no frame for 1.5 periods: the drive's own clock goes on, on the command it has
+        // no frame for 1.5 periods (in lockstep: for 50 ms): the drive's own clock goes on, on
+        // the command it has
         let period = Duration::from_secs_f64(self.period);
+        if self.clock == DriveClock::Frames && quiet < LOCKSTEP_QUIET {
+            return;
+        }
         let mut steps = 0;
         while now.duration_since(self.last_step) >= period + period / 2 && steps < 50 {
             let at = self.last_step + period;

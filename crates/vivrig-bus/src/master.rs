@@ -68,6 +68,8 @@ pub struct BusConfig {
     /// SCHED_FIFO priority of the run loop; the bus threads run above it. 0: ordinary
     /// scheduling for all of them.
     pub priority: i32,
+    /// Each tick waits for its frame (`cyclic`), for an emulated drive cycling on frames.
+    pub lockstep: bool,
 }
 
 impl BusConfig {

@@ -59,6 +59,11 @@ class EthercatBackend(_B):
     )
     frame_timeout_s: Annotated[float, Field(gt=0, le=0.1)] = 0.002
     following_window_m: Positive = Field(0.005, description="largest |commanded − measured| position")
+    exchange: Literal["async", "lockstep"] = Field(
+        "async",
+        description="async: the loop never waits for its frame; lockstep: each tick waits for it "
+        "(rehearsals on an emulated drive, which then cycles on frames)",
+    )
     loop_priority: Annotated[int, Field(ge=0, le=88)] = Field(
         80,
         description="SCHED_FIFO priority of the loop, its bus threads 5 and 10 above; 0: ordinary scheduling",

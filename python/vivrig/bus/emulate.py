@@ -73,7 +73,7 @@ def emulator_config(L: RunRequest, faults: list[dict[str, Any]] | None = None) -
         "scaling": {"counts_per_metre": b.counts_per_m, "channels": list(b.channels),
                     "volts_per_unit": list(b.volts_per_unit)},
         "max_velocity": b.max_velocity_m_s, "quick_stop_decel": b.quick_stop_decel_m_s2,
-        "faults": faults or [],
+        "faults": faults or [], "clock": "frames" if b.exchange == "lockstep" else "wall",
     })  # fmt: skip
 
 
@@ -88,7 +88,7 @@ def master_config(L: RunRequest) -> str:
         "max_velocity": b.max_velocity_m_s, "quick_stop_decel": b.quick_stop_decel_m_s2,
         "watchdog": b.watchdog_s, "wkc_limit": b.wkc_limit, "frame_timeout": b.frame_timeout_s,
         "following_window": b.following_window_m, "period": L.rig.loop.period,
-        "priority": b.loop_priority,
+        "priority": b.loop_priority, "lockstep": b.exchange == "lockstep",
     })  # fmt: skip
 
 

@@ -106,3 +106,19 @@ def test_the_latency_test_counts_every_wake_up_at_the_rigs_rate():
     assert sum(b[2] for b in d["bins"]) == 300
     assert d["p50_s"] <= d["p99_s"] <= d["max_s"] * 1.0001 + 1e-12
     assert d["verdict"] in ("good", "usable", "unsuitable")
+
+
+def test_a_quick_stop_gentler_than_the_supervisors_emergency_braking_is_refused(tmp_path):
+    from vivrig.bus.emulate import master_config
+
+    L = load_experiment(find("vcta-bus/pluck.toml"))
+    assert json.loads(master_config(L))["quick_stop_decel"] >= L.exp.supervisor.emergency_decel_m_s2
+    rig = (
+        (find("vcta-bus/rig.toml"))
+        .read_text()
+        .replace("quick_stop_decel_m_s2 = 60.0", "quick_stop_decel_m_s2 = 20.0")
+    )
+    (tmp_path / "rig.toml").write_text(rig)
+    (tmp_path / "pluck.toml").write_text(find("vcta-bus/pluck.toml").read_text())
+    with pytest.raises(ConfigError, match="quick_stop_decel_m_s2 = 20 m/s² is below"):
+        master_config(load_experiment(tmp_path / "pluck.toml"))

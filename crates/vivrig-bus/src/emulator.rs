@@ -112,13 +112,7 @@ const LOCKSTEP_QUIET: Duration = Duration::from_millis(50);
 
 impl EmulatorConfig {
     pub fn from_json(text: &str) -> Result<Self, String> {
-        let de = &mut serde_json::Deserializer::from_str(text);
-        let cfg: Self = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            let text = e.into_inner().to_string();
-            let inner = text.split(" at line ").next().unwrap_or(&text).to_string();
-            format!("bus emulator configuration: {path}: {inner}")
-        })?;
+        let cfg: Self = vivrig_core::config::parse_json(text, "bus emulator configuration")?;
         let s = &cfg.scaling;
         if !(s.counts_per_metre > 0.0 && s.counts_per_metre.is_finite()) {
             return Err("bus emulator configuration: scaling.counts_per_metre must be > 0".into());

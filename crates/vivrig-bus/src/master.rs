@@ -74,15 +74,7 @@ pub struct BusConfig {
 
 impl BusConfig {
     pub fn from_json(text: &str) -> Result<Self, String> {
-        let de = &mut serde_json::Deserializer::from_str(text);
-        serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            let text = e.into_inner().to_string();
-            format!(
-                "bus configuration: {path}: {}",
-                text.split(" at line ").next().unwrap_or(&text)
-            )
-        })
+        vivrig_core::config::parse_json(text, "bus configuration")
     }
 }
 

@@ -180,21 +180,27 @@ impl Law for RunLaw {
     }
 }
 
+/// Parse one JSON configuration document; an error names `what`, the field by its path, and
+/// what was wrong with it.
+pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, what: &str) -> Result<T, String> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        // the field's path names the place; a position in the JSON text would only confuse
+        let text = e.into_inner().to_string();
+        let inner = text.split(" at line ").next().unwrap_or(&text);
+        if path == "." {
+            format!("{what}: {inner}")
+        } else {
+            format!("{what}: {path}: {inner}")
+        }
+    })
+}
+
 impl RunConfig {
     /// Parse JSON; an error names the field by its path and says what was wrong.
     pub fn from_json(text: &str) -> Result<Self, String> {
-        let de = &mut serde_json::Deserializer::from_str(text);
-        serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            // the field's path names the place; a position in the JSON text would only confuse
-            let text = e.into_inner().to_string();
-            let inner = text.split(" at line ").next().unwrap_or(&text);
-            if path == "." {
-                format!("run configuration: {inner}")
-            } else {
-                format!("run configuration: {path}: {inner}")
-            }
-        })
+        parse_json(text, "run configuration")
     }
 
     pub fn spec(&self) -> RunSpec {

@@ -50,7 +50,9 @@ class EthercatBackend(_B):
         description="each input's sensitivity, in order: V/N for forces, V/(m/s) for the carriage"
     )
     max_velocity_m_s: Positive = Field(1.5, description="the drive's velocity limit (0x607F)")
-    quick_stop_decel_m_s2: Positive = Field(30.0, description="the drive's quick-stop deceleration (0x6085)")
+    quick_stop_decel_m_s2: Positive = Field(
+        60.0, description="the drive's quick-stop deceleration (0x6085), >= the supervisor's emergency_decel"
+    )
     watchdog_s: Annotated[float, Field(ge=1e-4, le=6.5)] = Field(
         0.1, description="sync-manager watchdog: the drive stops when process data stop this long"
     )

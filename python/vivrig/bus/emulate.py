@@ -78,8 +78,18 @@ def emulator_config(L: RunRequest, faults: list[dict[str, Any]] | None = None) -
 
 
 def master_config(L: RunRequest) -> str:
-    """The `[backend]` table as the core's MainDevice backend takes it."""
+    """The `[backend]` table as the core's MainDevice backend takes it. An e-stop goes through
+    the drive's own quick stop, so that ramp must brake at least as hard as the supervisor's
+    hardest planned braking, or a stop could end beyond the hard travel: refused."""
     b = bus_of(L)
+    sv = L.exp.supervisor
+    if b.quick_stop_decel_m_s2 < sv.emergency_decel_m_s2:
+        raise ConfigError(
+            f"{L.rig_source}: backend.quick_stop_decel_m_s2 = {b.quick_stop_decel_m_s2:g} m/s² is below "
+            f"supervisor.emergency_decel_m_s2 = {sv.emergency_decel_m_s2:g} m/s²: an e-stop through the "
+            f"drive's quick stop would brake less hard than the supervisor plans; allowed: >= "
+            f"{sv.emergency_decel_m_s2:g} m/s²"
+        )
     ident = lambda s: {"position": s.position, "vendor": s.vendor, "product": s.product}  # noqa: E731
     return json.dumps({
         "interface": b.interface, "drive": ident(b.drive), "analog": ident(b.analog),

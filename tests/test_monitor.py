@@ -180,7 +180,10 @@ def test_a_running_twin_in_the_browser(tmp_path):
     token refused and the right one stopping the run through the supervisor."""
     from playwright.sync_api import sync_playwright
 
-    proc, url, out = _start(tmp_path, "run", ["duration_s=60"], "--allow-stop")  # the stop ends it
+    # the stop ends it; a VM's scheduling stalls must not end it first by missed deadlines
+    # (seen once in CI): this test is about the page, tests/test_safety.py about deadlines
+    sets = ["duration_s=60", "supervisor.max_missed_deadlines=1000000"]
+    proc, url, out = _start(tmp_path, "run", sets, "--allow-stop")
     try:
         token = _token(proc)
         with sync_playwright() as pw:

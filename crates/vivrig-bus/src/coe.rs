@@ -6,10 +6,8 @@ pub const ABORT_TOGGLE: u32 = 0x0503_0000;
 pub const ABORT_COMMAND: u32 = 0x0504_0001;
 pub const ABORT_READ_ONLY: u32 = 0x0601_0002;
 pub const ABORT_NO_OBJECT: u32 = 0x0602_0000;
-pub const ABORT_NOT_MAPPABLE: u32 = 0x0604_0041;
 pub const ABORT_LENGTH: u32 = 0x0607_0010;
 pub const ABORT_NO_SUBINDEX: u32 = 0x0609_0011;
-pub const ABORT_VALUE_RANGE: u32 = 0x0609_0030;
 pub const ABORT_STATE: u32 = 0x0800_0022;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

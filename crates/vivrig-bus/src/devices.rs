@@ -59,18 +59,6 @@ impl DeviceImage {
     pub fn sii(&self) -> Vec<u8> {
         sii::image(&self.identity, &self.sms, &self.rx, &self.tx)
     }
-
-    /// The bytes of the default PDO layout: outputs, inputs.
-    pub fn pd_lengths(&self) -> (usize, usize) {
-        let bytes = |p: &[Pdo]| -> usize {
-            p.iter()
-                .flat_map(|p| &p.entries)
-                .map(|e| usize::from(e.bits))
-                .sum::<usize>()
-                / 8
-        };
-        (bytes(&self.rx), bytes(&self.tx))
-    }
 }
 
 fn sync_managers(out_len: u16, in_len: u16) -> Vec<SmSpec> {

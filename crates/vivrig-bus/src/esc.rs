@@ -561,12 +561,6 @@ impl Esc {
         }
     }
 
-    /// The output buffer as the application reads it.
-    pub fn outputs(&self) -> &[u8] {
-        let (s, _, _, _) = self.sm(2);
-        &self.mem[s..s + self.rx_len]
-    }
-
     /// Copy the mapped outputs into their dictionary entries.
     pub fn unpack_outputs(&mut self) {
         let (s, _, _, _) = self.sm(2);

@@ -484,6 +484,90 @@ def bench_bus(runs: int = 5, duration: float = 14.0) -> dict:
     return out
 
 
+def bench_bus_identify(repeats: int = 3) -> dict:
+    """`vivrig calibrate` over the emulated bus on a rig whose truth differs from its file
+    (delay 3.75 + 1 ms, M_c 7.8 kg, 30 Hz; no backlash), then `auto` from the identified rig in
+    frequency-response runs at 2.5 and 8 rad/s (ζ_c = 0.1, m* = 8) over the bus: what each
+    repeat identified and reached, and the spread (docs/bus.md)."""
+    import csv
+    import signal
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    from vivrig.bus.vlink import VirtualLink
+    from vivrig.config import load_rig
+    from vivrig.shipped import find
+
+    vivrig = str(Path(sys.executable).parent / "vivrig")
+    truth = [
+        "twin.substeps=4",
+        "twin.backlash_m=0",
+        'twin.truth={"loop.delay_s"=0.00475,"cylinder.M_c"=7.8,"load_cells.filter_cutoff_hz"=30.0}',
+    ]
+    lenient = ["supervisor.max_velocity_m_s=1.4", "supervisor.deadline_tolerance_periods=50",
+               "supervisor.max_missed_deadlines=2000", "supervisor.max_stale_ticks=400"]  # fmt: skip
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp, VirtualLink("vivrig") as link:
+        for i in range(repeats):
+            folder = Path(tmp) / str(i)
+            folder.mkdir()
+            argv = [
+                "nice",
+                "-n",
+                "-15",
+                vivrig,
+                "bus",
+                "emulate",
+                link.sub_end,
+                str(find("vcta-bus/freqresp.toml")),
+            ]
+            emu = subprocess.Popen(link.in_namespace(argv + [a for t in truth for a in ("--set", t)]),
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+            time.sleep(4.0)
+            try:
+                ident = folder / "identified.toml"
+                t0 = time.perf_counter()
+                sets = [a for t in lenient for a in ("--set", t)]
+                cal = [vivrig, "calibrate", str(find("vcta-bus/rig.toml")), "--out", str(ident),
+                       "--omega-min", "10", "--points", "8", *sets]  # fmt: skip
+                r = subprocess.run(cal, capture_output=True, text=True, timeout=600)
+                cal_s = time.perf_counter() - t0
+                if r.returncode != 0:
+                    rows.append({"error": (r.stdout + r.stderr).strip()[-300:]})
+                    continue
+                rig = load_rig(ident)
+                exp = folder / "freqresp.toml"
+                exp.write_text(find("vcta-bus/freqresp.toml").read_text()
+                               .replace('rig = "rig.toml"', 'rig = "identified.toml"')
+                               .replace('compensation = "none"', 'compensation = "auto"'))  # fmt: skip
+                series = [vivrig, "freqresp-series", str(exp), "--system", "5:0.1", "--m-star", "8",
+                          "--cycles", "10", "--omega", "2.5", "--omega", "8"]  # fmt: skip
+                series += ["--out", str(folder / "fr")]
+                r = subprocess.run(series, capture_output=True, text=True, timeout=900)
+                zs = []
+                if r.returncode == 0:
+                    with (folder / "fr" / "freqresp.csv").open() as fh:
+                        zs = [float(row["zeta_s"]) for row in csv.DictReader(fh)]
+                rows.append({
+                    "calibrate_s": cal_s, "delay_ms": rig.loop.delay_s * 1e3, "M_c": rig.cylinder.M_c,
+                    "cutoff_hz": rig.load_cells.filter_cutoff_hz, "zeta_s": zs,
+                    "delta_zeta": [z - 0.1 for z in zs],
+                    "error": None if r.returncode == 0 else (r.stdout + r.stderr).strip()[-300:],
+                })  # fmt: skip
+            finally:
+                emu.send_signal(signal.SIGTERM)
+                emu.wait(30)
+    ok = [r for r in rows if not r.get("error")]
+    dz = [abs(d) for r in ok for d in r["delta_zeta"]]
+    return {
+        "repeats": rows, "completed": len(ok),
+        "delay_error_ms_max": max((abs(r["delay_ms"] - 4.75) for r in ok), default=None),
+        "abs_delta_zeta_max": max(dz, default=None),
+    }  # fmt: skip
+
+
 _ECHO = """
 import socket, sys
 s = socket.socket(socket.AF_PACKET, socket.SOCK_RAW, socket.htons(0x88A4))
@@ -561,6 +645,7 @@ if __name__ == "__main__":
         "demo": bench_demo,
         "monitor": bench_monitor,
         "bus": bench_bus,
+        "bus-identify": bench_bus_identify,
         "veth": bench_veth,
     }
     print(json.dumps({k: benches[k]() for k in which}, indent=2))

@@ -9,6 +9,7 @@ fail and say so, they are not skipped."""
 from __future__ import annotations
 
 import contextlib
+import csv
 import json
 import math
 import os
@@ -30,6 +31,7 @@ VENV_BIN = Path(sys.executable).parent
 VIVRIG = str(VENV_BIN / "vivrig")
 BUS_PLUCK = find("vcta-bus/pluck.toml")
 BUS_FREQRESP = find("vcta-bus/freqresp.toml")
+BUS_RIG = find("vcta-bus/rig.toml")
 pytestmark = pytest.mark.slow
 
 
@@ -45,12 +47,16 @@ def link():
 class Emulator:
     """`vivrig bus emulate` in the link's namespace; its JSON events collected as they come."""
 
-    def __init__(self, link: VirtualLink, experiment: Path, faults: tuple[str, ...] = ()):
+    def __init__(
+        self, link: VirtualLink, experiment: Path, faults: tuple[str, ...] = (), sets: tuple[str, ...] = ()
+    ):
         # the emulator stands for hardware, which never waits for a CPU: it gets the CPU first
         # among ordinary processes (docs/bus.md, Timing)
         argv = ["nice", "-n", "-15", VIVRIG, "bus", "emulate", link.sub_end, str(experiment)]
         for f in faults:
             argv += ["--fault", f]
+        for s in sets:
+            argv += ["--set", s]
         self.proc = subprocess.Popen(
             link.in_namespace(argv), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
         )
@@ -91,8 +97,8 @@ class Emulator:
 def emulator(link):
     started: list[Emulator] = []
 
-    def start(experiment: Path = BUS_PLUCK, *faults: str) -> Emulator:
-        e = Emulator(link, experiment, faults)
+    def start(experiment: Path = BUS_PLUCK, *faults: str, sets: tuple[str, ...] = ()) -> Emulator:
+        e = Emulator(link, experiment, faults, sets)
         started.append(e)
         return e
 
@@ -225,11 +231,103 @@ def test_a_pluck_over_the_bus_decays_as_the_same_pluck_on_the_in_process_twin(em
     d_twin = analyze_decay(load_record(tmp_path / "twin.h5"), after_s=bus.extra["release_s"])
     print(f"pluck ζ: bus {d_bus.zeta:.5f}, twin {d_twin.zeta:.5f}; ω_d: bus {d_bus.omega_d:.4f}, "
           f"twin {d_twin.omega_d:.4f} rad/s")  # fmt: skip
-    # in lockstep the emulated drive cycles on the loop's frames, so only a stall longer than
-    # 50 ms (when the drive runs on by itself) and the terminal's 16 bits tell the two apart;
-    # the bound holds on a loaded 2-core machine (benchmarks/run.py bus gives the spread)
+    # in lockstep the emulated drive cycles on the loop's frames, so a stall costs time, not
+    # physics; the terminal's 16 bits and the bus's own timing tell the two apart. The bound
+    # holds on a loaded 2-core machine (benchmarks/run.py bus gives the spread)
     assert abs(d_bus.zeta - d_twin.zeta) < 1e-3
     assert abs(d_bus.omega_d / d_twin.omega_d - 1.0) < 0.005
+
+
+# The emulated rig differs from its rig file as test_identify's twin does: 0.25 ms more
+# delay (the bus's own cycle comes on top of both), 2.5 % less M_c and a 30 Hz amplifier.
+# No backlash: its apparent damping in air (docs/experiments.md) would swamp a 5e-4 target.
+BUS_TRUTH = (
+    "twin.substeps=4",
+    "twin.backlash_m=0",
+    'twin.truth={"loop.delay_s"=0.00475,"cylinder.M_c"=7.8,"load_cells.filter_cutoff_hz"=30.0}',
+)
+# what the shipped bus experiments set for a virtual machine's stalls in lockstep
+BUS_SUPERVISOR = (
+    "supervisor.max_velocity_m_s=1.4",
+    "supervisor.deadline_tolerance_periods=50",
+    "supervisor.max_missed_deadlines=2000",
+    "supervisor.max_stale_ticks=400",
+)
+
+
+def test_calibrate_over_the_bus_finds_the_delay_and_auto_from_it_meets_the_damping_target(emulator, tmp_path):
+    import numpy as np
+
+    from vivrig.bus.emulate import twin_counterpart
+    from vivrig.config import load_rig, read_toml, rig_from_dict
+    from vivrig.design import Compensation, design_controller, from_nondimensional, predict
+    from vivrig.experiments.freqresp import run_series
+
+    emulator(BUS_FREQRESP, sets=BUS_TRUTH)
+    ident_path = tmp_path / "identified.toml"
+    sets = [a for s in BUS_SUPERVISOR for a in ("--set", s)]
+    r = subprocess.run(
+        [VIVRIG, "calibrate", str(BUS_RIG), "--out", str(ident_path), "--omega-min", "10", "--points", "8",
+         *sets],
+        capture_output=True, text=True, timeout=400,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stdout + r.stderr
+    ident = load_rig(ident_path)
+    print(f"identified over the bus: delay {ident.loop.delay_s * 1e3:.4f} ms (truth 4.75), M_c "
+          f"{ident.cylinder.M_c:.4f} kg (7.8), cut-off {ident.load_cells.filter_cutoff_hz:.3f} Hz (30)")  # fmt: skip
+    # the emulated hardware's 3.75 ms and the bus's one cycle; the issue's bound is 0.1 ms
+    assert ident.loop.delay_s == pytest.approx(0.00475, abs=1e-4)
+    assert ident.cylinder.M_c == pytest.approx(7.8, rel=0.02)
+    assert ident.load_cells.filter_cutoff_hz == pytest.approx(30.0, rel=0.03)
+    assert ident.backend.kind == "ethercat"  # the identified rig drives the same bus
+
+    # `auto` from the rig file as shipped misses the target on this rig (the model says so at
+    # 8 rad/s); from the identified rig it meets it over the bus, at 2.5 and 8 rad/s. At
+    # m* = 8: with the bus's cycle in the delay, `auto` at m* = 4 keeps under 6 dB of gain
+    # margin and is refused (docs/bus.md)
+    omegas = (2.5, 8.0)
+    nominal = load_rig(BUS_RIG)
+    d = read_toml(BUS_RIG)
+    d["loop"]["delay_s"], d["cylinder"]["M_c"], d["load_cells"]["filter_cutoff_hz"] = 0.00475, 7.8, 30.0
+    truth = rig_from_dict(d)
+    from_nominal = design_controller(nominal, from_nondimensional(nominal, 8.0, 0.1, 5.0), Compensation.auto)
+    missed = np.abs(predict(truth, from_nominal.controller, np.array(omegas)).delta_zeta)
+    assert missed.max() > 5e-4, missed
+    exp = tmp_path / "freqresp.toml"
+    exp.write_text(BUS_FREQRESP.read_text().replace('rig = "rig.toml"', f'rig = "{ident_path.name}"')
+                   .replace('compensation = "none"', 'compensation = "auto"'))  # fmt: skip
+    out = tmp_path / "series"
+    argv = [
+        VIVRIG,
+        "freqresp-series",
+        str(exp),
+        "--system",
+        "5:0.1",
+        "--m-star",
+        "8",
+        "--cycles",
+        "10",
+        "--out",
+        str(out),
+    ]
+    r = subprocess.run([*argv, "--omega", "2.5", "--omega", "8"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    with (out / "freqresp.csv").open() as fh:
+        bus = [float(row["zeta_s"]) for row in csv.DictReader(fh)]
+    # the same runs on the in-process twin with the same truth
+    twin_dir = tmp_path / "twin"
+    twin_dir.mkdir()
+    (twin_dir / ident_path.name).write_text(ident_path.read_text())
+    twin_exp = twin_counterpart(exp, twin_dir)
+    twin = [
+        p.zeta_s
+        for p in run_series(twin_exp, list(BUS_TRUTH), ((5.0, 0.1),), omegas, min_cycles=10, m_star=8.0)
+    ]
+    print(f"auto from the identification: ζ_s over the bus {bus}, on the twin {twin} (ζ_c = 0.1); "
+          f"the nominal design's predicted |δζ| {missed}")  # fmt: skip
+    for zb, zt in zip(bus, twin, strict=True):
+        assert abs(zb - 0.1) <= 5e-4
+        assert abs(zb - zt) < 2e-4
 
 
 @pytest.mark.parametrize(

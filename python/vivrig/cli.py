@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -13,7 +14,7 @@ from rich.text import Text
 
 from vivrig import __version__
 from vivrig.choices import Compensation
-from vivrig.errors import DataError, VivrigError
+from vivrig.errors import ConfigError, DataError, VivrigError
 from vivrig.shipped import example
 
 if TYPE_CHECKING:
@@ -424,6 +425,19 @@ def freqresp_series(
     ),
     set_: Annotated[list[str] | None, typer.Option("--set", help="override a key of every run")] = None,
     quick: Annotated[bool, typer.Option("--quick", help="one system, three frequencies, 20 cycles")] = False,
+    omega: Annotated[
+        list[float] | None, typer.Option("--omega", help="forcing frequency; repeatable [rad/s]")
+    ] = None,
+    system: Annotated[
+        list[str] | None,
+        typer.Option("--system", help="simulated system as OMEGA_N:ZETA_C, e.g. 5:0.01; repeatable"),
+    ] = None,
+    cycles: Annotated[
+        int | None, typer.Option("--cycles", min=5, help="steady cycles analysed per run [count]")
+    ] = None,
+    m_star: Annotated[
+        float, typer.Option("--m-star", min=0.1, help="mass ratio m* = M/ρ∇ of every system [–]")
+    ] = 4.0,
 ) -> None:
     """The paper's frequency-response series in air: ζ_s and δζ against ω_mod (Figs. 7–8).
 
@@ -435,11 +449,17 @@ def freqresp_series(
     from vivrig.shipped import find
 
     experiment = find(experiment) if experiment else example("vcta/freqresp.toml")
-    systems = ((5.0, 0.01),) if quick else PAPER_SYSTEMS
-    omegas = (2.0, 5.0, 8.0) if quick else PAPER_OMEGAS
+    systems = tuple(_system(s) for s in system) if system else ((5.0, 0.01),) if quick else PAPER_SYSTEMS
+    omegas = tuple(omega) if omega else (2.0, 5.0, 8.0) if quick else PAPER_OMEGAS
+    if any(w <= 0 for w in omegas):
+        shown = ", ".join(f"{w:g}" for w in omegas)
+        raise ConfigError(f"--omega {shown}: allowed forcing frequencies > 0 rad/s")
+    if len(systems) * len(omegas) < 2:
+        raise ConfigError("a series needs two runs or more for its δζ line: give two --omega or two --system")
     with Progress(console=console, transient=True) as bar:
         task = bar.add_task("frequency-response runs", total=len(systems) * len(omegas))
-        pts = run_series(experiment, set_ or [], systems, omegas, min_cycles=20 if quick else 50,
+        pts = run_series(experiment, set_ or [], systems, omegas,
+                         min_cycles=cycles or (20 if quick else 50), m_star=m_star,
                          progress=lambda k, n: bar.update(task, completed=k))  # fmt: skip
     summary = write_results(pts, out)
     t = Table(title=f"frequency-response series ({len(pts)} runs)")
@@ -456,6 +476,20 @@ def freqresp_series(
     )
 
 
+def _system(text: str) -> tuple[float, float]:
+    """`--system OMEGA_N:ZETA_C` of a frequency-response series."""
+    wn_text, sep, zc_text = text.partition(":")
+    try:
+        wn, zc = float(wn_text), float(zc_text)
+    except ValueError:
+        wn, zc = math.nan, math.nan
+    if not sep or not (wn > 0 and 0 <= zc < 1):
+        raise ConfigError(
+            f"--system {text!r}: allowed OMEGA_N:ZETA_C with ω_n > 0 rad/s and 0 <= ζ_c < 1, e.g. 5:0.01"
+        )
+    return wn, zc
+
+
 @app.command()
 def calibrate(
     rig_file: RigArg,
@@ -466,19 +500,34 @@ def calibrate(
         list[str] | None,
         typer.Option("--set", help="override a key of the sweep experiment, e.g. a twin.truth"),
     ] = None,
+    omega_min: Annotated[
+        float, typer.Option("--omega-min", min=0.1, help="lowest sweep frequency [rad/s]")
+    ] = 5.0,
+    omega_max: Annotated[
+        float, typer.Option("--omega-max", min=0.1, help="highest sweep frequency [rad/s]")
+    ] = 400.0,
+    points: Annotated[
+        int, typer.Option("--points", min=8, help="sweep frequencies, log-spaced [count, at least 8]")
+    ] = 16,
 ) -> None:
     """Identify loop delay, filter cut-off and order, inertia mass and structural mode from an
-    in-air forced-motion sweep on the rig's twin; write the identified rig."""
+    in-air forced-motion sweep through the loop (on the rig's twin, or over its bus when the rig
+    file's [backend] is EtherCAT); write the identified rig."""
+    import numpy as np
     from rich.progress import Progress
 
     from vivrig.identify import calibrate as run_calibration
     from vivrig.shipped import find
 
-    n = 16
+    if omega_max <= omega_min:
+        raise ConfigError(
+            f"--omega-max = {omega_max:g} rad/s must be above --omega-min = {omega_min:g} rad/s"
+        )
+    omegas = np.geomspace(omega_min, omega_max, points)
     with Progress(console=console, transient=True) as bar:
-        task = bar.add_task("in-air sweep", total=n)
+        task = bar.add_task("in-air sweep", total=points)
         ident, toml = run_calibration(
-            find(rig_file), set_ or [], progress=lambda k: bar.update(task, completed=k)
+            find(rig_file), set_ or [], omegas, progress=lambda k: bar.update(task, completed=k)
         )
     out.write_text(toml)
     t = Table(title=f"identified from {rig_file} (95 % intervals)")

@@ -214,8 +214,21 @@ pub struct EthercatBackend {
     /// Where the drive should be: the commands sent, integrated in time (the drive's time
     /// passes with the wall clock's, as the loop's does).
     y_integrated: f64,
+    /// `y_integrated` of the last ticks, newest at `head`: the position the drive should
+    /// show now is the one commanded `cfg.delay` ago. Sized at open, never grown.
+    y_history: Vec<f64>,
+    head: usize,
     /// Inputs came back since the last tick: the only ticks a following error can be judged on.
     fresh: bool,
+}
+
+/// Ticks of zero velocity between the end-of-run ramp and the drive's shutdown.
+const END_HOLD_TICKS: u32 = 20;
+
+/// The loop's delay in ticks, as (fraction, whole ticks); at most 1 s is kept.
+fn delay_ticks(cfg: &BusConfig) -> (f64, usize) {
+    let ticks = (cfg.delay / cfg.period).clamp(0.0, 1.0 / cfg.period);
+    (ticks.fract(), ticks.floor() as usize)
 }
 
 impl EthercatBackend {
@@ -250,7 +263,6 @@ impl EthercatBackend {
         Ok(EthercatBackend {
             waker: thread.thread().clone(),
             thread: Some(thread),
-            cfg,
             sh,
             last_good: 0,
             seq: 0,
@@ -263,6 +275,9 @@ impl EthercatBackend {
             target: 0,
             fault: None,
             y_integrated: 0.0,
+            y_history: vec![0.0; delay_ticks(&cfg).1 + 2],
+            head: 0,
+            cfg,
             fresh: false,
         })
     }
@@ -370,10 +385,34 @@ impl Backend for EthercatBackend {
         self.command_until(0x000F, 0x27, "operation enabled")?;
         self.fault = None;
         self.y_integrated = self.y();
+        self.y_history.fill(self.y_integrated);
         Ok(())
     }
 
     fn disable(&mut self) {
+        // a run's end finds the drive moving as the law left it: shutting the power stage off
+        // then would let the motor coast. Ramp the command to rest at the drive's quick-stop
+        // rate (at least the supervisor's emergency braking, so inside its travel margin),
+        // hold it still for a moment, then shut down
+        if self.controlword == 0x000F {
+            let step =
+                self.cfg.quick_stop_decel * self.cfg.period * self.cfg.scaling.counts_per_metre;
+            let step = step.max(1.0);
+            while self.target != 0 {
+                let v = f64::from(self.target);
+                self.target = if v.abs() <= step {
+                    0
+                } else {
+                    (v - step * v.signum()) as i32
+                };
+                self.request();
+                std::thread::sleep(Duration::from_secs_f64(self.cfg.period));
+            }
+            for _ in 0..END_HOLD_TICKS {
+                self.request();
+                std::thread::sleep(Duration::from_secs_f64(self.cfg.period));
+            }
+        }
         self.target = 0;
         // shutdown takes the drive out of operation enabled; the bus thread then goes to INIT
         if self.controlword != 0x0002 {
@@ -437,8 +476,15 @@ impl Backend for EthercatBackend {
             }
         }
         self.y_integrated += v * self.cfg.period;
+        let n = self.y_history.len();
+        self.head = (self.head + 1) % n;
+        self.y_history[self.head] = self.y_integrated;
+        // the command `delay` ago, between the two ticks around it
+        let (frac, whole) = delay_ticks(&self.cfg);
+        let at = |k: usize| self.y_history[(self.head + n - k) % n];
+        let expected = at(whole) + frac * (at(whole + 1) - at(whole));
         if std::mem::take(&mut self.fresh)
-            && (self.y_integrated - self.y()).abs() > self.cfg.following_window
+            && (expected - self.y()).abs() > self.cfg.following_window
         {
             self.fault
                 .get_or_insert("following error: the drive does not follow the command");

@@ -106,8 +106,8 @@ pub enum DriveClock {
     Frames,
 }
 
-/// In lockstep, how long without a frame before the drive runs on by itself: the
-/// MainDevice has stopped.
+/// In lockstep, outside OP or with no watchdog set, how long without process data before the
+/// drive runs on by itself: the MainDevice has stopped.
 const LOCKSTEP_QUIET: Duration = Duration::from_millis(50);
 
 impl EmulatorConfig {
@@ -176,6 +176,11 @@ pub struct Emulator {
     ignore_pd: u32,
     jammed: bool,
     watchdog_tripped_at: Option<Instant>,
+    /// The process-data watchdog counts from here: the last outputs the drive took in OP. It
+    /// is armed by the first of them, and disarmed outside OP, where the application does not
+    /// judge it (its outputs are in their safe state already): a run's bring-up does not trip
+    /// on the previous run's last frame.
+    watchdog_from: Option<Instant>,
     clock: DriveClock,
     pub stats: EmulatorStats,
     scratch: Vec<(usize, usize)>,
@@ -221,6 +226,7 @@ impl Emulator {
             ignore_pd: 0,
             jammed: false,
             watchdog_tripped_at: None,
+            watchdog_from: None,
             clock: cfg.clock,
             stats: EmulatorStats::default(),
             scratch: Vec::with_capacity(16),
@@ -269,16 +275,22 @@ impl Emulator {
         }
         self.scratch = dgs;
         self.show_mode();
+        let now = Instant::now();
+        if self.drive.state() != esc::OP {
+            self.watchdog_from = None;
+        }
         // the first SubDevice marks the frame as returned (U/L bit of the source address)
         frame[6] |= 0x02;
         if self.drive.outputs_event {
             self.drive.outputs_event = false;
-            let now = Instant::now();
             if self.last_outputs.is_none() {
                 // the first process data: the drive's clock starts here
                 self.last_step = now - Duration::from_secs_f64(self.period);
             }
             self.last_outputs = Some(now);
+            if self.drive.state() == esc::OP {
+                self.watchdog_from = Some(now);
+            }
             if self.watchdog_tripped_at.take().is_some() {
                 self.drive.set_watchdog_expired(false);
             }
@@ -456,9 +468,11 @@ impl Emulator {
         };
         let quiet = now.duration_since(last);
         let wd = self.drive.watchdog_time();
-        if self.drive.state() >= esc::SAFEOP
-            && wd > 0.0
-            && quiet.as_secs_f64() > wd
+        let unfed = self
+            .watchdog_from
+            .map_or(0.0, |f| now.duration_since(f).as_secs_f64());
+        if wd > 0.0
+            && unfed > wd
             && self.watchdog_tripped_at.is_none()
             && self.cia.state != DsState::Fault
         {
@@ -467,16 +481,30 @@ impl Emulator {
             self.cia.fault(0x8130);
             self.watchdog_tripped_at = Some(now);
             self.stats.watchdog_trips += 1;
+            if self.clock == DriveClock::Frames {
+                self.last_step = now;
+            }
             out(
                 json!({"t": self.t(now), "event": "watchdog", "watchdog_s": wd,
                        "after_last_frame_s": quiet.as_secs_f64(), "v_at_trip": self.cia.v_applied}),
             );
         }
-        // no frame for 1.5 periods (in lockstep: for 50 ms): the drive's own clock goes on, on
-        // the command it has
+        // no frame for 1.5 periods: the drive's own clock goes on, on the command it has. In
+        // lockstep the drive's clock is the frames, so a stall of either process costs time,
+        // not physics: in OP it runs by itself only once its watchdog has judged the
+        // MainDevice gone, from that moment on; outside OP (or with no watchdog set) after
+        // 50 ms without process data
         let period = Duration::from_secs_f64(self.period);
-        if self.clock == DriveClock::Frames && quiet < LOCKSTEP_QUIET {
-            return;
+        if self.clock == DriveClock::Frames {
+            // between runs (no process data in OP) the rig comes to rest by itself
+            let gone = if wd > 0.0 && self.drive.state() == esc::OP {
+                self.watchdog_tripped_at.is_some()
+            } else {
+                quiet >= LOCKSTEP_QUIET
+            };
+            if !gone {
+                return;
+            }
         }
         let mut steps = 0;
         while now.duration_since(self.last_step) >= period + period / 2 && steps < 50 {

@@ -61,8 +61,12 @@ pub struct BusConfig {
     pub wkc_limit: u32,
     /// How long one exchange waits for its frame [s].
     pub frame_timeout: f64,
-    /// Largest |integrated command − measured position| [m].
+    /// Largest |integrated command, `delay` ago − measured position| [m].
     pub following_window: f64,
+    /// The loop's delay from command to measured motion as the rig file states it
+    /// (`loop.delay_s`) [s]: the following error is judged against the command that old, so a
+    /// fast motion's lag is not an error.
+    pub delay: f64,
     /// The control period [s].
     pub period: f64,
     /// SCHED_FIFO priority of the run loop; the bus threads run above it. 0: ordinary

@@ -60,7 +60,9 @@ class EthercatBackend(_B):
         3, description="trip after this many consecutive cycles with a wrong working counter or no frame"
     )
     frame_timeout_s: Annotated[float, Field(gt=0, le=0.1)] = 0.002
-    following_window_m: Positive = Field(0.005, description="largest |commanded − measured| position")
+    following_window_m: Positive = Field(
+        0.005, description="largest |position commanded loop.delay_s ago − measured position|"
+    )
     exchange: Literal["async", "lockstep"] = Field(
         "async",
         description="async: the loop never waits for its frame; lockstep: each tick waits for it "

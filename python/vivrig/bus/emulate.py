@@ -97,7 +97,7 @@ def master_config(L: RunRequest) -> str:
                     "volts_per_unit": list(b.volts_per_unit)},
         "max_velocity": b.max_velocity_m_s, "quick_stop_decel": b.quick_stop_decel_m_s2,
         "watchdog": b.watchdog_s, "wkc_limit": b.wkc_limit, "frame_timeout": b.frame_timeout_s,
-        "following_window": b.following_window_m, "period": L.rig.loop.period,
+        "following_window": b.following_window_m, "delay": L.rig.loop.delay_s, "period": L.rig.loop.period,
         "priority": b.loop_priority, "lockstep": b.exchange == "lockstep",
     })  # fmt: skip
 

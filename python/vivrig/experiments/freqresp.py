@@ -24,6 +24,7 @@ import numpy as np
 
 from vivrig.analysis import Options, analyze, load_record
 from vivrig.design import omega_mod, predict
+from vivrig.errors import DataError
 from vivrig.report.canvas import save
 from vivrig.report.figures import freqresp_series_figure
 from vivrig.runtime.experiment import load_experiment
@@ -104,7 +105,10 @@ def run_series(
                     "forcing.ramp_cycles": round(ramp * w / (2 * math.pi), 4),
                 })  # fmt: skip
                 out = Path(tmp) / f"fr_{wn}_{zc}_{w}.h5"
-                execute(L, out, controller=ctrl)
+                res = execute(L, out, controller=ctrl)
+                if res.verdict == "aborted":
+                    raise DataError(f"the run at ω_n = {wn:g} rad/s, ζ_c = {zc:g}, ω = {w:g} rad/s was "
+                                    f"aborted: {res.abort_reason}")  # fmt: skip
                 a = analyze(
                     load_record(out), Options(force_channel="f_ext", skip_s=skip, min_cycles=min_cycles)
                 )

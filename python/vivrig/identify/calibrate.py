@@ -101,8 +101,11 @@ def run_sweep(
     Where the motion would be small against the backlash (below 20 gaps), a steady drift under
     the sine keeps the velocity of one sign: the play operator then stays closed on one side
     and the slide follows the encoder exactly, offset by half the gap. The drift is sized to
-    stay within `travel` over the run, trading amplitude for it."""
+    stay within `travel` over the run, trading amplitude for it. Successive drifting runs
+    alternate its sign: on a rig (or over the bus) a run starts where the last one left the
+    slide, so each one brings it back."""
     out = []
+    drift_sign = 1.0
     for i, w in enumerate(omegas):
         amp = min(amp_max, a_max / w**2)
         period = 2 * math.pi / w
@@ -112,7 +115,8 @@ def run_sweep(
             dur = max(24 * period, 1.5)
             margin = 0.002  # m/s of drift beyond the sine's peak velocity
             amp = min(amp, (travel - margin * dur) / (1.5 * w * dur + 1.0))
-            drift = 1.5 * amp * w + margin
+            drift = drift_sign * (1.5 * amp * w + margin)
+            drift_sign = -drift_sign
         L = base.with_updates({
             "mode": "forced", "forcing.omega_rad_s": float(w), "forcing.amplitude": float(amp),
             "duration_s": float(dur), "forcing.drift_m_s": float(drift), "forcing.ramp_cycles": 2.0,
@@ -122,7 +126,10 @@ def run_sweep(
         res = execute(L, sinks=[samples])
         trip = res.timing["trip"]
         if trip is not None:
-            raise DataError(f"calibration run at {w:.4g} rad/s tripped the supervisor ({trip}); lower a_max")
+            why = f"{trip}: {res.timing['fault']}" if res.timing.get("fault") else trip
+            raise DataError(
+                f"calibration run at {w:.4g} rad/s tripped the supervisor ({why}); lower a_max or amp_max"
+            )
         peak = float(np.max(np.abs(np.r_[samples["channels/lift_a"], samples["channels/lift_b"]])))
         if not L.exp.twin.ideal and peak >= 0.98 * L.exp.twin.adc_range_N:
             raise DataError(

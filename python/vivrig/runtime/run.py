@@ -66,6 +66,11 @@ def _steps(L: RunRequest) -> tuple[int, int]:
         q = (tau - 0.5 * T) * n / T
         if abs(q - round(q)) <= 1e-6 and round(q) >= 0:
             return n, round(q)
+    if L.rig.backend.kind == "ethercat":
+        # on a bus the rig (or its emulator) is the plant and this twin is never stepped: a
+        # measured delay such as an identified rig's need not fit its grid
+        n = choices[-1]
+        return n, max(round((tau - 0.5 * T) * n / T), 0)
     h = T / choices[0] if L.exp.twin.substeps is not None else T / 64
     raise ConfigError(
         f"loop.delay_s = {tau} of the twin's truth is not a whole number of internal steps "

@@ -29,7 +29,7 @@ demo: install
 # network namespace and veth pair, which also need root. Installed when we are root, as CI
 # is; otherwise named.
 system-deps:
-	@for need in chromium:chromium ip:iproute2; do \
+	@for need in chromium:chromium firefox-esr:firefox-esr ip:iproute2; do \
 	  cmd=$${need%%:*}; pkg=$${need##*:}; \
 	  command -v $$cmd >/dev/null 2>&1 && continue; \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \

@@ -418,3 +418,47 @@ def test_an_emulator_restarted_mid_run_trips_the_run(emulator, tmp_path):
     assert any(k in (timing["fault"] or "") for k in ("lost link", "working-counter", "left OP")), timing[
         "fault"
     ]
+
+
+def test_the_monitor_shows_the_buss_working_counter_errors_while_the_run_goes(emulator, tmp_path):
+    """Five cycles in which the drive ignores its process data: below `wkc_limit`, so the run
+    goes on, and the live page's timing counts them while it does."""
+    import asyncio
+    import socket
+
+    import aiohttp
+
+    emulator(BUS_FREQRESP, "ignore_process_data@1.0:5")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    out = tmp_path / "watched.h5"
+    argv = [VIVRIG, "run", str(BUS_FREQRESP), "--out", str(out), "--set", "duration_s=8", "--monitor",
+            "--monitor-at", f"127.0.0.1:{port}", "--linger", "3"]  # fmt: skip
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    async def watch() -> dict:
+        deadline = time.time() + 60
+        while time.time() < deadline:
+            try:
+                async with aiohttp.ClientSession() as s, s.ws_connect(f"ws://127.0.0.1:{port}/ws") as ws:
+                    async for msg in ws:
+                        if msg.type != aiohttp.WSMsgType.BINARY:
+                            continue
+                        n = struct.unpack_from("<I", msg.data)[0]
+                        head = json.loads(msg.data[4 : 4 + n])
+                        if head["timing"].get("bus_wkc_errors", 0) >= 5 or head["verdict"]:
+                            return head
+            except aiohttp.ClientError:
+                await asyncio.sleep(0.2)  # the page is not up yet
+        raise AssertionError("the monitor never showed the bus's counters")
+
+    try:
+        head = asyncio.run(watch())
+    finally:
+        proc.wait(60)
+    assert head["verdict"] == "", head["verdict"]  # seen while the run was going
+    tm = head["timing"]
+    assert tm["bus_wkc_errors"] >= 5 and tm["bus_frames"] > 1000 and tm["bus_frames_lost"] == 0, tm
+    final = timing_of(out)
+    assert final["trip"] is None and final["bus"]["wkc_errors"] >= 5

@@ -248,7 +248,19 @@ def test_a_running_twin_in_the_browser(tmp_path):
                 assert lo == pytest.approx(v.min(), rel=1e-6, abs=1e-9), c
                 assert hi == pytest.approx(v.max(), rel=1e-6, abs=1e-9), c
             assert f.attrs["verdict"] == "aborted"
+            monitored = {k: f["channels"][k][...] for k in f["channels"]}
         assert len(latency) > 20 and np.percentile(latency, 95) < 1.0  # the benchmark quotes it
+        # the page, its 20 readers and the stalled one changed nothing the loop recorded: up to
+        # the stop, the record equals the same run's without a monitor, in simulated time
+        alone = tmp_path / "alone.h5"
+        subprocess.run([sys.executable, "-m", "vivrig.cli", "run", "vcta/free.toml", "--out", str(alone),
+                        *(a for s in sets for a in ("--set", s))], check=True, capture_output=True, cwd=tmp_path)  # fmt: skip
+        t_stop = header["trips"][0]["t"]
+        before = monitored["t"] < t_stop
+        assert before.sum() > 4000  # ten seconds of it at least
+        with h5py.File(alone) as f:
+            for c, v in monitored.items():
+                assert np.array_equal(v[before], f["channels"][c][...][: before.sum()]), c
     finally:
         proc.kill()
 
@@ -280,6 +292,57 @@ def test_a_trip_shows_in_the_banner_within_a_second_and_the_page_is_read_only(tm
         assert 3.0 <= trip["t"] < 4.0
     finally:
         proc.kill()
+
+
+@pytest.mark.slow
+def test_the_page_works_in_firefox(tmp_path):
+    """Debian's Firefox ESR over WebDriver BiDi (tests/firefox_bidi.py): every channel with its
+    number and unit, the strip charts drawn, a reconnect, and a trip in the banner within a
+    second, as in Chromium."""
+    from firefox_bidi import Firefox
+
+    sets = ["duration_s=14", 'faults=[{kind="velocity",at_s=8.0}]', "supervisor.max_missed_deadlines=1000000"]
+    proc, url, _ = _start(tmp_path, "firefox", sets)
+
+    async def look() -> dict:
+        async with Firefox() as ff:
+            await ff.goto(url)
+            await ff.wait_for("window.vivrig && window.vivrig.frames > 5")
+            got = {
+                "agent": await ff.evaluate("navigator.userAgent"),
+                "channels": await ff.evaluate("window.vivrig.header.channels"),
+                "units": await ff.evaluate("window.vivrig.header.units"),
+                "numbers": await ff.evaluate(
+                    "[...document.querySelectorAll('#numbers div')].map(e => [e.dataset.channel, e.textContent])"
+                ),
+                "charts": await ff.evaluate(
+                    "[...document.querySelectorAll('canvas')].filter(c => c.width > 100 && c.height > 50).length"
+                ),
+            }
+            before = await ff.evaluate("window.vivrig.frames")
+            await ff.evaluate("window.vivrig.ws.close()")
+            await ff.wait_for(f"window.vivrig.connected && window.vivrig.frames > {before + 5}")
+            await ff.wait_for("!document.querySelector('#banner').hidden", timeout=30.0)
+            got["seen"] = time.time()
+            got["header"] = await ff.evaluate("window.vivrig.header")
+            await ff.screenshot(tmp_path / "firefox.png")
+            return got
+
+    try:
+        got = _aside(look())
+    finally:
+        proc.kill()
+    assert "Firefox/" in got["agent"]
+    assert [c for c, _ in got["numbers"]] == got["channels"]
+    assert {"y", "lift_a", "lift_b", "drag", "v_cmd"} <= set(got["channels"])
+    for c, text in got["numbers"]:
+        unit = got["units"].get(c, "")
+        assert text.startswith(f"{c} = ") and text.rstrip().endswith(unit), (c, text)
+    assert got["charts"] >= 4  # position, lift, drag, velocity command (and timing)
+    trip = got["header"]["trips"][0]
+    assert 8.0 <= trip["t"] < 9.0
+    assert got["seen"] - (got["header"]["start_wall"] + trip["t"]) < 1.0
+    assert (tmp_path / "firefox.png").stat().st_size > 10_000
 
 
 @pytest.mark.slow

@@ -19,7 +19,7 @@ use std::time::{Duration, Instant};
 use ethercrab::subdevice_group::Op;
 use ethercrab::MainDevice;
 use futures_lite::future::block_on;
-use vivrig_core::io::{Backend, Sensors, Truth};
+use vivrig_core::io::{Backend, BusCounters, Sensors, Truth};
 use vivrig_core::structure::Axes;
 use vivrig_core::timing::Histogram;
 
@@ -64,6 +64,8 @@ struct Shared {
     waiter: std::sync::OnceLock<std::thread::Thread>,
     fault: AtomicU8,
     stats: Mutex<BusStats>,
+    /// `stats`' frames, lost and working-counter errors again, readable without the lock
+    counters: [AtomicU64; 3],
 }
 
 #[derive(Clone, Debug, Default)]
@@ -159,6 +161,8 @@ fn bus_thread(
                     st.round_trip.record(rtt);
                     st.wkc_errors += u64::from(!wkc_ok);
                 }
+                sh.counters[0].fetch_add(1, Ordering::Relaxed);
+                sh.counters[2].fetch_add(u64::from(!wkc_ok), Ordering::Relaxed);
                 if wkc_ok {
                     Ok(())
                 } else {
@@ -170,6 +174,8 @@ fn bus_thread(
                     st.frames += 1;
                     st.lost += 1;
                 }
+                sh.counters[0].fetch_add(1, Ordering::Relaxed);
+                sh.counters[1].fetch_add(1, Ordering::Relaxed);
                 Err(FAULT_LOST)
             }
         };
@@ -247,6 +253,7 @@ impl EthercatBackend {
             waiter: std::sync::OnceLock::new(),
             fault: AtomicU8::new(FAULT_NONE),
             stats: Mutex::new(BusStats::default()),
+            counters: Default::default(),
         });
         let (sh2, cfg2) = (sh.clone(), cfg.clone());
         let thread = std::thread::Builder::new()
@@ -495,6 +502,15 @@ impl Backend for EthercatBackend {
 
     fn truth(&self) -> Option<Truth> {
         None
+    }
+
+    fn live_counters(&self) -> Option<BusCounters> {
+        let c = |i: usize| self.sh.counters[i].load(Ordering::Relaxed);
+        Some(BusCounters {
+            frames: c(0),
+            lost: c(1),
+            wkc_errors: c(2),
+        })
     }
 
     fn report(&self) -> Option<serde_json::Value> {

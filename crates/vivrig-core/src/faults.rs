@@ -7,7 +7,7 @@
 //! Every fault starts at its time `at` [s] and acts on one sensor channel where it has one;
 //! any number of faults of any kind may be scheduled (up to `MAX_FAULTS`).
 
-use crate::io::{Backend, Clock, Sensors, TickTiming, Truth};
+use crate::io::{Backend, BusCounters, Clock, Sensors, TickTiming, Truth};
 use crate::structure::Axes;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -196,6 +196,10 @@ impl<B: Backend> Backend for FaultyBackend<B> {
 
     fn report(&self) -> Option<serde_json::Value> {
         self.inner.report()
+    }
+
+    fn live_counters(&self) -> Option<BusCounters> {
+        self.inner.live_counters()
     }
 
     fn fault(&self) -> Option<&'static str> {

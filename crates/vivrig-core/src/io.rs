@@ -52,6 +52,11 @@ pub trait Backend {
     fn report(&self) -> Option<serde_json::Value> {
         None
     }
+    /// The bus's counters as they stand (frames, lost, working-counter errors), read from the
+    /// loop every few hundred ticks for the live view: atomics only, no lock, no allocation.
+    fn live_counters(&self) -> Option<BusCounters> {
+        None
+    }
     /// A fault the backend has seen since the last tick (a drive's fault state, a lost link);
     /// the supervisor e-stops on it.
     fn fault(&self) -> Option<&'static str> {
@@ -66,6 +71,14 @@ pub trait Backend {
     fn advance(&mut self, carriage_speed: f64);
     /// True state, where the backend has one (`None` for hardware).
     fn truth(&self) -> Option<Truth>;
+}
+
+/// A fieldbus's running counts, for the live view of a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BusCounters {
+    pub frames: u64,
+    pub lost: u64,
+    pub wkc_errors: u64,
 }
 
 /// Timing of one tick as the clock saw it.

@@ -18,7 +18,7 @@ use std::thread::JoinHandle;
 use std::time::Instant;
 
 use crate::channels::idx;
-use crate::io::{Backend, Clock, TickTiming};
+use crate::io::{Backend, BusCounters, Clock, TickTiming};
 use crate::lti::SosCascade;
 use crate::ring::{LogRecord, Ring};
 use crate::rt::{request_realtime, RtGrant};
@@ -248,7 +248,7 @@ pub struct Shared {
 
 /// Ticks between two publications of the loop's timing to `Shared`.
 pub const LIVE_EVERY: u64 = 256;
-const LIVE_FIELDS: usize = 7;
+const LIVE_FIELDS: usize = 11;
 
 /// The loop's timing while it runs, as the last publication left it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -262,6 +262,8 @@ pub struct LiveTiming {
     /// Wake-up lateness, p99 and max [s].
     pub lateness_p99: f64,
     pub lateness_max: f64,
+    /// On a fieldbus, its counters at the same publication.
+    pub bus: Option<BusCounters>,
 }
 
 impl Shared {
@@ -280,10 +282,16 @@ impl Shared {
             compute_p99: f(4),
             lateness_p99: f(5),
             lateness_max: f(6),
+            bus: (self.live[7].load(Ordering::Relaxed) == 1).then(|| BusCounters {
+                frames: self.live[8].load(Ordering::Relaxed),
+                lost: self.live[9].load(Ordering::Relaxed),
+                wkc_errors: self.live[10].load(Ordering::Relaxed),
+            }),
         }
     }
 
-    fn publish(&self, s: &Stats) {
+    fn publish(&self, s: &Stats, bus: Option<BusCounters>) {
+        let b = bus.unwrap_or_default();
         let bits = [
             s.ticks,
             s.overruns,
@@ -292,6 +300,10 @@ impl Shared {
             s.compute.quantile(0.99).to_bits(),
             s.lateness.quantile(0.99).to_bits(),
             s.lateness.max().to_bits(),
+            u64::from(bus.is_some()),
+            b.frames,
+            b.lost,
+            b.wkc_errors,
         ];
         for (slot, v) in self.live.iter().zip(bits) {
             slot.store(v, Ordering::Relaxed);
@@ -616,7 +628,8 @@ impl<B: Backend, C: Clock, L: Law> Run<B, C, L> {
         self.stats.ticks += 1;
         self.stats.missed_deadlines = self.sup.missed_total;
         if self.stats.ticks.is_multiple_of(LIVE_EVERY) {
-            self.shared.publish(&self.stats);
+            self.shared
+                .publish(&self.stats, self.backend.live_counters());
         }
 
         self.backend.advance(self.spec.profile.at(t));
@@ -660,7 +673,8 @@ impl<B: Backend, C: Clock, L: Law> Run<B, C, L> {
 
     fn finish(&mut self) {
         self.done = true;
-        self.shared.publish(&self.stats);
+        self.shared
+            .publish(&self.stats, self.backend.live_counters());
         self.backend.disable();
         if self.fault.is_some() {
             self.go(Phase::Faulted, "backend fault");

@@ -323,7 +323,8 @@ impl PyTwinRun {
         self.shared.request_stop();
     }
 
-    /// The loop's timing so far, as the loop last published it (every 256 ticks).
+    /// The loop's timing so far, as the loop last published it (every 256 ticks); on a bus
+    /// also its frames, lost frames and working-counter errors.
     fn live_timing<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let t = self.shared.live_timing();
         let d = PyDict::new(py);
@@ -334,6 +335,11 @@ impl PyTwinRun {
         d.set_item("compute_p99_s", t.compute_p99)?;
         d.set_item("lateness_p99_s", t.lateness_p99)?;
         d.set_item("lateness_max_s", t.lateness_max)?;
+        if let Some(b) = t.bus {
+            d.set_item("bus_frames", b.frames)?;
+            d.set_item("bus_frames_lost", b.lost)?;
+            d.set_item("bus_wkc_errors", b.wkc_errors)?;
+        }
         Ok(d)
     }
 

@@ -143,6 +143,10 @@ def test_soem_brings_the_emulated_bus_to_op_and_exchanges_process_data(emulator,
         assert err.value.abort_code == 0x06010002
         # PDOs from CoE: 6 bytes out, 12 + 16 in
         assert m.config_map() == 34
+        # distributed clocks: SOEM finds both clocks, sets their offsets and delays, and
+        # SYNC0 at 1 ms on the drive
+        assert m.config_dc()
+        drive.dc_sync(True, 1_000_000)
         assert m.state_check(pysoem.SAFEOP_STATE, 50_000) == pysoem.SAFEOP_STATE
         m.state = pysoem.OP_STATE
         m.write_state()
@@ -153,6 +157,14 @@ def test_soem_brings_the_emulated_bus_to_op_and_exchanges_process_data(emulator,
                 break
         assert m.state_check(pysoem.OP_STATE, 50_000) == pysoem.OP_STATE
         assert wkc == m.expected_wkc == 4  # drive: read + write (3), terminal: read (1)
+        # each frame brings the reference clock's system time back; it runs as the wall does
+        t0, dc0 = time.monotonic(), m.dc_time
+        while time.monotonic() - t0 < 0.2:  # within the drive's 100 ms watchdog throughout
+            m.send_processdata()
+            m.receive_processdata(2_000)
+            time.sleep(0.001)
+        elapsed, dc_elapsed = time.monotonic() - t0, (m.dc_time - dc0) * 1e-9
+        assert dc0 > 0 and abs(dc_elapsed - elapsed) < 0.02, (elapsed, dc_elapsed)
 
         def cycles(cw: int, counts_per_s: int, n: int) -> None:
             drive.output = struct.pack("<Hi", cw, counts_per_s)
@@ -197,6 +209,7 @@ def test_the_ethercrab_scan_lists_identities_states_and_pdos(emulator, link):
         ("0x00000f1d", "0x04020009"),
         ("0x00000f1d", "0x00310004"),
     ]
+    assert [s["distributed_clocks"] for s in found] == ["Bits64", "Bits64"]
     drive_pdos = {p["pdo"]: p["entries"] for p in found[0]["pdos"]}
     assert drive_pdos["0x1600"] == ["0x6040:0x00 (16 bits)", "0x60ff:0x00 (32 bits)"]
     assert len(found[1]["pdos"]) == 4
@@ -223,6 +236,13 @@ def test_a_pluck_over_the_bus_decays_as_the_same_pluck_on_the_in_process_twin(em
     assert b["kind"] == "ethercat" and b["frames"] + b["requests_coalesced"] >= 13_990
     # on a virtual machine a frame now and then comes back after its retry: a stray count
     assert b["wkc_errors"] <= b["frames"] // 1000 and b["round_trip_s"]["p50"] < 2e-3
+    # both emulated SubDevices offer distributed clocks: SYNC0 at the control period on both
+    dc = b["distributed_clocks"]
+    assert dc["sync0_period_s"] == 0.001 and dc["synced"] == [0, 1] and dc["why_not"] is None
+    after = dc["frame_after_sync0_s"]
+    print(f"SYNC0 on {dc['synced']}; frames after the pulse p50 {after['p50'] * 1e3:.3f} ms, p99 "
+          f"{after['p99'] * 1e3:.3f} ms over {after['count']}")  # fmt: skip
+    assert after["count"] >= 13_000 and 0.0 <= after["p50"] <= 0.001
 
     exp = twin_counterpart(BUS_PLUCK, tmp_path)
     twin = run(experiment(exp, duration_s=14.0), tmp_path / "twin.h5")
@@ -462,3 +482,28 @@ def test_the_monitor_shows_the_buss_working_counter_errors_while_the_run_goes(em
     assert tm["bus_wkc_errors"] >= 5 and tm["bus_frames"] > 1000 and tm["bus_frames_lost"] == 0, tm
     final = timing_of(out)
     assert final["trip"] is None and final["bus"]["wkc_errors"] >= 5
+
+
+def test_with_the_drive_on_its_own_clock_sync0_paces_its_cycles(emulator, tmp_path):
+    """`exchange = "async"`: the emulated drive keeps wall-clock time and, with SYNC0 running,
+    makes its cycles on the pulses: one per millisecond over the run, however the frames come."""
+    rig = tmp_path / "rig.toml"
+    rig.write_text(BUS_RIG.read_text().replace('exchange = "lockstep"', 'exchange = "async"'))
+    exp = tmp_path / "freqresp.toml"
+    exp.write_text(BUS_FREQRESP.read_text())
+    emu = emulator(exp)
+    out = tmp_path / "async.h5"
+    bus_run(exp, out, "duration_s=4")
+    emu.stop()
+    sync0 = [e for e in emu.events if e["event"] == "sync0"]
+    assert sync0 and sync0[0]["running"] and sync0[0]["cycle_s"] == pytest.approx(1e-3)
+    stopped = next(e for e in emu.events if e["event"] == "stopped")
+    b = timing_of(out)["bus"]
+    assert b["distributed_clocks"]["synced"] == [0, 1]
+    # the drive ran on its pulses from the first process data to the emulator's stop: at
+    # least the run's 4 s of them, one per millisecond, none of them made up by free-running
+    print(f"async with SYNC0: {stopped['drive_cycles']} drive cycles, {stopped['free_run_cycles']} free-run; "
+          f"first pulse {sync0[0]['first_pulse_in_s'] * 1e3:.1f} ms after activation")  # fmt: skip
+    assert stopped["drive_cycles"] >= 3_900 and stopped["free_run_cycles"] == 0, stopped
+    with h5py.File(out, "r") as f:
+        assert f.attrs["verdict"] != "aborted"

@@ -16,7 +16,6 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use ethercrab::subdevice_group::Op;
 use ethercrab::MainDevice;
 use futures_lite::future::block_on;
 use vivrig_core::io::{Backend, BusCounters, Sensors, Truth};
@@ -25,7 +24,7 @@ use vivrig_core::timing::Histogram;
 
 use crate::devices::{AI_ERROR, AI_TOGGLE};
 use crate::emulator::Role;
-use crate::master::{bring_up, BusConfig, Group};
+use crate::master::{bring_up, with_group, BusConfig, DcState, OpGroup};
 
 const DRIVE_IN: usize = 12;
 const ANALOG_IN: usize = 16;
@@ -76,6 +75,8 @@ struct BusStats {
     /// Exchanges the loop asked for while one was still under way: sent late, as one.
     coalesced: u64,
     round_trip: Histogram,
+    /// With SYNC0 running: how long after its pulse each frame reached the reference clock.
+    after_sync0: Histogram,
 }
 
 impl Shared {
@@ -112,7 +113,7 @@ impl Shared {
 /// bus back to INIT.
 fn bus_thread(
     md: &'static MainDevice<'static>,
-    group: Group<Op>,
+    group: OpGroup,
     cfg: BusConfig,
     expected_wkc: u16,
     sh: Arc<Shared>,
@@ -126,40 +127,60 @@ fn bus_thread(
             continue;
         }
         let out = sh.outputs.load(Ordering::Acquire);
-        if let Ok(d) = group.subdevice(md, cfg.drive.position) {
-            let mut o = d.outputs_raw_mut();
-            if o.len() >= 6 {
-                o[0..2].copy_from_slice(&(out as u16).to_le_bytes());
-                o[2..6].copy_from_slice(&((out >> 16) as u32).to_le_bytes());
+        with_group!(&group, g => {
+            if let Ok(d) = g.subdevice(md, cfg.drive.position) {
+                let mut o = d.outputs_raw_mut();
+                if o.len() >= 6 {
+                    o[0..2].copy_from_slice(&(out as u16).to_le_bytes());
+                    o[2..6].copy_from_slice(&((out >> 16) as u32).to_le_bytes());
+                }
             }
-        }
+        });
         let t0 = Instant::now();
-        let r = block_on(group.tx_rx(md));
+        // with SYNC0, the exchange carries the reference clock's time to the others (drift
+        // compensation in every frame) and says where in the cycle the frame arrived
+        let r = match &group {
+            OpGroup::Plain(g) => {
+                block_on(g.tx_rx(md)).map(|r| (r.working_counter, r.all_op(), None))
+            }
+            OpGroup::Synced(g) => block_on(g.tx_rx_dc(md)).map(|r| {
+                (
+                    r.working_counter,
+                    r.all_op(),
+                    Some(r.extra.cycle_start_offset),
+                )
+            }),
+        };
         let rtt = t0.elapsed().as_secs_f64();
         let mut fault = FAULT_NONE;
         let ok = match r {
-            Ok(resp) => {
-                let wkc_ok = resp.working_counter == expected_wkc;
-                if !resp.all_op() {
+            Ok((wkc, all_op, after_sync0)) => {
+                let wkc_ok = wkc == expected_wkc;
+                if !all_op {
                     fault = FAULT_NOT_OP;
                 }
                 if wkc_ok {
-                    if let (Ok(d), Ok(a)) = (
-                        group.subdevice(md, cfg.drive.position),
-                        group.subdevice(md, cfg.analog.position),
-                    ) {
-                        buf[..DRIVE_IN].copy_from_slice(&d.inputs_raw()[..DRIVE_IN]);
-                        buf[DRIVE_IN..DRIVE_IN + ANALOG_IN]
-                            .copy_from_slice(&a.inputs_raw()[..ANALOG_IN]);
-                        sh.publish(&buf);
-                        sh.good_frames.fetch_add(1, Ordering::AcqRel);
-                    }
+                    with_group!(&group, g => {
+                        if let (Ok(d), Ok(a)) = (
+                            g.subdevice(md, cfg.drive.position),
+                            g.subdevice(md, cfg.analog.position),
+                        ) {
+                            buf[..DRIVE_IN].copy_from_slice(&d.inputs_raw()[..DRIVE_IN]);
+                            buf[DRIVE_IN..DRIVE_IN + ANALOG_IN]
+                                .copy_from_slice(&a.inputs_raw()[..ANALOG_IN]);
+                            sh.publish(&buf);
+                            sh.good_frames.fetch_add(1, Ordering::AcqRel);
+                        }
+                    });
                 }
                 if let Ok(mut st) = sh.stats.lock() {
                     st.frames += 1;
                     st.coalesced += u64::from(n - 1);
                     st.round_trip.record(rtt);
                     st.wkc_errors += u64::from(!wkc_ok);
+                    if let Some(off) = after_sync0 {
+                        st.after_sync0.record(off.as_secs_f64());
+                    }
                 }
                 sh.counters[0].fetch_add(1, Ordering::Relaxed);
                 sh.counters[2].fetch_add(u64::from(!wkc_ok), Ordering::Relaxed);
@@ -196,14 +217,17 @@ fn bus_thread(
         }
     }
     let _ = block_on(async move {
-        let g = group.into_safe_op(md).await?;
-        let g = g.into_pre_op(md).await?;
-        g.into_init(md).await.map(|_| ())
+        with_group!(group, g => {
+            let g = g.into_safe_op(md).await?;
+            let g = g.into_pre_op(md).await?;
+            g.into_init(md).await.map(|_| ())
+        })
     });
 }
 
 pub struct EthercatBackend {
     cfg: BusConfig,
+    dc: DcState,
     sh: Arc<Shared>,
     thread: Option<JoinHandle<()>>,
     waker: std::thread::Thread,
@@ -241,7 +265,7 @@ impl EthercatBackend {
     /// Bring the bus to OP (`master::bring_up`) and start its thread. No process data flow
     /// until `enable`: the drive's watchdog starts with the first exchange.
     pub fn open(cfg: BusConfig) -> Result<Self, String> {
-        let (md, group, expected_wkc) = bring_up(&cfg)?;
+        let (md, group, expected_wkc, dc) = bring_up(&cfg)?;
         let sh = Arc::new(Shared {
             outputs: AtomicU64::new(0),
             requests: AtomicU32::new(0),
@@ -268,6 +292,7 @@ impl EthercatBackend {
             })
             .map_err(|e| e.to_string())?;
         Ok(EthercatBackend {
+            dc,
             waker: thread.thread().clone(),
             thread: Some(thread),
             sh,
@@ -522,6 +547,13 @@ impl Backend for EthercatBackend {
             "requests_coalesced": st.coalesced,
             "round_trip_s": {"p50": h.quantile(0.5), "p99": h.quantile(0.99), "max": h.max(),
                              "count": h.count()},
+            "distributed_clocks": {
+                "sync0_period_s": self.dc.sync0_period, "synced": self.dc.synced,
+                "why_not": self.dc.why_not,
+                "frame_after_sync0_s": self.dc.sync0_period.map(|_| serde_json::json!({
+                    "p50": st.after_sync0.quantile(0.5), "p99": st.after_sync0.quantile(0.99),
+                    "max": st.after_sync0.max(), "count": st.after_sync0.count()})),
+            },
         }))
     }
 }

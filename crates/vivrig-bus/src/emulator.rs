@@ -181,6 +181,9 @@ pub struct Emulator {
     /// judge it (its outputs are in their safe state already): a run's bring-up does not trip
     /// on the previous run's last frame.
     watchdog_from: Option<Instant>,
+    /// With SYNC0 running (distributed clocks, in the wall-clock mode): the system time of
+    /// the next pulse, on which the drive makes its cycle [ns].
+    next_sync0: Option<u64>,
     clock: DriveClock,
     pub stats: EmulatorStats,
     scratch: Vec<(usize, usize)>,
@@ -227,6 +230,7 @@ impl Emulator {
             jammed: false,
             watchdog_tripped_at: None,
             watchdog_from: None,
+            next_sync0: None,
             clock: cfg.clock,
             stats: EmulatorStats::default(),
             scratch: Vec::with_capacity(16),
@@ -297,6 +301,10 @@ impl Emulator {
             if self.clock == DriveClock::Frames {
                 self.cycle(now, true, out);
                 self.last_step = now;
+                return true;
+            }
+            if self.next_sync0.is_some() {
+                self.drive.unpack_outputs(); // taken at the next SYNC0 pulse
                 return true;
             }
             // the cycles this frame is late for run first, on the command they had
@@ -489,6 +497,9 @@ impl Emulator {
                        "after_last_frame_s": quiet.as_secs_f64(), "v_at_trip": self.cia.v_applied}),
             );
         }
+        if self.clock == DriveClock::Wall && self.sync0_cycles(now, out) {
+            return;
+        }
         // no frame for 1.5 periods: the drive's own clock goes on, on the command it has. In
         // lockstep the drive's clock is the frames, so a stall of either process costs time,
         // not physics: in OP it runs by itself only once its watchdog has judged the
@@ -516,6 +527,48 @@ impl Emulator {
         if steps == 50 {
             self.last_step = now;
         }
+    }
+
+    /// With SYNC0 activated on the drive, its cycles come on the pulses, whatever the frames
+    /// do: every pulse passed since the last look makes one, at the instant it came. Returns
+    /// whether SYNC0 is running.
+    fn sync0_cycles(&mut self, now: Instant, out: &mut dyn FnMut(serde_json::Value)) -> bool {
+        let Some((start, cycle)) = self.drive.sync0() else {
+            if self.next_sync0.take().is_some() {
+                out(json!({"t": self.t(now), "event": "sync0", "running": false}));
+            }
+            return false;
+        };
+        let sys = self.drive.system_time_ns();
+        let next = match self.next_sync0 {
+            Some(n) => n,
+            None => {
+                let first = if sys <= start {
+                    start
+                } else {
+                    start + (sys - start).div_ceil(cycle) * cycle
+                };
+                out(
+                    json!({"t": self.t(now), "event": "sync0", "running": true, "cycle_s": cycle as f64 * 1e-9,
+                           "first_pulse_in_s": (first - sys) as f64 * 1e-9}),
+                );
+                first
+            }
+        };
+        let mut pulse = next;
+        let mut steps = 0;
+        while pulse <= sys && steps < 50 {
+            let at = now - Duration::from_nanos(sys - pulse);
+            self.cycle(at, false, out);
+            pulse += cycle;
+            steps += 1;
+        }
+        if pulse <= sys {
+            // a stall longer than 50 pulses: the drive's clock carries on from now
+            pulse = start + (sys - start).div_ceil(cycle) * cycle;
+        }
+        self.next_sync0 = Some(pulse);
+        true
     }
 
     /// Serve frames on `iface` until `stop` is set. Events (state changes, faults, the

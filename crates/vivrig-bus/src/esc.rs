@@ -27,6 +27,21 @@ pub const REG_SII_ADDRESS: usize = 0x0504;
 pub const REG_SII_DATA: usize = 0x0508;
 pub const REG_FMMU: usize = 0x0600;
 pub const REG_SM: usize = 0x0800;
+/// Distributed clocks (ETG.1000.4 Table 60, ETG.1000.6 Table 27).
+pub const REG_DC_PORT_TIMES: usize = 0x0900;
+pub const REG_DC_SYSTEM_TIME: usize = 0x0910;
+pub const REG_DC_RECEIVE_TIME: usize = 0x0918;
+pub const REG_DC_OFFSET: usize = 0x0920;
+pub const REG_DC_DIFFERENCE: usize = 0x092C;
+pub const REG_DC_ACTIVATION: usize = 0x0981;
+pub const REG_DC_START: usize = 0x0990;
+pub const REG_DC_SYNC0_CYCLE: usize = 0x09A0;
+
+/// Time a frame takes from an ESC's port 1 through the rest of the chain and back [ns], and
+/// how far apart the emulated ESCs' local clocks started: plausible, fixed values, so that a
+/// MainDevice's delay and offset arithmetic has something to find.
+const DC_RETURN_NS: u64 = 640;
+const DC_POWER_ON_SPREAD_NS: u64 = 1_234_567_891;
 
 pub const INIT: u8 = 1;
 pub const PREOP: u8 = 2;
@@ -81,6 +96,11 @@ pub struct Esc {
     pub outputs_event: bool,
     /// Counts of what reached this ESC, for the emulator's statistics.
     pub pd_writes: u64,
+    /// The local clock of the distributed clocks unit: from this instant, plus this ESC's
+    /// power-on offset [ns].
+    clock_origin: std::time::Instant,
+    clock_offset_ns: u64,
+    has_downstream: bool,
 }
 
 fn u16_at(m: &[u8], a: usize) -> u16 {
@@ -124,6 +144,10 @@ impl Esc {
         mem[REG_WD_PD..REG_WD_PD + 2].copy_from_slice(&1000u16.to_le_bytes());
         mem[REG_WD_STATUS] = 1;
         mem[REG_SII_CONTROL] = 0x40; // reads return 8 bytes
+                                     // DL information: distributed clocks with 64-bit system time and the enhanced SYNC
+                                     // activation registers (0x0981–0x0984)
+        mem[0x0008] = 0x04 | 0x08;
+        mem[0x0009] = 0x01;
         let mut e = Esc {
             mem,
             sii: sii_image,
@@ -138,6 +162,9 @@ impl Esc {
             tx_len: 0,
             outputs_event: false,
             pd_writes: 0,
+            clock_origin: std::time::Instant::now(),
+            clock_offset_ns: DC_POWER_ON_SPREAD_NS * (position as u64 + 1),
+            has_downstream: position + 1 < count,
         };
         e.publish_al();
         e
@@ -145,6 +172,30 @@ impl Esc {
 
     pub fn state(&self) -> u8 {
         self.al
+    }
+
+    /// The distributed-clocks unit's local time [ns].
+    pub fn local_time_ns(&self) -> u64 {
+        self.clock_origin.elapsed().as_nanos() as u64 + self.clock_offset_ns
+    }
+
+    /// The system time: local time plus the offset the MainDevice wrote [ns].
+    pub fn system_time_ns(&self) -> u64 {
+        let offset = u64::from_le_bytes(
+            self.mem[REG_DC_OFFSET..REG_DC_OFFSET + 8]
+                .try_into()
+                .unwrap_or([0; 8]),
+        );
+        self.local_time_ns().wrapping_add(offset)
+    }
+
+    /// SYNC0 as the MainDevice configured it: (first pulse, cycle) in system time [ns], when
+    /// cyclic operation and SYNC0 are both activated.
+    pub fn sync0(&self) -> Option<(u64, u64)> {
+        let active = self.mem[REG_DC_ACTIVATION] & 0x03 == 0x03;
+        let start = u64::from_le_bytes(self.mem[REG_DC_START..REG_DC_START + 8].try_into().ok()?);
+        let cycle = u64::from(u32_at(&self.mem, REG_DC_SYNC0_CYCLE));
+        (active && cycle > 0).then_some((start, cycle))
     }
 
     pub fn al_code(&self) -> u16 {
@@ -414,6 +465,39 @@ impl Esc {
         if overlaps(a, n, REG_AL_CONTROL, REG_AL_CONTROL + 2) {
             self.al_control();
         }
+        if overlaps(a, n, REG_DC_PORT_TIMES, REG_DC_PORT_TIMES + 4) {
+            // a write to port 0's receive time latches every port's, and the processing
+            // unit's: the frame met port 0 now, and came back through port 1 a little later
+            let t = self.local_time_ns();
+            let back = if self.has_downstream {
+                t + DC_RETURN_NS
+            } else {
+                0
+            };
+            self.mem[REG_DC_PORT_TIMES..REG_DC_PORT_TIMES + 4]
+                .copy_from_slice(&(t as u32).to_le_bytes());
+            self.mem[REG_DC_PORT_TIMES + 4..REG_DC_PORT_TIMES + 8]
+                .copy_from_slice(&(back as u32).to_le_bytes());
+            self.mem[REG_DC_PORT_TIMES + 8..REG_DC_PORT_TIMES + 16].fill(0);
+            self.mem[REG_DC_RECEIVE_TIME..REG_DC_RECEIVE_TIME + 8]
+                .copy_from_slice(&t.to_le_bytes());
+        }
+        if overlaps(a, n, REG_DC_SYSTEM_TIME, REG_DC_SYSTEM_TIME + 8)
+            && a == REG_DC_SYSTEM_TIME
+            && n >= 4
+        {
+            // the reference's time, distributed: the difference is what drift control would
+            // correct; these clocks share one oscillator, so it only shows (sign-magnitude)
+            let written = if n >= 8 {
+                u64::from_le_bytes(data[..8].try_into().unwrap_or([0; 8]))
+            } else {
+                u64::from(u32_at(data, 0))
+            };
+            let own = self.system_time_ns();
+            let diff = own.abs_diff(written).min(0x7FFF_FFFF) as u32
+                | if own > written { 0x8000_0000 } else { 0 };
+            self.mem[REG_DC_DIFFERENCE..REG_DC_DIFFERENCE + 4].copy_from_slice(&diff.to_le_bytes());
+        }
         if overlaps(a, n, REG_SII_CONTROL, REG_SII_CONTROL + 2) {
             self.sii_command();
         }
@@ -434,6 +518,10 @@ impl Esc {
             return false;
         }
         let n = out.len().min(MEM_LEN - a);
+        if overlaps(a, n, REG_DC_SYSTEM_TIME, REG_DC_SYSTEM_TIME + 8) {
+            let t = self.system_time_ns();
+            self.mem[REG_DC_SYSTEM_TIME..REG_DC_SYSTEM_TIME + 8].copy_from_slice(&t.to_le_bytes());
+        }
         if or {
             for (o, m) in out[..n].iter_mut().zip(&self.mem[a..a + n]) {
                 *o |= m;
@@ -604,6 +692,60 @@ mod tests {
         let mut d = vec![0u8; n];
         assert_eq!(e.datagram(Command::Fprd, &mut addr, &mut d), 1);
         d
+    }
+
+    #[test]
+    fn distributed_clocks_latch_receive_times_and_run_on_the_offset_written() {
+        let mut e = drive();
+        let flags = fprd(&mut e, 0x0008, 2);
+        assert_eq!(flags[0] & 0x0C, 0x0C); // DC, 64-bit
+        assert_eq!(flags[1] & 0x01, 0x01); // enhanced SYNC activation
+        let mut addr = [0u8, 0, 0x00, 0x09];
+        assert_eq!(e.datagram(Command::Bwr, &mut addr, &mut [0u8; 4]), 1);
+        let p = fprd(&mut e, REG_DC_PORT_TIMES as u16, 16);
+        let rx = u64::from_le_bytes(
+            fprd(&mut e, REG_DC_RECEIVE_TIME as u16, 8)
+                .try_into()
+                .unwrap(),
+        );
+        // port 0 latched the processing unit's time; the last in its chain has no return
+        assert_eq!(u32::from_le_bytes(p[0..4].try_into().unwrap()), rx as u32);
+        assert_eq!(u32::from_le_bytes(p[4..8].try_into().unwrap()), 0);
+        // an offset makes the system time; it reads live and advances with the wall
+        let target = 7_000_000_000_000u64;
+        let offset = target.wrapping_sub(rx);
+        fpwr(&mut e, REG_DC_OFFSET as u16, &offset.to_le_bytes());
+        let t0 = u64::from_le_bytes(
+            fprd(&mut e, REG_DC_SYSTEM_TIME as u16, 8)
+                .try_into()
+                .unwrap(),
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        let t1 = u64::from_le_bytes(
+            fprd(&mut e, REG_DC_SYSTEM_TIME as u16, 8)
+                .try_into()
+                .unwrap(),
+        );
+        assert!(t0 >= target && t0 - target < 1_000_000_000, "{t0}");
+        assert!(
+            (20_000_000..200_000_000).contains(&(t1 - t0)),
+            "{}",
+            t1 - t0
+        );
+        // SYNC0 counts once cyclic operation and SYNC0 are both active
+        fpwr(
+            &mut e,
+            REG_DC_START as u16,
+            &(t1 + 100_000_000).to_le_bytes(),
+        );
+        fpwr(
+            &mut e,
+            REG_DC_SYNC0_CYCLE as u16,
+            &1_000_000u32.to_le_bytes(),
+        );
+        assert_eq!(e.sync0(), None);
+        fpwr(&mut e, REG_DC_ACTIVATION as u16, &[0x03]);
+        assert_eq!(e.sync0(), Some((t1 + 100_000_000, 1_000_000)));
     }
 
     fn al(e: &mut Esc, req: u16) -> (u16, u16) {

@@ -8,9 +8,10 @@ use std::sync::Mutex;
 use std::time::Duration;
 
 use ethercrab::std::{ethercat_now, tx_rx_task};
-use ethercrab::subdevice_group::{Op, PreOp};
+use ethercrab::subdevice_group::{DcConfiguration, HasDc, Op, PreOp};
 use ethercrab::{
-    DefaultLock, MainDevice, MainDeviceConfig, PduStorage, RetryBehaviour, SubDeviceGroup, Timeouts,
+    DcSync, DefaultLock, MainDevice, MainDeviceConfig, PduStorage, RetryBehaviour, SubDeviceGroup,
+    Timeouts,
 };
 use futures_lite::future::block_on;
 use serde::Deserialize;
@@ -35,6 +36,37 @@ pub const CYCLE_ABOVE_LOOP: i32 = 5;
 pub const RXTX_ABOVE_LOOP: i32 = 10;
 
 pub type Group<S> = SubDeviceGroup<MAX_SUBDEVICES, MAX_PDI, DefaultLock, S>;
+pub type GroupDc<S> = SubDeviceGroup<MAX_SUBDEVICES, MAX_PDI, DefaultLock, S, HasDc>;
+
+/// The bus in OP: with SYNC0 running on the SubDevices that offer distributed clocks, or
+/// without (none offers them, or the rig file says `distributed_clocks = false`).
+pub enum OpGroup {
+    Plain(Group<Op>),
+    Synced(GroupDc<Op>),
+}
+
+/// `$body` with `$g` bound to the group inside either variant: the calls are the same, the
+/// types differ in their distributed-clock typestate.
+macro_rules! with_group {
+    ($group:expr, $g:ident => $body:expr) => {
+        match $group {
+            OpGroup::Plain($g) => $body,
+            OpGroup::Synced($g) => $body,
+        }
+    };
+}
+pub(crate) use with_group;
+
+/// Distributed clocks as a bring-up left them, for the run's record.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct DcState {
+    /// SYNC0's period [s], or None where no SYNC0 runs.
+    pub sync0_period: Option<f64>,
+    /// The SubDevices that run on SYNC0, by position.
+    pub synced: Vec<usize>,
+    /// Why not, where no SYNC0 runs.
+    pub why_not: Option<String>,
+}
 
 #[derive(Clone, Copy, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -74,6 +106,8 @@ pub struct BusConfig {
     pub priority: i32,
     /// Each tick waits for its frame (`cyclic`), for an emulated drive cycling on frames.
     pub lockstep: bool,
+    /// Run SYNC0 at the control period on every SubDevice that offers distributed clocks.
+    pub distributed_clocks: bool,
 }
 
 impl BusConfig {
@@ -139,7 +173,10 @@ fn maindevice(
         MainDeviceConfig {
             // one resend before a frame counts as lost: a VM's scheduling hiccup is not a fault
             retry_behaviour: RetryBehaviour::Count(1),
-            ..MainDeviceConfig::default()
+            // the static drift compensation at start-up: 10 000 frames is ethercrab's default
+            // and the ETG's advice for a large network; 2 000 settle a short chain, and the
+            // cyclic exchange keeps compensating (FRMW of the system time in every frame)
+            dc_static_sync_iterations: 2_000,
         },
     )));
     *slot = Some((iface.to_string(), md));
@@ -184,6 +221,7 @@ pub fn scan(iface: &str) -> Result<serde_json::Value, String> {
                 "name": sd.name(), "vendor": format!("{:#010x}", id.vendor_id),
                 "product": format!("{:#010x}", id.product_id), "revision": format!("{:#010x}", id.revision),
                 "serial": id.serial, "state": format!("{state}"), "al_status_code": format!("{code}"),
+                "distributed_clocks": format!("{:?}", sd.dc_support()),
                 "pdos": pdos,
             }));
         }
@@ -206,10 +244,12 @@ async fn sdo<T: ethercrab::EtherCrabWireWrite + Copy>(
 
 /// Bring the bus to OP as the rig file describes it: the group in OP and the working counter
 /// its exchange must return. An error says what did not match.
-pub fn bring_up(cfg: &BusConfig) -> Result<(&'static MainDevice<'static>, Group<Op>, u16), String> {
+pub fn bring_up(
+    cfg: &BusConfig,
+) -> Result<(&'static MainDevice<'static>, OpGroup, u16, DcState), String> {
     let md = maindevice(&cfg.interface, cfg.frame_timeout, cfg.priority)?;
     let cpm = cfg.scaling.counts_per_metre;
-    let group = block_on(async {
+    let (group, dc) = block_on(async {
         // the first frames of a process can meet a cold receive thread: try the start-up
         // three times before calling the bus absent
         let mut attempt = 0;
@@ -304,33 +344,77 @@ pub fn bring_up(cfg: &BusConfig) -> Result<(&'static MainDevice<'static>, Group<
             sdo(&analog, "analog", 0x1C13, n as u8 + 1, 0x1A00 + n).await?;
         }
         sdo(&analog, "analog", 0x1C13, 0, 4u8).await?;
-        group
+        let offering: Vec<usize> = group
+            .iter(md)
+            .enumerate()
+            .filter(|(_, sd)| sd.dc_support().any())
+            .map(|(i, _)| i)
+            .collect();
+        let to_op = |e: ethercrab::error::Error| format!("taking the bus to OP: {e}");
+        if !cfg.distributed_clocks || offering.is_empty() {
+            let why = if cfg.distributed_clocks {
+                "no SubDevice offers distributed clocks"
+            } else {
+                "backend.distributed_clocks = false"
+            };
+            let dc = DcState {
+                sync0_period: None,
+                synced: Vec::new(),
+                why_not: Some(why.into()),
+            };
+            return Ok((OpGroup::Plain(group.into_op(md).await.map_err(to_op)?), dc));
+        }
+        let mut group = group;
+        for (i, mut sd) in group.iter_mut(md).enumerate() {
+            if offering.contains(&i) {
+                sd.set_dc_sync(DcSync::Sync0);
+            }
+        }
+        let period = Duration::from_secs_f64(cfg.period);
+        let synced = group
+            .into_pre_op_pdi(md)
+            .await
+            .map_err(to_op)?
+            .configure_dc_sync(
+                md,
+                DcConfiguration {
+                    // the first pulse after the rest of the start-up, and process data
+                    // half a cycle after SYNC0, where it is furthest from the next one
+                    start_delay: Duration::from_millis(100),
+                    sync0_period: period,
+                    sync0_shift: period / 2,
+                },
+            )
+            .await
+            .map_err(|e| format!("configuring distributed clocks (SYNC0): {e}"))?
             .into_op(md)
             .await
-            .map_err(|e| format!("taking the bus to OP: {e}"))
+            .map_err(to_op)?;
+        let dc = DcState {
+            sync0_period: Some(cfg.period),
+            synced: offering,
+            why_not: None,
+        };
+        Ok((OpGroup::Synced(synced), dc))
     })?;
     let mut expected_wkc = 0u16;
-    for sd in group.iter(md) {
-        let io = sd.io_raw();
-        expected_wkc += if io.outputs().is_empty() { 0 } else { 2 }
-            + if io.inputs().is_empty() { 0 } else { 1 };
-    }
-    let (drive_in, analog_in) = {
-        let d = group
-            .subdevice(md, cfg.drive.position)
-            .map_err(|e| e.to_string())?;
-        let a = group
-            .subdevice(md, cfg.analog.position)
-            .map_err(|e| e.to_string())?;
+    let (drive_in, analog_in) = with_group!(&group, g => {
+        for sd in g.iter(md) {
+            let io = sd.io_raw();
+            expected_wkc += if io.outputs().is_empty() { 0 } else { 2 }
+                + if io.inputs().is_empty() { 0 } else { 1 };
+        }
+        let d = g.subdevice(md, cfg.drive.position).map_err(|e| e.to_string())?;
+        let a = g.subdevice(md, cfg.analog.position).map_err(|e| e.to_string())?;
         let dl = d.io_raw().inputs().len();
         let al = a.io_raw().inputs().len();
         (dl, al)
-    };
+    });
     if drive_in != 12 || analog_in != 16 {
         return Err(format!(
             "the bus maps {drive_in} input bytes for the drive and {analog_in} for the analog terminal; \
              this backend needs 12 and 16"
         ));
     }
-    Ok((md, group, expected_wkc))
+    Ok((md, group, expected_wkc, dc))
 }

@@ -64,7 +64,7 @@ def scan_cmd(
     iface: Annotated[str, typer.Argument(help="network interface of the bus")],
     as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
 ) -> None:
-    """The SubDevices on IFACE: position, identity, AL state and PDOs."""
+    """The SubDevices on IFACE: position, identity, AL state, distributed clocks and PDOs."""
     from vivrig import _core
 
     try:
@@ -75,11 +75,13 @@ def scan_cmd(
         typer.echo(json.dumps(found, indent=2))
         return
     t = Table(title=f"EtherCAT on {iface}: {len(found['subdevices'])} SubDevice(s)")
-    for col in ("pos", "address", "name", "vendor", "product", "state", "PDOs"):
+    for col in ("pos", "address", "name", "vendor", "product", "state", "DC", "PDOs"):
         t.add_column(col)
     for s in found["subdevices"]:
         pdos = "; ".join(f"{p['direction']} {p['pdo']}: {', '.join(p['entries'])}" for p in s["pdos"])
-        t.add_row(str(s["position"]), s["address"], s["name"], s["vendor"], s["product"], s["state"], pdos)
+        dc = {"None": "none", "RefOnly": "receive times only", "Bits64": "64-bit", "Bits32": "32-bit"}
+        t.add_row(str(s["position"]), s["address"], s["name"], s["vendor"], s["product"], s["state"],
+                  dc.get(s["distributed_clocks"], s["distributed_clocks"]), pdos)  # fmt: skip
     console.print(t)
 
 

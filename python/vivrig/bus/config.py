@@ -63,6 +63,10 @@ class EthercatBackend(_B):
     following_window_m: Positive = Field(
         0.005, description="largest |position commanded loop.delay_s ago − measured position|"
     )
+    distributed_clocks: bool = Field(
+        True,
+        description="run SYNC0 at the control period on every SubDevice that offers distributed clocks",
+    )
     exchange: Literal["async", "lockstep"] = Field(
         "async",
         description="async: the loop never waits for its frame; lockstep: each tick waits for it "

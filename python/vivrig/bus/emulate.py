@@ -99,6 +99,7 @@ def master_config(L: RunRequest) -> str:
         "watchdog": b.watchdog_s, "wkc_limit": b.wkc_limit, "frame_timeout": b.frame_timeout_s,
         "following_window": b.following_window_m, "delay": L.rig.loop.delay_s, "period": L.rig.loop.period,
         "priority": b.loop_priority, "lockstep": b.exchange == "lockstep",
+        "distributed_clocks": b.distributed_clocks,
     })  # fmt: skip
 
 

@@ -347,13 +347,15 @@ pub fn bring_up(
         let offering: Vec<usize> = group
             .iter(md)
             .enumerate()
-            .filter(|(_, sd)| sd.dc_support().any())
+            // SYNC0 needs the enhanced activation registers; a clock that only latches
+            // receive times still takes part in the delay measurement, not in SYNC0
+            .filter(|(_, sd)| sd.dc_support().enhanced())
             .map(|(i, _)| i)
             .collect();
         let to_op = |e: ethercrab::error::Error| format!("taking the bus to OP: {e}");
         if !cfg.distributed_clocks || offering.is_empty() {
             let why = if cfg.distributed_clocks {
-                "no SubDevice offers distributed clocks"
+                "no SubDevice offers distributed clocks with SYNC"
             } else {
                 "backend.distributed_clocks = false"
             };

@@ -487,13 +487,21 @@ def test_the_monitor_shows_the_buss_working_counter_errors_while_the_run_goes(em
     assert final["trip"] is None and final["bus"]["wkc_errors"] >= 5
 
 
+def _bus_rig_variant(folder: Path, old: str, new: str) -> Path:
+    """The shipped bus frequency-response experiment beside a copy of its rig with `old`
+    replaced by `new` once; both the emulator and the run read that rig."""
+    text = BUS_RIG.read_text()
+    assert old in text
+    (folder / "rig.toml").write_text(text.replace(old, new, 1))
+    exp = folder / "freqresp.toml"
+    exp.write_text(BUS_FREQRESP.read_text())
+    return exp
+
+
 def test_with_the_drive_on_its_own_clock_sync0_paces_its_cycles(emulator, tmp_path):
     """`exchange = "async"`: the emulated drive keeps wall-clock time and, with SYNC0 running,
     makes its cycles on the pulses: one per millisecond over the run, however the frames come."""
-    rig = tmp_path / "rig.toml"
-    rig.write_text(BUS_RIG.read_text().replace('exchange = "lockstep"', 'exchange = "async"'))
-    exp = tmp_path / "freqresp.toml"
-    exp.write_text(BUS_FREQRESP.read_text())
+    exp = _bus_rig_variant(tmp_path, 'exchange = "lockstep"', 'exchange = "async"')
     emu = emulator(exp)
     out = tmp_path / "async.h5"
     bus_run(exp, out, "duration_s=4")
@@ -515,10 +523,7 @@ def test_with_the_drive_on_its_own_clock_sync0_paces_its_cycles(emulator, tmp_pa
 def test_without_distributed_clocks_the_bus_runs_on_frames_alone(emulator, tmp_path):
     """`distributed_clocks = false` (or SubDevices without SYNC): no SYNC0, the plain exchange,
     and the record says why."""
-    rig = tmp_path / "rig.toml"
-    rig.write_text(BUS_RIG.read_text().replace("[backend]\n", "[backend]\ndistributed_clocks = false\n", 1))
-    exp = tmp_path / "freqresp.toml"
-    exp.write_text(BUS_FREQRESP.read_text())
+    exp = _bus_rig_variant(tmp_path, "[backend]\n", "[backend]\ndistributed_clocks = false\n")
     emu = emulator(exp)
     out = tmp_path / "plain.h5"
     bus_run(exp, out, "duration_s=3")

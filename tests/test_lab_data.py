@@ -119,8 +119,12 @@ def test_malformed_inputs_are_named_errors_with_exit_code_2(tmp_path, record):
         (["analyze", bad["wrong_type"]], "channel 'y' cannot be read"),
         (["analyze", sidecar_csv], "not UTF-8"),
     ]
-    for argv, says in rows:
-        p = vivrig(*argv)
+    # each a process of its own, refused before it writes anything: two at a time
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(2) as pool:
+        done = list(pool.map(lambda row: vivrig(*row[0]), rows))
+    for (argv, says), p in zip(rows, done, strict=True):
         assert p.returncode == 2, (argv, p.returncode, p.stdout[-300:], p.stderr[-500:])
         assert "Traceback" not in p.stderr, (argv, p.stderr[-800:])
         assert says in " ".join(p.stderr.split()), (argv, says, p.stderr[-500:])

@@ -63,15 +63,13 @@ struct Shared {
     waiter: std::sync::OnceLock<std::thread::Thread>,
     fault: AtomicU8,
     stats: Mutex<BusStats>,
-    /// `stats`' frames, lost and working-counter errors again, readable without the lock
+    /// Frames sent, frames lost, working-counter errors: atomics, so that the loop reads them
+    /// for the live view without the lock.
     counters: [AtomicU64; 3],
 }
 
 #[derive(Clone, Debug, Default)]
 struct BusStats {
-    frames: u64,
-    lost: u64,
-    wkc_errors: u64,
     /// Exchanges the loop asked for while one was still under way: sent late, as one.
     coalesced: u64,
     round_trip: Histogram,
@@ -174,10 +172,8 @@ fn bus_thread(
                     });
                 }
                 if let Ok(mut st) = sh.stats.lock() {
-                    st.frames += 1;
                     st.coalesced += u64::from(n - 1);
                     st.round_trip.record(rtt);
-                    st.wkc_errors += u64::from(!wkc_ok);
                     if let Some(off) = after_sync0 {
                         st.after_sync0.record(off.as_secs_f64());
                     }
@@ -191,10 +187,6 @@ fn bus_thread(
                 }
             }
             Err(_) => {
-                if let Ok(mut st) = sh.stats.lock() {
-                    st.frames += 1;
-                    st.lost += 1;
-                }
                 sh.counters[0].fetch_add(1, Ordering::Relaxed);
                 sh.counters[1].fetch_add(1, Ordering::Relaxed);
                 Err(FAULT_LOST)
@@ -248,6 +240,9 @@ pub struct EthercatBackend {
     /// show now is the one commanded `cfg.delay` ago. Sized at open, never grown.
     y_history: Vec<f64>,
     head: usize,
+    /// `cfg.delay` in ticks: whole ticks and the fraction of one more.
+    delay_whole: usize,
+    delay_frac: f64,
     /// Inputs came back since the last tick: the only ticks a following error can be judged on.
     fresh: bool,
 }
@@ -255,17 +250,14 @@ pub struct EthercatBackend {
 /// Ticks of zero velocity between the end-of-run ramp and the drive's shutdown.
 const END_HOLD_TICKS: u32 = 20;
 
-/// The loop's delay in ticks, as (fraction, whole ticks); at most 1 s is kept.
-fn delay_ticks(cfg: &BusConfig) -> (f64, usize) {
-    let ticks = (cfg.delay / cfg.period).clamp(0.0, 1.0 / cfg.period);
-    (ticks.fract(), ticks.floor() as usize)
-}
-
 impl EthercatBackend {
     /// Bring the bus to OP (`master::bring_up`) and start its thread. No process data flow
     /// until `enable`: the drive's watchdog starts with the first exchange.
     pub fn open(cfg: BusConfig) -> Result<Self, String> {
         let (md, group, expected_wkc, dc) = bring_up(&cfg)?;
+        // at most 1 s of history is kept
+        let delay = (cfg.delay / cfg.period).clamp(0.0, 1.0 / cfg.period);
+        let (delay_whole, delay_frac) = (delay.floor() as usize, delay.fract());
         let sh = Arc::new(Shared {
             outputs: AtomicU64::new(0),
             requests: AtomicU32::new(0),
@@ -307,8 +299,10 @@ impl EthercatBackend {
             target: 0,
             fault: None,
             y_integrated: 0.0,
-            y_history: vec![0.0; delay_ticks(&cfg).1 + 2],
+            y_history: vec![0.0; delay_whole + 2],
             head: 0,
+            delay_whole,
+            delay_frac,
             cfg,
             fresh: false,
         })
@@ -512,7 +506,7 @@ impl Backend for EthercatBackend {
         self.head = (self.head + 1) % n;
         self.y_history[self.head] = self.y_integrated;
         // the command `delay` ago, between the two ticks around it
-        let (frac, whole) = delay_ticks(&self.cfg);
+        let (whole, frac) = (self.delay_whole, self.delay_frac);
         let at = |k: usize| self.y_history[(self.head + n - k) % n];
         let expected = at(whole) + frac * (at(whole + 1) - at(whole));
         if std::mem::take(&mut self.fresh)
@@ -540,10 +534,11 @@ impl Backend for EthercatBackend {
 
     fn report(&self) -> Option<serde_json::Value> {
         let st = self.sh.stats.lock().ok()?.clone();
+        let c = self.live_counters()?;
         let h = &st.round_trip;
         Some(serde_json::json!({
             "kind": "ethercat", "interface": self.cfg.interface,
-            "frames": st.frames, "frames_lost": st.lost, "wkc_errors": st.wkc_errors,
+            "frames": c.frames, "frames_lost": c.lost, "wkc_errors": c.wkc_errors,
             "requests_coalesced": st.coalesced,
             "round_trip_s": {"p50": h.quantile(0.5), "p99": h.quantile(0.99), "max": h.max(),
                              "count": h.count()},

@@ -482,10 +482,7 @@ impl Esc {
             self.mem[REG_DC_RECEIVE_TIME..REG_DC_RECEIVE_TIME + 8]
                 .copy_from_slice(&t.to_le_bytes());
         }
-        if overlaps(a, n, REG_DC_SYSTEM_TIME, REG_DC_SYSTEM_TIME + 8)
-            && a == REG_DC_SYSTEM_TIME
-            && n >= 4
-        {
+        if a == REG_DC_SYSTEM_TIME && n >= 4 {
             // the reference's time, distributed: the difference is what drift control would
             // correct; these clocks share one oscillator, so it only shows (sign-magnitude)
             let written = if n >= 8 {

@@ -58,7 +58,7 @@ macro_rules! with_group {
 pub(crate) use with_group;
 
 /// Distributed clocks as a bring-up left them, for the run's record.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Debug)]
 pub struct DcState {
     /// SYNC0's period [s], or None where no SYNC0 runs.
     pub sync0_period: Option<f64>,

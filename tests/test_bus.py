@@ -464,7 +464,14 @@ def test_the_monitor_shows_the_buss_working_counter_errors_while_the_run_goes(em
         deadline = time.time() + 60
         while time.time() < deadline:
             try:
-                async with aiohttp.ClientSession() as s, s.ws_connect(f"ws://127.0.0.1:{port}/ws") as ws:
+                # a handshake that a loaded VM leaves unanswered is tried again, not waited on
+                # for aiohttp's default five minutes (seen once in CI)
+                timeout = aiohttp.ClientTimeout(total=None, sock_connect=5, sock_read=10)
+                ws_timeout = aiohttp.ClientWSTimeout(ws_receive=10, ws_close=5)
+                async with (
+                    aiohttp.ClientSession(timeout=timeout) as s,
+                    s.ws_connect(f"ws://127.0.0.1:{port}/ws", timeout=ws_timeout) as ws,
+                ):
                     async for msg in ws:
                         if msg.type != aiohttp.WSMsgType.BINARY:
                             continue
@@ -472,14 +479,18 @@ def test_the_monitor_shows_the_buss_working_counter_errors_while_the_run_goes(em
                         head = json.loads(msg.data[4 : 4 + n])
                         if head["timing"].get("bus_wkc_errors", 0) >= 5 or head["verdict"]:
                             return head
-            except aiohttp.ClientError:
-                await asyncio.sleep(0.2)  # the page is not up yet
+            except (aiohttp.ClientError, TimeoutError):
+                await asyncio.sleep(0.2)  # the page is not up yet, or did not answer
         raise AssertionError("the monitor never showed the bus's counters")
 
     try:
         head = asyncio.run(watch())
     finally:
-        proc.wait(60)
+        try:
+            proc.wait(60)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            raise
     assert head["verdict"] == "", head["verdict"]  # seen while the run was going
     tm = head["timing"]
     assert tm["bus_wkc_errors"] >= 5 and tm["bus_frames"] > 1000 and tm["bus_frames_lost"] == 0, tm

@@ -545,3 +545,62 @@ def test_without_distributed_clocks_the_bus_runs_on_frames_alone(emulator, tmp_p
     assert not [e for e in emu.events if e["event"] == "sync0"]
     with h5py.File(out, "r") as f:
         assert f.attrs["verdict"] != "aborted" and len(f["channels/t"]) >= 1200
+
+
+STOP_DURING_BRING_UP = """
+import json, sys, threading, time
+from vivrig.bus.emulate import master_config
+from vivrig.runtime.experiment import load_experiment
+from vivrig.runtime.run import build_run
+
+L = load_experiment(sys.argv[1], ["duration_s=20"])
+run, _ = build_run(L)
+errors, reads, started = [], [], threading.Event()
+
+def watch():  # the live view's and the stop button's calls, from a thread of their own
+    started.set()
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            reads.append((time.monotonic(), run.live_timing()["ticks"], run.phase()))
+            if len(reads) == 1:
+                run.request_stop()
+            if reads[-1][2] == "stopped":
+                return
+        except Exception as e:
+            errors.append(repr(e))
+        time.sleep(0.002)
+
+t = threading.Thread(target=watch)
+t.start()
+started.wait()
+t0 = time.monotonic()
+run.start_bus(master_config(L), 0)
+t1 = time.monotonic()
+while not run.is_done():
+    time.sleep(0.01)
+t.join()
+out = json.loads(run.outcome_json())
+during = sum(1 for r in reads if t0 <= r[0] <= t1)
+print(json.dumps({"errors": errors, "reads_during_bring_up": during, "bring_up_s": t1 - t0,
+                  "trip": out["trip"], "trip_time": out["trip_time"], "sim_time": out["sim_time"]}))
+"""
+
+
+def test_the_live_view_reads_and_a_stop_reach_a_run_while_its_bus_comes_up(emulator, tmp_path):
+    """Bringing the bus to OP takes tens of milliseconds here (a rig's takes longer: the
+    distributed clocks' static drift compensation, slower SubDevices). A live view reading the run's timing meanwhile gets it, not an
+    error (once it got "Already mutably borrowed", which made the monitor's websocket handler
+    fail on every frame); and a stop asked meanwhile stops the run on its first ticks instead
+    of being lost with a handle the started run no longer used."""
+    emulator(BUS_FREQRESP)
+    script = tmp_path / "stop_during_bring_up.py"
+    script.write_text(STOP_DURING_BRING_UP)
+    p = subprocess.run([sys.executable, str(script), str(BUS_FREQRESP)], capture_output=True, text=True,
+                       timeout=120)  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    got = json.loads(p.stdout.strip().splitlines()[-1])
+    assert got["errors"] == [], got
+    assert got["reads_during_bring_up"] >= 3, got
+    assert got["trip"] == "stop requested" and got["trip_time"] < 0.05, got
+    assert got["sim_time"] < 2.0, got  # the stop's ramp and the after-stop time, not 20 s

@@ -122,6 +122,22 @@ def test_a_requested_stop_is_a_controlled_stop(request_free):
     assert PHASES.index("stopping") in codes
 
 
+def test_a_stop_asked_before_a_wall_clock_start_stops_the_run_on_its_first_tick(request_free):
+    """Starting in wall-clock time builds the run anew on its clock; the handle the caller had
+    before (the monitor's stop button, its timing) is still the started run's."""
+    run, _ = build_run(request_free)
+    run.request_stop()
+    run.start_realtime(0)
+    deadline = time.monotonic() + 10
+    while not run.is_done() and time.monotonic() < deadline:
+        assert run.live_timing()["ticks"] >= 0  # a read while the run goes is never refused
+        time.sleep(0.01)
+    out = json.loads(run.outcome_json())
+    assert out["trip"] == "stop requested" and out["trip_time"] == 0.0, out["trip"]
+    assert out["sim_time"] < 1.0, "the run stopped at once, not after its 20 s"
+    assert run.phase() == "stopped" and run.live_timing()["ticks"] == out["ticks"]
+
+
 class SlowView(LiveSink):
     """A live view slower than the loop: it keeps up with none of the blocks after its first."""
 

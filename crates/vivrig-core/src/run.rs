@@ -472,6 +472,15 @@ impl<B: Backend, C: Clock, L: Law> Run<B, C, L> {
         self.shared.clone()
     }
 
+    /// This run, publishing through `shared` instead of a handle of its own: a caller that
+    /// handed out `shared` before the run was built (to a live view, to a stop button) keeps
+    /// reading this run through it, and a stop asked meanwhile stops it on its first tick.
+    pub fn sharing(mut self, shared: Arc<Shared>) -> Self {
+        shared.phase.store(self.phase as u8, Ordering::Release);
+        self.shared = shared;
+        self
+    }
+
     pub fn transitions(&self) -> impl Iterator<Item = &Transition> {
         self.transitions[..self.n_transitions].iter().flatten()
     }
@@ -983,6 +992,22 @@ mod tests {
             Some("drive: fault 0x7500 on enable")
         );
         assert_eq!((r.backend.y, ring.len()), (0.0, 0));
+    }
+
+    #[test]
+    fn a_run_built_sharing_a_handle_answers_to_it_and_publishes_through_it() {
+        let ring = Ring::new(1 << 16);
+        let first = sim(Drive::new(20.0), law(10.0, 250.0), Mode::Free, 10.0, 0.0);
+        let handle = first.shared();
+        handle.request_stop(); // asked before the run that goes was built
+        let mut r =
+            sim(Drive::new(20.0), law(10.0, 250.0), Mode::Free, 10.0, 0.0).sharing(handle.clone());
+        r.enable().unwrap();
+        while r.tick(&ring) {}
+        let out = r.outcome(&ring);
+        assert_eq!(out.trip.map(|t| (t.0, t.1)), Some((Trip::Requested, 0.0)));
+        assert_eq!(handle.phase(), Phase::Stopped);
+        assert_eq!(handle.live_timing().ticks, out.stats.ticks);
     }
 
     #[test]

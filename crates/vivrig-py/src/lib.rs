@@ -7,7 +7,7 @@
 
 mod bus;
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 
 use numpy::ndarray::Array2;
@@ -180,25 +180,54 @@ enum Driver {
 
 /// One run of the digital twin, built from its JSON configuration, in simulated or
 /// wall-clock time.
-#[pyclass(name = "TwinRun", module = "vivrig._core")]
+///
+/// Frozen, so that the reads another thread makes while the run starts or goes (the live
+/// view's `live_timing`, its stop button's `request_stop`) never meet a borrow: they go
+/// through `shared`, one handle for the run's whole life, even where starting it builds the
+/// run anew on another backend. The driver's lock is never held while the GIL is released,
+/// so no thread waiting on it can hold the GIL another needs back.
+#[pyclass(name = "TwinRun", module = "vivrig._core", frozen)]
 struct PyTwinRun {
     config: RunConfig,
     ring: Arc<Ring>,
     shared: Arc<Shared>,
-    driver: Driver,
+    driver: Mutex<Driver>,
 }
 
 impl PyTwinRun {
+    fn driver(&self) -> MutexGuard<'_, Driver> {
+        // a panic while it was held left a driver still whole (each change is one assignment)
+        self.driver.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The configured simulated run, taken out to be started another way; an error where
+    /// the run has already started.
+    fn take_configured(&self, what: &str) -> PyResult<Box<SimRun>> {
+        let mut d = self.driver();
+        match std::mem::replace(&mut *d, Driver::Taken) {
+            Driver::Sim(r) if r.phase() == Phase::Configured => Ok(r),
+            other => {
+                *d = other;
+                Err(PyRuntimeError::new_err(format!(
+                    "{what}: the run has already started"
+                )))
+            }
+        }
+    }
+
     /// Start a configured real-time run on its own thread, on any backend.
     fn launch<B: Backend + Send + 'static>(
-        &mut self,
+        &self,
         run: Run<FaultyBackend<B>, FaultyClock<RtClock>, RunLaw>,
         priority: i32,
     ) -> PyResult<()> {
-        self.shared = run.shared();
-        let handle = spawn_realtime(run, self.ring.clone(), priority)
-            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        self.driver = Driver::Realtime(handle);
+        let handle = spawn_realtime(
+            run.sharing(self.shared.clone()),
+            self.ring.clone(),
+            priority,
+        )
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        *self.driver() = Driver::Realtime(handle);
         Ok(())
     }
 }
@@ -213,99 +242,98 @@ impl PyTwinRun {
             ring: Arc::new(Ring::new(config.ring_capacity)),
             shared: run.shared(),
             config,
-            driver: Driver::Sim(Box::new(run)),
+            driver: Mutex::new(Driver::Sim(Box::new(run))),
         })
     }
 
     /// Simulated time: enable on the first call, then run until done or until `chunk` log
     /// records wait in the ring. Returns True while the run goes on.
-    fn run_chunk(&mut self, py: Python<'_>, chunk: usize) -> PyResult<bool> {
-        let ring = self.ring.clone();
-        match &mut self.driver {
-            Driver::Sim(r) => {
-                if r.phase() == Phase::Configured {
-                    // a refusal leaves the run faulted with its reason, reported in `outcome`
-                    let _ = r.enable();
-                }
-                let more = py.allow_threads(|| r.run_chunk(&ring, chunk));
-                if !more {
-                    let out = r.outcome(&ring);
-                    self.driver = Driver::Finished(Box::new(out), None);
-                }
-                Ok(more)
+    fn run_chunk(&self, py: Python<'_>, chunk: usize) -> PyResult<bool> {
+        let taken = std::mem::replace(&mut *self.driver(), Driver::Taken);
+        let mut r = match taken {
+            Driver::Sim(r) => r,
+            Driver::Finished(..) => {
+                *self.driver() = taken;
+                return Ok(false);
             }
-            Driver::Finished(..) => Ok(false),
-            _ => Err(PyRuntimeError::new_err(
-                "run_chunk: this run is a real-time run",
-            )),
+            other => {
+                *self.driver() = other;
+                return Err(PyRuntimeError::new_err(
+                    "run_chunk: this run is a real-time run",
+                ));
+            }
+        };
+        if r.phase() == Phase::Configured {
+            // a refusal leaves the run faulted with its reason, reported in `outcome`
+            let _ = r.enable();
         }
+        let ring = self.ring.clone();
+        let (r, more) = py.allow_threads(move || {
+            let more = r.run_chunk(&ring, chunk);
+            (r, more)
+        });
+        *self.driver() = if more {
+            Driver::Sim(r)
+        } else {
+            Driver::Finished(Box::new(r.outcome(&self.ring)), None)
+        };
+        Ok(more)
     }
 
     /// Simulated time on its own thread, waiting for the drain when the ring fills: drain
     /// with `drain` while it runs, on this thread.
-    fn start_simulated(&mut self) -> PyResult<()> {
-        let Driver::Sim(r) = std::mem::replace(&mut self.driver, Driver::Taken) else {
-            return Err(PyRuntimeError::new_err(
-                "start_simulated: the run has already started",
-            ));
-        };
-        if r.phase() != Phase::Configured {
-            self.driver = Driver::Sim(r);
-            return Err(PyRuntimeError::new_err(
-                "start_simulated: the run has already started",
-            ));
+    fn start_simulated(&self) -> PyResult<()> {
+        let r = self.take_configured("start_simulated")?;
+        match spawn_simulated(*r, self.ring.clone()) {
+            Ok(handle) => {
+                *self.driver() = Driver::SimThread(handle);
+                Ok(())
+            }
+            Err(e) => Err(PyRuntimeError::new_err(e.to_string())),
         }
-        let handle = spawn_simulated(*r, self.ring.clone())
-            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        self.driver = Driver::SimThread(handle);
-        Ok(())
     }
 
     /// Wall-clock time: the run on its own thread (SCHED_FIFO and mlockall where permitted).
     /// Drain the ring with `drain` while it runs.
-    fn start_realtime(&mut self, priority: i32) -> PyResult<()> {
-        match &self.driver {
-            Driver::Sim(r) if r.phase() == Phase::Configured => {}
-            _ => {
-                return Err(PyRuntimeError::new_err(
-                    "start_realtime: the run has already started",
-                ))
+    fn start_realtime(&self, priority: i32) -> PyResult<()> {
+        let sim = self.take_configured("start_realtime")?;
+        let period = self.config.period;
+        match self.config.twin_run(RtClock::new(period)) {
+            Ok(run) => self.launch(run, priority),
+            Err(e) => {
+                *self.driver() = Driver::Sim(sim);
+                Err(value_error(e))
             }
         }
-        let period = self.config.period;
-        let run = self
-            .config
-            .twin_run(RtClock::new(period))
-            .map_err(value_error)?;
-        self.launch(run, priority)
     }
 
     /// Run in real time over an EtherCAT bus instead of the twin: `bus_json` is the rig
     /// file's `[backend]` (`vivrig_bus::master::BusConfig`). The bus is brought to OP here,
-    /// before the loop starts; an error says what on the bus did not match.
-    fn start_bus(&mut self, py: Python<'_>, bus_json: &str, priority: i32) -> PyResult<()> {
-        match &self.driver {
-            Driver::Sim(r) if r.phase() == Phase::Configured => {}
-            _ => {
-                return Err(PyRuntimeError::new_err(
-                    "start_bus: the run has already started",
-                ))
+    /// before the loop starts; an error says what on the bus did not match. A stop asked
+    /// meanwhile stops the run on its first tick.
+    fn start_bus(&self, py: Python<'_>, bus_json: &str, priority: i32) -> PyResult<()> {
+        let bus = BusConfig::from_json(bus_json).map_err(value_error)?;
+        let sim = self.take_configured("start_bus")?;
+        let period = self.config.period;
+        let run = py
+            .allow_threads(|| EthercatBackend::open(bus))
+            .map_err(PyRuntimeError::new_err)
+            .and_then(|backend| {
+                self.config
+                    .run_on(backend, RtClock::new(period))
+                    .map_err(value_error)
+            });
+        match run {
+            Ok(run) => self.launch(run, priority),
+            Err(e) => {
+                *self.driver() = Driver::Sim(sim);
+                Err(e)
             }
         }
-        let bus = BusConfig::from_json(bus_json).map_err(value_error)?;
-        let backend = py
-            .allow_threads(|| EthercatBackend::open(bus))
-            .map_err(PyRuntimeError::new_err)?;
-        let period = self.config.period;
-        let run = self
-            .config
-            .run_on(backend, RtClock::new(period))
-            .map_err(value_error)?;
-        self.launch(run, priority)
     }
 
     fn is_done(&self) -> bool {
-        match &self.driver {
+        match &*self.driver() {
             Driver::Finished(..) => true,
             Driver::Realtime(h) => h.is_finished(),
             Driver::SimThread(h) => h.is_finished(),
@@ -362,20 +390,23 @@ impl PyTwinRun {
     }
 
     /// The run's summary once it is done, as JSON.
-    fn outcome_json(&mut self, py: Python<'_>) -> PyResult<String> {
-        let panicked = |_| PyRuntimeError::new_err("the run's thread panicked");
-        match std::mem::replace(&mut self.driver, Driver::Taken) {
-            Driver::Realtime(h) => {
-                let (out, grant) = py.allow_threads(|| h.join()).map_err(panicked)?;
-                self.driver = Driver::Finished(Box::new(out), Some(grant));
-            }
-            Driver::SimThread(h) => {
-                let out = py.allow_threads(|| h.join()).map_err(panicked)?;
-                self.driver = Driver::Finished(Box::new(out), None);
-            }
-            other => self.driver = other,
-        }
-        let Driver::Finished(out, grant) = &self.driver else {
+    fn outcome_json(&self, py: Python<'_>) -> PyResult<String> {
+        let panicked = || PyRuntimeError::new_err("the run's thread panicked");
+        let taken = std::mem::replace(&mut *self.driver(), Driver::Taken);
+        let finished = match taken {
+            Driver::Realtime(h) => match py.allow_threads(|| h.join()) {
+                Ok((out, grant)) => Driver::Finished(Box::new(out), Some(grant)),
+                Err(_) => return Err(panicked()),
+            },
+            Driver::SimThread(h) => match py.allow_threads(|| h.join()) {
+                Ok(out) => Driver::Finished(Box::new(out), None),
+                Err(_) => return Err(panicked()),
+            },
+            other => other,
+        };
+        let mut d = self.driver();
+        *d = finished;
+        let Driver::Finished(out, grant) = &*d else {
             return Err(PyRuntimeError::new_err("outcome: the run has not finished"));
         };
         Ok(out.summary(grant.as_ref()).to_string())

@@ -479,6 +479,7 @@ def test_the_monitor_shows_the_buss_working_counter_errors_while_the_run_goes(em
                         head = json.loads(msg.data[4 : 4 + n])
                         if head["timing"].get("bus_wkc_errors", 0) >= 5 or head["verdict"]:
                             return head
+                await asyncio.sleep(0.2)  # closed by the server: asked again, not hammered
             except (aiohttp.ClientError, TimeoutError):
                 await asyncio.sleep(0.2)  # the page is not up yet, or did not answer
         raise AssertionError("the monitor never showed the bus's counters")

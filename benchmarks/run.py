@@ -29,6 +29,9 @@ veth      raw-socket round trips over the veth pair the bus tests use (an echo i
           5 000 frames at 1.25 kHz), with the sender at ordinary priority, at SCHED_FIFO 80,
           and at SCHED_FIFO 80 with the kernel's ksoftirqd threads raised to SCHED_FIFO 95: what
           real-time priority does to a frame on this kernel (docs/bus.md, Timing). Needs root.
+structures  the nonlinear virtual structures (cubic, piecewise, quadratic + Coulomb + harvester)
+          in the twin benchmark's run: throughput against the linear structure's in the same
+          process (target >= 80 %), and the accuracy checks of docs/structures.md.
 cli       start-up of `vivrig --version` and `vivrig --help` as a user types them (a new Python
           process each), beside a bare `python -c pass` in the same run: target under 0.3 s.
 
@@ -141,6 +144,41 @@ def bench_twin(duration: float = 600.0) -> dict:
         "dlsim_x_realtime": duration / t_dlsim,
         "closed_loop_states_dlsim": int(np.asarray(cl.A).shape[0]),
         "targets": {"x_realtime": 5000, "speedup_over_dlsim": 50},
+    }
+
+
+STRUCTURE_VARIANTS = {
+    "cubic": ["structure.spring.kind=cubic", "structure.spring.k3_over_k1_per_m2=100"],
+    "piecewise": ["structure.spring.kind=piecewise", "structure.spring.breaks_m=[-0.02, 0.02]",
+                  "structure.spring.stiffness_ratios=[4.0, 1.0, 4.0]"],
+    "damping laws": ["structure.damper.quadratic_N_s2_m2=2", "structure.damper.coulomb_N=0.1",
+                     "structure.damper.zeta_harvester=0.01"],
+}  # fmt: skip
+
+
+def bench_structures(duration: float = 600.0) -> dict:
+    """The nonlinear structures' throughput in the twin benchmark's 600 s free-vibration run,
+    against the linear structure's in the same process (interleaved, best of 5), and every
+    accuracy check of docs/structures.md (`vivrig.experiments.structures.run_all`)."""
+    from vivrig.experiments.structures import run_all
+    from vivrig.runtime.experiment import load_experiment
+
+    sets = [f"duration_s={duration}", "mode=free"]
+    exp = "examples/vcta/pluck.toml"
+    linear = load_experiment(exp, sets)
+    variants = {k: load_experiment(exp, [*sets, *v]) for k, v in STRUCTURE_VARIANTS.items()}
+    walls: dict[str, list[float]] = {"linear": [], **{k: [] for k in variants}}
+    for _ in range(5):
+        walls["linear"].append(_sim_wall(linear))
+        for k, L in variants.items():
+            walls[k].append(_sim_wall(L))
+    t_lin = min(walls["linear"])
+    return {
+        "sim_seconds": duration,
+        "linear_x_realtime": duration / t_lin,
+        "throughput_against_linear": {k: t_lin / min(walls[k]) for k in variants},
+        "target_throughput_against_linear": 0.8,
+        "checks": run_all(),
     }
 
 
@@ -647,5 +685,6 @@ if __name__ == "__main__":
         "bus": bench_bus,
         "bus-identify": bench_bus_identify,
         "veth": bench_veth,
+        "structures": bench_structures,
     }
     print(json.dumps({k: benches[k]() for k in which}, indent=2))

@@ -66,6 +66,22 @@ def test_pure_harmonics_recover_every_coefficient():
     assert s["omega_a"][0] == pytest.approx(5.0 * math.sqrt(4 / (4 + cm)), rel=tol)
 
 
+def test_a_cycles_force_gives_the_structure_it_sustains():
+    """A fluid force F_w = M ÿ + c ẏ + k y (M = m* ρ∇) on y = y0 sin ωt is what drives a
+    structure of stiffness k and damping c: k_eff and c_eff recover them, off resonance too,
+    and ζ is Eq. 7's c/(2 ω_n M)."""
+    M = C.m_star * MD
+    for w, k, c in ((5.2, 1.3 * M * 25.0, 0.9), (3.0, 0.7 * M * 25.0, 2.5)):
+        t = np.arange(0, 100, 1 / 400.0)
+        y, yd, ydd = 0.05 * np.sin(w * t), 0.05 * w * np.cos(w * t), -0.05 * w * w * np.sin(w * t)
+        fw = M * ydd + c * yd + k * y
+        r = Record(t=t, y=y, lift=fw - C.mass_outside * ydd, constants=C)
+        s = analyze(r).summary
+        assert s["k_eff"][0] == pytest.approx(k, rel=1e-4)
+        assert s["c_eff"][0] == pytest.approx(c, rel=1e-4)
+        assert s["zeta"][0] == pytest.approx(c / (2 * C.omega_n * M), rel=1e-4)
+
+
 def test_noise_and_higher_harmonics_stay_within_one_percent_of_c_l():
     """5 % noise on y and lift, and a third harmonic of 30 % of C_la in the lift."""
     a = analyze(synth(noise=0.05, harm=0.6, seed=3))
@@ -255,7 +271,7 @@ def test_csv_with_sidecar_and_cli_overrides(tmp_path):
     )  # fmt: skip
     j = json.loads(out.stdout)
     keys = {"A_D", "omega", "omega_f", "C_lv", "C_la", "C_l", "phi_deg", "C_m", "zeta", "C_d",
-            "F_c", "Re", "V_rn", "V_rm", "V_f", "omega_a"}  # fmt: skip
+            "F_c", "Re", "V_rn", "V_rm", "V_f", "omega_a", "k_eff", "c_eff", "P_harvest"}  # fmt: skip
     assert set(j["summary"]) == keys and j["n_cycles"] > 20
     assert j["summary"]["V_rn"]["mean"] == pytest.approx(2 * math.pi * 0.25 / (6.0 * 0.0762))
     assert j["summary"]["C_lv"]["mean"] == pytest.approx(0.3, rel=1e-3)

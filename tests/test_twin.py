@@ -174,6 +174,7 @@ def test_record_has_the_documented_layout(tmp_path):
             "f_ext_filtered",
             "u",
             "state",  # the run's phase per sample (the lifecycle)
+            "p_harvest",  # a virtual harvester's power: 0 here (docs/structures.md)
         }
         assert set(f["truth"]) >= {"y", "y_c", "fluid_lift", "fluid_drag"}
         n = len(f["channels/t"])

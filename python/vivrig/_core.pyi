@@ -57,3 +57,6 @@ def stop_distance(v: float, decel: float, lag: float, period: float) -> float: .
 def linear_structure_sections(
     mass: float, damping: float, stiffness: float, period: float, prewarp: float
 ) -> NDArray[np.float64]: ...
+def structure_forces(
+    structure_json: str, y: NDArray[np.float64], v: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...

@@ -112,19 +112,66 @@ def design(
         typer.Option(help="accept a controller pole on/outside |z| = 1 if the closed loop is stable"),
     ] = False,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    amplitude: Annotated[
+        list[float] | None,
+        typer.Option(
+            "--amplitude",
+            help="with an experiment file: the equivalent linear structure and its δζ at this amplitude [m]",
+        ),
+    ] = None,
+    sets: Annotated[
+        list[str] | None, typer.Option("--set", help="with an experiment file: key=value, as for vivrig run")
+    ] = None,
 ) -> None:
-    """Design the Eq. 29 controller for a simulated structure and predict its fidelity."""
-    from vivrig.config import load_rig
+    """Design the Eq. 29 controller for a simulated structure and predict its fidelity.
+
+    RIG_FILE may be an experiment file instead: its rig, structure (nonlinear springs and
+    dampers too) and compensation; with --amplitude, the describing function's equivalent
+    linear structure at each amplitude and the δζ the design gives it (docs/structures.md)."""
+    from vivrig.config import load_rig, read_toml
     from vivrig.design import design_controller
     from vivrig.shipped import find
 
-    rig = load_rig(find(rig_file))
-    st = _structure(rig, m_star, zeta, omega_n, M, B, K)
-    d = design_controller(rig, st, compensation, allow_unstable_controller=allow_unstable_controller)
-    if as_json:
-        typer.echo(json.dumps(d.to_json(), indent=2))
+    path = find(rig_file)
+    equivalent = None
+    if "mode" in read_toml(path):  # an experiment, not a rig
+        from vivrig.design.nonlinear import equivalents, nonlinear_structure
+        from vivrig.runtime.experiment import load_experiment
+
+        L = load_experiment(path, sets or [])
+        if any(x is not None for x in (m_star, zeta, omega_n, M, B, K)):
+            raise VivrigError(
+                "an experiment file gives the structure: drop --m-star/--zeta/--omega-n/--M/--B/--K"
+            )
+        rig, sp = L.rig, L.exp.structure
+        st = _structure(rig, sp.m_star, sp.zeta_c, sp.omega_n, None, None, None)
+        compensation = Compensation(L.exp.design.compensation)
+        allow_unstable_controller = allow_unstable_controller or L.exp.design.allow_unstable_controller
+        d = design_controller(rig, st, compensation, allow_unstable_controller=allow_unstable_controller)
+        if amplitude:
+            s = nonlinear_structure(L.exp, st, d.controller.law.mass, L.tables)
+            equivalent = equivalents(rig, st, s, compensation, amplitude)
     else:
-        _summary(d)
+        if amplitude or sets:
+            raise VivrigError("--amplitude and --set need an experiment file (its structure)")
+        rig = load_rig(path)
+        st = _structure(rig, m_star, zeta, omega_n, M, B, K)
+        d = design_controller(rig, st, compensation, allow_unstable_controller=allow_unstable_controller)
+    if as_json:
+        out = d.to_json()
+        if equivalent is not None:
+            out["equivalent_linear"] = [e.to_json() for e in equivalent]
+        typer.echo(json.dumps(out, indent=2))
+        return
+    _summary(d)
+    if equivalent is not None:
+        t = Table(title="equivalent linear structure at amplitude (describing function)")
+        for col in ("A [m]", "ω_eq [rad/s]", "k_eq [N/m]", "c_eq [N s/m]", "ζ_eq", "δζ"):
+            t.add_column(col, justify="right")
+        for e in equivalent:
+            t.add_row(f"{e.amplitude_m:.4g}", f"{e.omega_rad_s:.5g}", f"{e.k_eq:.5g}", f"{e.c_eq:.4g}",
+                      f"{e.zeta_eq:.5f}", f"{e.delta_zeta:+.5f}")  # fmt: skip
+        console.print(t)
 
 
 @app.command()
@@ -158,7 +205,11 @@ def demo(
     ] = None,
     only: Annotated[
         str | None,
-        typer.Option("--only", help="comma-separated stages: design,freqresp,correction,pluck,free,forced"),
+        typer.Option(
+            "--only",
+            help="comma-separated stages: design,freqresp,correction,pluck,free,forced; and structures "
+            "(nonlinear virtual structures, run only when named)",
+        ),
     ] = None,
     keep_records: Annotated[
         bool,

@@ -55,7 +55,7 @@ const fn ch(
 
 use Group::{Channels as C, Truth as X};
 
-pub const CHANNELS: [ChannelInfo; 18] = [
+pub const CHANNELS: [ChannelInfo; 19] = [
     ch("t", C, "s", None, true, "time since the start of the run"),
     ch("y", C, "m", None, false, "measured position (encoder)"),
     ch(
@@ -126,6 +126,14 @@ pub const CHANNELS: [ChannelInfo; 18] = [
         true,
         "run phase code (docs/runtime.md): 2 running, 3 stopping, 4 e-stop, 5 stopped",
     ),
+    ch(
+        "p_harvest",
+        C,
+        "W",
+        None,
+        true,
+        "power the virtual structure's harvester load absorbs, c_h ẋ² (0 without one)",
+    ),
     ch("y", X, "m", None, false, "true bracket position"),
     ch(
         "y_c",
@@ -164,10 +172,11 @@ pub mod idx {
     pub const F_EXT_FILTERED: usize = 11;
     pub const U: usize = 12;
     pub const STATE: usize = 13;
-    pub const Y_TRUE: usize = 14;
-    pub const Y_C_TRUE: usize = 15;
-    pub const FLUID_LIFT_TRUE: usize = 16;
-    pub const FLUID_DRAG_TRUE: usize = 17;
+    pub const P_HARVEST: usize = 14;
+    pub const Y_TRUE: usize = 15;
+    pub const Y_C_TRUE: usize = 16;
+    pub const FLUID_LIFT_TRUE: usize = 17;
+    pub const FLUID_DRAG_TRUE: usize = 18;
 }
 
 #[cfg(test)]
@@ -191,6 +200,7 @@ mod tests {
             (idx::F_EXT_FILTERED, "f_ext_filtered", C),
             (idx::U, "u", C),
             (idx::STATE, "state", C),
+            (idx::P_HARVEST, "p_harvest", C),
             (idx::Y_TRUE, "y", X),
             (idx::Y_C_TRUE, "y_c", X),
             (idx::FLUID_LIFT_TRUE, "fluid_lift", X),

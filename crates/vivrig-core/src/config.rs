@@ -11,6 +11,7 @@ use crate::faults::{Channel, Fault, FaultList, FaultyBackend, FaultyClock, Kind}
 use crate::fluid::{Air, FluidModel};
 use crate::io::{Backend, Clock};
 use crate::lti::{DiscreteSs, SosCascade};
+use crate::nonlinear::{Damper, Hermite, Nonlinear, Spring};
 use crate::run::{Mode, Prescribed, Run, RunSpec, SpeedProfile};
 use crate::structure::{Axes, Compensation, Controller, FaultyLaw, Law, Linear};
 use crate::supervisor::Limits;
@@ -69,6 +70,96 @@ pub enum StructureConfig {
         damping: f64,
         stiffness: f64,
     },
+    /// M ẍ + d(ẋ) + r(x) = F (`nonlinear`, docs/structures.md).
+    Nonlinear {
+        mass: f64,
+        spring: SpringConfig,
+        damper: DamperConfig,
+    },
+}
+
+/// The restoring force r(x) [N] of a nonlinear structure.
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum SpringConfig {
+    /// k x [N/m].
+    Linear { stiffness: f64 },
+    /// k₁ x + k₃ x³ [N/m, N/m³].
+    Cubic { k1: f64, k3: f64 },
+    /// Stiffness `stiffness[j]` [N/m] between breakpoints `breaks` [m], r(0) = 0.
+    Piecewise {
+        breaks: Vec<f64>,
+        stiffness: Vec<f64>,
+    },
+    /// A tabulated r(x): knots [m], values [N] and slopes [N/m] of a cubic Hermite curve.
+    Table {
+        x: Vec<f64>,
+        force: Vec<f64>,
+        slope: Vec<f64>,
+    },
+}
+
+/// The damping force d(v) [N] of a nonlinear structure: a sum of laws, each 0 by default.
+#[derive(Debug, Default, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DamperConfig {
+    pub linear: f64,
+    pub quadratic: f64,
+    pub coulomb: f64,
+    pub coulomb_velocity: f64,
+    pub harvester: f64,
+    pub table: Option<DampingTable>,
+}
+
+/// A tabulated d(v): knots [m/s], values [N], slopes [N·s/m].
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DampingTable {
+    pub v: Vec<f64>,
+    pub force: Vec<f64>,
+    pub slope: Vec<f64>,
+}
+
+impl SpringConfig {
+    pub fn build(&self) -> Result<Spring, String> {
+        Ok(match self {
+            SpringConfig::Linear { stiffness } => Spring::Linear { k: *stiffness },
+            SpringConfig::Cubic { k1, k3 } => Spring::Cubic { k1: *k1, k3: *k3 },
+            SpringConfig::Piecewise { breaks, stiffness } => {
+                Spring::piecewise(breaks.clone(), stiffness.clone())?
+            }
+            SpringConfig::Table { x, force, slope } => Spring::Table(Hermite::new(
+                x.clone(),
+                force.clone(),
+                slope.clone(),
+                "law.structure.spring",
+            )?),
+        })
+    }
+}
+
+impl DamperConfig {
+    pub fn build(&self) -> Result<Damper, String> {
+        let table = match &self.table {
+            Some(t) => Some(Hermite::new(
+                t.v.clone(),
+                t.force.clone(),
+                t.slope.clone(),
+                "law.structure.damper.table",
+            )?),
+            None => None,
+        };
+        let d = Damper {
+            linear: self.linear,
+            quadratic: self.quadratic,
+            coulomb: self.coulomb,
+            coulomb_velocity: self.coulomb_velocity,
+            harvester: self.harvester,
+            table,
+        };
+        d.check()?;
+        Ok(d)
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -157,6 +248,7 @@ pub type TwinBackend = FaultyBackend<Twin<Fluid>>;
 /// The laws a configuration builds, chosen at run time and stepped without a virtual call.
 pub enum RunLaw {
     Linear(Controller<Linear>),
+    Nonlinear(Controller<Nonlinear>),
     Prescribed(Prescribed),
     Faulty(Box<FaultyLaw<RunLaw>>),
 }
@@ -166,6 +258,7 @@ impl Law for RunLaw {
     fn step(&mut self, t: f64, force: &Axes) -> Axes {
         match self {
             RunLaw::Linear(c) => c.step(t, force),
+            RunLaw::Nonlinear(c) => c.step(t, force),
             RunLaw::Prescribed(p) => p.step(t, force),
             RunLaw::Faulty(f) => f.step(t, force),
         }
@@ -174,8 +267,17 @@ impl Law for RunLaw {
     fn settle(&mut self, force: &Axes) {
         match self {
             RunLaw::Linear(c) => c.settle(force),
+            RunLaw::Nonlinear(c) => c.settle(force),
             RunLaw::Prescribed(p) => p.settle(force),
             RunLaw::Faulty(f) => f.settle(force),
+        }
+    }
+
+    fn harvested_power(&self) -> f64 {
+        match self {
+            RunLaw::Nonlinear(c) => c.harvested_power(),
+            RunLaw::Faulty(f) => f.harvested_power(),
+            RunLaw::Linear(_) | RunLaw::Prescribed(_) => 0.0,
         }
     }
 }
@@ -308,14 +410,28 @@ impl RunConfig {
                 )?)
             },
         };
-        let mut law = match l.structure {
+        let mut law = match &l.structure {
             StructureConfig::Linear {
                 mass,
                 damping,
                 stiffness,
             } => {
-                let linear = Linear::new(mass, damping, stiffness, self.period, l.prewarp)?;
+                let linear = Linear::new(*mass, *damping, *stiffness, self.period, l.prewarp)?;
                 RunLaw::Linear(Controller::new(linear, vec![comp])?)
+            }
+            StructureConfig::Nonlinear {
+                mass,
+                spring,
+                damper,
+            } => {
+                let s = Nonlinear::new(
+                    *mass,
+                    spring.build()?,
+                    damper.build()?,
+                    self.period,
+                    l.prewarp,
+                )?;
+                RunLaw::Nonlinear(Controller::new(s, vec![comp])?)
             }
         };
         if let Mode::Pluck { hold, .. } = self.mode {

@@ -6,6 +6,7 @@
 //! - `config`: the one typed run configuration from Python, and the run it builds
 //! - `run`: the run type over any backend and clock: lifecycle, the fixed-rate loop, drivers
 //! - `structure`: the virtual structure (a trait) and the rig's compensation around it
+//! - `nonlinear`: nonlinear springs and damping laws, and their integrator
 //! - `io`: the backend and clock traits the loop is written against
 //! - `twin`: the digital twin backend (rig, sensors); `fluid`: its fluid-force interface
 //! - `water`: the wake-synchronization fluid model for towed runs
@@ -21,6 +22,7 @@ pub mod faults;
 pub mod fluid;
 pub mod io;
 pub mod lti;
+pub mod nonlinear;
 pub mod ring;
 pub mod rng;
 pub mod rt;

@@ -614,6 +614,7 @@ impl<B: Backend, C: Clock, L: Law> Run<B, C, L> {
         r[idx::F_EXT_FILTERED] = f_filt;
         r[idx::U] = s.u;
         r[idx::STATE] = self.phase as u8 as f64;
+        r[idx::P_HARVEST] = self.law.harvested_power();
         r[idx::Y_TRUE] = truth.y;
         r[idx::Y_C_TRUE] = truth.y_c;
         r[idx::FLUID_LIFT_TRUE] = truth.fluid_lift;

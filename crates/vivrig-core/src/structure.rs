@@ -48,6 +48,10 @@ pub trait Structure: Send + Sync {
     fn step(&mut self, force: &Axes) -> (Axes, Axes);
     /// Put the structure at rest under a constant force.
     fn settle(&mut self, force: &Axes);
+    /// The power a harvester load in the structure absorbs now [W]; none in most.
+    fn harvested_power(&self) -> f64 {
+        0.0
+    }
 }
 
 /// The bilinear substitution s = c (z − 1)/(z + 1), c = ω_p / tan(ω_p T/2): Tustin pre-warped
@@ -176,6 +180,10 @@ pub trait Law: Send + Sync {
     fn step(&mut self, t: f64, force: &Axes) -> Axes;
     /// Put the law at rest under a constant force (a pluck's hold).
     fn settle(&mut self, force: &Axes);
+    /// The power its structure's harvester absorbs now [W] (`Structure::harvested_power`).
+    fn harvested_power(&self) -> f64 {
+        0.0
+    }
 }
 
 impl Structure for Box<dyn Structure> {
@@ -193,6 +201,10 @@ impl Structure for Box<dyn Structure> {
 
     fn settle(&mut self, force: &Axes) {
         (**self).settle(force)
+    }
+
+    fn harvested_power(&self) -> f64 {
+        (**self).harvested_power()
     }
 }
 
@@ -270,6 +282,10 @@ impl<S: Structure> Law for Controller<S> {
         out
     }
 
+    fn harvested_power(&self) -> f64 {
+        self.structure.harvested_power()
+    }
+
     fn settle(&mut self, force: &Axes) {
         self.structure.settle(force);
         for c in &mut self.comp {
@@ -304,6 +320,10 @@ impl<L: Law> Law for FaultyLaw<L> {
     fn settle(&mut self, force: &Axes) {
         self.inner.settle(force);
     }
+
+    fn harvested_power(&self) -> f64 {
+        self.inner.harvested_power()
+    }
 }
 
 impl Law for Box<dyn Law> {
@@ -314,6 +334,10 @@ impl Law for Box<dyn Law> {
 
     fn settle(&mut self, force: &Axes) {
         (**self).settle(force)
+    }
+
+    fn harvested_power(&self) -> f64 {
+        (**self).harvested_power()
     }
 }
 

@@ -18,10 +18,11 @@ use pyo3::types::PyDict;
 use vivrig_bus::cyclic::EthercatBackend;
 use vivrig_bus::master::{scan, BusConfig};
 use vivrig_core::channels::CHANNELS;
-use vivrig_core::config::{RunConfig, RunLaw, TwinBackend};
+use vivrig_core::config::{parse_json, RunConfig, RunLaw, StructureConfig, TwinBackend};
 use vivrig_core::faults::{FaultyBackend, FaultyClock};
 use vivrig_core::io::Backend;
 use vivrig_core::io::SimClock;
+use vivrig_core::nonlinear::{Damper, Spring};
 use vivrig_core::ring::{LogRecord, Ring};
 use vivrig_core::rt::{RtClock, RtGrant};
 use vivrig_core::run::{spawn_realtime, spawn_simulated, Outcome, Phase, Run, Shared};
@@ -166,6 +167,48 @@ fn linear_structure_sections<'py>(
     Ok(Array2::from_shape_vec((2, 6), flat)
         .expect("two rows of six")
         .into_pyarray(py))
+}
+
+/// A structure's restoring force r(y), its slope, its damping force d(v) and that slope, at
+/// each position and velocity, as the loop evaluates them: `structure_json` is the law's
+/// `structure` (linear or nonlinear).
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn structure_forces<'py>(
+    py: Python<'py>,
+    structure_json: &str,
+    y: PyReadonlyArray1<'py, f64>,
+    v: PyReadonlyArray1<'py, f64>,
+) -> PyResult<(
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+)> {
+    let cfg: StructureConfig = parse_json(structure_json, "structure").map_err(value_error)?;
+    let (spring, damper) = match cfg {
+        StructureConfig::Linear {
+            damping, stiffness, ..
+        } => (
+            Spring::Linear { k: stiffness },
+            Damper {
+                linear: damping,
+                ..Damper::default()
+            },
+        ),
+        StructureConfig::Nonlinear { spring, damper, .. } => (
+            spring.build().map_err(value_error)?,
+            damper.build().map_err(value_error)?,
+        ),
+    };
+    let (r, dr): (Vec<f64>, Vec<f64>) = y.as_array().iter().map(|&x| spring.eval(x)).unzip();
+    let (d, dd): (Vec<f64>, Vec<f64>) = v.as_array().iter().map(|&u| damper.eval(u)).unzip();
+    Ok((
+        r.into_pyarray(py),
+        dr.into_pyarray(py),
+        d.into_pyarray(py),
+        dd.into_pyarray(py),
+    ))
 }
 
 type SimRun = Run<TwinBackend, FaultyClock<SimClock>, RunLaw>;
@@ -438,5 +481,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(latency_test, m)?)?;
     m.add_function(wrap_pyfunction!(stop_distance, m)?)?;
     m.add_function(wrap_pyfunction!(linear_structure_sections, m)?)?;
+    m.add_function(wrap_pyfunction!(structure_forces, m)?)?;
     Ok(())
 }

@@ -46,12 +46,12 @@ OMEGA_F_WINDOW_CYCLES = 8
 
 SUMMARY_KEYS = (
     "A_D", "omega", "omega_f", "C_lv", "C_la", "C_l", "phi_deg", "C_m", "zeta",
-    "C_d", "F_c", "Re", "V_rn", "V_rm", "V_f", "omega_a",
+    "C_d", "F_c", "Re", "V_rn", "V_rm", "V_f", "omega_a", "k_eff", "c_eff", "P_harvest",
 )  # fmt: skip
 
 CYCLE_COLUMNS = (
     "t_start", "t_end", "omega", "A_D", "y0", "F_v", "F_a", "C_lv", "C_la", "C_l",
-    "phi_deg", "C_m", "zeta", "C_d", "F_c", "V_rm", "omega_a",
+    "phi_deg", "C_m", "zeta", "C_d", "F_c", "V_rm", "omega_a", "k_eff", "c_eff", "P_harvest",
 )  # fmt: skip
 
 
@@ -318,8 +318,15 @@ def analyze(r: Record, opts: Options | None = None) -> Analysis:
     else:
         F_c, F_c_run = nan, float("nan")
 
+    # the linear structure each cycle's force sustains, M ÿ + c ẏ + k y = F: along ÿ,
+    # (M − k/ω²) ω² y0 = −F_a; along ẏ, c ω y0 = F_v. For a nonlinear structure these are its
+    # equivalent stiffness and damping at that cycle's amplitude (docs/structures.md)
+    k_eff = m_disp * c.m_star * omega**2 - F_a / amp
+    c_eff = F_v / (omega * amp)
+    p_harvest = integ_k(r.p_harvest) / T if r.p_harvest is not None else nan
     cycles = {
-        "t_start": a, "t_end": b, "omega": omega, "A_D": amp / c.D, "y0": amp,
+        "t_start": a, "t_end": b, "omega": omega, "A_D": amp / c.D, "y0": amp, "k_eff": k_eff, "c_eff": c_eff,
+        "P_harvest": p_harvest,
         "F_v": F_v, "F_a": F_a, "C_lv": C_lv, "C_la": C_la, "C_l": C_l, "phi_deg": phi,
         "C_m": C_m, "zeta": zeta, "C_d": C_d, "F_c": F_c, "V_rm": V_rm, "omega_a": omega_a,
     }  # fmt: skip
@@ -335,10 +342,9 @@ def analyze(r: Record, opts: Options | None = None) -> Analysis:
 
     w_f, w_f_std = _omega_f(force, r.t, dt, float(a[0]), float(b[-1]), float(np.mean(omega)))
     re = c.U * c.D / c.nu
-    summary = {
-        k: ms(cycles[k])
-        for k in ("A_D", "omega", "C_lv", "C_la", "C_l", "C_m", "zeta", "C_d", "V_rm", "omega_a")
-    }
+    per_cycle = ("A_D", "omega", "C_lv", "C_la", "C_l", "C_m", "zeta", "C_d", "V_rm", "omega_a",
+                 "k_eff", "c_eff", "P_harvest")  # fmt: skip
+    summary = {k: ms(cycles[k]) for k in per_cycle}
     summary["phi_deg"] = _circular_deg(phi)
     summary["F_c"] = (F_c_run, ms(F_c)[1])
     summary["omega_f"] = (w_f, w_f_std)

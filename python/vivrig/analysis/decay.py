@@ -58,8 +58,9 @@ class Decay:
     zeta: float
     omega_d: float
     cycles: int
-    amplitude: np.ndarray  # peak of each cycle [m]
-    omega: np.ndarray  # 2π over the time between that peak and the next [rad/s]
+    amplitude: np.ndarray  # each cycle's amplitude, the geometric mean of its two peaks [m]
+    omega: np.ndarray  # 2π over the time between those peaks [rad/s]
+    peaks: np.ndarray  # the peaks themselves, one more than the cycles [m]
 
     def to_json(self) -> dict:
         return {
@@ -82,6 +83,93 @@ def analyze_decay(r: Record, after_s: float = 0.0, floor_fraction: float = 0.02)
     y = sign * y
     floor = floor_fraction * float(np.max(y))
     zeta, w_d, n = log_decrement(t, y, floor)
-    pk_i, pk = _peaks(t, y, floor)
-    omega = 2 * math.pi / np.diff(t[pk_i])
-    return Decay(zeta, w_d, n, pk[:-1], omega)
+    pk_i, _ = _peaks(t, y, floor)
+    t_pk, pk = _vertex(t, y, pk_i)
+    # a cycle's frequency from peak to peak, at the amplitude midway through it (the
+    # geometric mean of its peaks: the decay is exponential to first order)
+    omega = 2 * math.pi / np.diff(t_pk)
+    return Decay(zeta, w_d, n, np.sqrt(pk[:-1] * pk[1:]), omega, pk)
+
+
+def _vertex(t: np.ndarray, y: np.ndarray, i: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each peak's time and height from the parabola through it and its neighbours: a peak's
+    time to a small fraction of a sample, where the sample itself is up to half one off
+    (0.2 % of a 1.25 s period at 400 Hz, too coarse for a backbone)."""
+    i = np.clip(i, 1, len(y) - 2)
+    a, b, c = y[i - 1], y[i], y[i + 1]
+    den = a - 2 * b + c
+    shift = np.where(den < 0, 0.5 * (a - c) / np.where(den < 0, den, 1.0), 0.0)
+    dt = (t[-1] - t[0]) / (len(t) - 1)
+    return t[i] + shift * dt, b - 0.25 * (a - c) * shift
+
+
+DAMPING_TERMS = ("linear", "quadratic", "coulomb")
+
+
+@dataclass(frozen=True)
+class DampingFit:
+    """The damping laws a decay's envelope shows, fitted per cycle (`fit_damping`):
+    c [N·s/m] of c ẏ, c₂ [N·s²/m²] of c₂|ẏ|ẏ and F_c [N] of Coulomb friction, each None
+    where it was not fitted; the rms misfit of the per-cycle decay rates [1/s]."""
+
+    linear: float | None
+    quadratic: float | None
+    coulomb: float | None
+    misfit: float
+    cycles: int
+
+    def to_json(self) -> dict:
+        return {"linear_N_s_m": self.linear, "quadratic_N_s2_m2": self.quadratic, "coulomb_N": self.coulomb,
+                "misfit_per_s": self.misfit, "cycles": self.cycles}  # fmt: skip
+
+
+def fit_damping(
+    d: Decay,
+    mass: float,
+    terms: tuple[str, ...] = ("linear", "quadratic"),
+    parasitic: DampingFit | None = None,
+) -> DampingFit:
+    """Each damping law's constant from the decay of a structure of `mass` [kg].
+
+    Averaged over a cycle of amplitude A at ω, each law takes its own share of the decay rate
+    −(1/A) dA/dt (the energy it dissipates per cycle over the energy at that amplitude):
+
+        linear c ẏ:         c / (2M)
+        quadratic c₂|ẏ|ẏ:   (4/3π) c₂ ω A / M       (1/A grows linearly in time)
+        Coulomb F_c:        (2/π) F_c / (M ω A)      (A falls linearly in time)
+
+    so the per-cycle rates ln(A_i/A_{i+1})/T_i are linear in the constants: least squares
+    over the cycles. A nonlinear spring only changes ω per cycle, which the rates carry.
+
+    `parasitic` is the rig's own damping, fitted the same way from a pluck of the structure
+    without the laws in question: its share of each cycle's rate is taken off first, so the
+    fit gives the laws the structure was set to have. (The twin's drive backlash alone
+    looks like F_c ≈ 0.1 N of friction; fitting it together with the laws asked for is
+    ill-conditioned over one decade of amplitude: docs/structures.md.)"""
+    bad = [t for t in terms if t not in DAMPING_TERMS]
+    if bad or not terms:
+        allowed = ", ".join(DAMPING_TERMS)
+        raise DataError(f"damping terms {list(terms)}: allowed a non-empty choice of {allowed}")
+    if not (mass > 0 and math.isfinite(mass)):
+        raise DataError(f"fit_damping: mass {mass} kg must be finite and > 0")
+    amp, omega = d.amplitude, d.omega
+    if len(amp) < len(terms) + 2:
+        raise DataError(f"decay too short to fit {len(terms)} damping laws: {len(amp)} cycles")
+    # the peaks either side of each cycle, from its mid amplitude A and its rate
+    peaks = d.peaks
+    rate = np.log(peaks[:-1] / peaks[1:]) * omega / (2 * math.pi)
+    column = {
+        "linear": np.full_like(amp, 1.0 / (2.0 * mass)),
+        "quadratic": 4.0 * omega * amp / (3.0 * math.pi * mass),
+        "coulomb": 2.0 / (math.pi * mass * omega * amp),
+    }
+    if parasitic is not None:
+        for law, value in (("linear", parasitic.linear), ("quadratic", parasitic.quadratic),
+                           ("coulomb", parasitic.coulomb)):  # fmt: skip
+            if value is not None:
+                rate = rate - value * column[law]
+    X = np.column_stack([column[t] for t in terms])
+    coef, *_ = np.linalg.lstsq(X, rate, rcond=None)
+    misfit = float(np.sqrt(np.mean((X @ coef - rate) ** 2)))
+    got = dict(zip(terms, (float(c) for c in coef), strict=True))
+    return DampingFit(got.get("linear"), got.get("quadratic"), got.get("coulomb"), misfit, len(amp))

@@ -26,7 +26,7 @@ Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 
 CHANNELS_REQUIRED = ("t", "y", "lift")
-CHANNELS_OPTIONAL = ("lift_a", "lift_b", "drag", "f_ext", "u")
+CHANNELS_OPTIONAL = ("lift_a", "lift_b", "drag", "f_ext", "u", "p_harvest")
 
 
 class Constants(BaseModel):
@@ -95,6 +95,7 @@ class Record:
     drag: np.ndarray | None = None
     f_ext: np.ndarray | None = None
     u: np.ndarray | None = None
+    p_harvest: np.ndarray | None = None  # a virtual harvester's absorbed power [W]
     source: str = "<arrays>"
     extra: dict[str, Any] = field(default_factory=dict)
     # other columns of a lab's CSV, kept as they are, averaged per cycle in the analysis

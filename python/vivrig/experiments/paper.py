@@ -23,7 +23,7 @@ from vivrig.config import load_rig
 from vivrig.design import Compensation, design_controller, from_nondimensional
 from vivrig.design.correction import DeltaZetaLine, corrected_zeta_c, fit_line
 from vivrig.errors import ConfigError
-from vivrig.experiments import correction, forced, freevib, freqresp, pluck
+from vivrig.experiments import correction, forced, freevib, freqresp, pluck, structures
 from vivrig.provenance import provenance
 from vivrig.report.headline import headline, load_result
 
@@ -234,6 +234,16 @@ STAGES: dict[str, tuple[str, Callable[[Context], object]]] = {
 }
 
 
+def _structures(c: Context):
+    return structures.run_all(c.out / "records" / "structures" if c.keep_records else None)
+
+
+# beyond the paper, run when named (`--only structures`): the report shows them when they are there
+OPTIONAL_STAGES: dict[str, tuple[str, Callable[[Context], object]]] = {
+    "structures": ("nonlinear structures (docs/structures.md)", _structures),
+}
+
+
 def run_all(
     rig_path: Path,
     out: Path,
@@ -249,15 +259,17 @@ def run_all(
     returns the headline numbers of everything the folder now holds. `stage` hears each
     stage's name as it starts and `progress` its runs (done, total); without `keep_records`
     the water series keep their catalog rows and results, not their run records."""
-    unknown = [s for s in only or () if s not in STAGES]
+    unknown = [s for s in only or () if s not in STAGES and s not in OPTIONAL_STAGES]
     if unknown:
-        raise ConfigError(f"--only {','.join(unknown)}: unknown stage; allowed: {', '.join(STAGES)}")
+        allowed = ", ".join([*STAGES, *OPTIONAL_STAGES])
+        raise ConfigError(f"--only {','.join(unknown)}: unknown stage; allowed: {allowed}")
     say = stage or (lambda _s: None)
     c = Context(
         out, rig_path, scope, executor, write_experiments(rig_path, out / "experiments"), keep_records
     )
     timing = load_result(out, "timing") or {}
-    for name, (label, fn) in STAGES.items():
+    chosen = {**STAGES, **{k: v for k, v in OPTIONAL_STAGES.items() if k in (only or ())}}
+    for name, (label, fn) in chosen.items():
         if only and name not in only:
             continue
         say(label)

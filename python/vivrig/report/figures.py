@@ -274,7 +274,42 @@ def all_figures(res: dict) -> dict[str, Figure]:
         figs["fig14_free_vs_Vf.png"] = figs13_14_free(rows, "V_f", "Fig. 14: free vibration against V_f")
         if res.get("forced"):
             figs["fig15_forced_free.png"] = fig15_forced(res["forced"], rows)
+    if res.get("structures"):
+        figs["structures_backbone.png"] = structures_backbone(res["structures"])
+        figs["structures_lock_in.png"] = structures_lock_in(res["structures"])
     return figs
+
+
+def structures_backbone(st: dict) -> Figure:
+    """The Duffing plucks' backbones, ω/ω₀ against A, beside the first-order law."""
+    fig, ax = figure(1, 1, figsize=(6.5, 4.2))
+    for key, color in (("duffing_hardening", "tab:red"), ("duffing_softening", "tab:blue")):
+        b = st[key]
+        a, w = np.array(b["amplitude_m"]), np.array(b["omega_rad_s"])
+        ax.plot(a, w / b["omega_0"], "o", ms=3, color=color, label=f"pluck, α = {b['alpha_per_m2']:g} 1/m²")
+        grid = np.linspace(0, a.max(), 100)
+        ax.plot(grid, np.sqrt(1 + 0.75 * b["alpha_per_m2"] * grid**2), "-", lw=0.8, color=color)
+    ax.grid(True, alpha=0.3)
+    _label(ax, "amplitude A [m]", "ω / ω_n", "Duffing backbones (lines: ω_n √(1 + ¾ α A²))")
+    return fig
+
+
+def structures_lock_in(st: dict) -> Figure:
+    """Free vibration in water through lock-in with hardening and softening springs beside the
+    linear ones: A/D against V_rn, and against V_r,eq of the amplitude-dependent frequency."""
+    fig, (a1, a2) = figure(1, 2, figsize=(11, 4.2))
+    for kind, color in (("hardening", "tab:red"), ("softening", "tab:blue")):
+        sweep = st["lock_in"][kind]
+        lin, nl = sweep["linear"], sweep["nonlinear"]
+        for ax, x in ((a1, "V_rn"), (a2, "V_r_eq")):
+            ax.plot([r["V_rn"] for r in lin], [r["A_D"] for r in lin], "-", color=color, lw=0.8, alpha=0.5)
+            ax.plot([r[x] for r in nl], [r["A_D"] for r in nl], "o", ms=3, color=color,
+                    label=f"{kind}, α = {sweep['alpha_per_m2']:g} 1/m²")  # fmt: skip
+    a1.grid(True, alpha=0.3)
+    a2.grid(True, alpha=0.3)
+    _label(a1, "V_rn = 2πU/(ω_n D)", "A/D", "against the linear ω_n (lines: linear springs)")
+    _label(a2, "V_r,eq = 2πU/(ω_eq(A) D)", "A/D", "against the frequency at amplitude: the collapse")
+    return fig
 
 
 def write_all(res: dict, out: Path) -> list[Path]:

@@ -15,7 +15,7 @@ from vivrig.report.figures import write_all
 from vivrig.report.headline import headline
 from vivrig.report.verdicts import reading, tolerance_text, verdict
 
-STAGES = ("design", "freqresp", "correction", "pluck", "free", "forced", "timing")
+STAGES = ("design", "freqresp", "correction", "pluck", "free", "forced", "structures", "timing")
 
 
 def load_results(folder: Path) -> dict:
@@ -242,6 +242,8 @@ def _build(folder: Path, res: dict) -> Path:
             )
         )
         parts += _imgs(figs, {15})
+    if "structures" in res:
+        parts += _structures_section(res["structures"], figdir)
     if "timing" in res:
         parts.append("<h2>Run time</h2>")
         parts.append(_table(["stage", "wall [s]"], [[k, v] for k, v in res["timing"].items()]))
@@ -251,3 +253,31 @@ def _build(folder: Path, res: dict) -> Path:
     out = folder / "report.html"
     out.write_text(doc, encoding="utf-8")
     return out
+
+
+def _structures_section(st: dict, figdir: Path) -> list[str]:
+    """The nonlinear structures' checks (docs/structures.md) and their figures."""
+    hard, soft, lock = st["duffing_hardening"], st["duffing_softening"], st["lock_in"]
+    rows = [
+        ["Duffing backbone, hardening: max |ω/ω₀√(1+¾αA²) − 1|", hard["max_error_first_order"], 0.01],
+        ["Duffing backbone, softening", soft["max_error_first_order"], 0.01],
+        ["undamped Duffing, energy lost over 50 cycles as ζ (linear beside it)",
+         f"{_fmt(st['energy_zeta_duffing'])} ({_fmt(st['energy_zeta_linear'])})", "within 1.5e-4"],
+        ["piecewise spring: max |period / exact − 1|", st["piecewise"]["max_error"], 0.005],
+        ["quadratic damping c₂ = 5 N·s²/m², fitted", st["quadratic"]["fitted"], "within 3 %"],
+        ["Coulomb friction F_c = 0.3 N, fitted", st["coulomb"]["fitted"], "within 3 %"],
+        ["harvester in water: fluid power / (structural + harvester) power",
+         st["harvester_in_water"]["fluid_over_damping_power"], "within 2 %"],
+        ["lock-in, hardening: peak shift in V_rn (predicted)",
+         f"{_fmt(lock['hardening']['collapse']['peak_shift'])} "
+         f"({_fmt(lock['hardening']['collapse']['predicted_peak_shift'])})", "—"],
+        ["lock-in, hardening: rms A/D off the linear curve against V_rn, V_r,eq",
+         f"{_fmt(lock['hardening']['collapse']['rms_against_V_rn'])}, "
+         f"{_fmt(lock['hardening']['collapse']['rms_against_V_r_eq'])}", "—"],
+    ]  # fmt: skip
+    figs = [figdir / "structures_backbone.png", figdir / "structures_lock_in.png"]
+    return [
+        "<h2>Nonlinear virtual structures (docs/structures.md)</h2>",
+        _table(["check", "result", "target"], rows),
+        *[_img(p) for p in figs if p.is_file()],
+    ]

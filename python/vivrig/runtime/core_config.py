@@ -5,7 +5,7 @@ refuse unknown and missing fields, and the core's error names the field's path."
 from __future__ import annotations
 
 import json
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -71,6 +71,16 @@ class LinearStructure(_M):
     stiffness: float
 
 
+class NonlinearStructure(_M):
+    """M ÿ + d(ẏ) + r(y) = F: the spring's and damper's fields are the core's to check
+    (`crates/vivrig-core/src/config.rs`, `SpringConfig`, `DamperConfig`)."""
+
+    kind: Literal["nonlinear"] = "nonlinear"
+    mass: float
+    spring: dict[str, Any]
+    damper: dict[str, Any]
+
+
 class Compensation(_M):
     output_sos: Sos
     d1: float
@@ -78,7 +88,7 @@ class Compensation(_M):
 
 
 class Law(_M):
-    structure: LinearStructure
+    structure: LinearStructure | NonlinearStructure
     prewarp: float
     compensation: Compensation
 

@@ -28,10 +28,73 @@ class _S(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
+class SpringSpec(_S):
+    """The restoring force r(y) (docs/structures.md); k₁ = M ω_n² is the linear stiffness
+    `omega_n` sets, r'(0) for every kind but a table."""
+
+    kind: Literal["linear", "cubic", "piecewise", "table"] = "linear"
+    k3_over_k1_per_m2: float = Field(
+        0.0, allow_inf_nan=False, description="cubic: r = k₁(y + (k₃/k₁) y³); > 0 hardening, < 0 softening"
+    )
+    breaks_m: list[Annotated[float, Field(allow_inf_nan=False)]] = Field(
+        default_factory=list, description="piecewise: the breakpoints, increasing [m]"
+    )
+    stiffness_ratios: list[NonNeg] = Field(
+        default_factory=list, description="piecewise: each segment's stiffness over k₁, one more than breaks"
+    )
+    table: str | None = Field(
+        None, description="table: a CSV of position_m, force_N (relative to the experiment file)"
+    )
+
+    @model_validator(mode="after")
+    def _kind(self) -> SpringSpec:
+        if self.kind == "cubic" and self.k3_over_k1_per_m2 == 0.0:
+            raise ValueError("structure.spring.k3_over_k1_per_m2: a cubic spring needs k₃/k₁ ≠ 0 [1/m²]")
+        if self.kind != "cubic" and self.k3_over_k1_per_m2 != 0.0:
+            raise ValueError('structure.spring.k3_over_k1_per_m2: only for kind = "cubic"')
+        if self.kind == "piecewise":
+            n = len(self.breaks_m)
+            if n == 0 or len(self.stiffness_ratios) != n + 1:
+                raise ValueError(
+                    f"structure.spring.stiffness_ratios: {len(self.stiffness_ratios)} given for {n} "
+                    f"breaks_m; a piecewise spring needs at least one break and one ratio more than breaks"
+                )
+            if any(b <= a for a, b in zip(self.breaks_m, self.breaks_m[1:], strict=False)):
+                raise ValueError(f"structure.spring.breaks_m: {self.breaks_m} must increase strictly")
+            if max(self.stiffness_ratios) <= 0:
+                raise ValueError("structure.spring.stiffness_ratios: at least one segment must be > 0")
+        elif self.breaks_m or self.stiffness_ratios:
+            raise ValueError('structure.spring.breaks_m, stiffness_ratios: only for kind = "piecewise"')
+        if (self.kind == "table") != (self.table is not None):
+            raise ValueError('structure.spring.table: a CSV path for kind = "table", and only then')
+        return self
+
+
+class DamperSpec(_S):
+    """Damping beyond the linear ζ_c (docs/structures.md); each term 0 by default."""
+
+    quadratic_N_s2_m2: NonNeg = Field(0.0, description="c₂ of c₂|ẏ|ẏ")
+    coulomb_N: NonNeg = Field(0.0, description="F_c of Coulomb friction F_c·tanh(ẏ/v_ε)")
+    coulomb_velocity_m_s: Pos = Field(1e-3, description="v_ε, the friction's smoothing of sign(ẏ)")
+    zeta_harvester: NonNeg = Field(
+        0.0, description="a harvester load c_h = 2 ζ_h ω_n M; its power c_h ẏ² is the p_harvest channel"
+    )
+    table: str | None = Field(
+        None, description="a CSV of velocity_m_s, force_N added to the rest (relative to the experiment file)"
+    )
+
+
 class StructureSpec(_S):
     m_star: Annotated[float, Field(ge=0.01, le=1e4, allow_inf_nan=False)] = 4.0
     zeta_c: Annotated[float, Field(ge=0, le=10, allow_inf_nan=False)] = 0.01
     omega_n: Annotated[float, Field(gt=0, le=1e4, allow_inf_nan=False)] = 5.0
+    spring: SpringSpec = Field(default_factory=SpringSpec)
+    damper: DamperSpec = Field(default_factory=DamperSpec)
+
+    @property
+    def nonlinear(self) -> bool:
+        """Whether the loop runs the general structure instead of the linear one."""
+        return self.spring.kind != "linear" or self.damper != DamperSpec()
 
 
 class DesignSpec(_S):
@@ -307,6 +370,7 @@ class RunRequest:
             raise ConfigError(_format_validation_error(source, err)) from None
         rig = rig_from_dict(rig_data, source=rig_source)
         check_experiment(exp, rig)
+        self.tables = _tables(exp, Path(source).parent)
         truth_data = copy.deepcopy(rig_data)
         if not exp.twin.ideal:
             for k, v in exp.twin.truth.items():
@@ -331,7 +395,19 @@ class RunRequest:
     @property
     def inputs(self) -> dict[str, str]:
         """The files this experiment was read from, by role."""
-        return {"experiment": self.source, "rig": self.rig_source}
+        return {"experiment": self.source, "rig": self.rig_source} | {
+            f"structure_{role}_table": t.source for role, t in self.tables.items()
+        }
+
+
+def _tables(exp: Experiment, folder: Path) -> dict[str, Any]:
+    """The structure's CSV tables (`vivrig.design.nonlinear.Table`), read when it has any:
+    only then is the design package (and python-control) loaded here."""
+    if exp.structure.spring.table is None and exp.structure.damper.table is None:
+        return {}
+    from vivrig.design.nonlinear import structure_tables
+
+    return structure_tables(exp, folder)
 
 
 def load_experiment(

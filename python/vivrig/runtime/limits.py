@@ -170,3 +170,18 @@ def check_experiment(exp: Experiment, rig: Rig) -> None:
     check_forced(exp)
     check_pluck(exp)
     check_faults(exp)
+    check_spring(exp)
+
+
+def check_spring(exp: Experiment) -> None:
+    """A softening cubic loses its well at |y| = 1/√(3|k₃/k₁|): refused inside the hard travel,
+    where the structure could be thrown out of it."""
+    sp, hard = exp.structure.spring, exp.supervisor.hard_travel_m
+    if sp.kind == "cubic" and sp.k3_over_k1_per_m2 < 0:
+        edge = 1.0 / math.sqrt(-3.0 * sp.k3_over_k1_per_m2)
+        if edge <= hard:
+            raise ConfigError(
+                f"structure.spring.k3_over_k1_per_m2: {sp.k3_over_k1_per_m2:g} 1/m² softens to no stiffness "
+                f"at |y| = {edge:.4g} m, inside supervisor.hard_travel_m = {hard:g} m; allowed: "
+                f"k3_over_k1_per_m2 > {-1.0 / (3.0 * hard * hard):.4g} 1/m²"
+            )

@@ -15,6 +15,7 @@ import numpy as np
 from vivrig import _core
 from vivrig.design import Controller, checked_controller, from_nondimensional
 from vivrig.design.closed_loop import software_filter_sos
+from vivrig.design.nonlinear import NonlinearStructure, nonlinear_structure
 from vivrig.errors import ConfigError
 from vivrig.provenance import provenance
 from vivrig.runtime import core_config as cc
@@ -164,25 +165,37 @@ def run_config(L: RunRequest, ctrl: Controller) -> cc.RunConfig:
     phi, gamma = plant.discretize(T / substeps)
     x0 = np.zeros(plant.n)
     y_cmd0, hold = 0.0, 0.0
+    structure = law_structure(L, ctrl)
     if exp.mode == "pluck":
         y_cmd0 = exp.pluck.displacement_m
         x0 = static_state(plant, y_cmd0)
-        hold = ctrl.structure.K * y_cmd0
+        # the force that holds the structure there: its spring's, which need not be linear
+        hold = structure.restoring(y_cmd0) if structure is not None else ctrl.structure.K * y_cmd0
     u = exp.tow.speed_m_s
     carriage = (
         cc.Carriage(speed=u, accel=exp.tow.accel_m_s2, t_stop=exp.tow_stop_s) if u > 0 else cc.Carriage()
     )
-    law = ctrl.law
+    law = ctrl.law.config()
+    if structure is not None:
+        law["structure"] = structure.config()
     return cc.RunConfig(
         period=T, duration=exp.duration_s, log_period=1.0 / rig.loop.log_rate_hz, after_stop=0.5,
         time_every=64, ring_capacity=4 * CHUNK, mode=_mode(L, hold), carriage=carriage, limits=limits_for(L),
-        law=cc.Law(prewarp=ctrl.prewarp, **law.config()),
+        law=cc.Law(prewarp=ctrl.prewarp, **law),
         soft_filter_sos=software_filter_sos(rig).tolist(), y_cmd0=y_cmd0,
         faults=[cc.Fault(**f) for f in _faults(L, ctrl.structure.K)],
         twin=cc.Twin(phi=phi.tolist(), gamma=gamma.tolist(), c=plant.C.tolist(), d=plant.D.tolist(),
                      x0=x0.tolist(), substeps=substeps, delay_substeps=delay_steps,
                      sensors=cc.Sensors(**_sensor_spec(L)), seed=exp.seed, fluid=_fluid(L)),
     )  # fmt: skip
+
+
+def law_structure(L: RunRequest, ctrl: Controller) -> NonlinearStructure | None:
+    """The request's structure as the loop runs it where it is not the linear one (the
+    compensation around it stays the linear design's), else None."""
+    if not L.exp.structure.nonlinear:
+        return None
+    return nonlinear_structure(L.exp, ctrl.structure, ctrl.law.mass, L.tables)
 
 
 def controller_for(L: RunRequest) -> Controller:
@@ -197,6 +210,9 @@ def controller_for(L: RunRequest) -> Controller:
 def record_attrs(L: RunRequest, c: Controller, substeps: int) -> dict[str, Any]:
     """The run record's attributes (docs/run-format.md)."""
     exp, rig, truth = L.exp, L.rig, L.truth
+    law = c.law.config()
+    if (structure := law_structure(L, c)) is not None:  # the structure the loop ran
+        law["structure"] = structure.config()
     constants = {
         "U": exp.tow.speed_m_s, "D": rig.cylinder.D, "L": rig.cylinder.L, "rho": rig.cylinder.rho,
         "mass_outside": rig.cylinder.M_c, "m_star": exp.structure.m_star, "omega_n": exp.structure.omega_n,
@@ -214,7 +230,7 @@ def record_attrs(L: RunRequest, c: Controller, substeps: int) -> dict[str, Any]:
         "twin_internal_rate_hz": rig.loop.control_rate_hz * substeps,
         "seed": exp.seed,
         "constants": json.dumps(constants),
-        "design": json.dumps({"sos": c.sos.tolist(), "prewarp_rad_s": c.prewarp, "law": c.law.config()}),
+        "design": json.dumps({"sos": c.sos.tolist(), "prewarp_rad_s": c.prewarp, "law": law}),
     }
 
 

@@ -41,13 +41,13 @@ impl Hermite {
                 d.len()
             ));
         }
-        if x.windows(2).any(|w| !(w[1] > w[0])) {
+        if x.iter().chain(&f).chain(&d).any(|v| !v.is_finite()) {
+            return Err(format!("{what}: the table holds a non-finite value"));
+        }
+        if x.windows(2).any(|w| w[1] <= w[0]) {
             return Err(format!(
                 "{what}: the table's abscissae must increase strictly"
             ));
-        }
-        if x.iter().chain(&f).chain(&d).any(|v| !v.is_finite()) {
-            return Err(format!("{what}: the table holds a non-finite value"));
         }
         Ok(Hermite { x, f, d })
     }
@@ -112,7 +112,7 @@ impl Spring {
                 k.len()
             ));
         }
-        if breaks.windows(2).any(|w| !(w[1] > w[0])) || breaks.iter().any(|b| !b.is_finite()) {
+        if breaks.iter().any(|b| !b.is_finite()) || breaks.windows(2).any(|w| w[1] <= w[0]) {
             return Err("spring: breakpoints must be finite and increase strictly".into());
         }
         if k.iter().any(|&s| !(s >= 0.0 && s.is_finite())) {

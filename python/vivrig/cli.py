@@ -442,11 +442,15 @@ def run(
     )
     if res.abort_reason:
         console.print(f"  {res.abort_reason}", highlight=False)
-    c = res.timing["compute_s"]
-    console.print(
-        f"  compute per tick p50 {c['p50'] * 1e6:.2f} µs, p99 {c['p99'] * 1e6:.2f} µs, "
-        f"max {c['max'] * 1e6:.1f} µs"
-    )
+    if res.timing.get("rig_free"):
+        tm = res.timing
+        console.print(f"  rig-free: {tm['wall_s']:.3g} s of wall time at h = {tm['step_s']:g} s")
+    else:
+        c = res.timing["compute_s"]
+        console.print(
+            f"  compute per tick p50 {c['p50'] * 1e6:.2f} µs, p99 {c['p99'] * 1e6:.2f} µs, "
+            f"max {c['max'] * 1e6:.1f} µs"
+        )
     if realtime:
         j = res.timing["period_jitter_s"]
         console.print(

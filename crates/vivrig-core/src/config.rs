@@ -246,6 +246,9 @@ impl FluidModel for Fluid {
 pub type TwinBackend = FaultyBackend<Twin<Fluid>>;
 
 /// The laws a configuration builds, chosen at run time and stepped without a virtual call.
+// one per run, never in a collection: its size costs nothing, and boxing the largest would
+// put a pointer chase in every tick
+#[allow(clippy::large_enum_variant)]
 pub enum RunLaw {
     Linear(Controller<Linear>),
     Nonlinear(Controller<Nonlinear>),

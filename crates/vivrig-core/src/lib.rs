@@ -10,6 +10,7 @@
 //! - `io`: the backend and clock traits the loop is written against
 //! - `twin`: the digital twin backend (rig, sensors); `fluid`: its fluid-force interface
 //! - `water`: the wake-synchronization fluid model for towed runs
+//! - `rigfree`: the fluid on an ideal structure, with no rig (not a real-time path)
 //! - `supervisor`: limits, trips, the planned stop inside the hard travel
 //! - `faults`: fault-injecting wrappers around any backend, clock and law
 //! - `channels`: the one table of logged channels; `ring`: the wait-free log ring
@@ -23,6 +24,7 @@ pub mod fluid;
 pub mod io;
 pub mod lti;
 pub mod nonlinear;
+pub mod rigfree;
 pub mod ring;
 pub mod rng;
 pub mod rt;

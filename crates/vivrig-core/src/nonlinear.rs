@@ -92,11 +92,11 @@ pub enum Spring {
     /// k₁ x + k₃ x³: hardening for k₃ > 0, softening for k₃ < 0.
     Cubic { k1: f64, k3: f64 },
     /// Stiffness `k[j]` between `breaks[j−1]` and `breaks[j]` (k[0] below the first break,
-    /// the last beyond the last), continuous, r(0) = 0. `at_breaks` is r at each break.
+    /// the last beyond the last), continuous, r(0) = 0: in segment j, r = `offset[j]` + k[j] x.
     Piecewise {
         breaks: Vec<f64>,
         k: Vec<f64>,
-        at_breaks: Vec<f64>,
+        offset: Vec<f64>,
     },
     /// A lab's own law, tabulated.
     Table(Hermite),
@@ -135,11 +135,19 @@ impl Spring {
             };
             at_breaks[j] = base - k[j + 1] * (to - breaks[j]);
         }
-        Ok(Spring::Piecewise {
-            breaks,
-            k,
-            at_breaks,
-        })
+        // each segment's line through its anchor: zero for the segment holding x = 0, else the
+        // break it shares with the segment nearer zero
+        let offset = (0..k.len())
+            .map(|j| {
+                let (anchor, base) = match j.cmp(&zero) {
+                    std::cmp::Ordering::Equal => (0.0, 0.0),
+                    std::cmp::Ordering::Greater => (breaks[j - 1], at_breaks[j - 1]),
+                    std::cmp::Ordering::Less => (breaks[j], at_breaks[j]),
+                };
+                base - k[j] * anchor
+            })
+            .collect();
+        Ok(Spring::Piecewise { breaks, k, offset })
     }
 
     /// (r(x), r'(x)).
@@ -148,23 +156,9 @@ impl Spring {
         match self {
             Spring::Linear { k } => (k * x, *k),
             Spring::Cubic { k1, k3 } => (x * (k1 + k3 * x * x), k1 + 3.0 * k3 * x * x),
-            Spring::Piecewise {
-                breaks,
-                k,
-                at_breaks,
-            } => {
+            Spring::Piecewise { breaks, k, offset } => {
                 let j = breaks.partition_point(|&b| b <= x);
-                // the nearest break at or below x, or above it in the lowest segment; r(0)=0
-                // anchors the segment holding zero
-                let zero = breaks.partition_point(|&b| b <= 0.0);
-                let (anchor, base) = if j == zero {
-                    (0.0, 0.0)
-                } else if j > zero {
-                    (breaks[j - 1], at_breaks[j - 1])
-                } else {
-                    (breaks[j], at_breaks[j])
-                };
-                (base + k[j] * (x - anchor), k[j])
+                (k[j].mul_add(x, offset[j]), k[j])
             }
             Spring::Table(h) => h.eval(x),
         }
@@ -178,7 +172,7 @@ pub struct Damper {
     pub linear: f64,
     /// c₂ |v| v [N·s²/m²].
     pub quadratic: f64,
-    /// F_c tanh(v / v_ε) [N]: Coulomb friction, smoothed over v_ε [m/s].
+    /// F_c v/√(v² + v_ε²) [N]: Coulomb friction, smoothed over v_ε [m/s].
     pub coulomb: f64,
     pub coulomb_velocity: f64,
     /// c_h v [N·s/m]: a harvester's load, whose absorbed power c_h v² is logged.
@@ -213,9 +207,12 @@ impl Damper {
         let mut force = c * v + self.quadratic * v.abs() * v;
         let mut slope = c + 2.0 * self.quadratic * v.abs();
         if self.coulomb > 0.0 {
-            let th = (v / self.coulomb_velocity).tanh();
-            force += self.coulomb * th;
-            slope += self.coulomb * (1.0 - th * th) / self.coulomb_velocity;
+            // the algebraic sigmoid v/√(v² + v_ε²): tanh's shape at a third of its cost per
+            // tick (the twin benchmark's throughput target), with a slope in closed form
+            let e2 = self.coulomb_velocity * self.coulomb_velocity;
+            let inv = 1.0 / (v * v + e2).sqrt();
+            force += self.coulomb * v * inv;
+            slope += self.coulomb * e2 * inv * inv * inv;
         }
         if let Some(t) = &self.table {
             let (f, s) = t.eval(v);
@@ -233,6 +230,8 @@ pub struct Nonlinear {
     spring: Spring,
     damper: Damper,
     h: f64,
+    half_h: f64,
+    quarter_h2: f64,
     // the previous tick's state, and this tick's force-free part of the step
     x: f64,
     v: f64,
@@ -259,6 +258,8 @@ impl Nonlinear {
             spring,
             damper,
             h,
+            half_h: 0.5 * h,
+            quarter_h2: 0.25 * h * h,
             x: 0.0,
             v: 0.0,
             a: 0.0,
@@ -274,15 +275,29 @@ impl Nonlinear {
         (self.x, self.v)
     }
 
+    /// Its acceleration after the last tick [m/s²].
+    pub fn acceleration(&self) -> f64 {
+        self.a
+    }
+
+    /// Held at x0 until now and let go under no force: at rest, accelerating under the spring
+    /// alone (a consistent start for the trapezoid, whose first step uses this acceleration).
+    pub fn release(&mut self, x0: f64) {
+        (self.x, self.v, self.a) = (x0, 0.0, -self.spring.eval(x0).0 / self.mass);
+        self.prepare();
+    }
+
     /// This tick's a = a_free + inv_d·F from the previous state (module docs):
     /// (M + r' h²/4 + d' h/2) a = F − r − d − r'(h v + h²/4 a_p) − d' h/2 a_p.
     fn prepare(&mut self) {
-        let h = self.h;
+        let (q, hh) = (self.quarter_h2, self.half_h);
         let (r, kt) = self.spring.eval(self.x);
         let (d, ct) = self.damper.eval(self.v);
-        let den = self.mass + kt * h * h * 0.25 + ct * h * 0.5;
-        self.inv_d = 1.0 / den;
-        let rest = r + d + kt * (h * self.v + h * h * 0.25 * self.a) + ct * h * 0.5 * self.a;
+        self.inv_d = 1.0 / kt.mul_add(q, ct.mul_add(hh, self.mass));
+        let rest = kt.mul_add(
+            self.h.mul_add(self.v, q * self.a),
+            ct.mul_add(hh * self.a, r + d),
+        );
         self.a_free = -rest * self.inv_d;
     }
 }
@@ -296,7 +311,7 @@ impl Structure for Nonlinear {
         if axis != 0 {
             return Affine::default();
         }
-        let half = 0.5 * self.h;
+        let half = self.half_h;
         Affine {
             v0: self.v + half * (self.a + self.a_free),
             gv: half * self.inv_d,
@@ -307,7 +322,7 @@ impl Structure for Nonlinear {
 
     #[inline]
     fn step(&mut self, force: &Axes) -> (Axes, Axes) {
-        let half = 0.5 * self.h;
+        let half = self.half_h;
         let a = force[0].mul_add(self.inv_d, self.a_free);
         let v = self.v + half * (self.a + a);
         self.x += half * (self.v + v);
@@ -390,14 +405,6 @@ mod tests {
             (x_prev, v_prev) = (x, v[0]);
         }
         (ups, peaks)
-    }
-
-    impl Nonlinear {
-        /// Held at x0 until now and let go: at rest, accelerating under the spring alone.
-        fn release(&mut self, x0: f64) {
-            (self.x, self.v, self.a) = (x0, 0.0, -self.spring.eval(x0).0 / self.mass);
-            self.prepare();
-        }
     }
 
     #[test]

@@ -211,6 +211,19 @@ fn structure_forces<'py>(
     ))
 }
 
+/// A rig-free run (`vivrig_core::rigfree`): the fluid on an ideal structure, every log record
+/// as an array (k, len(CHANNELS)); an error names what in the configuration is wrong.
+#[pyfunction]
+fn rig_free<'py>(py: Python<'py>, config_json: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat = py
+        .allow_threads(|| vivrig_core::rigfree::simulate(config_json))
+        .map_err(value_error)?;
+    let rows = flat.len() / LogRecord::FIELDS;
+    Ok(Array2::from_shape_vec((rows, LogRecord::FIELDS), flat)
+        .expect("whole records")
+        .into_pyarray(py))
+}
+
 type SimRun = Run<TwinBackend, FaultyClock<SimClock>, RunLaw>;
 
 enum Driver {
@@ -482,5 +495,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(stop_distance, m)?)?;
     m.add_function(wrap_pyfunction!(linear_structure_sections, m)?)?;
     m.add_function(wrap_pyfunction!(structure_forces, m)?)?;
+    m.add_function(wrap_pyfunction!(rig_free, m)?)?;
     Ok(())
 }

@@ -74,7 +74,7 @@ class DamperSpec(_S):
     """Damping beyond the linear ζ_c (docs/structures.md); each term 0 by default."""
 
     quadratic_N_s2_m2: NonNeg = Field(0.0, description="c₂ of c₂|ẏ|ẏ")
-    coulomb_N: NonNeg = Field(0.0, description="F_c of Coulomb friction F_c·tanh(ẏ/v_ε)")
+    coulomb_N: NonNeg = Field(0.0, description="F_c of Coulomb friction F_c·ẏ/√(ẏ² + v_ε²)")
     coulomb_velocity_m_s: Pos = Field(1e-3, description="v_ε, the friction's smoothing of sign(ẏ)")
     zeta_harvester: NonNeg = Field(
         0.0, description="a harvester load c_h = 2 ζ_h ω_n M; its power c_h ẏ² is the p_harvest channel"
@@ -132,6 +132,13 @@ class TwinSpec(_S):
     backlash_m: NonNeg | None = None  # default drive.backlash of the rig
     truth: dict[str, Any] = Field(
         default_factory=dict, description="dotted rig keys the twin's truth overrides"
+    )
+    rig_free: bool = Field(
+        False, description="the fluid on an ideal structure: no drive, controller or load cells"
+    )
+    rig_free_step_s: Annotated[float, Field(gt=0, le=1e-3, allow_inf_nan=False)] = 1e-4
+    start_displacement_m: float = Field(
+        0.0, allow_inf_nan=False, description="rig-free: where the structure starts, at rest [m]"
     )
 
 
@@ -280,6 +287,18 @@ class Experiment(_S):
                     f"{travel:.3g} m, beyond supervisor.soft_travel_m = {self.supervisor.soft_travel_m}; "
                     "allowed: |drift| · duration + amplitude within the soft travel"
                 )
+        if self.twin.rig_free and self.mode not in ("free", "tow"):
+            raise ValueError(
+                f'twin.rig_free: a rig-free run is free vibration (mode = "free" or "tow"), not '
+                f"mode = {self.mode!r}"
+            )
+        if not self.twin.rig_free and self.twin.start_displacement_m != 0.0:
+            raise ValueError("twin.start_displacement_m: only for a rig-free run (twin.rig_free = true)")
+        if self.twin.rig_free and abs(self.twin.start_displacement_m) >= self.supervisor.soft_travel_m:
+            raise ValueError(
+                f"twin.start_displacement_m: {self.twin.start_displacement_m} m; allowed: inside "
+                f"supervisor.soft_travel_m = {self.supervisor.soft_travel_m} m"
+            )
         if self.mode == "pluck" and self.pluck.hold_s >= self.duration_s:
             raise ValueError("pluck.hold_s: the hold must end before duration_s")
         return self

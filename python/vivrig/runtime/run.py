@@ -207,20 +207,29 @@ def controller_for(L: RunRequest) -> Controller:
     return checked_controller(L.rig, st, comp, allow_unstable_controller=allow)[0]
 
 
-def record_attrs(L: RunRequest, c: Controller, substeps: int) -> dict[str, Any]:
-    """The run record's attributes (docs/run-format.md)."""
+def record_attrs(L: RunRequest, c: Controller | None, substeps: int) -> dict[str, Any]:
+    """The run record's attributes (docs/run-format.md); without a controller, a rig-free
+    run's: no design, and no rig mass outside the fluid's force."""
     exp, rig, truth = L.exp, L.rig, L.truth
-    law = c.law.config()
-    if (structure := law_structure(L, c)) is not None:  # the structure the loop ran
-        law["structure"] = structure.config()
+    if c is not None:
+        law = c.law.config()
+        if (structure := law_structure(L, c)) is not None:  # the structure the loop ran
+            law["structure"] = structure.config()
+        design = {"sos": c.sos.tolist(), "prewarp_rad_s": c.prewarp, "law": law}
+    else:
+        from vivrig.runtime.rigfree import config_json
+
+        design = {"rig_free": json.loads(config_json(L, _fluid(L).model_dump()))}
     constants = {
         "U": exp.tow.speed_m_s, "D": rig.cylinder.D, "L": rig.cylinder.L, "rho": rig.cylinder.rho,
-        "mass_outside": rig.cylinder.M_c, "m_star": exp.structure.m_star, "omega_n": exp.structure.omega_n,
+        "mass_outside": rig.cylinder.M_c if c is not None else 0.0, "m_star": exp.structure.m_star,
+        "omega_n": exp.structure.omega_n,
         # the flow the twin ran: its truth's viscosity, which twin.truth may change
         "nu": truth.cylinder.nu, "Re": exp.tow.speed_m_s * rig.cylinder.D / truth.cylinder.nu,
-        "amplifier_cutoff_hz": rig.load_cells.filter_cutoff_hz,
-        "amplifier_order": rig.load_cells.filter_order,
     }  # fmt: skip
+    if c is not None:  # a rig-free run's force passes no amplifier
+        constants |= {"amplifier_cutoff_hz": rig.load_cells.filter_cutoff_hz,
+                      "amplifier_order": rig.load_cells.filter_order}  # fmt: skip
     return {
         "config": json.dumps(L.resolved, default=str),
         "mode": exp.mode,
@@ -230,7 +239,7 @@ def record_attrs(L: RunRequest, c: Controller, substeps: int) -> dict[str, Any]:
         "twin_internal_rate_hz": rig.loop.control_rate_hz * substeps,
         "seed": exp.seed,
         "constants": json.dumps(constants),
-        "design": json.dumps({"sos": c.sos.tolist(), "prewarp_rad_s": c.prewarp, "law": law}),
+        "design": json.dumps(design),
     }
 
 
@@ -292,6 +301,8 @@ def execute(
     if out is not None:
         guard_output(out, list(L.inputs.values()), force=force)
         sinks.insert(0, RecordSink(out, provenance=provenance(L.inputs)))
+    if L.exp.twin.rig_free:
+        return _rig_free(L, out, sinks, progress)
     run, attrs = build_run(L, controller)
     on_bus = L.rig.backend.kind == "ethercat"
     realtime = realtime or on_bus  # a rig's time passes by itself
@@ -346,6 +357,22 @@ def execute(
                 s.abort()
     return RunResult(Path(out) if out is not None else None, verdict, reason, outcome,
                      drain.n)  # fmt: skip
+
+
+def _rig_free(L: RunRequest, out, sinks: list[Sink], progress) -> RunResult:
+    """The fluid on an ideal structure (`vivrig.runtime.rigfree`): no design, no loop."""
+    from vivrig.runtime.rigfree import run_rig_free
+
+    attrs = record_attrs(L, None, 1)
+    attrs["clock"], attrs["backend"] = "simulated", "rig-free"
+    try:
+        verdict, reason, outcome, n = run_rig_free(L, sinks, attrs, _fluid(L).model_dump(), progress)
+    except BaseException:
+        for s in sinks:  # the record keeps what was flushed
+            if isinstance(s, RecordSink):
+                s.abort()
+        raise
+    return RunResult(Path(out) if out is not None else None, verdict, reason, outcome, n)
 
 
 class _Drain:

@@ -249,3 +249,29 @@ def test_in_water_a_nonlinear_spring_shifts_lock_in_as_its_frequency_at_amplitud
     page = build_report(tmp_path).read_text()
     assert "Nonlinear virtual structures" in page and page.count("<img") == 2
     assert (tmp_path / "figures" / "structures_lock_in.png").is_file()
+
+
+def test_vivrig_analyze_fits_a_plucks_damping_laws_less_the_rigs(tmp_path):
+    """`vivrig analyze PLUCK.h5 --damping-laws coulomb --parasitic RIG.h5` gives the friction
+    the structure was set to have; a bad law or a lone --parasitic is a message, not a trace."""
+    import json
+    import subprocess
+    import sys
+
+    def vivrig(*args):
+        return subprocess.run([sys.executable, "-m", "vivrig.cli", *args], capture_output=True, text=True)
+
+    common = ["--set", "structure.m_star=8", "--set", "design.compensation=auto", "--set", "structure.zeta_c=0",
+              "--set", "pluck.displacement_m=0.05", "--set", "duration_s=40"]  # fmt: skip
+    rig, plucked = tmp_path / "rig.h5", tmp_path / "friction.h5"
+    assert vivrig("run", str(PLUCK), "--out", str(rig), *common).returncode == 0
+    assert vivrig("run", str(PLUCK), "--out", str(plucked), *common, "--set",
+                  "structure.damper.coulomb_N=0.3").returncode == 0  # fmt: skip
+    p = vivrig("analyze", str(plucked), "--json", "--damping-laws", "coulomb", "--parasitic", str(rig))
+    assert p.returncode == 0, p.stderr
+    fit = json.loads(p.stdout)["damping_fit"]
+    assert fit["coulomb_N"] == pytest.approx(0.3, rel=0.03) and fit["linear_N_s_m"] is None
+    for bad, says in ((["--damping-laws", "viscous"], "allowed a non-empty choice of linear, quadratic, coulomb"),
+                      (["--parasitic", str(rig)], "--parasitic needs --damping-laws")):  # fmt: skip
+        p = vivrig("analyze", str(plucked), *bad)
+        assert p.returncode != 0 and says in " ".join(p.stderr.split()) and "Traceback" not in p.stderr

@@ -328,8 +328,23 @@ def analyze(
     skip_s: Annotated[
         float, typer.Option("--skip-s", min=0.0, help="ignore cycles starting in the first SKIP_S [s]")
     ] = 0.0,
+    damping_laws: Annotated[
+        str | None,
+        typer.Option(
+            "--damping-laws",
+            help="a pluck: fit these laws to its decay, comma-separated from linear,quadratic,coulomb",
+        ),
+    ] = None,
+    parasitic: Annotated[
+        Path | None,
+        typer.Option(
+            "--parasitic", help="a pluck of the rig alone: its linear + Coulomb damping comes off the fit"
+        ),
+    ] = None,
 ) -> None:
-    """Force coefficients per oscillation cycle (Eqs. 1–7), mean ± std over the steady part."""
+    """Force coefficients per oscillation cycle (Eqs. 1–7), mean ± std over the steady part;
+    for a pluck record, ζ by logarithmic decrement, the backbone, and with --damping-laws the
+    damping laws its decay shows (docs/structures.md)."""
     import numpy as np
 
     from vivrig.analysis import CYCLE_COLUMNS, Options, load_record
@@ -342,8 +357,10 @@ def analyze(
 
     rec = load_record(data, overrides, parse_cli(column or [], carry or []) or None)
     if rec.extra.get("mode") == "pluck":
-        _print_decay(data, rec, as_json, skip_s)
+        _print_decay(data, rec, as_json, skip_s, damping_laws, parasitic)
         return
+    if damping_laws or parasitic:
+        raise VivrigError("--damping-laws and --parasitic are for a pluck record (a free decay)")
     opts = Options(cutoff_hz=cutoff_hz, min_cycles=min_cycles, force_channel=force_channel, skip_s=skip_s)
     res = run_analysis(rec, opts)
     if cycles is not None:
@@ -725,14 +742,45 @@ def _info_table(record: Path) -> Table:
     return table
 
 
-def _print_decay(data: Path, rec, as_json: bool, skip_s: float) -> None:
-    """A pluck record: ζ by logarithmic decrement and the backbone ω(A), per cycle."""
+def _damping_fit(rec, d, laws: str, parasitic: Path | None):
+    """The decay's damping laws, less those of a pluck of the rig alone (docs/structures.md)."""
+    from vivrig.analysis import analyze_decay, load_record
+    from vivrig.analysis.decay import fit_damping
+    from vivrig.physics import displaced_mass
+
+    def mass(r) -> float:
+        c = r.constants
+        return c.m_star * displaced_mass(c.rho, c.D, c.L)
+
+    rig = None
+    if parasitic is not None:
+        p = load_record(parasitic)
+        if p.extra.get("mode") != "pluck":
+            raise VivrigError(f"--parasitic {parasitic}: not a pluck record (mode {p.extra.get('mode')!r})")
+        rig = fit_damping(analyze_decay(p, after_s=p.extra["release_s"]), mass(p), ("linear", "coulomb"))
+    return fit_damping(d, mass(rec), tuple(x.strip() for x in laws.split(",")), rig)
+
+
+def _print_decay(
+    data: Path, rec, as_json: bool, skip_s: float, laws: str | None = None, parasitic: Path | None = None
+) -> None:
+    """A pluck record: ζ by logarithmic decrement and the backbone ω(A), per cycle; with
+    `laws`, the damping laws fitted to its decay."""
     from vivrig.analysis import analyze_decay
 
     d = analyze_decay(rec, after_s=max(rec.extra["release_s"], skip_s))
+    if parasitic is not None and not laws:
+        raise VivrigError("--parasitic needs --damping-laws: the laws to fit on top of the rig's own")
+    fit = _damping_fit(rec, d, laws, parasitic) if laws else None
     if as_json:
-        typer.echo(json.dumps({"mode": "pluck", **d.to_json()}, indent=2))
+        out = {"mode": "pluck", **d.to_json()}
+        if fit is not None:
+            out["damping_fit"] = fit.to_json()
+        typer.echo(json.dumps(out, indent=2))
         return
+    if fit is not None:
+        got = ", ".join(f"{k} {v:.5g}" for k, v in fit.to_json().items() if v is not None and k != "cycles")
+        console.print(f"damping laws over {fit.cycles} cycles: {got}", highlight=False)
     console.print(
         f"{data}: pluck, {d.cycles} cycles: ζ = {d.zeta:.5g} (logarithmic decrement), "
         f"ω_d = {d.omega_d:.5g} rad/s",

@@ -270,7 +270,10 @@ def demo(
         r = reading(k)
         nums = (f"{x:.4g}" if isinstance(x, float) else "—" for x in (v["ours"], v["paper"]))
         t.add_row(r.name, *nums, verdict(r, v["ours"], v["paper"])[1])
-    console.print(t)
+    if head:
+        console.print(t)
+    else:  # stages beyond the paper's (--only structures) have no paper values to set beside
+        console.print(f"no headline numbers in {out} yet: the paper's stages have not run there")
     console.print(f"wrote {report} and {out / 'summary.json'}")
 
 

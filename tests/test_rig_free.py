@@ -96,3 +96,14 @@ def test_the_energy_balance_refuses_a_rigs_amplified_lift(tmp_path):
 
     with pytest.raises(DataError, match="passed the load cells' amplifier"):
         energy_balance(load_h5(out), 1.0, (5.0, 15.0))
+
+
+def test_inside_lock_in_the_answer_does_not_depend_on_how_the_run_starts():
+    """From rest or displaced by one diameter, with two seeds, rig free: A/D agrees within
+    0.06 everywhere at m* = 4 and inside lock-in at m* = 10 (V_rn ≤ 6.1). At m* = 10 beyond
+    that the model is bistable (docs/fluid-models.md): not asserted, measured there."""
+    from vivrig.experiments.start import start_dependence
+
+    for r in start_dependence((4.0, 10.0), (3.0, 3.4, 3.8, 4.6), seeds=(1, 2)):
+        if r["m_star"] == 4.0 or r["V_rn"] <= 6.1:
+            assert r["spread"] < 0.06, r

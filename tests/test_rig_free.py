@@ -107,3 +107,12 @@ def test_inside_lock_in_the_answer_does_not_depend_on_how_the_run_starts():
     for r in start_dependence((4.0, 10.0), (3.0, 3.4, 3.8, 4.6), seeds=(1, 2)):
         if r["m_star"] == 4.0 or r["V_rn"] <= 6.1:
             assert r["spread"] < 0.06, r
+
+
+def test_a_rig_free_run_in_real_time_is_refused(tmp_path):
+    with pytest.raises(
+        ConfigError, match=r"twin\.rig_free = true has no rig to run in real time or on a bus"
+    ):
+        execute(
+            load_experiment(FREE, ["twin.rig_free=true", "duration_s=5"]), tmp_path / "rt.h5", realtime=True
+        )

@@ -175,13 +175,10 @@ def run_config(L: RunRequest, ctrl: Controller) -> cc.RunConfig:
     carriage = (
         cc.Carriage(speed=u, accel=exp.tow.accel_m_s2, t_stop=exp.tow_stop_s) if u > 0 else cc.Carriage()
     )
-    law = ctrl.law.config()
-    if structure is not None:
-        law["structure"] = structure.config()
     return cc.RunConfig(
         period=T, duration=exp.duration_s, log_period=1.0 / rig.loop.log_rate_hz, after_stop=0.5,
         time_every=64, ring_capacity=4 * CHUNK, mode=_mode(L, hold), carriage=carriage, limits=limits_for(L),
-        law=cc.Law(prewarp=ctrl.prewarp, **law),
+        law=cc.Law(prewarp=ctrl.prewarp, **loop_law(L, ctrl)),
         soft_filter_sos=software_filter_sos(rig).tolist(), y_cmd0=y_cmd0,
         faults=[cc.Fault(**f) for f in _faults(L, ctrl.structure.K)],
         twin=cc.Twin(phi=phi.tolist(), gamma=gamma.tolist(), c=plant.C.tolist(), d=plant.D.tolist(),
@@ -198,6 +195,15 @@ def law_structure(L: RunRequest, ctrl: Controller) -> NonlinearStructure | None:
     return nonlinear_structure(L.exp, ctrl.structure, ctrl.law.mass, L.tables)
 
 
+def loop_law(L: RunRequest, ctrl: Controller) -> dict[str, Any]:
+    """The law the loop runs, as the core takes it: the design's, with the request's
+    structure where it is not the linear one."""
+    law = ctrl.law.config()
+    if (structure := law_structure(L, ctrl)) is not None:
+        law["structure"] = structure.config()
+    return law
+
+
 def controller_for(L: RunRequest) -> Controller:
     """The request's controller, checked (`vivrig.design.checked_controller`): what a run needs
     of the design, without its characterisation."""
@@ -212,10 +218,7 @@ def record_attrs(L: RunRequest, c: Controller | None, substeps: int) -> dict[str
     run's: no design, and no rig mass outside the fluid's force."""
     exp, rig, truth = L.exp, L.rig, L.truth
     if c is not None:
-        law = c.law.config()
-        if (structure := law_structure(L, c)) is not None:  # the structure the loop ran
-            law["structure"] = structure.config()
-        design = {"sos": c.sos.tolist(), "prewarp_rad_s": c.prewarp, "law": law}
+        design = {"sos": c.sos.tolist(), "prewarp_rad_s": c.prewarp, "law": loop_law(L, c)}
     else:
         from vivrig.runtime.rigfree import config_json
 
@@ -302,6 +305,11 @@ def execute(
         guard_output(out, list(L.inputs.values()), force=force)
         sinks.insert(0, RecordSink(out, provenance=provenance(L.inputs)))
     if L.exp.twin.rig_free:
+        if realtime or L.rig.backend.kind == "ethercat":
+            raise ConfigError(
+                f"{L.source}: twin.rig_free = true has no rig to run in real time or on a bus; allowed: a "
+                "simulated run (no --realtime) of a rig whose [backend] is the twin"
+            )
         return _rig_free(L, out, sinks, progress)
     run, attrs = build_run(L, controller)
     on_bus = L.rig.backend.kind == "ethercat"

@@ -116,3 +116,16 @@ def test_a_rig_free_run_in_real_time_is_refused(tmp_path):
         execute(
             load_experiment(FREE, ["twin.rig_free=true", "duration_s=5"]), tmp_path / "rt.h5", realtime=True
         )
+
+
+def test_a_slow_ramp_through_lock_in_gives_one_answer_inside_it():
+    """The carriage ramped over 1200 s to V_rn = 8.7 and back, m* = 10, rig free: inside lock-in
+    (V_rn 4.5–6.5) the rising and falling branches agree within 0.06, and both reach the
+    lock-in amplitude; the upper end's hysteresis (docs/fluid-models.md) is measured there."""
+    from vivrig.experiments.start import branches, ramp_sweep
+
+    s = ramp_sweep(10.0)
+    assert max(c["V_rn"] for c in s["cycles"]) > 8.5
+    b = branches(s, np.array([4.5, 5.0, 5.5, 6.0, 6.5]))
+    assert np.all(np.abs(b["rising"] - b["falling"]) < 0.06), b
+    assert np.all(b["rising"][1:4] > 0.9), b

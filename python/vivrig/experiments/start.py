@@ -6,6 +6,7 @@ where the physics is bistable they may not. The table measures which the model d
 
 from __future__ import annotations
 
+import itertools
 import tempfile
 from pathlib import Path
 
@@ -53,3 +54,63 @@ def start_dependence(
                     "spread": float(np.ptp(every)),
                 })  # fmt: skip
     return rows
+
+
+def ramp_sweep(
+    m_star: float = 10.0, u_max: float = 0.40, ramp_s: float = 1200.0, omega_n: float = 3.8, seed: int = 1
+) -> dict:
+    """One rig-free tow whose carriage speeds up slowly to `u_max` and slows down again over
+    `ramp_s` each way (a tank just long enough): V_rn passes through lock-in up and then down
+    in one run, so a hysteresis in the model shows as two branches. Per motion cycle: the
+    time, V_rn at the carriage's speed then, A/D (half the cycle's peak to peak) and which way
+    the speed was going."""
+    accel = u_max / ramp_s
+    sets = [
+        "twin.rig_free=true", f"structure.m_star={m_star}", f"structure.omega_n={omega_n}", f"seed={seed}",
+        f"tow.speed_m_s={u_max}", f"tow.accel_m_s2={accel}", f"tow.tank_length_m={u_max * u_max / accel}",
+        f"duration_s={2 * ramp_s}",
+    ]  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "ramp.h5"
+        execute(load_experiment(find("vcta/free.toml"), sets), out)
+        r = load_h5(out)
+    y = r.y - np.mean(r.y)
+    up = np.flatnonzero((y[:-1] < 0) & (y[1:] >= 0))
+    cycles = []
+    for a, b in itertools.pairwise(up):
+        mid = (a + b) // 2
+        cycles.append({
+            "t": float(r.t[mid]), "V_rn": 2 * np.pi * float(r.u[mid]) / (omega_n * r.constants.D),
+            "A_D": float(np.ptp(r.y[a:b]) / 2 / r.constants.D), "rising": bool(r.t[mid] < ramp_s),
+        })  # fmt: skip
+    return {"m_star": m_star, "u_max": u_max, "ramp_s": ramp_s, "omega_n": omega_n, "cycles": cycles}
+
+
+def branches(sweep: dict, v_grid: np.ndarray) -> dict[str, np.ndarray]:
+    """A/D of the rising and the falling half of a sweep, each averaged in bins of V_rn
+    centred on `v_grid` (NaN where a bin holds no cycle)."""
+    half = 0.5 * float(np.median(np.diff(v_grid)))
+    out = {}
+    for name, rising in (("rising", True), ("falling", False)):
+        c = [x for x in sweep["cycles"] if x["rising"] == rising]
+        v, a = np.array([x["V_rn"] for x in c]), np.array([x["A_D"] for x in c])
+        out[name] = np.array([np.mean(a[np.abs(v - g) <= half]) if np.any(np.abs(v - g) <= half) else np.nan
+                              for g in v_grid])  # fmt: skip
+    return out
+
+
+def ramp_figure(sweeps: list[dict]):
+    """A/D against V_rn, speeding up and slowing down, one panel per sweep."""
+    from vivrig.report.canvas import figure
+
+    fig, axes = figure(1, len(sweeps), figsize=(5.5 * len(sweeps), 4.2), squeeze=False)
+    for ax, s in zip(axes[0], sweeps, strict=True):
+        for rising, color, label in ((True, "tab:red", "speeding up"), (False, "tab:blue", "slowing down")):
+            c = [x for x in s["cycles"] if x["rising"] == rising]
+            ax.plot([x["V_rn"] for x in c], [x["A_D"] for x in c], ".", ms=2, color=color, label=label)
+        ax.set_xlabel("V_rn = 2πU/(ω_n D)")
+        ax.set_ylabel("A/D")
+        ax.set_title(f"m* = {s['m_star']:g}: the carriage ramped over {s['ramp_s']:g} s each way")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    return fig

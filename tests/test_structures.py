@@ -275,3 +275,15 @@ def test_vivrig_analyze_fits_a_plucks_damping_laws_less_the_rigs(tmp_path):
                       (["--parasitic", str(rig)], "--parasitic needs --damping-laws")):  # fmt: skip
         p = vivrig("analyze", str(plucked), *bad)
         assert p.returncode != 0 and says in " ".join(p.stderr.split()) and "Traceback" not in p.stderr
+
+
+def test_the_shipped_hardening_campaign_peaks_where_its_stiffening_says(tmp_path):
+    """`examples/vcta/structures-campaign.toml` through the campaign engine: every tow done,
+    and the response peaks at a lower ω_n than the linear structure's 3.8–4.2 rad/s, by about
+    the √(1 + ¾ α A²) ≈ 1.15 its amplitude gives (docs/structures.md)."""
+    import vivrig
+
+    df = vivrig.run_campaign("vcta/structures-campaign.toml", tmp_path / "c", workers=2)
+    assert len(df) == 7 and set(df["status"]) == {"done"}
+    top = df.loc[df["A_D"].idxmax()]
+    assert 1.05 < top["A_D"] < 1.2 and top["structure.omega_n"] in (3.0, 3.4), top.to_dict()

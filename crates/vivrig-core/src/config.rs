@@ -52,6 +52,21 @@ pub struct CarriageConfig {
     pub t_stop: f64,
 }
 
+impl CarriageConfig {
+    /// The carriage's speed over the run; still where it has no speed.
+    pub fn profile(&self) -> SpeedProfile {
+        if self.speed > 0.0 {
+            SpeedProfile {
+                speed: self.speed,
+                accel: self.accel,
+                t_stop: self.t_stop,
+            }
+        } else {
+            SpeedProfile::still()
+        }
+    }
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LawConfig {
@@ -309,21 +324,12 @@ impl RunConfig {
     }
 
     pub fn spec(&self) -> RunSpec {
-        let c = &self.carriage;
         RunSpec {
             period: self.period,
             duration: self.duration,
             log_period: self.log_period,
             mode: self.mode,
-            profile: if c.speed > 0.0 {
-                SpeedProfile {
-                    speed: c.speed,
-                    accel: c.accel,
-                    t_stop: c.t_stop,
-                }
-            } else {
-                SpeedProfile::still()
-            },
+            profile: self.carriage.profile(),
             limits: self.limits,
             after_stop: self.after_stop,
             time_every: self.time_every.max(1),

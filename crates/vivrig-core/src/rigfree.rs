@@ -19,7 +19,7 @@ use crate::channels::{idx, N_CHANNELS};
 use crate::config::{parse_json, CarriageConfig, FluidConfig, StructureConfig};
 use crate::fluid::{Air, FluidModel};
 use crate::nonlinear::{Damper, Nonlinear, Spring};
-use crate::run::{Phase, SpeedProfile};
+use crate::run::Phase;
 use crate::structure::Structure;
 use crate::water::Water;
 
@@ -83,16 +83,7 @@ fn run<F: FluidModel>(
     s: &mut Nonlinear,
     mut fluid: F,
 ) -> Result<Vec<f64>, String> {
-    let c = &cfg.carriage;
-    let profile = if c.speed > 0.0 {
-        SpeedProfile {
-            speed: c.speed,
-            accel: c.accel,
-            t_stop: c.t_stop,
-        }
-    } else {
-        SpeedProfile::still()
-    };
+    let profile = cfg.carriage.profile();
     let n_steps = (cfg.duration / cfg.step).round() as usize;
     let every = ((cfg.log_period / cfg.step).round() as usize).max(1);
     let mut out = Vec::with_capacity((n_steps / every + 1) * N_CHANNELS);

@@ -22,8 +22,6 @@ from vivrig.runtime.channels import recorded
 from vivrig.runtime.experiment import RunRequest
 from vivrig.runtime.sinks import Sink
 
-BLOCK = 16384  # records per hand-over to the sinks
-
 
 def added_mass_kg(L: RunRequest) -> float:
     """m_a = C_A ρ∇ in water; the air's is nothing worth modelling."""
@@ -63,16 +61,17 @@ def run_rig_free(
     except ValueError as err:  # the core names what diverged or which field is wrong
         raise ConfigError(f"{L.source}: {err}") from None
     wall = time.perf_counter() - t0
+    from vivrig.runtime.run import CHUNK  # the loop's hand-over size: the record's chunks
+
     channels = recorded(axes=1)
-    cols = [c.column for c in channels]
     for s in sinks:
         s.open(channels, attrs)
-    for i in range(0, len(data), BLOCK):
-        block = np.ascontiguousarray(data[i : i + BLOCK])
+    for i in range(0, len(data), CHUNK):
+        block = np.ascontiguousarray(data[i : i + CHUNK])
         for s in sinks:
             s.write(block)
         if progress is not None:
-            progress(float(block[-1, cols[0]]))
+            progress(float(block[-1, channels[0].column]))
     outcome = {
         "clock": "simulated", "rig_free": True, "wall_s": wall, "trip": None, "fault": None,
         "phase": "stopped", "step_s": L.exp.twin.rig_free_step_s,

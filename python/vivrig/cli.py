@@ -501,14 +501,14 @@ def run(
             force=force,
             progress=lambda t: bar.update(task, completed=min(t, total)),
         )
-    colour = {"valid": "green", "invalid": "yellow", "aborted": "red"}[res.verdict]
+    colour = {"valid": "green", "invalid": "yellow", "aborted": "red", "failed": "red"}[res.verdict]
     console.print(
         Text.assemble(f"wrote {res.path}: {res.n_samples} samples, verdict ", (res.verdict, colour)),
         highlight=False,
     )
     if res.abort_reason:
         console.print(f"  {res.abort_reason}", highlight=False)
-    if res.timing.get("rig_free"):
+    if res.timing["backend"] == "rig_free":
         tm = res.timing
         console.print(f"  rig-free: {tm['wall_s']:.3g} s of wall time at h = {tm['step_s']:g} s")
     else:

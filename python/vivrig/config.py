@@ -117,6 +117,11 @@ class Loop(_Section):
         description="τ of Eq. 9: all lag from force sample to motion command, including the "
         "zero-order hold's half sample [s]"
     )
+    priority: Annotated[int, Field(ge=0, le=88, strict=True)] = Field(
+        80,
+        description="SCHED_FIFO priority of a real-time loop (an EtherCAT bus's threads run 5 and 10 "
+        "above it); 0: ordinary scheduling",
+    )
 
     @property
     def period(self) -> float:

@@ -29,3 +29,10 @@ def eq7_zeta(force_in_phase_per_amplitude: ArrayLike, omega: ArrayLike, omega_n:
 def zeta_from_response(H: ArrayLike, omega: ArrayLike, omega_n: float, M: float):
     """Eq. 7 for a frequency response y/F = H: F/y = 1/H, whose imaginary part is F_v/y0."""
     return eq7_zeta(np.imag(1.0 / np.asarray(H)), omega, omega_n, M)
+
+
+def potential_added_mass(coefficient: float, rho: float, D: float, L: float) -> float:
+    """m_a = C_A ρ∇ [kg]: potential flow's added mass of a cylinder (C_A = 1 for a circle).
+    Linear in the acceleration, it sits with the structure's own mass (the twin folds it into
+    the plant's masses, a rig-free run onto the ideal structure's)."""
+    return coefficient * displaced_mass(rho, D, L)

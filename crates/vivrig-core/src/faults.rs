@@ -7,63 +7,26 @@
 //! Every fault starts at its time `at` [s] and acts on one sensor channel where it has one;
 //! any number of faults of any kind may be scheduled (up to `MAX_FAULTS`).
 
-use crate::io::{Backend, BusCounters, Clock, Sensors, TickTiming, Truth};
-use crate::structure::Axes;
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Channel {
-    Position,
-    /// The in-line encoder (a two-axis run).
-    InlinePosition,
-    LiftA,
-    LiftB,
-    Drag,
-    Speed,
-}
-
-const CHANNELS: &str = "position, inline_position, lift_a, lift_b, drag, speed";
-
-impl Channel {
-    pub fn from_name(name: &str) -> Result<Self, String> {
-        Ok(match name {
-            "position" => Channel::Position,
-            "inline_position" => Channel::InlinePosition,
-            "lift_a" => Channel::LiftA,
-            "lift_b" => Channel::LiftB,
-            "drag" => Channel::Drag,
-            "speed" => Channel::Speed,
-            other => {
-                return Err(format!(
-                    "unknown fault channel '{other}'; allowed: {CHANNELS}"
-                ))
-            }
-        })
-    }
-
-    fn slot(self, s: &mut Sensors) -> &mut f64 {
-        match self {
-            Channel::Position => &mut s.y,
-            Channel::InlinePosition => &mut s.x,
-            Channel::LiftA => &mut s.lift_a,
-            Channel::LiftB => &mut s.lift_b,
-            Channel::Drag => &mut s.drag,
-            Channel::Speed => &mut s.u,
-        }
-    }
-}
+use crate::channels::{SensorChannel, Sensors, Truth};
+use crate::clock::{Clock, TickTiming};
+use crate::error::{Error, Result};
+use crate::hardware::{BusCounters, Hardware, HardwareFault, Simulated};
+use crate::law::Law;
+use crate::tagged::tagged_enum;
+use crate::Axes;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Kind {
     /// The channel reads NaN from `at` on.
-    Nan(Channel),
+    Nan(SensorChannel),
     /// The channel reads `value` from `at` until `until`.
     Spike {
-        channel: Channel,
+        channel: SensorChannel,
         value: f64,
         until: f64,
     },
     /// The channel's reading drifts by `rate` per second from `at` on.
-    Drift { channel: Channel, rate: f64 },
+    Drift { channel: SensorChannel, rate: f64 },
     /// The A/D delivers no fresh sample from `at` on.
     Stale,
     /// Every tick from `at` on starts `lateness` seconds late.
@@ -87,11 +50,14 @@ pub struct FaultList {
 }
 
 impl FaultList {
-    pub fn new(faults: &[Fault]) -> Result<Self, String> {
+    pub fn new(faults: &[Fault]) -> Result<Self> {
         if faults.len() > MAX_FAULTS {
-            return Err(format!(
-                "{} faults scheduled; allowed: at most {MAX_FAULTS}",
-                faults.len()
+            return Err(Error::config(
+                "faults",
+                format!(
+                    "{} faults scheduled; allowed: at most {MAX_FAULTS}",
+                    faults.len()
+                ),
             ));
         }
         let mut l = FaultList::default();
@@ -150,18 +116,133 @@ impl FaultList {
     }
 }
 
-/// Any backend, with its readings corrupted by a fault list.
-pub struct FaultyBackend<B: Backend> {
-    pub inner: B,
+/// One fault as the run configuration schedules it (`{"kind": "drift", "at": 3.0, ...}`),
+/// each from its time `at` [s].
+#[derive(Debug, schemars::JsonSchema)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum FaultConfig {
+    /// The channel reads NaN.
+    Nan(OnChannel),
+    /// The channel reads `value` until `until`.
+    Spike(SpikeFault),
+    /// The channel's reading drifts by `rate` per second.
+    Drift(DriftFault),
+    /// The A/D delivers no fresh sample.
+    Stale(At),
+    /// Every tick starts `lateness` seconds late.
+    Late(LateFault),
+    /// The command gains `rate`·(t − at) [m/s] before the supervisor sees it.
+    Command(CommandFault),
+}
+
+tagged_enum!(FaultConfig {
+    "nan" => Nan(OnChannel),
+    "spike" => Spike(SpikeFault),
+    "drift" => Drift(DriftFault),
+    "stale" => Stale(At),
+    "late" => Late(LateFault),
+    "command" => Command(CommandFault),
+});
+
+#[derive(Debug, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct At {
+    pub at: f64,
+}
+
+#[derive(Debug, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct OnChannel {
+    pub at: f64,
+    pub channel: SensorChannel,
+}
+
+#[derive(Debug, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SpikeFault {
+    pub at: f64,
+    pub channel: SensorChannel,
+    pub value: f64,
+    pub until: f64,
+}
+
+#[derive(Debug, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DriftFault {
+    pub at: f64,
+    pub channel: SensorChannel,
+    pub rate: f64,
+}
+
+#[derive(Debug, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LateFault {
+    pub at: f64,
+    pub lateness: f64,
+}
+
+#[derive(Debug, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CommandFault {
+    pub at: f64,
+    pub rate: f64,
+}
+
+/// The configured faults split by what they wrap: the hardware and the clock (sensor and
+/// timing faults), and the law (command runaways).
+pub fn split(faults: &[FaultConfig]) -> Result<(FaultList, FaultList)> {
+    let (mut outer, mut command) = (Vec::new(), Vec::new());
+    for f in faults {
+        let (at, kind) = match f {
+            FaultConfig::Nan(c) => (c.at, Kind::Nan(c.channel)),
+            FaultConfig::Spike(c) => (
+                c.at,
+                Kind::Spike {
+                    channel: c.channel,
+                    value: c.value,
+                    until: c.until,
+                },
+            ),
+            FaultConfig::Drift(c) => (
+                c.at,
+                Kind::Drift {
+                    channel: c.channel,
+                    rate: c.rate,
+                },
+            ),
+            FaultConfig::Stale(c) => (c.at, Kind::Stale),
+            FaultConfig::Late(c) => (
+                c.at,
+                Kind::Late {
+                    lateness: c.lateness,
+                },
+            ),
+            FaultConfig::Command(c) => {
+                command.push(Fault {
+                    at: c.at,
+                    kind: Kind::Command { rate: c.rate },
+                });
+                continue;
+            }
+        };
+        outer.push(Fault { at, kind });
+    }
+    Ok((FaultList::new(&outer)?, FaultList::new(&command)?))
+}
+
+/// Any hardware, with its readings corrupted by a fault list (and, around a simulation, its
+/// plant stepped and its truth reported as the simulation's own).
+pub struct FaultyHardware<H: Hardware> {
+    pub inner: H,
     faults: FaultList,
     period: f64,
     k: u64,
     last: Sensors,
 }
 
-impl<B: Backend> FaultyBackend<B> {
-    pub fn new(inner: B, faults: FaultList, period: f64) -> Self {
-        FaultyBackend {
+impl<H: Hardware> FaultyHardware<H> {
+    pub fn new(inner: H, faults: FaultList, period: f64) -> Self {
+        FaultyHardware {
             inner,
             faults,
             period,
@@ -171,31 +252,42 @@ impl<B: Backend> FaultyBackend<B> {
     }
 }
 
-impl<B: Backend> Backend for FaultyBackend<B> {
-    fn read(&mut self) -> Sensors {
-        let mut s = self.inner.read();
+impl<H: Hardware> Hardware for FaultyHardware<H> {
+    fn configure(&mut self) -> Result<()> {
+        self.inner.configure()
+    }
+
+    fn activate(&mut self) -> Result<()> {
+        self.inner.activate()
+    }
+
+    #[inline]
+    fn read(&mut self, s: &mut Sensors) -> Result<(), HardwareFault> {
+        let r = self.inner.read(s);
         if self.faults.is_empty() {
-            return s;
+            return r;
         }
         let t = self.k as f64 * self.period;
         self.k += 1;
-        if self.faults.sensors(t, &mut s) && self.last.seq > 0 {
-            return self.last;
+        if self.faults.sensors(t, s) && self.last.seq > 0 {
+            *s = self.last;
+            return r;
         }
-        self.last = s;
-        s
+        self.last = *s;
+        r
     }
 
-    fn enable(&mut self) -> Result<(), String> {
-        self.inner.enable()
-    }
-
-    fn disable(&mut self) {
-        self.inner.disable()
+    #[inline]
+    fn write(&mut self, v_cmd: &Axes) -> Result<(), HardwareFault> {
+        self.inner.write(v_cmd)
     }
 
     fn quick_stop(&mut self) {
         self.inner.quick_stop()
+    }
+
+    fn deactivate(&mut self) {
+        self.inner.deactivate()
     }
 
     fn report(&self) -> Option<serde_json::Value> {
@@ -205,20 +297,16 @@ impl<B: Backend> Backend for FaultyBackend<B> {
     fn live_counters(&self) -> Option<BusCounters> {
         self.inner.live_counters()
     }
+}
 
-    fn fault(&self) -> Option<&'static str> {
-        self.inner.fault()
-    }
-
-    fn write(&mut self, v_cmd: &Axes) {
-        self.inner.write(v_cmd)
-    }
-
+impl<S: Simulated> Simulated for FaultyHardware<S> {
+    #[inline]
     fn advance(&mut self, carriage_speed: f64) {
         self.inner.advance(carriage_speed)
     }
 
-    fn truth(&self) -> Option<Truth> {
+    #[inline]
+    fn truth(&self) -> Truth {
         self.inner.truth()
     }
 }
@@ -260,16 +348,45 @@ impl<C: Clock> Clock for FaultyClock<C> {
     }
 }
 
+/// Runaways added to a law's command before the supervisor sees it (supervisor tests): the
+/// wrapper that keeps command faults out of the loop and out of the production law.
+pub struct FaultyLaw<L: Law> {
+    inner: L,
+    faults: FaultList,
+}
+
+impl<L: Law> FaultyLaw<L> {
+    pub fn new(inner: L, faults: FaultList) -> Self {
+        FaultyLaw { inner, faults }
+    }
+}
+
+impl<L: Law> Law for FaultyLaw<L> {
+    fn step(&mut self, t: f64, force: &Axes) -> Axes {
+        let mut v = self.inner.step(t, force);
+        v[0] = self.faults.command(t, v[0]);
+        v
+    }
+
+    fn settle(&mut self, force: &Axes) {
+        self.inner.settle(force);
+    }
+
+    fn harvested_power(&self) -> f64 {
+        self.inner.harvested_power()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     struct Constant(u64);
 
-    impl Backend for Constant {
-        fn read(&mut self) -> Sensors {
+    impl Hardware for Constant {
+        fn read(&mut self, s: &mut Sensors) -> Result<(), HardwareFault> {
             self.0 += 1;
-            Sensors {
+            *s = Sensors {
                 seq: self.0,
                 y: 0.01,
                 x: 0.0,
@@ -277,12 +394,11 @@ mod tests {
                 lift_b: 2.0,
                 drag: 3.0,
                 u: 0.25,
-            }
+            };
+            Ok(())
         }
-        fn write(&mut self, _v: &Axes) {}
-        fn advance(&mut self, _u: f64) {}
-        fn truth(&self) -> Option<Truth> {
-            None
+        fn write(&mut self, _v: &Axes) -> Result<(), HardwareFault> {
+            Ok(())
         }
     }
 
@@ -291,12 +407,12 @@ mod tests {
         let faults = FaultList::new(&[
             Fault {
                 at: 0.002,
-                kind: Kind::Nan(Channel::LiftB),
+                kind: Kind::Nan(SensorChannel::LIFT_B),
             },
             Fault {
                 at: 0.001,
                 kind: Kind::Spike {
-                    channel: Channel::Drag,
+                    channel: SensorChannel::DRAG,
                     value: 900.0,
                     until: 0.003,
                 },
@@ -304,14 +420,14 @@ mod tests {
             Fault {
                 at: 0.0,
                 kind: Kind::Drift {
-                    channel: Channel::Position,
+                    channel: SensorChannel::Y,
                     rate: 1.0,
                 },
             },
             Fault {
                 at: 0.0,
                 kind: Kind::Drift {
-                    channel: Channel::Position,
+                    channel: SensorChannel::Y,
                     rate: 2.0,
                 },
             },
@@ -321,8 +437,14 @@ mod tests {
             },
         ])
         .unwrap();
-        let mut b = FaultyBackend::new(Constant(0), faults, 1e-3);
-        let r: Vec<Sensors> = (0..6).map(|_| b.read()).collect();
+        let mut b = FaultyHardware::new(Constant(0), faults, 1e-3);
+        let r: Vec<Sensors> = (0..6)
+            .map(|_| {
+                let mut s = Sensors::default();
+                b.read(&mut s).unwrap();
+                s
+            })
+            .collect();
         assert_eq!(r[0].drag, 3.0);
         assert_eq!(r[1].drag, 900.0);
         assert_eq!(r[3].drag, 3.0);

@@ -5,7 +5,8 @@
 //! each in transposed direct form II (the form `scipy.signal.sosfilt` uses, so the two
 //! agree to rounding).
 
-use std::fmt;
+pub use crate::error::SosError;
+use crate::error::{Error, Result};
 
 /// One second-order section `(b0 + b1 z⁻¹ + b2 z⁻²) / (1 + a1 z⁻¹ + a2 z⁻²)`,
 /// normalised so that `a0 = 1`, with its two delay states.
@@ -15,39 +16,6 @@ pub struct Sos {
     a: [f64; 2],
     z: [f64; 2],
 }
-
-/// Why a set of coefficients cannot form a section.
-#[derive(Clone, Debug, PartialEq)]
-pub enum SosError {
-    /// The leading denominator coefficient is zero or not finite.
-    BadLeadingCoefficient { section: usize, a0: f64 },
-    /// A coefficient is NaN or infinite.
-    NonFinite { section: usize },
-    /// A section's poles are on or outside the unit circle.
-    Unstable { section: usize, pole_radius: f64 },
-}
-
-impl fmt::Display for SosError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            SosError::BadLeadingCoefficient { section, a0 } => {
-                write!(f, "section {section}: a0 = {a0}; it must be finite and non-zero")
-            }
-            SosError::NonFinite { section } => {
-                write!(f, "section {section}: coefficients must all be finite")
-            }
-            SosError::Unstable {
-                section,
-                pole_radius,
-            } => write!(
-                f,
-                "section {section}: pole radius {pole_radius} is not strictly inside the unit circle"
-            ),
-        }
-    }
-}
-
-impl std::error::Error for SosError {}
 
 impl Sos {
     /// Build a section from `[b0, b1, b2, a0, a1, a2]`, dividing through by `a0`.
@@ -81,11 +49,12 @@ impl Sos {
 
     #[inline(always)]
     pub fn step(&mut self, x: f64) -> f64 {
-        // scipy's sosfilt in its order, with fused multiply-adds: the output is the chain from
-        // section to section, and one fused operation halves its latency (agreement to 1e-12)
-        let y = self.b[0].mul_add(x, self.z[0]);
-        self.z[0] = (-self.a[0]).mul_add(y, self.b[1].mul_add(x, self.z[1]));
-        self.z[1] = (-self.a[1]).mul_add(y, self.b[2] * x);
+        // scipy's sosfilt, operation for operation and unfused, so that the two agree to the
+        // last bit on every CPU (`_sosfilt.pyx`: x_cur = b0 x + z0, z0 = b1 x − a1 x_cur + z1,
+        // z1 = b2 x − a2 x_cur)
+        let y = self.b[0] * x + self.z[0];
+        self.z[0] = self.b[1] * x - self.a[0] * y + self.z[1];
+        self.z[1] = self.b[2] * x - self.a[1] * y;
         y
     }
 
@@ -200,7 +169,7 @@ impl SosCascade {
         let free = self
             .sections
             .iter()
-            .fold(0.0, |v, s| s.b[0].mul_add(v, s.z[0]));
+            .fold(0.0, |v, s| s.b[0] * v + s.z[0]);
         (free, self.feedthrough())
     }
 }
@@ -348,6 +317,21 @@ pub struct DiscreteSs {
     gamma_cols: Vec<[f64; LANES]>,
     x: Vec<[f64; LANES]>, // the state, padded to whole blocks (the padding stays zero)
     next: Vec<[f64; LANES]>, // the buffer a step writes before the swap
+    /// The CPU has fused multiply-adds and 256-bit vectors, so the step takes the kernel
+    /// compiled for them (a portable build's baseline has neither).
+    fused: bool,
+}
+
+/// Whether this CPU runs the fused kernel (x86-64 with AVX2 and FMA).
+fn fused_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 /// Rows handled together; eight f64 fill one AVX-512 register (two AVX2 registers).
@@ -355,17 +339,17 @@ pub const LANES: usize = 8;
 
 impl DiscreteSs {
     /// `phi` is n×n and `gamma` n×m, both row-major.
-    pub fn new(n: usize, m: usize, phi: Vec<f64>, gamma: Vec<f64>) -> Result<Self, String> {
+    pub fn new(n: usize, m: usize, phi: Vec<f64>, gamma: Vec<f64>) -> Result<Self> {
         if phi.len() != n * n || gamma.len() != n * m {
-            return Err(format!(
+            return Err(Error::invalid(format!(
                 "state-space sizes do not agree: Φ has {} entries for n = {n}, Γ {} for n×m = {}",
                 phi.len(),
                 gamma.len(),
                 n * m
-            ));
+            )));
         }
         if phi.iter().chain(gamma.iter()).any(|v| !v.is_finite()) {
-            return Err("state-space matrices must be finite".into());
+            return Err(Error::invalid("state-space matrices must be finite"));
         }
         let blocks = n.div_ceil(LANES).max(1);
         let column = |a: &[f64], cols: usize, b: usize, j: usize| {
@@ -402,6 +386,7 @@ impl DiscreteSs {
             gamma_cols,
             x: vec![[0.0; LANES]; blocks],
             next: vec![[0.0; LANES]; blocks],
+            fused: fused_available(),
         })
     }
 
@@ -419,16 +404,39 @@ impl DiscreteSs {
         &self.x.as_flattened()[..self.n]
     }
 
-    pub fn set_state(&mut self, x: &[f64]) -> Result<(), String> {
+    pub fn set_state(&mut self, x: &[f64]) -> Result<()> {
         if x.len() != self.n {
-            return Err(format!("a state of {} values for n = {}", x.len(), self.n));
+            return Err(Error::invalid(format!(
+                "a state of {} values for n = {}",
+                x.len(),
+                self.n
+            )));
         }
         self.x.as_flattened_mut()[..self.n].copy_from_slice(x);
         Ok(())
     }
 
+    /// x ← Φ x + Γ u.
     #[inline]
     pub fn step(&mut self, u: &[f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.fused {
+            // SAFETY: `fused` is set only where the CPU reports AVX2 and FMA
+            return unsafe { self.step_fused(u) };
+        }
+        self.step_with(u, |c, v, a| c * v + a)
+    }
+
+    /// The step compiled for AVX2 and FMA, chosen at run time: a wheel built for any x86-64
+    /// runs everywhere and still takes the vector units where they exist.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn step_fused(&mut self, u: &[f64]) {
+        self.step_with(u, |c, v, a| c.mul_add(v, a))
+    }
+
+    #[inline(always)]
+    fn step_with(&mut self, u: &[f64], mac: impl Fn(f64, f64, f64) -> f64) {
         let m = self.m;
         let x = self.x.as_flattened();
         for (b, out) in self.next.iter_mut().enumerate() {
@@ -442,12 +450,12 @@ impl DiscreteSs {
             while let Some((c0, j0)) = pairs.next() {
                 let v0 = x[*j0];
                 for (a, c) in even.iter_mut().zip(c0.iter()) {
-                    *a = c.mul_add(v0, *a);
+                    *a = mac(*c, v0, *a);
                 }
                 if let Some((c1, j1)) = pairs.next() {
                     let v1 = x[*j1];
                     for (a, c) in odd.iter_mut().zip(c1.iter()) {
-                        *a = c.mul_add(v1, *a);
+                        *a = mac(*c, v1, *a);
                     }
                 }
             }
@@ -455,7 +463,7 @@ impl DiscreteSs {
             // inputs that are exactly zero (the fluid forces in air) contribute nothing
             for (col, v) in gamma.iter().zip(u.iter()).filter(|(_, v)| **v != 0.0) {
                 for (a, c) in odd.iter_mut().zip(col.iter()) {
-                    *a = c.mul_add(*v, *a);
+                    *a = mac(*c, *v, *a);
                 }
             }
             for ((o, e), d) in out.iter_mut().zip(even.iter()).zip(odd.iter()) {

@@ -1,6 +1,7 @@
 //! Rig-free: the fluid model acting on an ideal structure, with no drive, controller or load
 //! cells (docs/fluid-models.md, "Rig-free"). It is for studying the fluid, and for checking
-//! the water model where the reference rig's controller cannot go (low m*).
+//! the water model where the reference rig's controller cannot go (low m*). It is one kind of
+//! run (`runner.rs`): the same drivers, ring, phases and outcome as the loop's.
 //!
 //! ```text
 //!   (M + m_a) ÿ + d(ẏ) + r(y) = F_wake(y, ẏ, U)
@@ -9,146 +10,252 @@
 //! The potential-flow added mass m_a = C_A ρ∇ is linear in ÿ and sits on the left, so a mass
 //! ratio far below one stays stable. The wake's force is taken from the state at the start
 //! of each step of h and held over it; the structure is the loop's own integrator
-//! (`nonlinear.rs`, second order). The force lags by h, a phase of ωh (5e-4 rad at 5 rad/s
-//! and the default h = 0.1 ms). This is not a real-time path: it runs as fast as it can and
-//! returns the log records.
+//! (`structure/nonlinear.rs`, second order). The force lags by h, a phase of ωh (5e-4 rad at
+//! 5 rad/s and the default h = 0.1 ms). One step of h is one tick; nothing here waits.
 
-use serde::Deserialize;
+use std::sync::Arc;
 
-use crate::channels::{idx, N_CHANNELS};
-use crate::config::{parse_json, CarriageConfig, FluidConfig, StructureConfig};
-use crate::fluid::{Air, FluidModel};
-use crate::nonlinear::{Damper, Nonlinear, Spring};
-use crate::run::Phase;
-use crate::structure::Structure;
-use crate::water::Water;
+use crate::channels::idx;
+use crate::error::Result;
+use crate::fluid::{Fluid, FluidConfig, FluidModel};
+use crate::ring::Ring;
+use crate::run::{ClockKind, Outcome, Phase, Shared, SpeedProfile, Stats, Stepper, Transition};
+use crate::structure::{Nonlinear, Structure, StructureConfig};
+use crate::supervisor::State;
 
-#[derive(Debug, Deserialize)]
+/// A rig-free run's backend section.
+#[derive(Debug, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RigFreeConfig {
-    /// Simulated time [s], log interval [s], integration step h [s].
-    pub duration: f64,
-    pub log_period: f64,
+    /// Integration step h [s].
     pub step: f64,
-    /// The structure with M + m_a as its mass.
-    pub structure: StructureConfig,
-    /// The potential added mass m_a [kg], for the total lift it reports.
+    /// The potential added mass m_a [kg], added to the structure's own on the left.
     pub added_mass: f64,
-    /// Where the Tustin step of the structure is pre-warped [rad/s].
-    pub prewarp: f64,
-    pub carriage: CarriageConfig,
-    pub fluid: FluidConfig,
     /// Where the structure starts, at rest [m].
     pub y0: f64,
+    pub fluid: FluidConfig,
 }
 
-/// Every log record of a rig-free run, flattened row by row in the channel table's order.
-pub fn simulate(json: &str) -> Result<Vec<f64>, String> {
-    let cfg: RigFreeConfig = parse_json(json, "rig-free configuration")?;
-    if !(cfg.step > 0.0 && cfg.log_period >= cfg.step && cfg.duration > 0.0) {
-        return Err(format!(
-            "rig-free configuration: step {} s, log_period {} s, duration {} s: allowed 0 < step <= \
-             log_period, duration > 0",
-            cfg.step, cfg.log_period, cfg.duration
-        ));
-    }
-    let (mass, spring, damper) = match &cfg.structure {
-        StructureConfig::Linear {
-            mass,
-            damping,
-            stiffness,
-        } => (
-            *mass,
-            Spring::Linear { k: *stiffness },
-            Damper {
-                linear: *damping,
-                ..Damper::default()
-            },
-        ),
-        StructureConfig::Nonlinear {
-            mass,
-            spring,
-            damper,
-        } => (*mass, spring.build()?, damper.build()?),
-    };
-    let mut s = Nonlinear::new(mass, spring, damper, cfg.step, cfg.prewarp)?;
-    match &cfg.fluid {
-        FluidConfig::Air => run(&cfg, &mut s, Air),
-        FluidConfig::Water(p) => run(&cfg, &mut s, Water::new(**p)?),
-    }
+pub struct RigFree {
+    structure: Nonlinear,
+    fluid: Fluid,
+    profile: SpeedProfile,
+    step: f64,
+    added_mass: f64,
+    n_steps: u64,
+    log_every: u64,
+    k: u64,
+    state: (f64, f64, f64), // y, v, a
+    phase: Phase,
+    transitions: Vec<Transition>,
+    fault: Option<String>,
+    shared: Arc<Shared>,
+    stats: Stats,
+    started: Option<std::time::Instant>,
+    wall: f64,
 }
 
-fn run<F: FluidModel>(
-    cfg: &RigFreeConfig,
-    s: &mut Nonlinear,
-    mut fluid: F,
-) -> Result<Vec<f64>, String> {
-    let profile = cfg.carriage.profile();
-    let n_steps = (cfg.duration / cfg.step).round() as usize;
-    let every = ((cfg.log_period / cfg.step).round() as usize).max(1);
-    let mut out = Vec::with_capacity((n_steps / every + 1) * N_CHANNELS);
-    s.release(cfg.y0);
-    let (mut y, mut v) = s.state();
-    let mut a = s.acceleration();
-    for k in 0..=n_steps {
-        let t = k as f64 * cfg.step;
-        let u = profile.at(t);
-        let (fa, fb, drag) = fluid.force(t, cfg.step, &[y, 0.0], &[v, 0.0], u);
-        if !(y.is_finite() && v.is_finite()) {
-            return Err(format!(
-                "rig-free run: the structure's motion diverged at t = {t:.4} s (y = {y:e} m)"
+impl RigFree {
+    /// The run of `structure` (its own mass; `cfg.added_mass` is added) over `duration`,
+    /// logging every `log_period`, pre-warped at `prewarp`, with the carriage `profile`.
+    pub fn new(
+        cfg: &RigFreeConfig,
+        structure: &StructureConfig,
+        prewarp: f64,
+        duration: f64,
+        log_period: f64,
+        profile: SpeedProfile,
+        shared: Arc<Shared>,
+    ) -> Result<Self> {
+        if !(cfg.step > 0.0 && log_period >= cfg.step && duration > 0.0) {
+            return Err(crate::Error::config(
+                "backend.step",
+                format!(
+                    "step {} s, log_period {log_period} s, duration {duration} s: allowed 0 < \
+                     step <= log_period, duration > 0",
+                    cfg.step
+                ),
             ));
         }
-        if k % every == 0 {
-            let mut r = [0.0; N_CHANNELS];
-            // what a load cell at each end of a massless rig would read: its half of the
-            // wake's force and of the potential flow's
-            let potential = -0.5 * cfg.added_mass * a;
-            r[idx::T] = t;
-            r[idx::Y] = y;
-            r[idx::Y_CMD] = y;
-            r[idx::V_CMD] = v;
-            r[idx::LIFT_A] = fa + potential;
-            r[idx::LIFT_B] = fb + potential;
-            r[idx::LIFT] = r[idx::LIFT_A] + r[idx::LIFT_B];
-            r[idx::DRAG] = drag;
-            r[idx::U] = u;
-            r[idx::STATE] = Phase::Running as u8 as f64;
-            r[idx::P_HARVEST] = s.harvested_power();
-            r[idx::Y_TRUE] = y;
-            r[idx::Y_C_TRUE] = y;
-            r[idx::FLUID_LIFT_TRUE] = fa + fb;
-            r[idx::FLUID_DRAG_TRUE] = drag;
-            out.extend_from_slice(&r);
-        }
-        let (vel, acc) = s.step(&[fa + fb, 0.0]);
-        (v, a) = (vel[0], acc[0]);
-        y = s.state().0;
+        let (spring, damper) = structure.laws().map_err(|e| e.at("law.structure"))?;
+        let mass = structure.mass() + cfg.added_mass;
+        let mut s = Nonlinear::new(mass, spring, damper, cfg.step, prewarp)
+            .map_err(|e| e.at("law.structure"))?;
+        s.release(cfg.y0);
+        let (y, v) = s.state();
+        let a = s.acceleration();
+        Ok(RigFree {
+            structure: s,
+            fluid: cfg.fluid.build().map_err(|e| e.at("backend.fluid"))?,
+            profile,
+            step: cfg.step,
+            added_mass: cfg.added_mass,
+            n_steps: (duration / cfg.step).round() as u64,
+            log_every: ((log_period / cfg.step).round() as u64).max(1),
+            k: 0,
+            state: (y, v, a),
+            phase: Phase::Configured,
+            transitions: Vec::with_capacity(4),
+            fault: None,
+            shared,
+            stats: Stats::default(),
+            started: None,
+            wall: 0.0,
+        })
     }
-    Ok(out)
+
+    fn go(&mut self, to: Phase, why: &'static str) {
+        if self.phase.allows(to) {
+            self.transitions.push(Transition {
+                t: self.k as f64 * self.step,
+                from: self.phase,
+                to,
+                why,
+            });
+            self.phase = to;
+            self.shared.set_phase(to);
+        }
+    }
+
+    fn finish(&mut self, to: Phase, why: &'static str) {
+        self.go(to, why);
+        self.wall = self.started.map_or(0.0, |s| s.elapsed().as_secs_f64());
+        self.shared.publish(&self.stats, None);
+    }
+}
+
+impl Stepper for RigFree {
+    fn enable(&mut self) -> Result<()> {
+        self.started = Some(std::time::Instant::now());
+        self.go(Phase::Enabled, "ideal structure at rest");
+        Ok(())
+    }
+
+    fn tick(&mut self, ring: &Ring) -> bool {
+        if !matches!(self.phase, Phase::Enabled | Phase::Running) {
+            return false;
+        }
+        self.go(Phase::Running, "first step");
+        let t = self.k as f64 * self.step;
+        let u = self.profile.at(t);
+        let (y, v, a) = self.state;
+        let (fa, fb, drag) = self.fluid.force(t, self.step, &[y, 0.0], &[v, 0.0], u);
+        if !(y.is_finite() && v.is_finite()) {
+            self.fault = Some(format!(
+                "rig-free run: the structure's motion diverged at t = {t:.4} s (y = {y:e} m)"
+            ));
+            self.finish(Phase::Faulted, "the structure's motion diverged");
+            return false;
+        }
+        if self.k.is_multiple_of(self.log_every) {
+            // what a load cell at each end of a massless rig would read: its half of the wake's
+            // force and of the potential flow's
+            let potential = -0.5 * self.added_mass * a;
+            let harvest = self.structure.harvested_power();
+            ring.push_with(|out| {
+                let r = &mut out.0;
+                r.fill(0.0);
+                r[idx::T] = t;
+                r[idx::Y] = y;
+                r[idx::Y_CMD] = y;
+                r[idx::V_CMD] = v;
+                r[idx::LIFT_A] = fa + potential;
+                r[idx::LIFT_B] = fb + potential;
+                r[idx::LIFT] = r[idx::LIFT_A] + r[idx::LIFT_B];
+                r[idx::DRAG] = drag;
+                r[idx::U] = u;
+                r[idx::STATE] = Phase::Running as u8 as f64;
+                r[idx::P_HARVEST] = harvest;
+                r[idx::Y_TRUE] = y;
+                r[idx::Y_C_TRUE] = y;
+                r[idx::FLUID_LIFT_TRUE] = fa + fb;
+                r[idx::FLUID_DRAG_TRUE] = drag;
+            });
+        }
+        let (vel, acc) = self.structure.step(&[fa + fb, 0.0]);
+        self.state = (self.structure.state().0, vel[0], acc[0]);
+        self.k += 1;
+        self.stats.ticks = self.k;
+        if self.k > self.n_steps {
+            self.finish(Phase::Stopped, "run complete");
+            return false;
+        }
+        true
+    }
+
+    fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    fn outcome(&self, ring: &Ring) -> Outcome {
+        Outcome {
+            stats: self.stats.clone(),
+            trip: None,
+            events: Vec::new(),
+            supervisor: State::Running,
+            dropped: ring.dropped(),
+            sim_time: self.k as f64 * self.step,
+            phase: self.phase,
+            transitions: self.transitions.clone(),
+            fault: self.fault.clone(),
+            bus: None,
+            clock: ClockKind::Simulated,
+            grant: None,
+            backend: "rig_free",
+            step: Some(self.step),
+            wall: self.wall,
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::channels::N_CHANNELS;
+    use crate::ring::LogRecord;
+    use crate::structure::LinearConfig;
 
-    fn config(fluid: &str, y0: f64, zeta: f64) -> String {
+    fn run(y0: f64, zeta: f64, step: f64) -> Result<(Vec<[f64; N_CHANNELS]>, Outcome)> {
         let (m, w) = (2.0, 5.0);
-        format!(
-            r#"{{"duration": 20.0, "log_period": 2.5e-3, "step": 1e-4, "added_mass": 0.0,
-                "prewarp": 5.0, "y0": {y0}, "fluid": {fluid},
-                "carriage": {{"speed": 0.0, "accel": 1.0, "t_stop": 0.0}},
-                "structure": {{"kind": "linear", "mass": {m}, "damping": {}, "stiffness": {}}}}}"#,
-            2.0 * zeta * w * m,
-            m * w * w
-        )
+        let structure = StructureConfig::Linear(LinearConfig {
+            mass: m,
+            damping: 2.0 * zeta * w * m,
+            stiffness: m * w * w,
+        });
+        let cfg = RigFreeConfig {
+            step,
+            added_mass: 0.0,
+            y0,
+            fluid: FluidConfig::Air,
+        };
+        let shared = Arc::new(Shared::default());
+        let mut r = RigFree::new(
+            &cfg,
+            &structure,
+            w,
+            20.0,
+            2.5e-3,
+            SpeedProfile::still(),
+            shared,
+        )?;
+        let ring = Ring::new(1 << 14);
+        r.enable()?;
+        let mut rows = Vec::new();
+        let mut buf = vec![LogRecord::default(); 1024];
+        while r.tick(&ring) {
+            let n = ring.pop_into(&mut buf);
+            rows.extend(buf[..n].iter().map(|b| b.0));
+        }
+        let n = ring.pop_into(&mut buf);
+        rows.extend(buf[..n].iter().map(|b| b.0));
+        Ok((rows, r.outcome(&ring)))
     }
 
     #[test]
     fn a_displaced_structure_in_still_air_decays_at_its_own_damping() {
-        let recs = simulate(&config(r#"{"kind": "air"}"#, 0.02, 0.01)).unwrap();
-        let rows: Vec<&[f64]> = recs.chunks(N_CHANNELS).collect();
+        let (rows, out) = run(0.02, 0.01, 1e-4).unwrap();
         assert_eq!(rows.len(), 8001);
+        assert_eq!(out.phase, Phase::Stopped);
         let peaks: Vec<(f64, f64)> = rows
             .windows(3)
             .filter(|w| w[1][idx::Y] > w[0][idx::Y] && w[1][idx::Y] >= w[2][idx::Y])
@@ -167,8 +274,7 @@ mod tests {
 
     #[test]
     fn a_bad_step_is_refused_naming_it() {
-        let bad =
-            config(r#"{"kind": "air"}"#, 0.0, 0.01).replace("\"step\": 1e-4", "\"step\": 0.0");
-        assert!(simulate(&bad).unwrap_err().contains("step 0 s"));
+        let e = run(0.0, 0.01, 0.0).err().unwrap();
+        assert!(e.to_string().contains("backend.step: step 0 s"), "{e}");
     }
 }

@@ -7,10 +7,10 @@
 //! the standard library and asks for nothing: a run in real time still works and reports
 //! `sched_fifo: false`, and everything in simulated time is unchanged.
 
-use crate::io::{Clock, TickTiming};
+use crate::clock::{Clock, TickTiming};
 
 /// What the process obtained when it asked for real-time treatment.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct RtGrant {
     pub sched_fifo: bool,
     pub priority: i32,
@@ -178,6 +178,53 @@ pub fn latency_test(period: f64, duration: f64, priority: i32) -> std::io::Resul
         })?
         .join()
         .map_err(|_| std::io::Error::other("the latency thread panicked"))
+}
+
+/// A latency test's result as Python reads it: quantiles, maximum and the histogram's bins
+/// [s], and what real-time scheduling was granted.
+#[derive(serde::Serialize, schemars::JsonSchema)]
+pub struct LatencyReport {
+    pub period_s: f64,
+    pub count: u64,
+    pub p50_s: f64,
+    pub p99_s: f64,
+    pub p999_s: f64,
+    pub max_s: f64,
+    pub mean_s: f64,
+    /// (lower edge, upper edge, count) of each bin that counted anything.
+    pub bins: Vec<(f64, f64, u64)>,
+    pub sched_fifo: bool,
+    pub priority: i32,
+    pub mlockall: bool,
+}
+
+/// `latency_test`, checked and summarised.
+pub fn latency_report(
+    period: f64,
+    duration: f64,
+    priority: i32,
+) -> crate::Result<LatencyReport> {
+    if !(period > 0.0 && duration >= period) {
+        return Err(crate::Error::invalid(format!(
+            "latency test: period {period} s, duration {duration} s: allowed 0 < period <= duration"
+        )));
+    }
+    let l = latency_test(period, duration, priority)
+        .map_err(|e| crate::Error::io("the latency test", e))?;
+    let h = &l.lateness;
+    Ok(LatencyReport {
+        period_s: period,
+        count: h.count(),
+        p50_s: h.quantile(0.5),
+        p99_s: h.quantile(0.99),
+        p999_s: h.quantile(0.999),
+        max_s: h.max(),
+        mean_s: h.mean(),
+        bins: h.bins().collect(),
+        sched_fifo: l.grant.sched_fifo,
+        priority: l.grant.priority,
+        mlockall: l.grant.mlockall,
+    })
 }
 
 #[cfg(test)]

@@ -9,8 +9,9 @@
 //! run as a whole (load cells, carriage, deadlines, fresh input) is checked once, by the
 //! cross-flow axis.
 
-use crate::io::{Sensors, TickTiming};
-use crate::structure::{Axes, AXES};
+use crate::channels::Sensors;
+use crate::clock::TickTiming;
+use crate::{Axes, AXES};
 use crate::supervisor::{Event, Limits, State, Supervisor, Trip};
 
 #[derive(Clone, Debug)]

@@ -23,9 +23,10 @@
 //! so zero velocity comes within `stop_time` of the trip. Each event (trip, emergency braking,
 //! e-stop) is kept in a fixed-size list with its time and value: no allocation in the loop.
 
-use crate::io::{Sensors, TickTiming};
+use crate::channels::Sensors;
+use crate::clock::TickTiming;
 
-#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Limits {
     pub soft_travel: f64,

@@ -18,16 +18,18 @@
 //! and half the fluid's in-line force at each end; its outputs x, x_c and the two drag
 //! cells. The fluid sees both axes' motion, and is all that couples them.
 
-use crate::fluid::FluidModel;
-use crate::io::{Backend, Sensors, Truth};
+use crate::channels::{Sensors, Truth};
+use crate::error::{Error, Result};
+use crate::fluid::{Fluid, FluidConfig, FluidModel};
+use crate::hardware::{Hardware, HardwareFault, Simulated};
 use crate::lti::DiscreteSs;
 use crate::rng::NormalTable;
-use crate::structure::Axes;
+use crate::Axes;
 
 pub const N_INPUTS: usize = 4;
 pub const N_OUTPUTS: usize = 4;
 
-#[derive(Clone, Copy, Debug, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SensorSpec {
     /// Encoder resolution [m]; 0 for an ideal encoder.
@@ -71,20 +73,24 @@ impl Axis {
         delay_substeps: usize,
         encoder_step: f64,
         backlash: f64,
-    ) -> Result<Self, String> {
+    ) -> Result<Self> {
         let n = plant.states();
         if plant.inputs() != N_INPUTS {
-            return Err(format!(
+            return Err(Error::invalid(format!(
                 "the twin plant needs {N_INPUTS} inputs, got {}",
                 plant.inputs()
-            ));
+            )));
         }
         if c.len() != N_OUTPUTS * n || d.len() != N_OUTPUTS * N_INPUTS || x0.len() != n {
-            return Err("twin output matrices or initial state have the wrong size".into());
+            return Err(Error::invalid(
+                "twin output matrices or initial state have the wrong size",
+            ));
         }
         if d.iter().any(|v| *v != 0.0) {
             // the rig's outputs (positions, filtered forces) are states: no feed-through
-            return Err("the twin plant must be strictly proper (D = 0)".into());
+            return Err(Error::invalid(
+                "the twin plant must be strictly proper (D = 0)",
+            ));
         }
         let mut sparse = [(0usize, 0.0f64); N_OUTPUTS];
         let mut is_sparse = true;
@@ -249,9 +255,9 @@ impl<F: FluidModel> Twin<F> {
         spec: SensorSpec,
         seed: u64,
         fluid: F,
-    ) -> Result<Self, String> {
+    ) -> Result<Self> {
         if substeps == 0 {
-            return Err("substeps must be at least 1".into());
+            return Err(Error::invalid("substeps must be at least 1"));
         }
         let y = Axis::new(
             plant,
@@ -297,7 +303,7 @@ impl<F: FluidModel> Twin<F> {
         delay_substeps: usize,
         encoder_step: f64,
         backlash: f64,
-    ) -> Result<Self, String> {
+    ) -> Result<Self> {
         self.x = Some(Axis::new(
             plant,
             c,
@@ -341,8 +347,10 @@ impl<F: FluidModel> Twin<F> {
     }
 }
 
-impl<F: FluidModel> Backend for Twin<F> {
-    fn read(&mut self) -> Sensors {
+impl<F: FluidModel> Twin<F> {
+    /// The sensors as they read now.
+    #[inline]
+    fn sample(&mut self) -> Sensors {
         let (la, lb) = self.adc_pair(self.y.out(2), self.y.out(3));
         let (x, drag) = match self.x {
             Some(_) => self.inline_sensors(),
@@ -361,14 +369,26 @@ impl<F: FluidModel> Backend for Twin<F> {
         };
         self.last
     }
+}
 
-    fn write(&mut self, v_cmd: &Axes) {
+impl<F: FluidModel> Hardware for Twin<F> {
+    #[inline]
+    fn read(&mut self, s: &mut Sensors) -> Result<(), HardwareFault> {
+        *s = self.sample();
+        Ok(())
+    }
+
+    #[inline]
+    fn write(&mut self, v_cmd: &Axes) -> Result<(), HardwareFault> {
         self.y.v_now = v_cmd[0];
         if let Some(x) = &mut self.x {
             x.v_now = v_cmd[1];
         }
+        Ok(())
     }
+}
 
+impl<F: FluidModel> Simulated for Twin<F> {
     fn advance(&mut self, carriage_speed: f64) {
         for sub in 0..self.substeps {
             self.y.pass_command();
@@ -415,7 +435,110 @@ impl<F: FluidModel> Backend for Twin<F> {
         }
     }
 
-    fn truth(&self) -> Option<Truth> {
-        Some(self.truth)
+    #[inline]
+    fn truth(&self) -> Truth {
+        self.truth
+    }
+}
+
+/// The twin as the run configuration gives it: the rig's plant discretized by Python.
+#[derive(Debug, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TwinConfig {
+    /// Φ, Γ of the rig for one internal step, row by row; C, D of its outputs.
+    pub phi: Vec<Vec<f64>>,
+    pub gamma: Vec<Vec<f64>>,
+    pub c: Vec<Vec<f64>>,
+    pub d: Vec<Vec<f64>>,
+    pub x0: Vec<f64>,
+    /// Internal steps per control period.
+    pub substeps: usize,
+    /// The loop's delay after the ZOH's half period, in internal steps.
+    pub delay_substeps: usize,
+    pub sensors: SensorSpec,
+    pub seed: u64,
+    pub fluid: FluidConfig,
+    /// The in-line axis's plant, on a two-axis twin.
+    #[serde(default)]
+    pub inline: Option<AxisTwinConfig>,
+}
+
+/// The in-line axis of the twin: its plant in the cross-flow plant's form, discretized at the
+/// same internal step, and its encoder.
+#[derive(Debug, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AxisTwinConfig {
+    pub phi: Vec<Vec<f64>>,
+    pub gamma: Vec<Vec<f64>>,
+    pub c: Vec<Vec<f64>>,
+    pub d: Vec<Vec<f64>>,
+    pub x0: Vec<f64>,
+    pub encoder_step: f64,
+    pub backlash: f64,
+}
+
+/// Row-major matrix from rows, every row `cols` long; the error names the field.
+fn flat(rows: &[Vec<f64>], cols: usize, what: &str) -> Result<Vec<f64>> {
+    if rows.iter().any(|r| r.len() != cols) {
+        return Err(Error::config(
+            what,
+            format!("every row needs {cols} values"),
+        ));
+    }
+    Ok(rows.concat())
+}
+
+fn plant(phi: &[Vec<f64>], gamma: &[Vec<f64>], at: &str) -> Result<DiscreteSs> {
+    let n = phi.len();
+    let m = gamma.first().map_or(0, Vec::len);
+    DiscreteSs::new(
+        n,
+        m,
+        flat(phi, n, &format!("{at}phi"))?,
+        flat(gamma, m, &format!("{at}gamma"))?,
+    )
+}
+
+impl TwinConfig {
+    /// The twin at `period`; with `two_axis`, its in-line plant too (which it must then have).
+    pub fn build(&self, period: f64, two_axis: bool) -> Result<Twin<Fluid>> {
+        let p = plant(&self.phi, &self.gamma, "")?;
+        let n = p.states();
+        let twin = Twin::new(
+            p,
+            flat(&self.c, n, "c")?,
+            flat(&self.d, N_INPUTS, "d")?,
+            self.x0.clone(),
+            self.substeps,
+            period,
+            self.delay_substeps,
+            self.sensors,
+            self.seed,
+            self.fluid.build().map_err(|e| e.at("fluid"))?,
+        )?;
+        match (&self.inline, two_axis) {
+            (Some(x), true) => {
+                let p = plant(&x.phi, &x.gamma, "inline.")?;
+                let n = p.states();
+                twin.with_inline(
+                    p,
+                    &flat(&x.c, n, "inline.c")?,
+                    &flat(&x.d, N_INPUTS, "inline.d")?,
+                    &x.x0,
+                    self.delay_substeps,
+                    x.encoder_step,
+                    x.backlash,
+                )
+            }
+            (None, false) => Ok(twin),
+            (None, true) => Err(Error::config(
+                "inline",
+                "a two-axis law (law.inline) needs the twin's in-line plant",
+            )),
+            (Some(_), false) => Err(Error::config(
+                "inline",
+                "an in-line plant with no in-line law (law.inline) would never move",
+            )),
+        }
     }
 }

@@ -39,8 +39,8 @@ def emulate_cmd(
     faults = [parse_fault(f) for f in fault or []]
     try:
         emu = _core.BusEmulator(iface, emulator_config(L, faults))
-    except ValueError as e:
-        raise ConfigError(str(e)) from None
+    except (ValueError, RuntimeError) as e:
+        raise ConfigError(f"bus emulator on {iface}: {e}") from None
     stop = {"now": False}
 
     def _stop(*_: object) -> None:
@@ -48,12 +48,11 @@ def emulate_cmd(
 
     signal.signal(signal.SIGTERM, _stop)
     signal.signal(signal.SIGINT, _stop)
-    emu.start()
     while not stop["now"] and not emu.is_done():
         time.sleep(0.05)
     emu.stop()
     try:
-        stats = json.loads(emu.join())
+        stats = emu.join()
     except RuntimeError as e:
         raise ConfigError(f"bus emulator on {iface}: {e}") from None
     typer.echo(json.dumps({"event": "stopped", **stats}))
@@ -68,7 +67,7 @@ def scan_cmd(
     from vivrig import _core
 
     try:
-        found = json.loads(_core.bus_scan(iface))
+        found = _core.bus_scan(iface)
     except RuntimeError as e:
         raise ConfigError(str(e)) from None
     if as_json:

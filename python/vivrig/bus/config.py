@@ -8,8 +8,9 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from vivrig.runtime.channels import SENSORS, SensorName
+
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-Role = Literal["lift_a", "lift_b", "drag", "carriage"]
 
 
 class _B(BaseModel):
@@ -31,7 +32,7 @@ class SubDevice(_B):
     product: Annotated[int, Field(ge=0, lt=2**32)]
 
 
-# the emulated devices' identities (crates/vivrig-bus/src/devices.rs)
+# the emulated devices' identities (crates/vivrig-emulator/src/devices.rs)
 EMULATED_VENDOR = 0x0F1D
 EMULATED_DRIVE = 0x0402_0009
 EMULATED_ANALOG = 0x0031_0004
@@ -45,7 +46,9 @@ class EthercatBackend(_B):
     drive: SubDevice = SubDevice(position=0, vendor=EMULATED_VENDOR, product=EMULATED_DRIVE)
     analog: SubDevice = SubDevice(position=1, vendor=EMULATED_VENDOR, product=EMULATED_ANALOG)
     counts_per_m: Positive = Field(description="drive position units per metre of slide travel")
-    channels: tuple[Role, Role, Role, Role] = ("lift_a", "lift_b", "drag", "carriage")
+    channels: tuple[SensorName, SensorName, SensorName, SensorName] = Field(
+        ("lift_a", "lift_b", "drag", "u"), description="the sensor channel each input carries, in order"
+    )
     volts_per_unit: tuple[float, float, float, float] = Field(
         description="each input's sensitivity, in order: V/N for forces, V/(m/s) for the carriage"
     )
@@ -72,18 +75,14 @@ class EthercatBackend(_B):
         description="async: the loop never waits for its frame; lockstep: each tick waits for it "
         "(rehearsals on an emulated drive, which then cycles on frames)",
     )
-    loop_priority: Annotated[int, Field(ge=0, le=88)] = Field(
-        80,
-        description="SCHED_FIFO priority of the loop, its bus threads 5 and 10 above; 0: ordinary scheduling",
-    )
 
     @model_validator(mode="after")
     def _channels(self) -> EthercatBackend:
         roles = list(self.channels)
         if sorted(roles) != sorted(set(roles)) or not {"lift_a", "lift_b"} <= set(roles):
             raise ValueError(
-                f"backend.channels {roles}: each role once, lift_a and lift_b required; "
-                "allowed roles: lift_a, lift_b, drag, carriage"
+                f"backend.channels {roles}: each channel once, lift_a and lift_b required; "
+                f"allowed: {', '.join(c for c in SENSORS if c not in ('y', 'x'))}"
             )
         if any(v == 0 for v in self.volts_per_unit):
             raise ValueError("backend.volts_per_unit: every sensitivity must be non-zero")

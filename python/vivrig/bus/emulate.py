@@ -3,7 +3,6 @@ the emulated drive and terminal, with the rig's bus scaling, and the faults it i
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -52,10 +51,11 @@ def bus_of(L: RunRequest) -> EthercatBackend:
     return b
 
 
-def emulator_config(L: RunRequest, faults: list[dict[str, Any]] | None = None) -> str:
-    """The emulator's JSON. Its twin's delay is the rig's `loop.delay_s` less the one control
-    period the bus itself adds (docs/bus.md, Timing), so the loop sees the rig file's delay."""
-    from vivrig.runtime.run import controller_for, run_config
+def emulator_config(L: RunRequest, faults: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+    """The emulator's configuration. Its twin's delay is the rig's `loop.delay_s` less the one
+    control period the bus itself adds (docs/bus.md, Timing), so the loop sees the rig file's
+    delay."""
+    from vivrig.runtime.configure import configure, controller_for
 
     b, T = bus_of(L), L.rig.loop.period
     truth = dict(L.exp.twin.truth)
@@ -67,40 +67,14 @@ def emulator_config(L: RunRequest, faults: list[dict[str, Any]] | None = None) -
         )
     truth["loop.delay_s"] = hardware_delay
     twin = L.with_updates({"twin.truth": truth})
-    cfg = json.loads(run_config(twin, controller_for(L)).to_json())
-    return json.dumps({
+    cfg = configure(twin, controller_for(L), twin=True).config.to_core()
+    return {
         "run": cfg,
         "scaling": {"counts_per_metre": b.counts_per_m, "channels": list(b.channels),
                     "volts_per_unit": list(b.volts_per_unit)},
         "max_velocity": b.max_velocity_m_s, "quick_stop_decel": b.quick_stop_decel_m_s2,
         "faults": faults or [], "clock": "frames" if b.exchange == "lockstep" else "wall",
-    })  # fmt: skip
-
-
-def master_config(L: RunRequest) -> str:
-    """The `[backend]` table as the core's MainDevice backend takes it. An e-stop goes through
-    the drive's own quick stop, so that ramp must brake at least as hard as the supervisor's
-    hardest planned braking, or a stop could end beyond the hard travel: refused."""
-    b = bus_of(L)
-    sv = L.exp.supervisor
-    if b.quick_stop_decel_m_s2 < sv.emergency_decel_m_s2:
-        raise ConfigError(
-            f"{L.rig_source}: backend.quick_stop_decel_m_s2 = {b.quick_stop_decel_m_s2:g} m/s² is below "
-            f"supervisor.emergency_decel_m_s2 = {sv.emergency_decel_m_s2:g} m/s²: an e-stop through the "
-            f"drive's quick stop would brake less hard than the supervisor plans; allowed: >= "
-            f"{sv.emergency_decel_m_s2:g} m/s²"
-        )
-    ident = lambda s: {"position": s.position, "vendor": s.vendor, "product": s.product}  # noqa: E731
-    return json.dumps({
-        "interface": b.interface, "drive": ident(b.drive), "analog": ident(b.analog),
-        "scaling": {"counts_per_metre": b.counts_per_m, "channels": list(b.channels),
-                    "volts_per_unit": list(b.volts_per_unit)},
-        "max_velocity": b.max_velocity_m_s, "quick_stop_decel": b.quick_stop_decel_m_s2,
-        "watchdog": b.watchdog_s, "wkc_limit": b.wkc_limit, "frame_timeout": b.frame_timeout_s,
-        "following_window": b.following_window_m, "delay": L.rig.loop.delay_s, "period": L.rig.loop.period,
-        "priority": b.loop_priority, "lockstep": b.exchange == "lockstep",
-        "distributed_clocks": b.distributed_clocks,
-    })  # fmt: skip
+    }  # fmt: skip
 
 
 def twin_counterpart(experiment: Path, folder: Path) -> Path:

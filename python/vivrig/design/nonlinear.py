@@ -13,7 +13,6 @@ cannot disagree.
 from __future__ import annotations
 
 import csv
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -90,7 +89,8 @@ class NonlinearStructure:
     def forces(self, y: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """r(y), r'(y), d(v), d'(v) as the loop evaluates them [N, N/m, N, N·s/m]."""
         y, v = np.asarray(y, dtype=float).ravel(), np.asarray(v, dtype=float).ravel()
-        return _core.structure_forces(json.dumps(self.config()), y, v)
+        r, dr, d, dd = _core.structure_forces(self.config(), y, v)
+        return np.asarray(r), np.asarray(dr), np.asarray(d), np.asarray(dd)
 
     def restoring(self, y: float) -> float:
         return float(self.forces(np.array([y]), np.zeros(1))[0][0])

@@ -27,8 +27,9 @@ from vivrig.design import omega_mod, predict
 from vivrig.errors import DataError
 from vivrig.report.canvas import save
 from vivrig.report.figures import freqresp_series_figure
+from vivrig.runtime.configure import controller_for
 from vivrig.runtime.experiment import load_experiment
-from vivrig.runtime.run import controller_for, execute
+from vivrig.runtime.run import execute
 
 PAPER_SYSTEMS = ((5.0, 0.05), (5.0, 0.01), (5.0, 0.00), (3.0, 0.01), (7.0, 0.01))
 PAPER_OMEGAS = (2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0)

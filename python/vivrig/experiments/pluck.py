@@ -12,8 +12,9 @@ from pathlib import Path
 from vivrig.analysis.decay import log_decrement
 from vivrig.analysis.record import open_h5
 from vivrig.design import dominant_poles
+from vivrig.runtime.configure import controller_for
 from vivrig.runtime.experiment import load_experiment
-from vivrig.runtime.run import controller_for, execute
+from vivrig.runtime.run import execute
 
 
 @dataclass(frozen=True)

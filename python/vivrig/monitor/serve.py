@@ -6,8 +6,8 @@ from vivrig.errors import ConfigError
 from vivrig.monitor.server import MonitorServer
 from vivrig.monitor.sink import MonitorSink
 from vivrig.monitor.store import RunStore
+from vivrig.runtime.configure import limits_for
 from vivrig.runtime.experiment import RunRequest
-from vivrig.runtime.run import limits_for
 
 
 def parse_address(text: str) -> tuple[str, int]:

@@ -16,7 +16,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from vivrig.config import _format_validation_error, read_toml, rig_from_dict
 from vivrig.errors import ConfigError
-from vivrig.runtime.limits import SensorChannel, check_experiment
+from vivrig.runtime.channels import SensorName
+from vivrig.runtime.limits import check_experiment
 
 Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
@@ -282,8 +283,9 @@ class Fault(_S):
 
     kind: Literal["nan", "spike", "stale", "deadline", "travel", "velocity"]
     at_s: NonNeg
-    channel: SensorChannel | None = Field(
-        None, description="nan and spike default to lift_a; travel to lift_a, or position if forced"
+    channel: SensorName | None = Field(
+        None, description="a sensor channel (y, x, lift_a, lift_b, drag, u): nan and spike default to lift_a; "
+        "travel to lift_a, or y if forced"
     )
 
 

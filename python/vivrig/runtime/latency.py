@@ -5,7 +5,6 @@ of them with the control period and the supervisor's deadline tolerance (docs/bu
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 
@@ -57,7 +56,7 @@ class LatencyResult:
 
 
 def run_latency_test(period_s: float, seconds: float, priority: int, tolerance_s: float) -> LatencyResult:
-    d = json.loads(_core.latency_test(period_s, seconds, priority))
+    d = _core.latency_test(period_s, seconds, priority)
     return LatencyResult(
         period_s=d["period_s"], count=d["count"], p50_s=d["p50_s"], p99_s=d["p99_s"],
         p999_s=d["p999_s"], max_s=d["max_s"], bins=[tuple(b) for b in d["bins"]],

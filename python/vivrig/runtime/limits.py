@@ -14,7 +14,7 @@ loop cannot disagree. docs/runtime.md states the rules with the reference rig's 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -26,7 +26,6 @@ from vivrig.model.plant import rig_path_freq
 if TYPE_CHECKING:
     from vivrig.runtime.experiment import Experiment
 
-SensorChannel = Literal["position", "inline_position", "lift_a", "lift_b", "drag", "speed"]
 
 
 def servo_lag_s(rig: Rig) -> float:
@@ -167,7 +166,7 @@ def default_channel(kind: str, mode: str) -> str | None:
     if kind in ("nan", "spike"):
         return "lift_a"
     if kind == "travel":
-        return "position" if mode == "forced" else "lift_a"
+        return "y" if mode == "forced" else "lift_a"
     return None
 
 
@@ -184,16 +183,16 @@ def check_faults(exp: Experiment) -> None:
                 f"{key}.channel: a '{f.kind}' fault acts on the whole "
                 f"{'A/D frame' if f.kind == 'stale' else 'loop'}, not on one channel; leave channel unset"
             )
-        if f.channel == "inline_position" and exp.structure.inline is None:
+        if f.channel == "x" and exp.structure.inline is None:
             raise ConfigError(
-                f"{key}.channel: 'inline_position' is the in-line encoder of a two-axis run; this one has no "
+                f"{key}.channel: 'x' is the in-line encoder of a two-axis run; this one has no "
                 "[structure.inline]"
             )
         if f.kind == "travel":
             ch = f.channel or default_channel("travel", exp.mode)
-            allowed = ("position",) if exp.mode == "forced" else ("position", "lift_a", "lift_b")
+            allowed = ("y",) if exp.mode == "forced" else ("y", "lift_a", "lift_b")
             if exp.structure.inline is not None:
-                allowed = (*allowed, "inline_position")
+                allowed = (*allowed, "x")
             if ch not in allowed:
                 why = (
                     "in forced mode the controller is bypassed, so a load-cell drift moves nothing"

@@ -1,0 +1,482 @@
+//! The two emulated SubDevices of a rig's bus and what they present: a CiA 402 servo drive
+//! in cyclic synchronous velocity mode (mode 9) and a four-channel ±10 V analog input
+//! terminal: their identities, PDO layouts and object dictionaries, as the emulator serves them.
+
+use crate::coe::{Access, Dictionary};
+use crate::sii::{self, Identity, Pdo, PdoEntry, SmSpec};
+
+pub const VENDOR: u32 = 0x0000_0F1D; // vivrig's emulated devices (no ETG-registered vendor)
+pub const DRIVE_PRODUCT: u32 = 0x0402_0009;
+pub const ANALOG_PRODUCT: u32 = 0x0031_0004;
+pub const REVISION: u32 = 0x0001_0000;
+
+/// The objects and bits of the drive profile (CiA 402) and of the analog input profile,
+/// stated once in `vivrig_core::cia402` for the MainDevice and this emulator alike.
+pub use vivrig_core::cia402::{
+    AI_ERROR, AI_OVERRANGE, AI_TOGGLE, AI_UNDERRANGE, CONTROLWORD, CSV, ERROR_CODE,
+    MAX_PROFILE_VELOCITY, MODES, MODES_DISPLAY, POSITION_ACTUAL, QUICK_STOP_DECEL,
+    QUICK_STOP_OPTION, STATUSWORD, SUPPORTED_MODES, TARGET_VELOCITY, VELOCITY_ACTUAL,
+};
+/// Bytes of the analog terminal's inputs per channel: status word, then the value.
+pub const ANALOG_CHANNELS: usize = 4;
+
+fn entry(index: u16, sub: u8, bits: u8, data_type: u8, name: &'static str) -> PdoEntry {
+    PdoEntry {
+        index,
+        sub,
+        bits,
+        data_type,
+        name,
+    }
+}
+
+fn mapping(e: &PdoEntry) -> u32 {
+    (u32::from(e.index) << 16) | (u32::from(e.sub) << 8) | u32::from(e.bits)
+}
+
+pub struct DeviceImage {
+    pub identity: Identity,
+    pub sms: Vec<SmSpec>,
+    pub rx: Vec<Pdo>,
+    pub tx: Vec<Pdo>,
+    pub dict: Dictionary,
+}
+
+impl DeviceImage {
+    pub fn sii(&self) -> Vec<u8> {
+        sii::image(&self.identity, &self.sms, &self.rx, &self.tx)
+    }
+}
+
+fn sync_managers(out_len: u16, in_len: u16) -> Vec<SmSpec> {
+    vec![
+        SmSpec {
+            start: sii::MBX_OUT,
+            len: sii::MBX_LEN,
+            control: 0x26,
+            kind: 1,
+        },
+        SmSpec {
+            start: sii::MBX_IN,
+            len: sii::MBX_LEN,
+            control: 0x22,
+            kind: 2,
+        },
+        // outputs: buffered, written by the MainDevice, watchdog-triggering
+        SmSpec {
+            start: sii::PD_OUT,
+            len: out_len,
+            control: 0x64,
+            kind: 3,
+        },
+        SmSpec {
+            start: sii::PD_IN,
+            len: in_len,
+            control: 0x20,
+            kind: 4,
+        },
+    ]
+}
+
+fn common(d: &mut Dictionary, id: &Identity, device_type: u32, rx: &[Pdo], tx: &[Pdo]) {
+    d.insert(
+        0x1000,
+        0,
+        &device_type.to_le_bytes(),
+        Access::ReadOnly,
+        false,
+    );
+    d.insert(0x1008, 0, id.name.as_bytes(), Access::ReadOnly, false);
+    d.insert(0x1018, 0, &[4], Access::ReadOnly, false);
+    for (sub, v) in [
+        (1, id.vendor),
+        (2, id.product),
+        (3, id.revision),
+        (4, id.serial),
+    ] {
+        d.insert(0x1018, sub, &v.to_le_bytes(), Access::ReadOnly, false);
+    }
+    d.insert(0x1C00, 0, &[4], Access::ReadOnly, false);
+    for sub in 1..=4u8 {
+        d.insert(0x1C00, sub, &[sub], Access::ReadOnly, false);
+    }
+    for (assign, pdos) in [(0x1C12u16, rx), (0x1C13u16, tx)] {
+        d.insert(assign, 0, &[pdos.len() as u8], Access::PreOp, false);
+        for (i, p) in pdos.iter().enumerate() {
+            d.insert(
+                assign,
+                i as u8 + 1,
+                &p.index.to_le_bytes(),
+                Access::PreOp,
+                false,
+            );
+        }
+        for p in pdos {
+            d.insert(p.index, 0, &[p.entries.len() as u8], Access::PreOp, false);
+            for sub in 1..=8u8 {
+                let v = p.entries.get(usize::from(sub) - 1).map_or(0, mapping);
+                d.insert(p.index, sub, &v.to_le_bytes(), Access::PreOp, false);
+            }
+        }
+    }
+}
+
+/// The servo drive: CiA 402 (device type 0x00020192: servo drive, profile 402).
+pub fn drive(serial: u32, max_velocity: u32, quick_stop_decel: u32) -> DeviceImage {
+    let identity = Identity {
+        vendor: VENDOR,
+        product: DRIVE_PRODUCT,
+        revision: REVISION,
+        serial,
+        name: "vivrig CSV servo drive (emulated)",
+        order: "VR-402-CSV",
+        group: "Drives",
+    };
+    let rx = vec![Pdo {
+        index: 0x1600,
+        sm: 2,
+        name: "RxPDO 1",
+        entries: vec![
+            entry(CONTROLWORD, 0, 16, 0x06, "Controlword"),
+            entry(TARGET_VELOCITY, 0, 32, 0x04, "Target velocity"),
+        ],
+    }];
+    let tx = vec![Pdo {
+        index: 0x1A00,
+        sm: 3,
+        name: "TxPDO 1",
+        entries: vec![
+            entry(STATUSWORD, 0, 16, 0x06, "Statusword"),
+            entry(POSITION_ACTUAL, 0, 32, 0x04, "Position actual value"),
+            entry(VELOCITY_ACTUAL, 0, 32, 0x04, "Velocity actual value"),
+            entry(ERROR_CODE, 0, 16, 0x06, "Error code"),
+        ],
+    }];
+    let mut d = Dictionary::default();
+    common(&mut d, &identity, 0x0002_0192, &rx, &tx);
+    d.insert(ERROR_CODE, 0, &0u16.to_le_bytes(), Access::ReadOnly, true);
+    d.insert(CONTROLWORD, 0, &0u16.to_le_bytes(), Access::ReadWrite, true);
+    d.insert(STATUSWORD, 0, &0u16.to_le_bytes(), Access::ReadOnly, true);
+    d.insert(
+        QUICK_STOP_OPTION,
+        0,
+        &2i16.to_le_bytes(),
+        Access::ReadWrite,
+        false,
+    );
+    d.insert(MODES, 0, &[0], Access::ReadWrite, true);
+    d.insert(MODES_DISPLAY, 0, &[0], Access::ReadOnly, true);
+    d.insert(
+        POSITION_ACTUAL,
+        0,
+        &0i32.to_le_bytes(),
+        Access::ReadOnly,
+        true,
+    );
+    d.insert(
+        VELOCITY_ACTUAL,
+        0,
+        &0i32.to_le_bytes(),
+        Access::ReadOnly,
+        true,
+    );
+    d.insert(
+        MAX_PROFILE_VELOCITY,
+        0,
+        &max_velocity.to_le_bytes(),
+        Access::ReadWrite,
+        false,
+    );
+    d.insert(
+        QUICK_STOP_DECEL,
+        0,
+        &quick_stop_decel.to_le_bytes(),
+        Access::ReadWrite,
+        false,
+    );
+    d.insert(
+        TARGET_VELOCITY,
+        0,
+        &0i32.to_le_bytes(),
+        Access::ReadWrite,
+        true,
+    );
+    d.insert(
+        SUPPORTED_MODES,
+        0,
+        &(1u32 << 8).to_le_bytes(),
+        Access::ReadOnly,
+        false,
+    );
+    let (o, i) = (6, 12);
+    DeviceImage {
+        identity,
+        sms: sync_managers(o, i),
+        rx,
+        tx,
+        dict: d,
+    }
+}
+
+/// The analog terminal: four ±10 V inputs at 16 bits, each with a status word.
+pub fn analog(serial: u32) -> DeviceImage {
+    let identity = Identity {
+        vendor: VENDOR,
+        product: ANALOG_PRODUCT,
+        revision: REVISION,
+        serial,
+        name: "vivrig 4-ch ±10 V input (emulated)",
+        order: "VR-AI4-10V",
+        group: "Analog inputs",
+    };
+    let tx: Vec<Pdo> = (0..ANALOG_CHANNELS as u16)
+        .map(|n| Pdo {
+            index: 0x1A00 + n,
+            sm: 3,
+            name: "AI TxPDO",
+            entries: vec![
+                entry(0x6000 + 0x10 * n, 1, 16, 0x06, "Status"),
+                entry(0x6000 + 0x10 * n, 0x11, 16, 0x03, "Value"),
+            ],
+        })
+        .collect();
+    let mut d = Dictionary::default();
+    common(&mut d, &identity, 0x0000_0000, &[], &tx);
+    for n in 0..ANALOG_CHANNELS as u16 {
+        d.insert(0x6000 + 0x10 * n, 0, &[0x11], Access::ReadOnly, false);
+        d.insert(
+            0x6000 + 0x10 * n,
+            1,
+            &0u16.to_le_bytes(),
+            Access::ReadOnly,
+            true,
+        );
+        d.insert(
+            0x6000 + 0x10 * n,
+            0x11,
+            &0i16.to_le_bytes(),
+            Access::ReadOnly,
+            true,
+        );
+    }
+    DeviceImage {
+        identity,
+        sms: sync_managers(0, 16),
+        rx: Vec::new(),
+        tx,
+        dict: d,
+    }
+}
+
+/// CiA 402 device-control states (IEC 61800-7-201 Figure 20).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DsState {
+    SwitchOnDisabled,
+    ReadyToSwitchOn,
+    SwitchedOn,
+    OperationEnabled,
+    QuickStopActive,
+    FaultReactionActive,
+    Fault,
+}
+
+impl DsState {
+    pub fn statusword(self) -> u16 {
+        use DsState::*;
+        // bit 4 voltage enabled, bit 5 quick stop *not* active, bit 9 remote
+        match self {
+            SwitchOnDisabled => 0x0240,
+            ReadyToSwitchOn => 0x0231,
+            SwitchedOn => 0x0233,
+            OperationEnabled => 0x0237,
+            QuickStopActive => 0x0217,
+            FaultReactionActive => 0x021F,
+            Fault => 0x0208,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        use DsState::*;
+        match self {
+            SwitchOnDisabled => "switch on disabled",
+            ReadyToSwitchOn => "ready to switch on",
+            SwitchedOn => "switched on",
+            OperationEnabled => "operation enabled",
+            QuickStopActive => "quick stop active",
+            FaultReactionActive => "fault reaction active",
+            Fault => "fault",
+        }
+    }
+}
+
+/// A drive cycle's length [s], quick-stop deceleration [m/s²] and velocity limit [m/s].
+#[derive(Clone, Copy, Debug)]
+pub struct Motion {
+    pub dt: f64,
+    pub decel: f64,
+    pub vmax: f64,
+}
+
+/// The drive's device control and the velocity it applies to its motor.
+#[derive(Clone, Debug)]
+pub struct Cia402 {
+    pub state: DsState,
+    reset_prev: bool,
+    /// Velocity applied to the motor's servo [m/s].
+    pub v_applied: f64,
+    pub error_code: u16,
+}
+
+impl Default for Cia402 {
+    fn default() -> Self {
+        Cia402 {
+            state: DsState::SwitchOnDisabled,
+            reset_prev: false,
+            v_applied: 0.0,
+            error_code: 0,
+        }
+    }
+}
+
+impl Cia402 {
+    /// Raise a fault: the drive ramps down at its quick-stop deceleration, then holds in Fault.
+    pub fn fault(&mut self, code: u16) {
+        if self.state != DsState::Fault {
+            self.state = DsState::FaultReactionActive;
+        }
+        self.error_code = code;
+    }
+
+    /// One drive cycle of length `dt` [s]: the controlword's command, then the velocity to
+    /// apply. `target` [m/s] counts only in operation enabled, in mode 9, with the ESC in OP.
+    pub fn cycle(&mut self, cw: u16, mode: i8, target: f64, esc_op: bool, m: &Motion) -> f64 {
+        use DsState::*;
+        let Motion { dt, decel, vmax } = *m;
+        let reset = cw & 0x80 != 0;
+        let edge = reset && !self.reset_prev;
+        self.reset_prev = reset;
+        let disable_voltage = cw & 0x02 == 0;
+        let quick_stop = cw & 0x06 == 0x02;
+        let shutdown = cw & 0x87 == 0x06;
+        let switch_on = cw & 0x8F == 0x07;
+        let enable = cw & 0x8F == 0x0F;
+        self.state = match self.state {
+            Fault if edge => {
+                self.error_code = 0;
+                SwitchOnDisabled
+            }
+            Fault => Fault,
+            FaultReactionActive if self.v_applied == 0.0 => Fault,
+            FaultReactionActive => FaultReactionActive,
+            OperationEnabled if !esc_op => {
+                // the bus left OP under an enabled drive: fault reaction
+                self.error_code = 0x8130;
+                FaultReactionActive
+            }
+            _ if disable_voltage => SwitchOnDisabled,
+            OperationEnabled if quick_stop => QuickStopActive,
+            QuickStopActive if self.v_applied == 0.0 => SwitchOnDisabled,
+            QuickStopActive => QuickStopActive,
+            _ if quick_stop => SwitchOnDisabled,
+            SwitchOnDisabled if shutdown => ReadyToSwitchOn,
+            ReadyToSwitchOn | SwitchedOn | OperationEnabled if shutdown => ReadyToSwitchOn,
+            ReadyToSwitchOn if switch_on => SwitchedOn,
+            OperationEnabled if switch_on => SwitchedOn,
+            SwitchedOn | ReadyToSwitchOn if enable && esc_op => OperationEnabled,
+            s => s,
+        };
+        let ramp = |v: f64| {
+            let step = decel * dt;
+            if v.abs() <= step {
+                0.0
+            } else {
+                v - step * v.signum()
+            }
+        };
+        self.v_applied = match self.state {
+            OperationEnabled if mode == CSV => target.clamp(-vmax, vmax),
+            OperationEnabled => 0.0,
+            QuickStopActive | FaultReactionActive => ramp(self.v_applied),
+            // without torque the twin's motor still needs a command; zero is a held brake
+            _ => 0.0,
+        };
+        self.v_applied
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const M: Motion = Motion {
+        dt: 1e-3,
+        decel: 10.0,
+        vmax: 1.0,
+    };
+
+    fn run(d: &mut Cia402, cw: u16, n: usize) {
+        for _ in 0..n {
+            d.cycle(cw, CSV, 0.5, true, &M);
+        }
+    }
+
+    #[test]
+    fn the_state_machine_walks_to_operation_and_follows_the_target() {
+        let mut d = Cia402::default();
+        run(&mut d, 0x06, 1);
+        assert_eq!(d.state, DsState::ReadyToSwitchOn);
+        run(&mut d, 0x07, 1);
+        assert_eq!(d.state, DsState::SwitchedOn);
+        run(&mut d, 0x0F, 1);
+        assert_eq!((d.state, d.v_applied), (DsState::OperationEnabled, 0.5));
+        assert_eq!(d.state.statusword() & 0x6F, 0x27);
+    }
+
+    #[test]
+    fn a_quick_stop_ramps_at_its_deceleration_and_ends_switch_on_disabled() {
+        let mut d = Cia402::default();
+        run(&mut d, 0x06, 1);
+        run(&mut d, 0x07, 1);
+        run(&mut d, 0x0F, 1);
+        run(&mut d, 0x02, 1);
+        assert_eq!(d.state, DsState::QuickStopActive);
+        assert!((d.v_applied - 0.49).abs() < 1e-12);
+        run(&mut d, 0x02, 60);
+        assert_eq!((d.state, d.v_applied), (DsState::SwitchOnDisabled, 0.0));
+    }
+
+    #[test]
+    fn a_fault_ramps_down_holds_until_a_reset_edge_and_refuses_enable_meanwhile() {
+        let mut d = Cia402::default();
+        run(&mut d, 0x06, 1);
+        run(&mut d, 0x07, 1);
+        run(&mut d, 0x0F, 1);
+        d.fault(0x2310);
+        run(&mut d, 0x0F, 100);
+        assert_eq!(
+            (d.state, d.v_applied, d.error_code),
+            (DsState::Fault, 0.0, 0x2310)
+        );
+        run(&mut d, 0x8F, 1);
+        assert_eq!((d.state, d.error_code), (DsState::SwitchOnDisabled, 0));
+        run(&mut d, 0x0F, 3);
+        assert_eq!(
+            d.state,
+            DsState::SwitchOnDisabled,
+            "enable needs shutdown and switch on first"
+        );
+    }
+
+    #[test]
+    fn the_drive_leaving_op_on_the_bus_faults_an_enabled_drive() {
+        let mut d = Cia402::default();
+        run(&mut d, 0x06, 1);
+        run(&mut d, 0x07, 1);
+        run(&mut d, 0x0F, 1);
+        d.cycle(0x0F, CSV, 0.5, false, &M);
+        assert_eq!(
+            (d.state, d.error_code),
+            (DsState::FaultReactionActive, 0x8130)
+        );
+    }
+}

@@ -1,0 +1,596 @@
+//! The bus in the run loop: a thread of its own does each process-data exchange, so the loop
+//! never waits on the network.
+//!
+//! Each tick the loop's `write` stores the drive's controlword and target velocity in one
+//! atomic word and wakes the bus thread, which sends them in a frame and publishes what came
+//! back through a sequence lock. The next tick's `read` takes the latest inputs without
+//! waiting: a frame that is late shows as stale inputs (the supervisor counts those), not as
+//! a late loop. So the bus adds one control period to the loop's delay (the rig file's
+//! `loop.delay_s` includes it), and a network that stalls costs inputs, not deadlines.
+//!
+//! Nothing here allocates or locks in the loop: atomics, a futex wake (`Thread::unpark`),
+//! and a copy of 28 bytes.
+
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicU8, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use ethercrab::MainDevice;
+use futures_lite::future::block_on;
+use vivrig_core::channels::Sensors;
+use vivrig_core::cia402::{AI_ERROR, AI_TOGGLE, SW_FAULT};
+use vivrig_core::config::EthercatConfig;
+use vivrig_core::hardware::{BusCounters, FaultKind, Hardware, HardwareFault};
+use vivrig_core::timing::Histogram;
+use vivrig_core::{Axes, Error};
+
+use crate::master::{bring_up, with_group, BusConfig, DcState, OpGroup};
+
+const DRIVE_IN: usize = 12;
+const ANALOG_IN: usize = 16;
+const WORDS: usize = (DRIVE_IN + ANALOG_IN).div_ceil(8);
+
+/// Why the bus thread stopped trusting the bus, as a code the loop maps to its reason.
+const FAULT_NONE: u8 = 0;
+const FAULT_WKC: u8 = 1;
+const FAULT_LOST: u8 = 2;
+const FAULT_NOT_OP: u8 = 3;
+
+fn fault_reason(code: u8) -> Option<HardwareFault> {
+    match code {
+        FAULT_WKC => Some(HardwareFault::new(FaultKind::WorkingCounter)),
+        FAULT_LOST => Some(HardwareFault::new(FaultKind::LostLink)),
+        FAULT_NOT_OP => Some(HardwareFault::new(FaultKind::LeftOp)),
+        _ => None,
+    }
+}
+
+/// What the loop and the bus thread share.
+struct Shared {
+    /// Controlword (low 16 bits) and target velocity (next 32) for the next frame.
+    outputs: AtomicU64,
+    /// Exchanges asked for since the bus thread last looked.
+    requests: AtomicU32,
+    stop: AtomicBool,
+    /// Sequence lock over `inputs`: odd while the bus thread writes them.
+    seq: AtomicU64,
+    inputs: [AtomicU64; WORDS],
+    /// Frames that came back with the right working counter; the loop's freshness.
+    good_frames: AtomicU64,
+    /// Exchanges finished, well or not.
+    exchanges: AtomicU64,
+    /// In lockstep, the loop's thread, woken when its exchange is done.
+    waiter: std::sync::OnceLock<std::thread::Thread>,
+    fault: AtomicU8,
+    stats: Mutex<BusStats>,
+    /// Frames sent, frames lost, working-counter errors: atomics, so that the loop reads them
+    /// for the live view without the lock.
+    counters: [AtomicU64; 3],
+}
+
+#[derive(Clone, Debug, Default)]
+struct BusStats {
+    /// Exchanges the loop asked for while one was still under way: sent late, as one.
+    coalesced: u64,
+    round_trip: Histogram,
+    /// With SYNC0 running: how long after its pulse each frame reached the reference clock.
+    after_sync0: Histogram,
+}
+
+impl Shared {
+    fn publish(&self, bytes: &[u8; WORDS * 8]) {
+        let s = self.seq.load(Ordering::Relaxed);
+        self.seq.store(s + 1, Ordering::Relaxed);
+        std::sync::atomic::fence(Ordering::Release);
+        for (w, chunk) in self.inputs.iter().zip(bytes.chunks_exact(8)) {
+            w.store(
+                u64::from_le_bytes(chunk.try_into().expect("8 bytes")),
+                Ordering::Relaxed,
+            );
+        }
+        self.seq.store(s + 2, Ordering::Release);
+    }
+
+    /// The inputs as the bus thread last published them, or `None` if it is writing them
+    /// right now (the loop never waits for it: it takes them on the next tick).
+    fn snapshot(&self) -> Option<[u8; WORDS * 8]> {
+        let mut out = [0u8; WORDS * 8];
+        let s0 = self.seq.load(Ordering::Acquire);
+        if s0 % 2 == 1 {
+            return None;
+        }
+        for (chunk, w) in out.chunks_exact_mut(8).zip(&self.inputs) {
+            chunk.copy_from_slice(&w.load(Ordering::Relaxed).to_le_bytes());
+        }
+        std::sync::atomic::fence(Ordering::Acquire);
+        (self.seq.load(Ordering::Relaxed) == s0).then_some(out)
+    }
+}
+
+/// The bus thread: waits for the loop's signal, exchanges, publishes; on stop, takes the
+/// bus back to INIT.
+fn bus_thread(
+    md: &'static MainDevice<'static>,
+    group: OpGroup,
+    cfg: BusConfig,
+    expected_wkc: u16,
+    sh: Arc<Shared>,
+) {
+    let mut bad = 0u32;
+    let mut buf = [0u8; WORDS * 8];
+    while !sh.stop.load(Ordering::Acquire) {
+        let n = sh.requests.swap(0, Ordering::AcqRel);
+        if n == 0 {
+            std::thread::park_timeout(Duration::from_millis(50));
+            continue;
+        }
+        let out = sh.outputs.load(Ordering::Acquire);
+        with_group!(&group, g => {
+            if let Ok(d) = g.subdevice(md, cfg.drive.position) {
+                let mut o = d.outputs_raw_mut();
+                if o.len() >= 6 {
+                    o[0..2].copy_from_slice(&(out as u16).to_le_bytes());
+                    o[2..6].copy_from_slice(&((out >> 16) as u32).to_le_bytes());
+                }
+            }
+        });
+        let t0 = Instant::now();
+        // with SYNC0, the exchange carries the reference clock's time to the others (drift
+        // compensation in every frame) and says where in the cycle the frame arrived
+        let r = match &group {
+            OpGroup::Plain(g) => {
+                block_on(g.tx_rx(md)).map(|r| (r.working_counter, r.all_op(), None))
+            }
+            OpGroup::Synced(g) => block_on(g.tx_rx_dc(md)).map(|r| {
+                (
+                    r.working_counter,
+                    r.all_op(),
+                    Some(r.extra.cycle_start_offset),
+                )
+            }),
+        };
+        let rtt = t0.elapsed().as_secs_f64();
+        let mut fault = FAULT_NONE;
+        let ok = match r {
+            Ok((wkc, all_op, after_sync0)) => {
+                let wkc_ok = wkc == expected_wkc;
+                if !all_op {
+                    fault = FAULT_NOT_OP;
+                }
+                if wkc_ok {
+                    with_group!(&group, g => {
+                        if let (Ok(d), Ok(a)) = (
+                            g.subdevice(md, cfg.drive.position),
+                            g.subdevice(md, cfg.analog.position),
+                        ) {
+                            buf[..DRIVE_IN].copy_from_slice(&d.inputs_raw()[..DRIVE_IN]);
+                            buf[DRIVE_IN..DRIVE_IN + ANALOG_IN]
+                                .copy_from_slice(&a.inputs_raw()[..ANALOG_IN]);
+                            sh.publish(&buf);
+                            sh.good_frames.fetch_add(1, Ordering::AcqRel);
+                        }
+                    });
+                }
+                if let Ok(mut st) = sh.stats.lock() {
+                    st.coalesced += u64::from(n - 1);
+                    st.round_trip.record(rtt);
+                    if let Some(off) = after_sync0 {
+                        st.after_sync0.record(off.as_secs_f64());
+                    }
+                }
+                sh.counters[0].fetch_add(1, Ordering::Relaxed);
+                sh.counters[2].fetch_add(u64::from(!wkc_ok), Ordering::Relaxed);
+                if wkc_ok {
+                    Ok(())
+                } else {
+                    Err(FAULT_WKC)
+                }
+            }
+            Err(_) => {
+                sh.counters[0].fetch_add(1, Ordering::Relaxed);
+                sh.counters[1].fetch_add(1, Ordering::Relaxed);
+                Err(FAULT_LOST)
+            }
+        };
+        bad = if ok.is_ok() { 0 } else { bad + 1 };
+        if let Err(code) = ok {
+            if bad >= cfg.wkc_limit && fault == FAULT_NONE {
+                fault = code;
+            }
+        }
+        if fault != FAULT_NONE {
+            let _ =
+                sh.fault
+                    .compare_exchange(FAULT_NONE, fault, Ordering::AcqRel, Ordering::Acquire);
+        }
+        sh.exchanges.fetch_add(1, Ordering::AcqRel);
+        if let Some(t) = sh.waiter.get() {
+            t.unpark();
+        }
+    }
+    let _ = block_on(async move {
+        with_group!(group, g => {
+            let g = g.into_safe_op(md).await?;
+            let g = g.into_pre_op(md).await?;
+            g.into_init(md).await.map(|_| ())
+        })
+    });
+}
+
+/// The bus once it is up: its thread and what it shares with the loop.
+struct Link {
+    dc: DcState,
+    sh: Arc<Shared>,
+    thread: Option<JoinHandle<()>>,
+    waker: std::thread::Thread,
+}
+
+pub struct EthercatBackend {
+    cfg: BusConfig,
+    /// None until `configure` brings the bus up.
+    link: Option<Link>,
+    last_good: u64,
+    seq: u64,
+    toggles: u16,
+    status: u16,
+    position: i32,
+    error_code: u16,
+    analog: [(u16, i16); 4],
+    controlword: u16,
+    target: i32,
+    fault: Option<HardwareFault>,
+    /// Where the drive should be: the commands sent, integrated in time (the drive's time
+    /// passes with the wall clock's, as the loop's does).
+    y_integrated: f64,
+    /// `y_integrated` of the last ticks, newest at `head`: the position the drive should
+    /// show now is the one commanded `cfg.delay` ago. Sized at construction, never grown.
+    y_history: Vec<f64>,
+    head: usize,
+    /// `cfg.delay` in ticks: whole ticks and the fraction of one more.
+    delay_whole: usize,
+    delay_frac: f64,
+    /// Inputs came back since the last tick: the only ticks a following error can be judged on.
+    fresh: bool,
+}
+
+/// Ticks of zero velocity between the end-of-run ramp and the drive's shutdown.
+const END_HOLD_TICKS: u32 = 20;
+
+impl EthercatBackend {
+    /// The rig's bus as `rig` describes it, for a loop at `period` on a thread at `priority`;
+    /// nothing is sent until `configure`.
+    pub fn new(rig: EthercatConfig, period: f64, priority: i32) -> Self {
+        let cfg = BusConfig {
+            rig,
+            period,
+            priority,
+        };
+        // at most 1 s of history is kept
+        let delay = (cfg.delay / cfg.period).clamp(0.0, 1.0 / cfg.period);
+        let (delay_whole, delay_frac) = (delay.floor() as usize, delay.fract());
+        EthercatBackend {
+            link: None,
+            last_good: 0,
+            seq: 0,
+            toggles: 0,
+            status: 0,
+            position: 0,
+            error_code: 0,
+            analog: [(0, 0); 4],
+            controlword: 0,
+            target: 0,
+            fault: None,
+            y_integrated: 0.0,
+            y_history: vec![0.0; delay_whole + 2],
+            head: 0,
+            delay_whole,
+            delay_frac,
+            cfg,
+            fresh: false,
+        }
+    }
+
+    fn link(&self) -> &Link {
+        self.link.as_ref().expect("the bus is up (configure) before it is used")
+    }
+
+    /// Ask for one exchange with the outputs as they stand.
+    fn request(&self) {
+        let l = self.link();
+        let word = u64::from(self.controlword) | (u64::from(self.target as u32) << 16);
+        l.sh.outputs.store(word, Ordering::Release);
+        l.sh.requests.fetch_add(1, Ordering::AcqRel);
+        l.waker.unpark();
+    }
+
+    /// Take the latest inputs if a frame brought new ones since the last look.
+    fn take_inputs(&mut self) {
+        let sh = self.link().sh.clone();
+        if let Some(why) = fault_reason(sh.fault.load(Ordering::Acquire)) {
+            self.fault.get_or_insert(why);
+        }
+        let good = sh.good_frames.load(Ordering::Acquire);
+        if good == self.last_good {
+            return;
+        }
+        let Some(b) = sh.snapshot() else { return };
+        self.last_good = good;
+        self.fresh = true;
+        self.status = u16::from_le_bytes([b[0], b[1]]);
+        self.position = i32::from_le_bytes([b[2], b[3], b[4], b[5]]);
+        self.error_code = u16::from_le_bytes([b[10], b[11]]);
+        let a = &b[DRIVE_IN..];
+        let mut toggles = 0u16;
+        for ch in 0..4 {
+            let st = u16::from_le_bytes([a[4 * ch], a[4 * ch + 1]]);
+            self.analog[ch] = (st, i16::from_le_bytes([a[4 * ch + 2], a[4 * ch + 3]]));
+            if st & AI_TOGGLE != 0 {
+                toggles |= 1 << ch;
+            }
+            if st & AI_ERROR != 0 {
+                self.fault.get_or_insert(HardwareFault::with_code(
+                    FaultKind::AnalogInput,
+                    ch as u32 + 1,
+                ));
+            }
+        }
+        // a fresh conversion flips every channel's toggle bit: unchanged bits are stale data,
+        // which the supervisor counts through `seq`
+        if toggles != self.toggles || self.seq == 0 {
+            self.seq += 1;
+        }
+        self.toggles = toggles;
+        if self.status & SW_FAULT != 0 {
+            let code = u32::from(self.error_code);
+            self.fault.get_or_insert(if code != 0 {
+                HardwareFault::with_code(FaultKind::Drive, code)
+            } else {
+                HardwareFault::new(FaultKind::Drive)
+            });
+        }
+    }
+
+    fn y(&self) -> f64 {
+        f64::from(self.position) / self.cfg.scaling.counts_per_metre
+    }
+
+    /// Step the drive's device control with `cw` until its statusword shows `want` under
+    /// mask 0x6F, or time out (before the run: this may sleep).
+    fn command_until(&mut self, cw: u16, want: u16, what: &str) -> Result<(), Error> {
+        let t0 = Instant::now();
+        self.controlword = cw;
+        while t0.elapsed() < Duration::from_secs(2) {
+            self.request();
+            std::thread::sleep(Duration::from_secs_f64(self.cfg.period));
+            self.take_inputs();
+            if self.last_good > 0 && self.status & 0x6F == want {
+                return Ok(());
+            }
+        }
+        Err(Error::bus(
+            "enabling the drive",
+            format!(
+                "the drive did not reach {what}: statusword {:#06x}, error code {:#06x}",
+                self.status, self.error_code
+            ),
+        ))
+    }
+
+    fn stop_thread(&mut self) {
+        if let Some(l) = &mut self.link {
+            l.sh.stop.store(true, Ordering::Release);
+            l.waker.unpark();
+            if let Some(t) = l.thread.take() {
+                let _ = t.join();
+            }
+        }
+    }
+}
+
+impl Drop for EthercatBackend {
+    fn drop(&mut self) {
+        self.stop_thread();
+    }
+}
+
+impl Hardware for EthercatBackend {
+    /// Bring the bus to OP (`master::bring_up`) and start its thread. No process data flow
+    /// until `activate`: the drive's watchdog starts with the first exchange.
+    fn configure(&mut self) -> Result<(), Error> {
+        let (md, group, expected_wkc, dc) =
+            bring_up(&self.cfg).map_err(|e| Error::bus("EtherCAT", e))?;
+        let sh = Arc::new(Shared {
+            outputs: AtomicU64::new(0),
+            requests: AtomicU32::new(0),
+            stop: AtomicBool::new(false),
+            seq: AtomicU64::new(0),
+            inputs: Default::default(),
+            good_frames: AtomicU64::new(0),
+            exchanges: AtomicU64::new(0),
+            waiter: std::sync::OnceLock::new(),
+            fault: AtomicU8::new(FAULT_NONE),
+            stats: Mutex::new(BusStats::default()),
+            counters: Default::default(),
+        });
+        let (sh2, cfg2) = (sh.clone(), self.cfg.clone());
+        let thread = std::thread::Builder::new()
+            .name("vivrig-ethercat-cycle".into())
+            .spawn(move || {
+                if cfg2.priority > 0 {
+                    crate::rt::raise_priority(
+                        (cfg2.priority + crate::master::CYCLE_ABOVE_LOOP).min(98),
+                    );
+                }
+                bus_thread(md, group, cfg2, expected_wkc, sh2)
+            })
+            .map_err(|e| Error::io("starting the EtherCAT cycle thread", e))?;
+        self.link = Some(Link {
+            dc,
+            waker: thread.thread().clone(),
+            thread: Some(thread),
+            sh,
+        });
+        Ok(())
+    }
+
+    fn activate(&mut self) -> Result<(), Error> {
+        self.target = 0;
+        self.controlword = 0;
+        let t0 = Instant::now();
+        while self.last_good == 0 && t0.elapsed() < Duration::from_secs(2) {
+            self.request();
+            std::thread::sleep(Duration::from_secs_f64(self.cfg.period));
+            self.take_inputs();
+        }
+        if self.last_good == 0 {
+            return Err(Error::bus(
+                "enabling the drive",
+                "no process data came back from the bus",
+            ));
+        }
+        if self.status & SW_FAULT != 0 {
+            self.command_until(0x0080, 0x40, "switch on disabled after a fault reset")?;
+        }
+        self.command_until(0x0006, 0x21, "ready to switch on")?;
+        self.command_until(0x0007, 0x23, "switched on")?;
+        self.command_until(0x000F, 0x27, "operation enabled")?;
+        self.fault = None;
+        self.y_integrated = self.y();
+        self.y_history.fill(self.y_integrated);
+        Ok(())
+    }
+
+    fn deactivate(&mut self) {
+        if self.link.is_none() {
+            return;
+        }
+        // a run's end finds the drive moving as the law left it: shutting the power stage off
+        // then would let the motor coast. Ramp the command to rest at the drive's quick-stop
+        // rate (at least the supervisor's emergency braking, so inside its travel margin),
+        // hold it still for a moment, then shut down
+        if self.controlword == 0x000F {
+            let step =
+                self.cfg.quick_stop_decel * self.cfg.period * self.cfg.scaling.counts_per_metre;
+            let step = step.max(1.0);
+            while self.target != 0 {
+                let v = f64::from(self.target);
+                self.target = if v.abs() <= step {
+                    0
+                } else {
+                    (v - step * v.signum()) as i32
+                };
+                self.request();
+                std::thread::sleep(Duration::from_secs_f64(self.cfg.period));
+            }
+            for _ in 0..END_HOLD_TICKS {
+                self.request();
+                std::thread::sleep(Duration::from_secs_f64(self.cfg.period));
+            }
+        }
+        self.target = 0;
+        // shutdown takes the drive out of operation enabled; the bus thread then goes to INIT
+        if self.controlword != 0x0002 {
+            let _ = self.command_until(0x0006, 0x21, "ready to switch on");
+        }
+        self.stop_thread();
+    }
+
+    fn quick_stop(&mut self) {
+        self.controlword = 0x0002;
+    }
+
+    fn read(&mut self, s: &mut Sensors) -> Result<(), HardwareFault> {
+        self.take_inputs();
+        *s = Sensors {
+            seq: self.seq,
+            y: self.y(),
+            ..Sensors::default()
+        };
+        let sc = &self.cfg.scaling;
+        for ch in 0..4 {
+            let value = f64::from(self.analog[ch].1) / 32767.0 * 10.0 / sc.volts_per_unit[ch];
+            *sc.channels[ch].slot(s) = value;
+        }
+        match self.fault {
+            Some(f) => Err(f),
+            None => Ok(()),
+        }
+    }
+
+    fn write(&mut self, v_cmd: &Axes) -> Result<(), HardwareFault> {
+        let v = v_cmd[0];
+        self.target = (v * self.cfg.scaling.counts_per_metre).round() as i32;
+        if self.controlword != 0x0002 {
+            self.controlword = 0x000F;
+        }
+        let sh = &self.link().sh;
+        let before = sh.exchanges.load(Ordering::Acquire);
+        self.request();
+        if self.cfg.lockstep {
+            // the tick sleeps until its own frame is done (two attempts at most): the bus
+            // thread wakes it; no lock, no allocation (the handle is set on the first tick)
+            let sh = &self.link().sh;
+            sh.waiter.get_or_init(std::thread::current);
+            let t0 = Instant::now();
+            let limit = Duration::from_secs_f64(4.0 * self.cfg.frame_timeout);
+            while sh.exchanges.load(Ordering::Acquire) == before {
+                let left = limit.saturating_sub(t0.elapsed());
+                if left.is_zero() {
+                    break;
+                }
+                std::thread::park_timeout(left);
+            }
+        }
+        self.y_integrated += v * self.cfg.period;
+        let n = self.y_history.len();
+        self.head = (self.head + 1) % n;
+        self.y_history[self.head] = self.y_integrated;
+        // the command `delay` ago, between the two ticks around it
+        let (whole, frac) = (self.delay_whole, self.delay_frac);
+        let at = |k: usize| self.y_history[(self.head + n - k) % n];
+        let expected = at(whole) + frac * (at(whole + 1) - at(whole));
+        if std::mem::take(&mut self.fresh)
+            && (expected - self.y()).abs() > self.cfg.following_window
+        {
+            self.fault
+                .get_or_insert(HardwareFault::new(FaultKind::FollowingError));
+        }
+        match self.fault {
+            Some(f) => Err(f),
+            None => Ok(()),
+        }
+    }
+
+    fn live_counters(&self) -> Option<BusCounters> {
+        let l = self.link.as_ref()?;
+        let c = |i: usize| l.sh.counters[i].load(Ordering::Relaxed);
+        Some(BusCounters {
+            frames: c(0),
+            lost: c(1),
+            wkc_errors: c(2),
+        })
+    }
+
+    fn report(&self) -> Option<serde_json::Value> {
+        let l = self.link.as_ref()?;
+        let st = l.sh.stats.lock().ok()?.clone();
+        let c = self.live_counters()?;
+        let h = &st.round_trip;
+        let dc = &l.dc;
+        Some(serde_json::json!({
+            "kind": "ethercat", "interface": self.cfg.interface,
+            "frames": c.frames, "frames_lost": c.lost, "wkc_errors": c.wkc_errors,
+            "requests_coalesced": st.coalesced,
+            "round_trip_s": {"p50": h.quantile(0.5), "p99": h.quantile(0.99), "max": h.max(),
+                             "count": h.count()},
+            "distributed_clocks": {
+                "sync0_period_s": dc.sync0_period, "synced": dc.synced,
+                "why_not": dc.why_not,
+                "frame_after_sync0_s": dc.sync0_period.map(|_| serde_json::json!({
+                    "p50": st.after_sync0.quantile(0.5), "p99": st.after_sync0.quantile(0.99),
+                    "max": st.after_sync0.max(), "count": st.after_sync0.count()})),
+            },
+        }))
+    }
+}

@@ -1,0 +1,32 @@
+//! vivrig-ethercat: the EtherCAT MainDevice from vivrig's loop to a rig, on ethercrab. It
+//! implements the core's `Hardware` interface and knows nothing of the emulator.
+//!
+//! - `master`: the MainDevice, a run's bus start-up, and the bus scan
+//! - `cyclic`: the run loop's hardware over the bus, with its exchange on a thread of its own
+//! - `rt`: real-time priority for the bus threads
+
+pub mod cyclic;
+pub mod master;
+pub mod rt;
+
+use vivrig_core::config::EthercatConfig;
+use vivrig_core::hardware::Hardware;
+use vivrig_core::runner::HardwareOpener;
+
+/// Opens a rig's EtherCAT bus for the runner (`vivrig_core::runner::Runner::new`).
+pub struct Ethercat;
+
+impl HardwareOpener for Ethercat {
+    fn ethercat(
+        &self,
+        cfg: &EthercatConfig,
+        period: f64,
+        priority: i32,
+    ) -> vivrig_core::Result<Box<dyn Hardware + Send>> {
+        Ok(Box::new(cyclic::EthercatBackend::new(
+            cfg.clone(),
+            period,
+            priority,
+        )))
+    }
+}

@@ -1,0 +1,378 @@
+"""A request's run configuration for the core (`core_config.RunConfig`) and its record's
+attributes: the design (once), the law the loop runs, the supervisor's limits, the faults, and
+the backend section the rig file's `[backend]` (or `twin.rig_free`) names. This is the one place
+that maps an experiment onto the core's terms; `run.execute` hands the result to the core."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from vivrig.config import inline_rig
+from vivrig.design import Controller, checked_controller, from_nondimensional
+from vivrig.design.closed_loop import software_filter_sos
+from vivrig.design.nonlinear import NonlinearStructure, nonlinear_structure
+from vivrig.errors import ConfigError, VivrigError
+from vivrig.physics import potential_added_mass
+from vivrig.runtime import core_config as cc
+from vivrig.runtime.experiment import RunRequest
+from vivrig.runtime.limits import default_channel, stop_lag_s
+from vivrig.twin import build_twin_plant, static_state, with_added_mass
+
+CHUNK = 16384  # log records per hand-over from the loop at most (41 s at 400 Hz; a record chunk)
+SPIKE_S = 0.01  # a spike holds its reading for ten ticks at 1 kHz
+
+
+def added_mass(L: RunRequest) -> float:
+    """Potential-flow added mass of the cylinder in the twin's fluid [kg] (none in air)."""
+    if L.exp.fluid != "water":
+        return 0.0
+    c = L.truth.cylinder
+    return potential_added_mass(L.exp.water.added_mass_coefficient, c.rho, c.D, c.L)
+
+
+def _sensor_spec(L: RunRequest) -> cc.Sensors:
+    tw, truth = L.exp.twin, L.truth
+    if tw.ideal:
+        return cc.Sensors(encoder_step=0.0, backlash=0.0, adc_range=1e12, adc_step=0.0, adc_noise=0.0)
+    return cc.Sensors(
+        encoder_step=tw.encoder_step_m if tw.encoder_step_m is not None else 1.0 / truth.drive.kenc,
+        backlash=tw.backlash_m if tw.backlash_m is not None else truth.drive.backlash,
+        adc_range=tw.adc_range_N, adc_step=2.0 * tw.adc_range_N / 2**tw.adc_bits, adc_noise=tw.adc_noise_N,
+    )  # fmt: skip
+
+
+def steps(L: RunRequest) -> tuple[int, int]:
+    """(internal steps per control period, delay in internal steps): the delay after the ZOH's
+    half period must be a whole number of internal steps; with `twin.substeps` unset, the
+    fewest steps that make it so."""
+    T, tau = L.truth.loop.period, L.truth.loop.delay_s
+    choices = [L.exp.twin.substeps] if L.exp.twin.substeps is not None else range(1, 65)
+    for n in choices:
+        q = (tau - 0.5 * T) * n / T
+        if abs(q - round(q)) <= 1e-6 and round(q) >= 0:
+            return n, round(q)
+    h = T / choices[0] if L.exp.twin.substeps is not None else T / 64
+    raise ConfigError(
+        f"loop.delay_s = {tau} of the twin's truth is not a whole number of internal steps "
+        f"({h:g} s) after the ZOH's half period; allowed: T/2 + k·T/n s with n = twin.substeps "
+        "(1 … 64; leave it unset to choose the fewest that fit)"
+    )
+
+
+def _faults(L: RunRequest, K: float) -> list[cc.Fault]:
+    """The experiment's faults as the core's fault list: each the kind of failure one
+    supervisor check exists for (docs/runtime.md has the table)."""
+    exp, sv = L.exp, L.exp.supervisor
+    out: list[cc.Fault] = []
+    for flt in exp.faults:
+        ch = flt.channel or default_channel(flt.kind, exp.mode)
+        at = flt.at_s
+        if flt.kind == "nan":
+            out.append(cc.NanFault(at=at, channel=ch))
+        elif flt.kind == "spike":  # the channel reads past its own limit
+            value = {
+                "y": 1.2 * sv.hard_travel_m,
+                "x": 1.2 * sv.inline_hard_travel_m,
+                "u": exp.tow.speed_m_s + 4.0 * sv.max_speed_error_m_s,
+            }.get(ch, 2.0 * sv.max_force_N)
+            out.append(cc.SpikeFault(at=at, channel=ch, value=value, until=at + SPIKE_S))
+        elif flt.kind == "stale":
+            out.append(cc.StaleFault(at=at))
+        elif flt.kind == "deadline":
+            out.append(cc.LateFault(at=at, lateness=2.0 * L.rig.loop.period))
+        elif flt.kind == "travel":  # a drifting encoder, or a drifting load cell pulling the virtual spring
+            rate = {"y": sv.hard_travel_m, "x": sv.inline_hard_travel_m}.get(ch, K * sv.hard_travel_m)
+            out.append(cc.DriftFault(at=at, channel=ch, rate=rate))
+        elif flt.kind == "velocity":  # a command drifting faster, slowly enough not to trip acceleration
+            out.append(cc.CommandFault(at=at, rate=0.3 * sv.max_accel_m_s2))
+    return out
+
+
+def _fluid(L: RunRequest) -> cc.Air | cc.Water:
+    if L.exp.fluid == "air":
+        return cc.Air()
+    w, c = L.exp.water, L.truth.cylinder
+    params = w.model_dump(exclude={"seed"})
+    seed = w.seed if w.seed is not None else (L.exp.seed * 7919 + 17) % 2**63
+    return cc.Water(rho=c.rho, d=c.D, span=c.L, nu=c.nu, seed=seed, **params)
+
+
+def _mode(L: RunRequest, hold: float, hold_x: float) -> cc.Free | cc.Forced | cc.FreqResp | cc.Pluck:
+    exp = L.exp
+    fr = exp.forcing
+    ramp = fr.ramp_cycles * 2 * math.pi / fr.omega_rad_s
+    if exp.mode == "forced":
+        return cc.Forced(amplitude=fr.amplitude, omega=fr.omega_rad_s, ramp=ramp, t_end=exp.duration_s,
+                         drift=fr.drift_m_s, inline_amplitude=fr.inline_amplitude_m,
+                         inline_ratio=fr.inline_frequency_ratio,
+                         inline_phase=math.radians(fr.inline_phase_deg))  # fmt: skip
+    if exp.mode == "freqresp":
+        return cc.FreqResp(amplitude=fr.amplitude, omega=fr.omega_rad_s, ramp=ramp)
+    if exp.mode == "pluck":
+        return cc.Pluck(hold=hold, hold_x=hold_x, t_release=exp.pluck.hold_s, release=exp.pluck.release_s)
+    return cc.Free()
+
+
+def limits_for(L: RunRequest, inline: bool = False) -> cc.Limits:
+    """The supervisor's limits for this request, in the core's terms (docs/runtime.md, Supervisor):
+    the cross-flow axis's, or with `inline` the in-line axis's (its own travel and drive lag)."""
+    sv, T = L.exp.supervisor, L.rig.loop.period
+    if inline:
+        soft, hard, rig = sv.inline_soft_travel_m, sv.inline_hard_travel_m, inline_rig(L.rig)
+    else:
+        soft, hard, rig = sv.soft_travel_m, sv.hard_travel_m, L.rig
+    return cc.Limits(
+        soft_travel=soft, hard_travel=hard, max_velocity=sv.max_velocity_m_s,
+        max_accel=sv.max_accel_m_s2, emergency_decel=sv.emergency_decel_m_s2, max_force=sv.max_force_N,
+        max_speed_error=sv.max_speed_error_m_s, deadline_tolerance=sv.deadline_tolerance_periods * T,
+        max_missed=sv.max_missed_deadlines, max_stale=sv.max_stale_ticks, stop_time=sv.stop_time_s,
+        lag=stop_lag_s(rig),
+    )  # fmt: skip
+
+
+def law_structure(L: RunRequest, ctrl: Controller) -> NonlinearStructure | None:
+    """The request's structure as the loop runs it where it is not the linear one (the
+    compensation around it stays the linear design's), else None."""
+    if not L.exp.structure.nonlinear:
+        return None
+    return nonlinear_structure(L.exp, ctrl.structure, ctrl.law.mass, L.tables)
+
+
+def loop_law(L: RunRequest, ctrl: Controller) -> dict[str, Any]:
+    """The law the loop runs, as the core takes it: the design's, with the request's
+    structure where it is not the linear one."""
+    law = ctrl.law.config()
+    if (structure := law_structure(L, ctrl)) is not None:
+        law["structure"] = structure.config()
+    return law
+
+
+def controller_for(L: RunRequest) -> Controller:
+    """The request's controller, checked (`vivrig.design.checked_controller`): what a run needs
+    of the design, without its characterisation."""
+    exp = L.exp
+    st = from_nondimensional(L.rig, exp.structure.m_star, exp.structure.zeta_c, exp.structure.omega_n)
+    comp, allow = exp.design.compensation, exp.design.allow_unstable_controller
+    return checked_controller(L.rig, st, comp, allow_unstable_controller=allow)[0]
+
+
+def inline_controller_for(L: RunRequest) -> Controller:
+    """The in-line axis's controller: the same design method and compensation as the
+    cross-flow axis's, for the in-line structure on the rig's in-line axis."""
+    exp = L.exp
+    m, z, w = exp.structure.inline_parameters()
+    rig_x = inline_rig(L.rig)
+    st = from_nondimensional(rig_x, m, z, w)
+    comp, allow = exp.design.compensation, exp.design.allow_unstable_controller
+    try:
+        return checked_controller(rig_x, st, comp, allow_unstable_controller=allow)[0]
+    except VivrigError as err:
+        raise type(err)(f"structure.inline (m*_x = {m:g}, ζ_x = {z:g}, ω_nx = {w:g} rad/s): {err}") from None
+
+
+@dataclass(frozen=True)
+class _Inline:
+    """What a two-axis run adds to the core's configuration."""
+
+    law: cc.AxisLaw
+    plant: cc.AxisTwin
+    limits: cc.Limits
+    x_cmd0: float
+    hold: float
+
+
+def _inline(L: RunRequest, ctrl_x: Controller, substeps: int) -> _Inline:
+    """The in-line axis: its law, the twin's in-line plant (with the fluid's added mass, as the
+    cross-flow plant has it), its limits and its pluck's hold."""
+    exp, T = L.exp, L.rig.loop.period
+    truth_x = inline_rig(L.truth)
+    plant = build_twin_plant(with_added_mass(truth_x, added_mass(L)))
+    phi, gamma = plant.discretize(T / substeps)
+    x_cmd0 = exp.pluck.inline_displacement_m if exp.mode == "pluck" else 0.0
+    x0 = static_state(plant, x_cmd0) if x_cmd0 != 0.0 else np.zeros(plant.n)
+    backlash = 0.0 if exp.twin.ideal else truth_x.drive.backlash
+    return _Inline(
+        law=cc.AxisLaw(prewarp=ctrl_x.prewarp, **ctrl_x.law.config()),
+        plant=cc.AxisTwin(phi=phi.tolist(), gamma=gamma.tolist(), c=plant.C.tolist(), d=plant.D.tolist(),
+                          x0=x0.tolist(), encoder_step=_sensor_spec(L).encoder_step, backlash=backlash),
+        limits=limits_for(L, inline=True), x_cmd0=x_cmd0, hold=ctrl_x.structure.K * x_cmd0,
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class _Start:
+    """Where a run starts: the drive's integrated command, the twin's state, the pluck's hold."""
+
+    y_cmd0: float
+    hold: float
+
+
+def _start(L: RunRequest, ctrl: Controller) -> _Start:
+    if L.exp.mode != "pluck":
+        return _Start(0.0, 0.0)
+    y0 = L.exp.pluck.displacement_m
+    structure = law_structure(L, ctrl)
+    # the force that holds the structure there: its spring's, which need not be linear
+    hold = structure.restoring(y0) if structure is not None else ctrl.structure.K * y0
+    return _Start(y0, hold)
+
+
+def twin_backend(L: RunRequest, start: _Start, x: _Inline | None, substeps: int, delay: int) -> cc.TwinBackend:
+    """The digital twin: the truth's plant with the fluid's added mass, discretized exactly."""
+    T = L.rig.loop.period
+    plant = build_twin_plant(with_added_mass(L.truth, added_mass(L)))
+    phi, gamma = plant.discretize(T / substeps)
+    x0 = static_state(plant, start.y_cmd0) if start.y_cmd0 != 0.0 else np.zeros(plant.n)
+    return cc.TwinBackend(phi=phi.tolist(), gamma=gamma.tolist(), c=plant.C.tolist(), d=plant.D.tolist(),
+                          x0=x0.tolist(), substeps=substeps, delay_substeps=delay, sensors=_sensor_spec(L),
+                          seed=L.exp.seed, fluid=_fluid(L), inline=x.plant if x else None)  # fmt: skip
+
+
+def ethercat_backend(L: RunRequest) -> cc.EthercatBackend:
+    """The rig file's `[backend]` as the core's MainDevice takes it. An e-stop goes through the
+    drive's own quick stop, so that ramp must brake at least as hard as the supervisor's hardest
+    planned braking, or a stop could end beyond the hard travel: refused."""
+    from vivrig.bus.emulate import bus_of
+
+    b, sv = bus_of(L), L.exp.supervisor
+    if b.quick_stop_decel_m_s2 < sv.emergency_decel_m_s2:
+        raise ConfigError(
+            f"{L.rig_source}: backend.quick_stop_decel_m_s2 = {b.quick_stop_decel_m_s2:g} m/s² is below "
+            f"supervisor.emergency_decel_m_s2 = {sv.emergency_decel_m_s2:g} m/s²: an e-stop through the "
+            f"drive's quick stop would brake less hard than the supervisor plans; allowed: >= "
+            f"{sv.emergency_decel_m_s2:g} m/s²"
+        )
+    ident = lambda s: cc.SubDevice(position=s.position, vendor=s.vendor, product=s.product)  # noqa: E731
+    return cc.EthercatBackend(
+        interface=b.interface, drive=ident(b.drive), analog=ident(b.analog),
+        scaling=cc.Scaling(counts_per_metre=b.counts_per_m, channels=b.channels, volts_per_unit=b.volts_per_unit),
+        max_velocity=b.max_velocity_m_s, quick_stop_decel=b.quick_stop_decel_m_s2, watchdog=b.watchdog_s,
+        wkc_limit=b.wkc_limit, frame_timeout=b.frame_timeout_s, following_window=b.following_window_m,
+        delay=L.rig.loop.delay_s, lockstep=b.exchange == "lockstep", distributed_clocks=b.distributed_clocks,
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Configured:
+    """A request in the core's terms: the configuration, its record's attributes, and what the
+    caller's sinks need to know of it."""
+
+    config: cc.RunConfig
+    attrs: dict[str, Any]
+    axes: int
+
+
+def _common(L: RunRequest, realtime: bool) -> dict[str, Any]:
+    exp, rig = L.exp, L.rig
+    u = exp.tow.speed_m_s
+    tm = exp.timing
+    return dict(
+        period=rig.loop.period, duration=exp.duration_s, log_period=1.0 / rig.loop.log_rate_hz,
+        after_stop=0.5, time_every=64, ring_capacity=4 * CHUNK,
+        driver="realtime" if realtime else "thread", priority=rig.loop.priority,
+        verdict=cc.Verdict(max_period_jitter_p99=tm.max_period_jitter_p99_s, max_overruns=tm.max_overruns,
+                           max_missed_deadlines=tm.max_missed_deadlines),
+        carriage=cc.Carriage(speed=u, accel=exp.tow.accel_m_s2, t_stop=exp.tow_stop_s) if u > 0 else cc.Carriage(),
+        limits=limits_for(L), soft_filter_sos=software_filter_sos(rig).tolist(),
+    )  # fmt: skip
+
+
+def configure(
+    L: RunRequest, controller: Controller | None = None, *, realtime: bool = False, twin: bool = False
+) -> Configured:
+    """The core's configuration for `L` (its controller designed once, unless given), on the
+    backend its rig names; `twin` puts the twin there whatever the rig file says (the bus
+    emulator's load). A rig on a bus runs in real time whatever `realtime` says."""
+    if L.exp.twin.rig_free:
+        return _rig_free(L, realtime)
+    ctrl = controller or controller_for(L)
+    ctrl_x = inline_controller_for(L) if L.exp.structure.inline is not None else None
+    backend_kind = "twin" if twin else L.rig.backend.kind
+    if backend_kind == "ethercat":
+        substeps, delay = 1, 0
+    else:
+        if abs(L.truth.loop.period - L.rig.loop.period) > 1e-15:
+            raise ConfigError("twin.truth cannot change loop.control_rate_hz: the loop runs at the rig's rate")
+        substeps, delay = steps(L)
+    x = _inline(L, ctrl_x, substeps) if ctrl_x is not None else None
+    start = _start(L, ctrl)
+    backends: dict[str, Callable[[], cc.TwinBackend | cc.EthercatBackend]] = {
+        "twin": lambda: twin_backend(L, start, x, substeps, delay),
+        "ethercat": lambda: ethercat_backend(L),
+    }
+    config = cc.RunConfig(
+        **_common(L, realtime), mode=_mode(L, start.hold, x.hold if x else 0.0),
+        inline_limits=x.limits if x else None,
+        law=cc.Law(prewarp=ctrl.prewarp, inline=x.law if x else None, **loop_law(L, ctrl)),
+        y_cmd0=start.y_cmd0, x_cmd0=x.x_cmd0 if x else 0.0,
+        faults=_faults(L, ctrl.structure.K), backend=backends[backend_kind](),
+    )  # fmt: skip
+    design: dict[str, Any] = {"sos": ctrl.sos.tolist(), "prewarp_rad_s": ctrl.prewarp, "law": loop_law(L, ctrl)}
+    if ctrl_x is not None:
+        design["inline"] = {"sos": ctrl_x.sos.tolist(), "prewarp_rad_s": ctrl_x.prewarp,
+                            "law": ctrl_x.law.config()}  # fmt: skip
+    attrs = record_attrs(L, design, substeps, rig_mass_outside=L.rig.cylinder.M_c, amplifier=True)
+    return Configured(config, attrs, L.exp.structure.axes)
+
+
+def _rig_free(L: RunRequest, realtime: bool) -> Configured:
+    """The fluid on an ideal structure (`twin.rig_free`): no design, no loop; the structure is
+    the request's with its own mass, the potential added mass beside it."""
+    exp = L.exp
+    if L.rig.backend.kind == "ethercat":
+        raise ConfigError(
+            f"{L.source}: twin.rig_free = true has no rig to run on a bus; allowed: a rig whose [backend] "
+            "is the twin"
+        )
+    sp = exp.structure
+    st = from_nondimensional(L.truth, sp.m_star, sp.zeta_c, sp.omega_n)
+    structure = nonlinear_structure(exp, st, st.M, L.tables).config()
+    backend = cc.RigFreeBackend(step=exp.twin.rig_free_step_s, added_mass=added_mass(L),
+                                y0=exp.twin.start_displacement_m, fluid=_fluid(L))  # fmt: skip
+    config = cc.RunConfig(
+        **_common(L, realtime), mode=cc.Free(),
+        law=cc.Law(structure=structure, prewarp=sp.omega_n, compensation=cc.Compensation.none()),
+        y_cmd0=0.0, faults=[], backend=backend,
+    )  # fmt: skip
+    design = {"rig_free": {"structure": structure, "prewarp": sp.omega_n, **backend.model_dump(mode="json")}}
+    attrs = record_attrs(L, design, 1, rig_mass_outside=0.0, amplifier=False)
+    return Configured(config, attrs, 1)
+
+
+def record_attrs(
+    L: RunRequest, design: dict[str, Any], substeps: int, *, rig_mass_outside: float, amplifier: bool
+) -> dict[str, Any]:
+    """The run record's attributes (docs/run-format.md); a rig-free run has no rig mass outside
+    the fluid's force and no amplifier in its force's path."""
+    exp, rig, truth = L.exp, L.rig, L.truth
+    constants = {
+        "U": exp.tow.speed_m_s, "D": rig.cylinder.D, "L": rig.cylinder.L, "rho": rig.cylinder.rho,
+        "mass_outside": rig_mass_outside, "m_star": exp.structure.m_star, "omega_n": exp.structure.omega_n,
+        # the flow the twin ran: its truth's viscosity, which twin.truth may change
+        "nu": truth.cylinder.nu, "Re": exp.tow.speed_m_s * rig.cylinder.D / truth.cylinder.nu,
+    }  # fmt: skip
+    if amplifier:
+        constants |= {"amplifier_cutoff_hz": rig.load_cells.filter_cutoff_hz,
+                      "amplifier_order": rig.load_cells.filter_order}  # fmt: skip
+    attrs: dict[str, Any] = {}
+    if exp.structure.inline is not None:
+        m, z, w = exp.structure.inline_parameters()
+        attrs["inline"] = json.dumps({"m_star": m, "zeta_c": z, "omega_n": w,
+                                      "frequency_ratio": exp.structure.inline.frequency_ratio})  # fmt: skip
+    return attrs | {
+        "config": json.dumps(L.resolved, default=str),
+        "mode": exp.mode,
+        "carriage": json.dumps(exp.carriage_profile()),
+        "sample_rate_hz": rig.loop.log_rate_hz,
+        "control_rate_hz": rig.loop.control_rate_hz,
+        "twin_internal_rate_hz": rig.loop.control_rate_hz * substeps,
+        "seed": exp.seed,
+        "constants": json.dumps(constants),
+        "design": json.dumps(design),
+    }

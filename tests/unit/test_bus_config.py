@@ -1,0 +1,127 @@
+"""The bus's configuration and tools without a bus: the rig file's `[backend]` table, the
+emulator's fault syntax, the latency test and its verdict, and the errors a user meets."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from vivrig.bus.emulate import emulator_config, parse_fault
+from vivrig.config import read_toml, rig_from_dict
+from vivrig.errors import ConfigError
+from vivrig.runtime.experiment import load_experiment
+from vivrig.runtime.latency import LatencyResult
+from vivrig.shipped import find
+
+VIVRIG = str(Path(sys.executable).parent / "vivrig")
+
+
+def _bus_rig(**backend):
+    d = read_toml(find("vcta-bus/rig.toml"))
+    d["backend"] = {**d["backend"], **backend}
+    return d
+
+
+def test_the_twin_is_the_default_backend_and_the_bus_rig_reads_back():
+    assert rig_from_dict(read_toml(find("vcta/rig.toml"))).backend.kind == "twin"
+    b = rig_from_dict(read_toml(find("vcta-bus/rig.toml"))).backend
+    assert (b.kind, b.interface, b.counts_per_m, b.drive.product) == (
+        "ethercat",
+        "vivrig0",
+        2.0e6,
+        0x04020009,
+    )
+
+
+@pytest.mark.parametrize(
+    ("change", "named"),
+    [
+        ({"channels": ["lift_a", "lift_a", "drag", "u"]}, "each channel once"),
+        ({"channels": ["lift_a", "drag", "u", "drag"]}, "lift_b required"),
+        ({"channels": ["lift_a", "lift_b", "drag", "carriage"]}, "carriage"),
+        ({"loop_priority": 80}, "loop_priority"),
+        ({"volts_per_unit": [0.02, 0.0, 0.02, 2.0]}, "non-zero"),
+        ({"counts_per_m": -1.0}, "counts_per_m"),
+        ({"watchdog_s": 10.0}, "watchdog_s"),
+        ({"kind": "canopen"}, "backend"),
+        ({"drive": {"position": 1, "vendor": 1, "product": 2}}, "must differ"),
+        ({"speed": 3}, "speed"),
+    ],
+)
+def test_a_bad_backend_table_names_the_key_and_what_is_allowed(change, named):
+    with pytest.raises(ConfigError) as err:
+        rig_from_dict(_bus_rig(**change), source="rig.toml")
+    assert named in str(err.value) and "rig.toml" in str(err.value)
+
+
+def test_faults_parse_and_a_wrong_one_says_the_syntax():
+    assert parse_fault("drive_fault@2:0x2310") == {"kind": "drive_fault", "at": 2.0, "code": 0x2310}
+    assert parse_fault("jam@1.5") == {"kind": "jam", "at": 1.5}
+    for bad in ("jam", "melt@1", "drop_frames@1", "drop_frames@x:3"):
+        with pytest.raises(ConfigError, match="--fault"):
+            parse_fault(bad)
+
+
+def test_the_emulator_runs_the_rig_less_the_bus_cycle_and_refuses_a_twin_rig():
+    L = load_experiment(find("vcta-bus/pluck.toml"))
+    cfg = emulator_config(L)
+    T = L.rig.loop.period
+    # delay_substeps of the emulator's twin is the rig's 4.5 ms less one 1 ms period, less T/2
+    tw = cfg["run"]["backend"]
+    assert tw["kind"] == "twin"
+    assert tw["delay_substeps"] / tw["substeps"] * T == pytest.approx(L.rig.loop.delay_s - T - 0.5 * T)
+    with pytest.raises(ConfigError, match='kind = "ethercat"'):
+        emulator_config(load_experiment(find("vcta/pluck.toml")))
+
+
+def test_the_emulator_on_a_missing_interface_is_a_message_not_a_traceback():
+    r = subprocess.run([VIVRIG, "bus", "emulate", "nosuch0", "vcta-bus/pluck.toml"],
+                       capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert r.returncode == 2
+    assert "no network interface named 'nosuch0'" in " ".join(r.stderr.replace('"', "'").split())
+    assert "Traceback" not in r.stderr
+
+
+def _result(**kw) -> LatencyResult:
+    base = dict(period_s=1e-3, count=1000, p50_s=3e-5, p99_s=6e-5, p999_s=8e-5, max_s=9e-5,
+                bins=[(0.0, 1e-4, 1000)], sched_fifo=True, priority=80, mlockall=True, tolerance_s=5e-4)  # fmt: skip
+    return LatencyResult(**{**base, **kw})
+
+
+def test_the_latency_verdict_compares_the_tail_with_the_period_and_the_tolerance():
+    assert _result().verdict[0] == "good"
+    assert _result(max_s=2e-3, p999_s=4e-4).verdict[0] == "usable"
+    word, why = _result(max_s=5e-3, p999_s=9e-4, sched_fifo=False).verdict
+    assert word == "unsuitable" and "PREEMPT_RT" in why and "CAP_SYS_NICE" in why
+
+
+def test_the_latency_test_counts_every_wake_up_at_the_rigs_rate():
+    r = subprocess.run(
+        [VIVRIG, "latency", "--seconds", "0.3", "--json"], capture_output=True, text=True, timeout=60
+    )
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["count"] == 300 and d["period_s"] == 1e-3
+    assert sum(b[2] for b in d["bins"]) == 300
+    assert d["p50_s"] <= d["p99_s"] <= d["max_s"] * 1.0001 + 1e-12
+    assert d["verdict"] in ("good", "usable", "unsuitable")
+
+
+def test_a_quick_stop_gentler_than_the_supervisors_emergency_braking_is_refused(tmp_path):
+    from vivrig.runtime.configure import ethercat_backend
+
+    L = load_experiment(find("vcta-bus/pluck.toml"))
+    assert ethercat_backend(L).quick_stop_decel >= L.exp.supervisor.emergency_decel_m_s2
+    rig = (
+        (find("vcta-bus/rig.toml"))
+        .read_text()
+        .replace("quick_stop_decel_m_s2 = 60.0", "quick_stop_decel_m_s2 = 20.0")
+    )
+    (tmp_path / "rig.toml").write_text(rig)
+    (tmp_path / "pluck.toml").write_text(find("vcta-bus/pluck.toml").read_text())
+    with pytest.raises(ConfigError, match="quick_stop_decel_m_s2 = 20 m/s² is below"):
+        ethercat_backend(load_experiment(tmp_path / "pluck.toml"))

@@ -12,7 +12,7 @@ water     a 100 s free-vibration tow in water (wake model, added mass) against t
           the fluid model's cost per control tick.
 calibration  the water model's peak free-vibration A/D (m* = 4, auto compensation, peak over
           ω_n = 3.5–4.25 rad/s) against Govardhan & Williamson (2006) over ζ = 0.002–0.2 and
-          Re = 3 000–30 000 (tests/test_water.py asserts these within 10 %).
+          Re = 3 000–30 000 (tests/integration/test_water.py asserts these within 10 %).
 realtime  the loop at 1 kHz for 60 s on the wall clock: period jitter and compute per tick.
 demo      the full `vivrig demo` as a user types it, into a fresh folder: wall time and the folder's
           size (targets 60 s on 2 cores and 100 MB), beside the bare twin's 600 s run in the same

@@ -7,6 +7,8 @@ from typing import Any, Literal, NotRequired, TypedDict
 
 
 class FluidConfigAir(TypedDict):
+    """Air: no force worth modelling."""
+
     kind: Literal["air"]
 
 
@@ -65,6 +67,8 @@ class AxisTwinConfig(TypedDict):
 
 
 class SensorSpec(TypedDict):
+    """The sensors a real rig has, as the twin reads its truth through them."""
+
     adc_noise: float
     adc_range: float
     adc_step: float
@@ -214,6 +218,8 @@ FaultConfig = (
 
 
 class Limits(TypedDict):
+    """The supervisor's limits on one axis [SI units]."""
+
     deadline_tolerance: float
     emergency_decel: float
     hard_travel: float
@@ -434,6 +440,7 @@ class EventRecord(TypedDict):
 
 
 TransitionRecord = TypedDict("TransitionRecord", {"from": str, "t": float, "to": str, "why": str})
+TransitionRecord.__doc__ = """One change of phase in the outcome."""
 
 
 Verdict = Literal["valid"] | Literal["invalid"] | Literal["aborted"] | Literal["failed"]
@@ -575,6 +582,9 @@ BusFault = (
 
 
 class EmulatorConfig(TypedDict):
+    """The emulator's configuration: the twin behind its drive, the rig's scaling, the drive's
+    limits, the faults it injects and how its time passes."""
+
     clock: NotRequired[DriveClock]
     faults: NotRequired[list[BusFault]]
     max_velocity: float

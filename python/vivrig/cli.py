@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 
 # Nothing heavy is imported above this line: numpy, scipy, python-control and matplotlib load
 # inside the command that needs them, so `vivrig --version` and `--help` start in a tenth of a
-# second (tests/test_cli.py checks what loads; `benchmarks/run.py cli` times it).
+# second (tests/integration/test_cli.py checks what loads; `benchmarks/run.py cli` times it).
 
 app = typer.Typer(
     add_completion=False,

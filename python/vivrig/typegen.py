@@ -42,16 +42,25 @@ class _Writer:
 
     def type_of(self, s: Any, name_hint: str) -> str:
         """The Python annotation of schema `s`; object schemas become TypedDicts named by the hint."""
-        if s is True or s == {} or (isinstance(s, dict) and not ({"type", "$ref", "oneOf", "anyOf",
-                                                                  "const", "enum", "prefixItems"} & set(s))):
+        if (
+            s is True
+            or s == {}
+            or (
+                isinstance(s, dict)
+                and not ({"type", "$ref", "oneOf", "anyOf", "const", "enum", "prefixItems"} & set(s))
+            )
+        ):
             return "Any"
         if "$ref" in s and "properties" not in s:
             return self.define(s["$ref"].rsplit("/", 1)[1])
         if "const" in s:
             return f"Literal[{s['const']!r}]"
         if "enum" in s:
-            return "Literal[" + ", ".join(repr(v) for v in s["enum"] if v is not None) + "]" + (
-                " | None" if None in s["enum"] else ""
+            return (
+                "Literal["
+                + ", ".join(repr(v) for v in s["enum"] if v is not None)
+                + "]"
+                + (" | None" if None in s["enum"] else "")
             )
         for key in ("oneOf", "anyOf"):
             if key in s:
@@ -111,13 +120,14 @@ class _Writer:
         if any(keyword.iskeyword(f) or not f.isidentifier() for f, _ in fields):
             # a field Python cannot name (`from`): the functional form
             items = ", ".join(f"{f!r}: {t}" for f, t in fields)
-            self.done[name] = f'{name} = TypedDict("{name}", {{{items}}})\n'
+            self.done[name] = f'{name} = TypedDict("{name}", {{{items}}})\n{name}.__doc__ = """{doc}"""\n'
         else:
             lines = [f"    {f}: {t}" for f, t in fields] or ["    pass"]
             body = (f'    """{doc}"""\n\n' if doc else "") + "\n".join(lines)
             self.done[name] = f"class {name}(TypedDict):\n{body}\n"
         self.order.append(name)
         return name
+
 
 def generate(schemas: dict[str, Any]) -> str:
     """The module's source for these schemas."""
@@ -139,6 +149,7 @@ def formatted(source: str) -> str:
 
 
 def main() -> None:
+    """Rewrite `_core_types.py` from the schemas of the built core."""
     from vivrig import _core
 
     OUT.write_text(formatted(generate(_core.schemas())))

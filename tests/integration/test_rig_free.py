@@ -42,7 +42,7 @@ def test_the_fluid_energy_balance_closes_on_an_ideal_structure(tmp_path):
     assert e.closure == pytest.approx(1.0, abs=0.005), e
     assert abs(e.fluid_in / e.damping_out - 1) > 2 * abs(e.closure - 1)  # the storage term matters
     with h5py.File(out) as f:
-        assert f.attrs["backend"] == "rig-free" and "amplifier_cutoff_hz" not in json.loads(
+        assert f.attrs["backend"] == "rig_free" and "amplifier_cutoff_hz" not in json.loads(
             f.attrs["constants"]
         )
         v = f["channels/v_cmd"][...]
@@ -111,7 +111,7 @@ def test_inside_lock_in_the_answer_does_not_depend_on_how_the_run_starts():
 
 def test_a_rig_free_run_in_real_time_is_refused(tmp_path):
     with pytest.raises(
-        ConfigError, match=r"twin\.rig_free = true has no rig to run in real time or on a bus"
+        ConfigError, match=r"driver: a rig-free run has no rig to run in real time; allowed: inline, thread"
     ):
         execute(
             load_experiment(FREE, ["twin.rig_free=true", "duration_s=5"]), tmp_path / "rt.h5", realtime=True

@@ -74,7 +74,13 @@ def test_an_unstable_compensation_and_a_bad_fault_channel_are_refused(config):
 
 def test_a_rig_free_run_in_real_time_and_a_hardware_run_without_a_bus_are_refused(config):
     data = copy.deepcopy(config) | {"driver": "realtime"}
-    data["backend"] = {"kind": "rig_free", "step": 1e-4, "added_mass": 0.0, "y0": 0.0, "fluid": {"kind": "air"}}
+    data["backend"] = {
+        "kind": "rig_free",
+        "step": 1e-4,
+        "added_mass": 0.0,
+        "y0": 0.0,
+        "fluid": {"kind": "air"},
+    }
     with pytest.raises(ValueError, match="rig-free run has no rig to run in real time"):
         _core.Runner(data)
 
@@ -210,6 +216,3 @@ def test_the_structure_the_core_integrates_rings_at_omega_n(rig):
     np.testing.assert_allclose(vel[3:], acc[3:])  # one structure, two outputs
     with pytest.raises(ValueError, match="prewarp"):
         _core.linear_structure_sections(st.M, st.B, st.K, 1e-3, 4000.0)
-
-
-

@@ -14,7 +14,7 @@ from vivrig.design.nonlinear import read_table
 from vivrig.errors import ConfigError
 from vivrig.experiments import structures
 from vivrig.runtime.experiment import load_experiment
-from vivrig.runtime.run import controller_for, law_structure
+from vivrig.runtime.configure import controller_for, law_structure
 
 ROOT = Path(__file__).resolve().parents[2]
 PLUCK = ROOT / "examples" / "vcta" / "pluck.toml"

@@ -359,7 +359,7 @@ def test_calibrate_over_the_bus_finds_the_delay_and_auto_from_it_meets_the_dampi
 @pytest.mark.parametrize(
     ("experiment", "fault", "reason"),
     [
-        (BUS_FREQRESP, "drive_fault@1.0:0x2310", "the drive reports a fault"),
+        (BUS_FREQRESP, "drive_fault@1.0:0x2310", "drive fault 0x2310 (over-current)"),
         (BUS_FREQRESP, "analog_error@1.0:2", "an analog input reports an error"),
         (BUS_FREQRESP, "ignore_process_data@1.0:300", "working-counter mismatch"),
         (BUS_FREQRESP, "drop_frames@1.0:3000", "lost link"),

@@ -181,7 +181,7 @@ def test_a_running_twin_in_the_browser(tmp_path):
     from playwright.sync_api import sync_playwright
 
     # the stop ends it; a VM's scheduling stalls must not end it first by missed deadlines
-    # (seen once in CI): this test is about the page, tests/test_safety.py about deadlines
+    # (seen once in CI): this test is about the page, tests/integration/test_safety.py about deadlines
     sets = ["duration_s=60", "supervisor.max_missed_deadlines=1000000"]
     proc, url, out = _start(tmp_path, "run", sets, "--allow-stop")
     try:
@@ -328,7 +328,7 @@ def test_a_trip_shows_in_the_banner_within_a_second_and_the_page_is_read_only(tm
 
 @pytest.mark.slow
 def test_the_page_works_in_firefox(tmp_path):
-    """Debian's Firefox ESR over WebDriver BiDi (tests/firefox_bidi.py): every channel with its
+    """Debian's Firefox ESR over WebDriver BiDi (tests/system/firefox_bidi.py): every channel with its
     number and unit, the strip charts drawn, a reconnect, and a trip in the banner within a
     second, as in Chromium."""
     from firefox_bidi import Firefox

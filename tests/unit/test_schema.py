@@ -48,7 +48,9 @@ def _shape(s: Any, defs: dict[str, Any]) -> Any:
     if isinstance(t, list):
         t = next(x for x in t if x != "null")
     if t == "object" or "properties" in s:
-        fields = {k: _kind_of(v) if k == "kind" else _shape(v, defs) for k, v in s.get("properties", {}).items()}
+        fields = {
+            k: _kind_of(v) if k == "kind" else _shape(v, defs) for k, v in s.get("properties", {}).items()
+        }
         return {"fields": fields}
     if t == "array":
         if "prefixItems" in s:
@@ -81,7 +83,9 @@ def _diff(a: Any, b: Any, path: str = "") -> list[str]:
     if isinstance(a, tuple) and isinstance(b, tuple) and a[:1] == b[:1] == ("array",):
         return _diff(a[1], b[1], f"{path}[]")
     if isinstance(a, tuple) and isinstance(b, tuple) and a[:1] == b[:1] == ("tuple",):
-        return [d for i, (x, y) in enumerate(zip(a[1], b[1], strict=True)) for d in _diff(x, y, f"{path}[{i}]")]
+        return [
+            d for i, (x, y) in enumerate(zip(a[1], b[1], strict=True)) for d in _diff(x, y, f"{path}[{i}]")
+        ]
     if a == "any" or b == "any" or a == b:
         return []
     return [f"{path}: Rust {a!r}, Python {b!r}"]
@@ -107,7 +111,9 @@ def test_the_typed_dicts_are_generated_from_the_schemas_as_committed():
 
 
 def test_the_stub_types_every_call_of_the_module():
-    r = subprocess.run([sys.executable, "-m", "mypy.stubtest", "vivrig._core"], capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "mypy.stubtest", "vivrig._core"], capture_output=True, text=True
+    )
     assert r.returncode == 0, r.stdout + r.stderr
 
 

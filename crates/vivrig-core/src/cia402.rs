@@ -151,7 +151,10 @@ mod tests {
     fn common_codes_are_named_and_others_fall_to_their_class() {
         assert_eq!(error_code_meaning(0x2310), "over-current");
         assert_eq!(error_code_meaning(0x8611), "following error");
-        assert_eq!(error_code_meaning(0x2350), "current on the device's output side");
+        assert_eq!(
+            error_code_meaning(0x2350),
+            "current on the device's output side"
+        );
         assert_eq!(error_code_meaning(0xFF42), "device-specific error");
         assert_eq!(al_status_meaning(0x001B), "sync manager watchdog");
         assert_eq!(al_status_meaning(0x0024), "invalid input mapping");

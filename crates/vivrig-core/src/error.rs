@@ -17,13 +17,20 @@ pub enum Error {
     /// A discrete filter cannot run: its sections are malformed or unstable.
     Filter(SosError),
     /// A simulation left the finite numbers: what diverged, when and where.
-    Diverged { what: &'static str, t: f64, value: f64 },
+    Diverged {
+        what: &'static str,
+        t: f64,
+        value: f64,
+    },
     /// The hardware refused or failed, with its own code where it gives one.
     Hardware(HardwareFault),
     /// A fieldbus could not be brought up or scanned: the step and why.
     Bus { step: String, cause: String },
     /// The operating system refused something (a socket, a thread).
-    Io { what: String, source: std::io::Error },
+    Io {
+        what: String,
+        source: std::io::Error,
+    },
     /// A call that the run's lifecycle does not allow now.
     Lifecycle(String),
 }
@@ -206,7 +213,10 @@ impl fmt::Display for HardwareFault {
                 write!(f, "the drive reports a fault (CiA 402 statusword bit 3)")
             }
             (FaultKind::AnalogInput, Some(ch)) => {
-                write!(f, "an analog input reports an error (status bit, input {ch})")
+                write!(
+                    f,
+                    "an analog input reports an error (status bit, input {ch})"
+                )
             }
             (FaultKind::AnalogInput, None) => {
                 write!(f, "an analog input reports an error (status bit)")
@@ -223,7 +233,10 @@ impl fmt::Display for HardwareFault {
                 write!(f, "following error: the drive does not follow the command")
             }
             (FaultKind::Refused, Some(sw)) => {
-                write!(f, "the drive refused its device control (statusword {sw:#06x})")
+                write!(
+                    f,
+                    "the drive refused its device control (statusword {sw:#06x})"
+                )
             }
             (FaultKind::Refused, None) => write!(f, "the drive refused its device control"),
         }

@@ -10,8 +10,8 @@
 //! inputs.
 
 use crate::channels::{Sensors, Truth};
-pub use crate::error::{FaultKind, HardwareFault};
 use crate::error::Result;
+pub use crate::error::{FaultKind, HardwareFault};
 use crate::Axes;
 
 /// A fieldbus's running counts, for the live view of a run.

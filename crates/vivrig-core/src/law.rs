@@ -57,7 +57,6 @@ pub trait Law: Send + Sync {
     }
 }
 
-
 /// The compensation as the run configuration gives it, discretized by Python.
 #[derive(Debug, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -179,7 +178,6 @@ impl<S: Structure> Law for Controller<S> {
         }
     }
 }
-
 
 impl Law for Box<dyn Law> {
     #[inline]

@@ -166,10 +166,7 @@ impl SosCascade {
     /// `(output for input 0, feed-through)`. What closes an algebraic loop through the cascade
     /// exactly (`structure.rs`).
     pub fn affine(&self) -> (f64, f64) {
-        let free = self
-            .sections
-            .iter()
-            .fold(0.0, |v, s| s.b[0] * v + s.z[0]);
+        let free = self.sections.iter().fold(0.0, |v, s| s.b[0] * v + s.z[0]);
         (free, self.feedthrough())
     }
 }

@@ -199,11 +199,7 @@ pub struct LatencyReport {
 }
 
 /// `latency_test`, checked and summarised.
-pub fn latency_report(
-    period: f64,
-    duration: f64,
-    priority: i32,
-) -> crate::Result<LatencyReport> {
+pub fn latency_report(period: f64, duration: f64, priority: i32) -> crate::Result<LatencyReport> {
     if !(period > 0.0 && duration >= period) {
         return Err(crate::Error::invalid(format!(
             "latency test: period {period} s, duration {duration} s: allowed 0 < period <= duration"

@@ -13,6 +13,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 
 use crate::clock::{Clock, SimClock};
+use crate::config::RunLaw;
 use crate::config::{BackendConfig, EthercatConfig, RunConfig};
 use crate::error::{Error, Result};
 use crate::faults::{self, FaultyClock, FaultyHardware};
@@ -26,7 +27,6 @@ use crate::run::{
     spawn_realtime, spawn_simulated, ClockKind, DriverConfig, LiveTiming, Outcome, Phase, Run,
     Shared, Stepper, VerdictThresholds,
 };
-use crate::config::RunLaw;
 use crate::twin::Twin;
 use crate::SosCascade;
 
@@ -190,8 +190,13 @@ impl Runner {
     /// the driver. A refusal leaves the run faulted, with its reason in the outcome.
     pub fn start(&self) -> Result<()> {
         let mut st = self.state();
+        if !matches!(*st, State::Ready(_)) {
+            return Err(Error::Lifecycle(
+                "start: the run has already started".into(),
+            ));
+        }
         let State::Ready(mut run) = std::mem::replace(&mut *st, State::Taken) else {
-            return Err(Error::Lifecycle("start: the run has already started".into()));
+            unreachable!("matched just above")
         };
         if let Err(e) = with_run!(&mut *run, r => r.configure()) {
             *st = State::Finished(Box::new(with_run!(&*run, r => r.outcome(&self.ring))));
@@ -302,4 +307,119 @@ impl Runner {
 
 fn panicked() -> Error {
     Error::Lifecycle("the run's thread panicked".into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::tests::minimal;
+    use crate::run::Verdict;
+
+    fn runner(change: impl FnOnce(&mut serde_json::Value)) -> Result<Runner> {
+        let mut v = minimal();
+        v["faults"] = serde_json::json!([]);
+        change(&mut v);
+        Runner::new(RunConfig::from_value(v)?, &NoHardware)
+    }
+
+    /// Every record a runner gives, drained as Python drains it: done is asked before the
+    /// last drain, so that nothing logged after an empty drain is left behind.
+    fn drain_all(r: &Runner) -> Vec<f64> {
+        let mut all = Vec::new();
+        loop {
+            let done = r.is_done();
+            let n = r.fill(512);
+            let mut buf = vec![0.0; n * Runner::FIELDS];
+            assert_eq!(r.pop(&mut buf), n);
+            all.extend(buf);
+            if n == 0 && done {
+                return all;
+            }
+        }
+    }
+
+    #[test]
+    fn a_run_goes_from_its_configuration_to_a_judged_outcome_on_either_simulated_driver() {
+        let inline = runner(|_| {}).unwrap();
+        assert!(inline.outcome().is_err(), "no outcome before the run");
+        inline.start().unwrap();
+        assert!(matches!(inline.start(), Err(Error::Lifecycle(_))));
+        let a = drain_all(&inline);
+        let out = inline.outcome().unwrap();
+        assert_eq!(
+            (out.ticks, out.verdict, out.phase),
+            (1001, Verdict::Valid, "stopped")
+        );
+        assert_eq!((out.backend, out.clock), ("twin", ClockKind::Simulated));
+        assert_eq!(a.len(), 401 * Runner::FIELDS, "1 s at 400 Hz");
+        // the same run on a thread of its own gives the same records, bit for bit
+        let thread = runner(|v| v["driver"] = "thread".into()).unwrap();
+        thread.start().unwrap();
+        let b = drain_all(&thread);
+        let first = a
+            .iter()
+            .zip(&b)
+            .position(|(x, y)| x.to_bits() != y.to_bits());
+        assert!(
+            a.len() == b.len() && first.is_none(),
+            "{} vs {} values, first differing {first:?}",
+            a.len(),
+            b.len()
+        );
+        assert_eq!(thread.outcome().unwrap().ticks, 1001);
+    }
+
+    #[test]
+    fn a_rig_free_run_is_a_run_of_its_own_kind() {
+        let r = runner(|v| {
+            v["backend"] = serde_json::json!({"kind": "rig_free", "step": 1e-4, "added_mass": 0.5,
+                                               "y0": 0.01, "fluid": {"kind": "air"}});
+        })
+        .unwrap();
+        r.start().unwrap();
+        let recs = drain_all(&r);
+        let out = r.outcome().unwrap();
+        assert_eq!(
+            (out.backend, out.verdict, out.step_s),
+            ("rig_free", Verdict::Valid, Some(1e-4))
+        );
+        assert_eq!(out.ticks, 10_001);
+        assert_eq!(recs.len(), 401 * Runner::FIELDS);
+        assert_eq!(
+            recs[crate::channels::idx::Y],
+            0.01,
+            "it starts where it was put"
+        );
+        let rt = runner(|v| {
+            v["driver"] = "realtime".into();
+            v["backend"] = serde_json::json!({"kind": "rig_free", "step": 1e-4, "added_mass": 0.0,
+                                               "y0": 0.0, "fluid": {"kind": "air"}});
+        });
+        assert!(rt
+            .err()
+            .unwrap()
+            .to_string()
+            .contains("no rig to run in real time"));
+    }
+
+    #[test]
+    fn hardware_comes_from_the_opener_and_a_build_without_one_refuses_it_by_name() {
+        let e = runner(|v| {
+            v["backend"] = serde_json::json!({"kind": "ethercat", "interface": "eth9",
+                "drive": {"position": 0, "vendor": 1, "product": 2},
+                "analog": {"position": 1, "vendor": 1, "product": 3},
+                "scaling": {"counts_per_metre": 1e6, "channels": ["lift_a", "lift_b", "drag", "u"],
+                            "volts_per_unit": [0.02, 0.02, 0.02, 2.0]},
+                "max_velocity": 1.5, "quick_stop_decel": 60.0, "watchdog": 0.1, "wkc_limit": 3,
+                "frame_timeout": 0.002, "following_window": 0.005, "delay": 0.0045,
+                "lockstep": false, "distributed_clocks": true});
+        })
+        .err()
+        .unwrap();
+        assert!(
+            e.to_string()
+                .contains("'ethercat' (on eth9) needs a build with the EtherCAT"),
+            "{e}"
+        );
+    }
 }

@@ -11,8 +11,8 @@
 
 use crate::channels::Sensors;
 use crate::clock::TickTiming;
-use crate::{Axes, AXES};
 use crate::supervisor::{Event, Limits, State, Supervisor, Trip};
+use crate::{Axes, AXES};
 
 #[derive(Clone, Debug)]
 pub struct Supervision {

@@ -26,6 +26,7 @@
 use crate::channels::Sensors;
 use crate::clock::TickTiming;
 
+/// The supervisor's limits on one axis [SI units].
 #[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Limits {

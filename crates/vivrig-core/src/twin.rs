@@ -29,6 +29,7 @@ use crate::Axes;
 pub const N_INPUTS: usize = 4;
 pub const N_OUTPUTS: usize = 4;
 
+/// The sensors a real rig has, as the twin reads its truth through them.
 #[derive(Clone, Copy, Debug, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SensorSpec {

@@ -64,6 +64,8 @@ impl BusFault {
     }
 }
 
+/// The emulator's configuration: the twin behind its drive, the rig's scaling, the drive's
+/// limits, the faults it injects and how its time passes.
 #[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EmulatorConfig {
@@ -97,7 +99,8 @@ impl EmulatorConfig {
     /// The configuration from a JSON value; an error names the field by its path.
     pub fn from_value(value: serde_json::Value) -> Result<Self, Error> {
         let cfg: Self = vivrig_core::config::parse_value(value, "bus emulator configuration")?;
-        cfg.check().map_err(|m| Error::config("bus emulator configuration", m))?;
+        cfg.check()
+            .map_err(|m| Error::config("bus emulator configuration", m))?;
         Ok(cfg)
     }
 
@@ -628,7 +631,8 @@ impl Background {
     pub fn start(iface: &str, cfg: &EmulatorConfig) -> Result<Self, Error> {
         let mut emu = Emulator::new(cfg)?;
         // on the caller's thread, so that a missing interface is the constructor's error
-        let sock = RawSocket::open(iface).map_err(|e| Error::bus(format!("serving on {iface}"), e))?;
+        let sock =
+            RawSocket::open(iface).map_err(|e| Error::bus(format!("serving on {iface}"), e))?;
         let stop = std::sync::Arc::new(AtomicBool::new(false));
         let (iface, flag) = (iface.to_string(), stop.clone());
         let handle = std::thread::Builder::new()

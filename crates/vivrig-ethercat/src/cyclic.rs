@@ -292,7 +292,9 @@ impl EthercatBackend {
     }
 
     fn link(&self) -> &Link {
-        self.link.as_ref().expect("the bus is up (configure) before it is used")
+        self.link
+            .as_ref()
+            .expect("the bus is up (configure) before it is used")
     }
 
     /// Ask for one exchange with the outputs as they stand.

@@ -42,7 +42,11 @@ fn cascade(sos: &PyReadonlyArray2<'_, f64>) -> PyResult<SosCascade> {
             "sos must have shape (n_sections, 6), got {shape:?}"
         )));
     }
-    let rows: Vec<[f64; 6]> = v.rows().into_iter().map(|r| [r[0], r[1], r[2], r[3], r[4], r[5]]).collect();
+    let rows: Vec<[f64; 6]> = v
+        .rows()
+        .into_iter()
+        .map(|r| [r[0], r[1], r[2], r[3], r[4], r[5]])
+        .collect();
     SosCascade::new(&rows).map_err(|e| err(e.into()))
 }
 
@@ -55,7 +59,9 @@ impl PyRunner {
     #[new]
     fn new(config: &Bound<'_, PyAny>) -> PyResult<Self> {
         let cfg = RunConfig::from_value(value(config, "run configuration")?).map_err(err)?;
-        Ok(PyRunner(Runner::new(cfg, &vivrig_ethercat::Ethercat).map_err(err)?))
+        Ok(PyRunner(
+            Runner::new(cfg, &vivrig_ethercat::Ethercat).map_err(err)?,
+        ))
     }
 
     fn start(&self, py: Python<'_>) -> PyResult<()> {
@@ -67,8 +73,13 @@ impl PyRunner {
         let n = py.allow_threads(|| self.0.fill(max_records));
         // SAFETY: new, C-contiguous and unshared; all n rows are written before Python sees it
         let out = unsafe { PyArray2::<f64>::new(py, [n, Runner::FIELDS], false) };
-        let popped = self.0.pop(unsafe { out.as_slice_mut() }.expect("contiguous"));
-        assert_eq!(popped, n, "the ring's only consumer drained fewer records than waited");
+        let popped = self
+            .0
+            .pop(unsafe { out.as_slice_mut() }.expect("contiguous"));
+        assert_eq!(
+            popped, n,
+            "the ring's only consumer drained fewer records than waited"
+        );
         out
     }
 
@@ -115,7 +126,9 @@ impl PyBusEmulator {
     #[new]
     fn new(iface: &str, config: &Bound<'_, PyAny>) -> PyResult<Self> {
         let cfg = EmulatorConfig::from_value(value(config, "bus emulator configuration")?);
-        Ok(PyBusEmulator(Background::start(iface, &cfg.map_err(err)?).map_err(err)?))
+        Ok(PyBusEmulator(
+            Background::start(iface, &cfg.map_err(err)?).map_err(err)?,
+        ))
     }
 
     fn stop(&self) {
@@ -151,7 +164,9 @@ fn require_stable(sos: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
 
 #[pyfunction]
 fn bus_scan(py: Python<'_>, iface: &str) -> PyResult<PyObject> {
-    let found = py.allow_threads(|| vivrig_ethercat::master::scan(iface)).map_err(err)?;
+    let found = py
+        .allow_threads(|| vivrig_ethercat::master::scan(iface))
+        .map_err(err)?;
     to_py(py, &found)
 }
 
@@ -181,14 +196,14 @@ fn linear_structure_sections<'py>(
 }
 
 #[pyfunction]
-#[allow(clippy::type_complexity)]
 fn structure_forces<'py>(
     py: Python<'py>,
     structure: &Bound<'py, PyAny>,
     y: PyReadonlyArray1<'py, f64>,
     v: PyReadonlyArray1<'py, f64>,
-) -> PyResult<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)> {
-    let cfg: StructureConfig = parse_value(value(structure, "structure")?, "structure").map_err(err)?;
+) -> PyResult<vivrig_core::structure::Forces> {
+    let cfg: StructureConfig =
+        parse_value(value(structure, "structure")?, "structure").map_err(err)?;
     let (y, v) = (y.as_array().to_vec(), v.as_array().to_vec());
     py.allow_threads(|| cfg.forces(&y, &v)).map_err(err)
 }
@@ -198,7 +213,10 @@ fn structure_forces<'py>(
 fn schemas(py: Python<'_>) -> PyResult<PyObject> {
     let mut all = vivrig_core::schemas();
     all.extend(vivrig_emulator::emulator::schemas());
-    all.insert("BusScan", vivrig_core::given::<vivrig_ethercat::master::BusScan>());
+    all.insert(
+        "BusScan",
+        vivrig_core::given::<vivrig_ethercat::master::BusScan>(),
+    );
     to_py(py, &all)
 }
 
@@ -207,7 +225,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("CHANNELS", to_py(py, &channels::table())?)?;
-    m.add("PHASES", vivrig_core::run::Phase::ALL.map(|p| p.name()).to_vec())?;
+    m.add(
+        "PHASES",
+        vivrig_core::run::Phase::ALL.map(|p| p.name()).to_vec(),
+    )?;
     m.add_class::<PyRunner>()?;
     m.add_class::<PyBusEmulator>()?;
     let functions = [

@@ -3,7 +3,7 @@
 spring's exact period, the damping laws' decay envelopes and the harvester's power.
 
 Every check runs a pluck at m* = 8 with `auto` compensation on the shipped reference rig (or
-the experiment given) and returns its numbers; `tests/test_structures.py` holds them to
+the experiment given) and returns its numbers; `tests/integration/test_structures.py` holds them to
 their targets and `benchmarks/run.py structures` prints them.
 """
 

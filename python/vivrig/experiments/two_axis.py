@@ -3,7 +3,7 @@
 (2ω, ω), and free vibration in water with f_x = 2 f_y.
 
 Every check runs on the shipped reference rig at m* = 8 with `auto` compensation unless it
-says otherwise; `tests/test_two_axis.py` holds the numbers to their targets and
+says otherwise; `tests/integration/test_two_axis.py` holds the numbers to their targets and
 `benchmarks/run.py structures` prints them.
 """
 

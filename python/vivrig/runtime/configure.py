@@ -223,7 +223,9 @@ def _start(L: RunRequest, ctrl: Controller) -> _Start:
     return _Start(y0, hold)
 
 
-def twin_backend(L: RunRequest, start: _Start, x: _Inline | None, substeps: int, delay: int) -> cc.TwinBackend:
+def twin_backend(
+    L: RunRequest, start: _Start, x: _Inline | None, substeps: int, delay: int
+) -> cc.TwinBackend:
     """The digital twin: the truth's plant with the fluid's added mass, discretized exactly."""
     T = L.rig.loop.period
     plant = build_twin_plant(with_added_mass(L.truth, added_mass(L)))
@@ -298,7 +300,9 @@ def configure(
         substeps, delay = 1, 0
     else:
         if abs(L.truth.loop.period - L.rig.loop.period) > 1e-15:
-            raise ConfigError("twin.truth cannot change loop.control_rate_hz: the loop runs at the rig's rate")
+            raise ConfigError(
+                "twin.truth cannot change loop.control_rate_hz: the loop runs at the rig's rate"
+            )
         substeps, delay = steps(L)
     x = _inline(L, ctrl_x, substeps) if ctrl_x is not None else None
     start = _start(L, ctrl)
@@ -313,7 +317,11 @@ def configure(
         y_cmd0=start.y_cmd0, x_cmd0=x.x_cmd0 if x else 0.0,
         faults=_faults(L, ctrl.structure.K), backend=backends[backend_kind](),
     )  # fmt: skip
-    design: dict[str, Any] = {"sos": ctrl.sos.tolist(), "prewarp_rad_s": ctrl.prewarp, "law": loop_law(L, ctrl)}
+    design: dict[str, Any] = {
+        "sos": ctrl.sos.tolist(),
+        "prewarp_rad_s": ctrl.prewarp,
+        "law": loop_law(L, ctrl),
+    }
     if ctrl_x is not None:
         design["inline"] = {"sos": ctrl_x.sos.tolist(), "prewarp_rad_s": ctrl_x.prewarp,
                             "law": ctrl_x.law.config()}  # fmt: skip

@@ -284,8 +284,9 @@ class Fault(_S):
     kind: Literal["nan", "spike", "stale", "deadline", "travel", "velocity"]
     at_s: NonNeg
     channel: SensorName | None = Field(
-        None, description="a sensor channel (y, x, lift_a, lift_b, drag, u): nan and spike default to lift_a; "
-        "travel to lift_a, or y if forced"
+        None,
+        description="a sensor channel (y, x, lift_a, lift_b, drag, u): nan and spike default to lift_a; "
+        "travel to lift_a, or y if forced",
     )
 
 

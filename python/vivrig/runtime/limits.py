@@ -27,7 +27,6 @@ if TYPE_CHECKING:
     from vivrig.runtime.experiment import Experiment
 
 
-
 def servo_lag_s(rig: Rig) -> float:
     """Low-frequency lag of the drive's position behind its integrated command, y/y_d [s]."""
     w = 1.0

@@ -16,9 +16,7 @@ use crate::error::{Error, Result};
 use crate::faults::{FaultConfig, FaultList, FaultyLaw};
 use crate::law::{CompensationConfig, Controller, Law};
 use crate::rigfree::RigFreeConfig;
-use crate::run::{
-    CarriageConfig, DriverConfig, Mode, Prescribed, RunSpec, VerdictThresholds,
-};
+use crate::run::{CarriageConfig, DriverConfig, Mode, Prescribed, RunSpec, VerdictThresholds};
 use crate::structure::{Linear, Nonlinear, Structure, StructureConfig, TwoAxis};
 use crate::supervisor::Limits;
 use crate::tagged::{self, tagged_enum};
@@ -107,7 +105,10 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, what: &str) -> Res
 }
 
 /// Parse one configuration document from a JSON value (what the binding hands over).
-pub fn parse_value<T: serde::de::DeserializeOwned>(value: serde_json::Value, what: &str) -> Result<T> {
+pub fn parse_value<T: serde::de::DeserializeOwned>(
+    value: serde_json::Value,
+    what: &str,
+) -> Result<T> {
     parse(value, what)
 }
 
@@ -306,7 +307,7 @@ impl LawConfig {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     pub(crate) fn minimal() -> serde_json::Value {
@@ -373,8 +374,15 @@ mod tests {
     #[test]
     fn the_schema_names_every_field_and_each_backend() {
         let s = crate::schemas()["RunConfig"].to_string();
-        for key in ["ring_capacity", "max_period_jitter_p99", "delay_substeps", "rig_free",
-                    "ethercat", "sync_end_v", "soft_travel"] {
+        for key in [
+            "ring_capacity",
+            "max_period_jitter_p99",
+            "delay_substeps",
+            "rig_free",
+            "ethercat",
+            "sync_end_v",
+            "soft_travel",
+        ] {
             assert!(s.contains(key), "{key} not in the schema");
         }
     }

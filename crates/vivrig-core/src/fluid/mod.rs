@@ -31,6 +31,7 @@ pub trait FluidModel {
 #[derive(Debug, Clone, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum FluidConfig {
+    /// Air: no force worth modelling.
     Air,
     Water(Box<WaterParams>),
 }

@@ -61,7 +61,6 @@ pub struct RunSpec {
     pub time_every: u64,
 }
 
-
 /// A run of the control law `L` on backend `B` with clock `C`. `L` is a type parameter so
 /// that a known law is stepped inline; `Box<dyn Law>` takes any other.
 pub struct Run<B: Backend, C: Clock, L: Law = Box<dyn Law>> {
@@ -398,7 +397,6 @@ impl<B: Backend, C: Clock, L: Law> Run<B, C, L> {
         }
     }
 }
-
 
 impl<B, C, L> Stepper for Run<B, C, L>
 where
@@ -819,5 +817,4 @@ mod tests {
         assert!(t.windows(2).all(|w| (w[1] - w[0] - 2.5e-3).abs() < 1e-12));
         assert_eq!(out.phase, Phase::Stopped);
     }
-
 }

@@ -212,11 +212,7 @@ impl Outcome {
     pub fn verdict(&self, limits: &VerdictThresholds) -> (Verdict, String) {
         if let Some((why, t, value)) = self.trip {
             let events = &self.events;
-            let mut reason = format!(
-                "{} at t = {t:.4} s (value {})",
-                why.name(),
-                fmt_g(value, 6)
-            );
+            let mut reason = format!("{} at t = {t:.4} s (value {})", why.name(), fmt_g(value, 6));
             if let Some(first) = events.first() {
                 reason.push_str(&format!("; {}", first.action.name()));
             }

@@ -75,7 +75,6 @@ pub struct Transition {
 
 pub const MAX_TRANSITIONS: usize = 16;
 
-
 fn phase_name<S: serde::Serializer>(p: &Phase, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_str(p.name())
 }

@@ -91,7 +91,6 @@ impl Shared {
     }
 }
 
-
 impl Shared {
     pub(crate) fn set_phase(&self, p: Phase) {
         self.phase.store(p as u8, Ordering::Release);

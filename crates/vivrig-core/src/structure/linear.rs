@@ -33,13 +33,7 @@ pub struct Linear {
 }
 
 impl Linear {
-    pub fn new(
-        mass: f64,
-        damping: f64,
-        stiffness: f64,
-        period: f64,
-        prewarp: f64,
-    ) -> Result<Self> {
+    pub fn new(mass: f64, damping: f64, stiffness: f64, period: f64, prewarp: f64) -> Result<Self> {
         if !(mass > 0.0 && damping >= 0.0 && stiffness >= 0.0) {
             return Err(Error::invalid(format!(
                 "structure: mass {mass} kg must be > 0, damping {damping} N·s/m and stiffness \

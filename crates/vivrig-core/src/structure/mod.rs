@@ -58,6 +58,9 @@ pub fn tustin_constant(period: f64, prewarp: f64) -> Result<f64> {
     Ok(prewarp / (0.5 * prewarp * period).tan())
 }
 
+/// r(y), r'(y), d(v), d'(v) at given positions and velocities [N, N/m, N, N·s/m].
+pub type Forces = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
 /// A structure on one axis, as the run configuration names it (`{"kind": "linear", ...}`).
 #[derive(Debug, Clone, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "lowercase")]
@@ -109,7 +112,7 @@ impl StructureConfig {
 
     /// The spring's force r(y) and slope at each position, the damper's d(v) and slope at each
     /// velocity, as the loop evaluates them (the design's describing function reads these).
-    pub fn forces(&self, y: &[f64], v: &[f64]) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)> {
+    pub fn forces(&self, y: &[f64], v: &[f64]) -> Result<Forces> {
         let (spring, damper) = self.laws()?;
         let (r, dr) = y.iter().map(|&x| spring.eval(x)).unzip();
         let (d, dd) = v.iter().map(|&u| damper.eval(u)).unzip();

@@ -406,7 +406,8 @@ impl Nonlinear {
         let (r, kt) = self.spring.eval(self.x);
         let (d, ct) = self.damper.eval(self.v);
         self.inv_d = 1.0 / mad(kt, q, mad(ct, hh, self.mass));
-        let rest = mad(kt, 
+        let rest = mad(
+            kt,
             mad(self.h, self.v, q * self.a),
             mad(ct, hh * self.a, r + d),
         );

@@ -52,7 +52,8 @@ impl TwoAxis<Box<dyn Structure>, Box<dyn Structure>> {
         prewarp: (f64, f64),
     ) -> Result<Self> {
         Ok(TwoAxis {
-            y: y.build(period, prewarp.0).map_err(|e| e.at("law.structure"))?,
+            y: y.build(period, prewarp.0)
+                .map_err(|e| e.at("law.structure"))?,
             x: x.build(period, prewarp.1)
                 .map_err(|e| e.at("law.inline.structure"))?,
         })

@@ -4,7 +4,7 @@ PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
 OUT     ?= out/demo
 
-.PHONY: demo test install system-deps lint bench docs clean
+.PHONY: demo test test-fast install system-deps lint bench docs clean
 
 $(PY):
 	@echo "make: creating $(VENV) (python3 -m venv)"
@@ -42,15 +42,27 @@ system-deps:
 	done
 	@[ "$$(id -u)" = 0 ] || { echo "make: the EtherCAT tests make a network namespace and open raw sockets: run 'make test' as root (or with CAP_NET_ADMIN and CAP_NET_RAW)" >&2; exit 1; }
 
+# The tiers (docs/architecture.md, "Tests"): tests/unit and tests/integration need no real
+# time, no root and no browser, and run on both cores in under 90 s; tests/system holds the
+# long reproductions of the paper and of published water features (both cores), then what
+# runs on the wall clock (marked `realtime`: the real-time loop, the bus, the browser), one at
+# a time, as those share the machine's timing.
+test-fast: install
+	cargo test --quiet -p vivrig-core
+	$(PY) -m pytest tests/unit tests/integration -n 2
+
 test: install system-deps
 	cargo test --quiet
 	@echo "make: the core again without the Linux real-time path (--no-default-features), as other platforms build it"
 	cargo test --quiet -p vivrig-core --no-default-features
-	$(PY) -m pytest
+	$(PY) -m pytest tests/unit tests/integration -n 2
+	$(PY) -m pytest tests/system -n 2 -m "not realtime"
+	$(PY) -m pytest tests/system -m realtime
 
 lint: install
 	$(VENV)/bin/ruff check python tests benchmarks
 	$(VENV)/bin/ruff format --check python tests benchmarks
+	$(PY) -m mypy python/vivrig
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets -- -D warnings
 

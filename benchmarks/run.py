@@ -12,7 +12,7 @@ water     a 100 s free-vibration tow in water (wake model, added mass) against t
           the fluid model's cost per control tick.
 calibration  the water model's peak free-vibration A/D (m* = 4, auto compensation, peak over
           ω_n = 3.5–4.25 rad/s) against Govardhan & Williamson (2006) over ζ = 0.002–0.2 and
-          Re = 3 000–30 000 (tests/integration/test_water.py asserts these within 10 %).
+          Re = 3 000–30 000 (tests/system/test_water.py asserts these within 10 %).
 realtime  the loop at 1 kHz for 60 s on the wall clock: period jitter and compute per tick.
 demo      the full `vivrig demo` as a user types it, into a fresh folder: wall time and the folder's
           size (targets 60 s on 2 cores and 100 MB), beside the bare twin's 600 s run in the same
@@ -229,16 +229,23 @@ def bench_water_features() -> dict:
     return out
 
 
-def _sim_wall(L) -> float:
-    from vivrig.runtime.run import CHUNK, build_run
-
-    run, _ = build_run(L)
-    t0 = time.perf_counter()
-    more = True
-    while more:
-        more = run.run_chunk(CHUNK)
-        while run.drain(CHUNK).shape[0]:
+def _drain_all(runner, chunk: int) -> None:
+    """Drain a started runner to its end, as `execute` does, into nowhere."""
+    while not runner.is_done():
+        while runner.drain(chunk).shape[0]:
             pass
+    while runner.drain(chunk).shape[0]:
+        pass
+
+
+def _sim_wall(L) -> float:
+    from vivrig.runtime.configure import CHUNK
+    from vivrig.runtime.run import runner_for
+
+    runner, _ = runner_for(L)
+    t0 = time.perf_counter()
+    runner.start()
+    _drain_all(runner, CHUNK)
     return time.perf_counter() - t0
 
 
@@ -328,17 +335,18 @@ def bench_calibration() -> dict:
 
 
 def bench_realtime(duration: float = 60.0) -> dict:
+    from vivrig.runtime.configure import CHUNK
     from vivrig.runtime.experiment import load_experiment
-    from vivrig.runtime.run import CHUNK, build_run
+    from vivrig.runtime.run import runner_for
 
     L = load_experiment("examples/vcta/forced.toml", [f"duration_s={duration}", "forcing.ramp_cycles=1"])
-    run, _ = build_run(L)
-    run.start_realtime(80)
-    while not run.is_done():
+    runner, _ = runner_for(L, realtime=True)
+    runner.start()
+    while not runner.is_done():
         time.sleep(0.05)
-        while run.drain(CHUNK).shape[0]:
+        while runner.drain(CHUNK).shape[0]:
             pass
-    o = json.loads(run.outcome_json())
+    o = runner.outcome()
     return {
         "ticks": o["ticks"],
         "compute_us": {k: o["compute_s"][k] * 1e6 for k in ("p50", "p99", "p999", "max")},

@@ -143,7 +143,7 @@ class RunData:
 
         t = self.channels["channels/t"]
         rows = [
-            ("mode", self.attrs.get("mode")),
+            ("mode", str(self.attrs.get("mode", ""))),
             ("verdict", self.verdict + (f": {self.reason}" if self.reason else "")),
             ("samples", f"{len(t)} over {t[-1] if len(t) else 0:.2f} s"),
             ("record", str(self.path) if self.path else "in memory only"),

@@ -26,16 +26,18 @@ NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 
 
 def Ranged(lo: float, hi: float, *, lo_open: bool = False) -> Any:
-    """A float in a physically sensible range: outside it, the model and design lose meaning
-    (a 1e-300 encoder gain, a 5e-324 m cylinder) before they lose precision."""
-    low = {"gt": lo} if lo_open else {"ge": lo}
-    return Annotated[float, Field(le=hi, allow_inf_nan=False, **low)]
+    """The constraint of a float in a physically sensible range (`Annotated[float, Ranged(…)]`):
+    outside it, the model and design lose meaning (a 1e-300 encoder gain, a 5e-324 m
+    cylinder) before they lose precision."""
+    if lo_open:
+        return Field(gt=lo, le=hi, allow_inf_nan=False)
+    return Field(ge=lo, le=hi, allow_inf_nan=False)
 
 
 # masses, stiffnesses and damping of a towing-tank rig, with orders of magnitude to spare
-Mass = Ranged(1e-3, 1e5)
-Stiffness = Ranged(0.0, 1e12)
-Damping = Ranged(0.0, 1e9)
+Mass = Annotated[float, Ranged(1e-3, 1e5)]
+Stiffness = Annotated[float, Ranged(0.0, 1e12)]
+Damping = Annotated[float, Ranged(0.0, 1e9)]
 
 
 # the sampled closed loop carries one state per control period of delay: beyond this its exact
@@ -51,11 +53,13 @@ class _Section(BaseModel):
 class Cylinder(_Section):
     """The test cylinder and the fluid it displaces (∇ = π D² L / 4)."""
 
-    D: Ranged(1e-3, 10.0) = Field(description="diameter [m]")
-    L: Ranged(1e-3, 100.0) = Field(description="wetted length between the end plates [m]")
+    D: Annotated[float, Ranged(1e-3, 10.0)] = Field(description="diameter [m]")
+    L: Annotated[float, Ranged(1e-3, 100.0)] = Field(description="wetted length between the end plates [m]")
     M_c: Mass = Field(description="rigid-body mass outside the load cells, M_c [kg]")
-    rho: Ranged(0.1, 2e4) = Field(1000.0, description="fluid density used for m* and ∇ [kg/m³]")
-    nu: Ranged(1e-8, 1e-2) = Field(1.0e-6, description="kinematic viscosity [m²/s]")
+    rho: Annotated[float, Ranged(0.1, 2e4)] = Field(
+        1000.0, description="fluid density used for m* and ∇ [kg/m³]"
+    )
+    nu: Annotated[float, Ranged(1e-8, 1e-2)] = Field(1.0e-6, description="kinematic viscosity [m²/s]")
 
     @property
     def displaced_mass(self) -> float:
@@ -71,23 +75,25 @@ class Structure(_Section):
     K0: Stiffness = Field(description="support spring, F_s + G = K0 y [N/m]")
     Mb1: Mass = Field(description="supporting-beam end mass, one side [kg]")
     Bb1: Damping = Field(description="supporting-beam damping, one side [N s/m]")
-    Kb1: Ranged(1.0, 1e12) = Field(description="supporting-beam stiffness, one side [N/m]")
+    Kb1: Annotated[float, Ranged(1.0, 1e12)] = Field(description="supporting-beam stiffness, one side [N/m]")
     Mc1: Mass = Field(description="cylinder vibrational (modal) mass [kg]")
     Bc1: Damping = Field(description="cylinder bending damping [N s/m]")
-    Kc1: Ranged(1.0, 1e12) = Field(description="cylinder bending stiffness [N/m]")
+    Kc1: Annotated[float, Ranged(1.0, 1e12)] = Field(description="cylinder bending stiffness [N/m]")
     Mc1_prime: Mass = Field(description="cylinder vibrational mass seen by the load cells, M'_c1 [kg]")
 
 
 class Drive(_Section):
     """MEI PD servo, motor and linear drive (Eq. 8)."""
 
-    kv: Ranged(1e-6, 1e6) = Field(description="torque per servo volt [N m/V]")
-    kenc: Ranged(1e2, 1e10) = Field(description="encoder counts per metre of travel [1/m]")
-    km: Ranged(1e-6, 1.0) = Field(description="gear ratio, travel per motor radian [m/rad]")
-    Kp: Ranged(1e-9, 1e6, lo_open=True) = Field(description="MEI proportional gain [V/count]")
-    Kd_dt: Ranged(0.0, 1e6) = Field(description="MEI derivative gain K_d δt [V s/count]")
-    Tm: Ranged(1e-9, 10.0) = Field(description="motor/amplifier time constant T_m [s]")
-    backlash: Ranged(0.0, 0.05) = Field(1.0e-3, description="linear-drive backlash [m]")
+    kv: Annotated[float, Ranged(1e-6, 1e6)] = Field(description="torque per servo volt [N m/V]")
+    kenc: Annotated[float, Ranged(1e2, 1e10)] = Field(description="encoder counts per metre of travel [1/m]")
+    km: Annotated[float, Ranged(1e-6, 1.0)] = Field(description="gear ratio, travel per motor radian [m/rad]")
+    Kp: Annotated[float, Ranged(1e-9, 1e6, lo_open=True)] = Field(
+        description="MEI proportional gain [V/count]"
+    )
+    Kd_dt: Annotated[float, Ranged(0.0, 1e6)] = Field(description="MEI derivative gain K_d δt [V s/count]")
+    Tm: Annotated[float, Ranged(1e-9, 10.0)] = Field(description="motor/amplifier time constant T_m [s]")
+    backlash: Annotated[float, Ranged(0.0, 0.05)] = Field(1.0e-3, description="linear-drive backlash [m]")
 
     @property
     def stiffness(self) -> float:
@@ -111,9 +117,9 @@ class LoadCells(_Section):
 class Loop(_Section):
     """The real-time control loop and its lag."""
 
-    control_rate_hz: Ranged(10.0, 1e5) = Field(description="control-loop rate [Hz]")
-    log_rate_hz: Ranged(1.0, 1e5) = Field(400.0, description="logging rate [Hz]")
-    delay_s: Ranged(0.0, 1.0) = Field(
+    control_rate_hz: Annotated[float, Ranged(10.0, 1e5)] = Field(description="control-loop rate [Hz]")
+    log_rate_hz: Annotated[float, Ranged(1.0, 1e5)] = Field(400.0, description="logging rate [Hz]")
+    delay_s: Annotated[float, Ranged(0.0, 1.0)] = Field(
         description="τ of Eq. 9: all lag from force sample to motion command, including the "
         "zero-order hold's half sample [s]"
     )
@@ -176,8 +182,8 @@ class Inline(_Section):
         description="in-line slide mass, what the in-line drive moves besides the structure [kg]"
     )
     B0: Damping = Field(description="in-line slide damping [N s/m]")
-    K0: Ranged(0.0, 1e12) = Field(description="in-line support spring [N/m]")
-    backlash: Ranged(0.0, 0.05) = Field(1.0e-3, description="in-line drive backlash [m]")
+    K0: Annotated[float, Ranged(0.0, 1e12)] = Field(description="in-line support spring [N/m]")
+    backlash: Annotated[float, Ranged(0.0, 0.05)] = Field(1.0e-3, description="in-line drive backlash [m]")
 
 
 def inline_rig(rig: Rig) -> Rig:

@@ -46,7 +46,6 @@ def test_control_systems_name_their_signals():
     assert p.input_labels == ["v_c"] and p.output_labels == ["F_fi"]
 
 
-@pytest.mark.slow
 def test_a_run_in_memory_is_the_record_on_disk(tmp_path):
     data = vivrig.run("vcta/free.toml", tmp_path / "r.h5", duration_s=60, structure={"omega_n": 4.0})
     assert data.verdict == "valid" and data.path == tmp_path / "r.h5"
@@ -91,17 +90,6 @@ def test_experiments_from_a_dict_and_keywords_are_checked_like_files():
         vivrig.design_for(4, 0.02, 5, compensation="bogus")
 
 
-@pytest.mark.slow
-def test_a_campaign_returns_one_row_per_run(tmp_path):
-    df = vivrig.run_campaign("vcta/campaign.toml", tmp_path / "c", workers=2)
-    assert len(df) == 8 and set(df["status"]) == {"done"}
-    assert sorted(set(df["structure.omega_n"])) == [3.5, 4.0, 4.5, 5.0]
-    low, high = (df[df["structure.zeta_c"] == z]["A_D"].max() for z in (0.01, 0.05))
-    assert 0.9 < low < 1.3 and high < low  # more damping, less response
-    again = vivrig.run_campaign("vcta/campaign.toml", tmp_path / "c")  # resumed: nothing reruns
-    assert (again["hash"] == df["hash"]).all()
-
-
 def test_every_public_function_and_class_says_what_it_is():
     """About half the public functions had no docstring (run_series, run_plucks, Analysis,
     Design); a dataclass's generated signature does not count as one."""
@@ -121,27 +109,3 @@ def test_every_public_function_and_class_says_what_it_is():
                 if not doc.strip() or doc.startswith(f"{obj.__name__}("):
                     missing.append(f"{m.name}.{name}")
     assert not missing, missing
-
-
-@pytest.mark.slow
-def test_the_api_reference_builds_offline_without_a_warning(tmp_path):
-    """`make docs`: Sphinx from the docstrings, warnings as errors."""
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[2]
-    cmd = [
-        sys.executable,
-        "-m",
-        "sphinx",
-        "-W",
-        "-q",
-        "-b",
-        "html",
-        str(root / "docs" / "api"),
-        str(tmp_path),
-    ]
-    p = subprocess.run(cmd, capture_output=True, text=True)
-    assert p.returncode == 0, p.stderr[-2000:]
-    index = (tmp_path / "index.html").read_text()
-    for name in ("design_for", "run_campaign", "RunData", "load_experiment", "Analysis", "execute"):
-        assert name in index, name

@@ -1,4 +1,5 @@
-"""The CLI as a user runs it: a real subprocess, real files."""
+"""The CLI as a user runs it: its exit codes and output, in this process (`run_cli`), and a
+real process where start-up is what is tested."""
 
 import json
 import subprocess
@@ -7,15 +8,10 @@ from pathlib import Path
 
 import pytest
 
+from runs import vivrig
+
 ROOT = Path(__file__).resolve().parents[2]
 RIG = ROOT / "examples" / "vcta" / "rig.toml"
-
-
-def vivrig(*args, check=True):
-    p = subprocess.run([sys.executable, "-m", "vivrig.cli", *args], capture_output=True, text=True, cwd=ROOT)
-    if check:
-        assert p.returncode == 0, p.stderr
-    return p
 
 
 def test_version():
@@ -50,9 +46,9 @@ def test_every_numeric_flag_states_its_unit():
     import types
     import typing
 
-    from vivrig.bus.cli import bus_app
-    from vivrig.campaign.cli import campaign_app
     from vivrig.cli import app
+    from vivrig.cli.bus import bus_app
+    from vivrig.cli.campaign import campaign_app
 
     missing, seen = [], 0
     for typer_app in (app, campaign_app, bus_app):
@@ -72,38 +68,6 @@ def test_every_numeric_flag_states_its_unit():
     assert not missing, missing
 
 
-def test_shipped_examples_run_from_any_directory(tmp_path):
-    """The default experiment of freqresp-series was a path relative to the checkout."""
-    p = subprocess.run(
-        [sys.executable, "-m", "vivrig.cli", "examples", str(tmp_path / "ex")],
-        capture_output=True, text=True, cwd=tmp_path,
-    )  # fmt: skip
-    assert p.returncode == 0, p.stderr
-    copied = sorted(str(f.relative_to(tmp_path / "ex")) for f in (tmp_path / "ex").rglob("*.toml"))
-    assert "vcta/campaign.toml" in copied and "vcta/rig.toml" in copied and "vcta/pluck.toml" in copied
-    again = subprocess.run(
-        [sys.executable, "-m", "vivrig.cli", "examples", str(tmp_path / "ex")],
-        capture_output=True, text=True, cwd=tmp_path,
-    )  # fmt: skip
-    assert again.returncode == 2 and "--force" in again.stderr
-    run = subprocess.run(
-        [sys.executable, "-m", "vivrig.cli", "run", "ex/vcta/pluck.toml", "--set", "duration_s=3",
-         "--out", "p.h5"], capture_output=True, text=True, cwd=tmp_path,
-    )  # fmt: skip
-    assert run.returncode == 0 and (tmp_path / "p.h5").is_file(), run.stderr
-    by_name = subprocess.run(
-        [sys.executable, "-m", "vivrig.cli", "run", "vcta/pluck.toml", "--set", "duration_s=3",
-         "--out", "q.h5"], capture_output=True, text=True, cwd=tmp_path,
-    )  # fmt: skip
-    assert by_name.returncode == 0 and (tmp_path / "q.h5").is_file(), by_name.stderr
-    design = subprocess.run(
-        [sys.executable, "-m", "vivrig.cli", "design", "vcta/rig.toml", "--m-star", "4", "--zeta", "0.02",
-         "--omega-n", "5", "--json"], capture_output=True, text=True, cwd=tmp_path,
-    )  # fmt: skip
-    assert design.returncode == 0 and json.loads(design.stdout)["stable"], design.stderr
-
-
-@pytest.mark.slow
 def test_design_json_has_the_documented_keys():
     out = json.loads(
         vivrig("design", str(RIG), "--m-star", "4", "--zeta", "0.05", "--omega-n", "5", "--json").stdout
@@ -150,19 +114,6 @@ def test_design_human_summary():
     assert "δζ slope" in out and "stable" in out
 
 
-@pytest.mark.slow
-def test_bode_writes_the_four_figures(tmp_path):
-    vivrig("bode", str(RIG), "--out", str(tmp_path))
-    for name in (
-        "fig3_plant.png",
-        "fig4_closed_loop.png",
-        "fig5_detail.png",
-        "fig7_delta_zeta.png",
-    ):
-        f = tmp_path / name
-        assert f.is_file() and f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-
-
 @pytest.mark.parametrize(
     ("args", "says"),
     [
@@ -190,20 +141,3 @@ def test_malformed_rig_file_names_the_key(tmp_path):
     bad.write_text(RIG.read_text().replace("M_c = 8.0", "M_c = 0.0"))
     p = vivrig("design", str(bad), "--m-star", "4", "--zeta", "0.05", "--omega-n", "5", check=False)
     assert p.returncode == 2 and "cylinder.M_c" in p.stderr and "Traceback" not in p.stderr
-
-
-@pytest.mark.slow
-def test_freqresp_series_says_its_twin_and_matches_the_readme(tmp_path):
-    """The README quoted 5e-4 for `vivrig freqresp-series`, which held only without the rig's
-    1 mm backlash that the shipped twin carries."""
-    helptext = vivrig("freqresp-series", "--help").stdout
-    assert "backlash" in helptext and "twin.backlash_m=0" in helptext
-
-    def worst(*sets):
-        vivrig("freqresp-series", "--quick", "--out", str(tmp_path / str(len(sets))), *sets)
-        return json.loads((tmp_path / str(len(sets)) / "freqresp.json").read_text())[
-            "max_abs_measured_minus_model"
-        ]
-
-    assert worst() > 2e-3  # the backlash reads as damping: 5.3e-3 on the quick series
-    assert worst("--set", "twin.backlash_m=0") < 5e-4

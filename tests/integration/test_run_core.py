@@ -14,8 +14,8 @@ from scipy import signal
 from vivrig import _core
 from vivrig.design import build_controller, from_nondimensional
 from vivrig.runtime.channels import CHANNELS, PHASES, recorded
-from vivrig.runtime.experiment import load_experiment
 from vivrig.runtime.configure import configure
+from vivrig.runtime.experiment import load_experiment
 from vivrig.runtime.run import execute, runner_for
 from vivrig.runtime.sinks import ArraySink, LiveSink
 
@@ -177,7 +177,6 @@ class BrokenView(LiveSink):
         raise RuntimeError("the plot window was closed")
 
 
-@pytest.mark.slow
 def test_a_slow_or_broken_live_sink_never_costs_the_record_a_sample(tmp_path):
     L = load_experiment(EX / "pluck.toml", ["mode=free", "duration_s=120"])
     slow, broken, mem = SlowView(), BrokenView(), ArraySink()

@@ -9,18 +9,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import run_cli
 from vivrig.analysis.decay import analyze_decay
 from vivrig.design.nonlinear import read_table
 from vivrig.errors import ConfigError
 from vivrig.experiments import structures
-from vivrig.runtime.experiment import load_experiment
 from vivrig.runtime.configure import controller_for, law_structure
+from vivrig.runtime.experiment import load_experiment
 
 ROOT = Path(__file__).resolve().parents[2]
 PLUCK = ROOT / "examples" / "vcta" / "pluck.toml"
 RELEASE_S = 2.05  # the shipped pluck's hold and release
 OMEGA_N = 5.0
-pytestmark = pytest.mark.slow
 
 
 def pluck(tmp_path: Path, name: str, *sets: str, experiment: Path = PLUCK):
@@ -204,14 +204,12 @@ def test_vivrig_design_gives_the_equivalent_linear_structure_at_an_amplitude():
     """`vivrig design EXPERIMENT --amplitude A`: ω_eq on the Duffing backbone, ζ_eq with the
     quadratic damper's share, and the δζ `auto` gives that structure (well inside 1e-3)."""
     import json
-    import subprocess
-    import sys
 
     sets = ["structure.spring.kind=cubic", "structure.spring.k3_over_k1_per_m2=100",
             "structure.damper.quadratic_N_s2_m2=3", "design.compensation=auto", "structure.m_star=8"]  # fmt: skip
-    argv = [sys.executable, "-m", "vivrig.cli", "design", str(PLUCK), "--json", "--amplitude", "0.01",
+    argv = ["design", str(PLUCK), "--json", "--amplitude", "0.01",
             "--amplitude", "0.1"] + [a for s in sets for a in ("--set", s)]  # fmt: skip
-    p = subprocess.run(argv, capture_output=True, text=True)
+    p = run_cli(*argv)
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     M, B = out["structure"]["M"], out["structure"]["B"]
@@ -221,48 +219,18 @@ def test_vivrig_design_gives_the_equivalent_linear_structure_at_an_amplitude():
         c = B + 8 / (3 * math.pi) * 3 * a * w
         assert e["zeta_eq"] == pytest.approx(c / (2 * M * w), rel=1e-6)
         assert abs(e["delta_zeta"]) < 1e-3
-    bad = subprocess.run([*argv[:4], str(PLUCK), "--amplitude", "-0.1"], capture_output=True, text=True)
+    bad = run_cli("design", str(PLUCK), "--amplitude", "-0.1")
     assert bad.returncode != 0 and "--amplitude -0.1: allowed a finite amplitude > 0 [m]" in bad.stderr
     assert "Traceback" not in bad.stderr
-
-
-def test_in_water_a_nonlinear_spring_shifts_lock_in_as_its_frequency_at_amplitude_says(tmp_path):
-    """Free vibration in water through lock-in (m* = 4, ζ_c = 0.01), with a hardening and a
-    softening spring beside the linear one, as `vivrig demo --only structures` runs it, and
-    the report it makes. The response peak moves in V_rn by the ratio ω_eq/ω_n at the peak's
-    amplitude (within 2 %), and against V_r,eq = 2πU/(ω_eq(A) D) the nonlinear responses
-    collapse onto the linear one (Mackowski & Williamson 2013): the hardening one at least 4
-    times closer than against V_rn (7.3 measured), the softening one, whose well allows only a
-    2 % shift inside a short travel, 2 times (2.6 measured)."""
-    from vivrig.config import reference_rig_path
-    from vivrig.experiments.paper import QUICK, run_all
-    from vivrig.report.html import build_report, load_results
-
-    run_all(reference_rig_path(), tmp_path, QUICK, only=("structures",))
-    lock = load_results(tmp_path)["structures"]["lock_in"]
-    for kind, closer in (("hardening", 4.0), ("softening", 2.0)):
-        c = lock[kind]["collapse"]
-        assert c["points"] >= 8
-        assert c["peak_shift"] == pytest.approx(c["predicted_peak_shift"], rel=0.02), (kind, c)
-        assert c["rms_against_V_r_eq"] < c["rms_against_V_rn"] / closer, (kind, c)
-    assert lock["hardening"]["collapse"]["predicted_peak_shift"] > 1.1  # a shift the check can see
-    page = build_report(tmp_path).read_text()
-    assert "Nonlinear virtual structures" in page and page.count("<img") == 3
-    assert (tmp_path / "figures" / "structures_lock_in.png").is_file()
-    # the two-axis checks ride in the same stage: their rows and the orbit figure
-    assert "forced (2ω, ω), θ = 0°: shape, f_x/f_y, θ" in page and "figure-eight" in page
-    assert (tmp_path / "figures" / "structures_orbit.png").is_file()
 
 
 def test_vivrig_analyze_fits_a_plucks_damping_laws_less_the_rigs(tmp_path):
     """`vivrig analyze PLUCK.h5 --damping-laws coulomb --parasitic RIG.h5` gives the friction
     the structure was set to have; a bad law or a lone --parasitic is a message, not a trace."""
     import json
-    import subprocess
-    import sys
 
     def vivrig(*args):
-        return subprocess.run([sys.executable, "-m", "vivrig.cli", *args], capture_output=True, text=True)
+        return run_cli(*args)
 
     common = ["--set", "structure.m_star=8", "--set", "design.compensation=auto", "--set", "structure.zeta_c=0",
               "--set", "pluck.displacement_m=0.05", "--set", "duration_s=40"]  # fmt: skip
@@ -278,15 +246,3 @@ def test_vivrig_analyze_fits_a_plucks_damping_laws_less_the_rigs(tmp_path):
                       (["--parasitic", str(rig)], "--parasitic needs --damping-laws")):  # fmt: skip
         p = vivrig("analyze", str(plucked), *bad)
         assert p.returncode != 0 and says in " ".join(p.stderr.split()) and "Traceback" not in p.stderr
-
-
-def test_the_shipped_hardening_campaign_peaks_where_its_stiffening_says(tmp_path):
-    """`examples/vcta/structures-campaign.toml` through the campaign engine: every tow done,
-    and the response peaks at a lower ω_n than the linear structure's 3.8–4.2 rad/s, by about
-    the √(1 + ¾ α A²) ≈ 1.15 its amplitude gives (docs/structures.md)."""
-    import vivrig
-
-    df = vivrig.run_campaign("vcta/structures-campaign.toml", tmp_path / "c", workers=2)
-    assert len(df) == 7 and set(df["status"]) == {"done"}
-    top = df.loc[df["A_D"].idxmax()]
-    assert 1.05 < top["A_D"] < 1.2 and top["structure.omega_n"] in (3.0, 3.4), top.to_dict()

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import itertools
 import json
 import math
 import os
@@ -27,12 +28,13 @@ import pytest
 from vivrig.bus.vlink import VirtualLink, missing
 from vivrig.shipped import find
 
+pytestmark = pytest.mark.realtime  # the loop on the wall clock over a veth pair
+
 VENV_BIN = Path(sys.executable).parent
 VIVRIG = str(VENV_BIN / "vivrig")
 BUS_PLUCK = find("vcta-bus/pluck.toml")
 BUS_FREQRESP = find("vcta-bus/freqresp.toml")
 BUS_RIG = find("vcta-bus/rig.toml")
-pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
@@ -166,7 +168,7 @@ def test_soem_brings_the_emulated_bus_to_op_and_exchanges_process_data(emulator,
             m.receive_processdata(2_000)
             dc.append(m.dc_time)
             time.sleep(0.001)
-        assert dc[0] > 0 and all(b > a for a, b in zip(dc, dc[1:], strict=False)), dc[:5]
+        assert dc[0] > 0 and all(b > a for a, b in itertools.pairwise(dc)), dc[:5]
         assert (dc[-1] - dc[0]) * 1e-9 >= 0.2
 
         def cycles(cw: int, counts_per_s: int, n: int) -> None:

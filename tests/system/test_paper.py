@@ -12,8 +12,6 @@ from vivrig.analysis.decay import log_decrement
 from vivrig.design.correction import DeltaZetaLine
 from vivrig.experiments import correction, forced, pluck
 
-pytestmark = pytest.mark.slow  # every test here runs the loop for tens of seconds
-
 ROOT = Path(__file__).resolve().parents[2]
 EX = ROOT / "examples" / "vcta"
 

@@ -3,8 +3,12 @@
 import time
 from pathlib import Path
 
+import pytest
+
 from vivrig.runtime.experiment import load_experiment
 from vivrig.runtime.run import runner_for
+
+pytestmark = pytest.mark.realtime  # the loop on the wall clock
 
 EX = Path(__file__).resolve().parents[2] / "examples" / "vcta"
 

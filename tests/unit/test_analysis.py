@@ -2,8 +2,6 @@
 
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import h5py
@@ -12,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from conftest import run_cli
 from vivrig.analysis import Constants, Options, Record, analyze, load_csv, load_record
 from vivrig.errors import DataError
 
@@ -245,7 +244,6 @@ def _write_csv(tmp_path: Path, r: Record, cols=("t", "y", "lift", "lift_a", "lif
     return p
 
 
-@pytest.mark.slow
 def test_csv_with_sidecar_and_cli_overrides(tmp_path):
     r = synth(dur=40.0)
     p = _write_csv(tmp_path, r)
@@ -255,20 +253,14 @@ def test_csv_with_sidecar_and_cli_overrides(tmp_path):
     with pytest.raises(DataError, match="say how the load-cell forces were filtered"):
         load_csv(p)
     assert load_csv(p, {"amplifier": "none"}).constants.amplifier == "none"
-    flagged = subprocess.run(
-        [sys.executable, "-m", "vivrig.cli", "analyze", str(p), "--json", "--amplifier", "none"],
-        capture_output=True, text=True,
-    )  # fmt: skip
+    flagged = run_cli("analyze", str(p), "--json", "--amplifier", "none")  # fmt: skip
     assert flagged.returncode == 0 and json.loads(flagged.stdout)["n_cycles"] > 20
     (tmp_path / "DATA.toml").write_text(sidecar + 'amplifier = "none"\n')
     rec = load_csv(p)
     assert rec.constants.U == 0.25
     assert load_csv(p, {"U": 0.3}).constants.U == 0.3
     cyc = tmp_path / "cycles.csv"
-    out = subprocess.run(
-        [sys.executable, "-m", "vivrig.cli", "analyze", str(p), "--json", "--cycles", str(cyc), "--omega-n", "6"],
-        capture_output=True, text=True, check=True,
-    )  # fmt: skip
+    out = run_cli("analyze", str(p), "--json", "--cycles", str(cyc), "--omega-n", "6", check=True)  # fmt: skip
     j = json.loads(out.stdout)
     keys = {"A_D", "omega", "omega_f", "C_lv", "C_la", "C_l", "phi_deg", "C_m", "zeta", "C_d",
             "F_c", "Re", "V_rn", "V_rm", "V_f", "omega_a", "k_eff", "c_eff", "P_harvest"}  # fmt: skip
@@ -277,9 +269,7 @@ def test_csv_with_sidecar_and_cli_overrides(tmp_path):
     assert j["summary"]["C_lv"]["mean"] == pytest.approx(0.3, rel=1e-3)
     table = np.loadtxt(cyc, delimiter=",", skiprows=1)
     assert table.shape[0] == j["n_cycles"]
-    human = subprocess.run(
-        [sys.executable, "-m", "vivrig.cli", "analyze", str(p)], capture_output=True, text=True
-    )
+    human = run_cli("analyze", str(p))
     assert human.returncode == 0 and "C_lv" in human.stdout
 
 
@@ -317,9 +307,7 @@ def test_bad_csv_is_a_clear_message_without_traceback(tmp_path, content, sidecar
         (tmp_path / "DATA.toml").write_text(sidecar)
     with pytest.raises(DataError, match=says):
         load_csv(p)
-    out = subprocess.run(
-        [sys.executable, "-m", "vivrig.cli", "analyze", str(p)], capture_output=True, text=True
-    )
+    out = run_cli("analyze", str(p))
     assert out.returncode == 2 and "Traceback" not in out.stderr and says.split(":")[0] in out.stderr
 
 
@@ -367,7 +355,6 @@ def _twin_record(tmp_path, name, *sets):
     return out
 
 
-@pytest.mark.slow
 def test_the_analysis_follows_the_records_mode(tmp_path):
     """A frequency-response record is analysed on its software force by default, and 'lift'
     is refused with the reason (it read ζ = 1.9e-5, φ = 180°); a free record has no f_ext; a
@@ -385,9 +372,7 @@ def test_the_analysis_follows_the_records_mode(tmp_path):
     pl = _twin_record(tmp_path, "pluck", "duration_s=30", "twin.ideal=true")
     with pytest.raises(DataError, match="logarithmic decrement"):
         analyze(load_record(pl))
-    out = subprocess.run(
-        [sys.executable, "-m", "vivrig.cli", "analyze", str(pl), "--json"], capture_output=True, text=True
-    )
+    out = run_cli("analyze", str(pl), "--json")
     j = json.loads(out.stdout)
     assert j["mode"] == "pluck" and j["cycles"] > 10
     from vivrig.design import design_controller, dominant_poles, from_nondimensional
@@ -449,11 +434,8 @@ def test_a_labs_csv_with_its_own_names_and_units(tmp_path):
     np.testing.assert_allclose(got.cycles["mean_water_temp_C"], 18.0 + 0.01 * mids, atol=1e-3)
     (lab.parent / "RUN.toml").write_text(sidecar)  # the same mapping from the command line
     cyc = tmp_path / "cycles.csv"
-    p = subprocess.run(
-        [sys.executable, "-m", "vivrig.cli", "analyze", str(lab), "--json", "--cycles", str(cyc),
-         "--column", "t=time_s", "--column", "y=y_mm:mm", "--column", "lift=lift_kN:kN", "--carry", "water_temp_C"],
-        capture_output=True, text=True,
-    )  # fmt: skip
+    p = run_cli("analyze", str(lab), "--json", "--cycles", str(cyc),
+         "--column", "t=time_s", "--column", "y=y_mm:mm", "--column", "lift=lift_kN:kN", "--carry", "water_temp_C")  # fmt: skip
     assert p.returncode == 0, p.stderr
     assert json.loads(p.stdout)["summary"]["C_lv"]["mean"] == pytest.approx(ref["C_lv"][0], rel=1e-9)
     assert "mean_water_temp_C" in cyc.read_text().splitlines()[0]

@@ -4,20 +4,16 @@ emulator's fault syntax, the latency test and its verdict, and the errors a user
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
+from conftest import run_cli
 from vivrig.bus.emulate import emulator_config, parse_fault
 from vivrig.config import read_toml, rig_from_dict
 from vivrig.errors import ConfigError
 from vivrig.runtime.experiment import load_experiment
 from vivrig.runtime.latency import LatencyResult
 from vivrig.shipped import find
-
-VIVRIG = str(Path(sys.executable).parent / "vivrig")
 
 
 def _bus_rig(**backend):
@@ -79,8 +75,7 @@ def test_the_emulator_runs_the_rig_less_the_bus_cycle_and_refuses_a_twin_rig():
 
 
 def test_the_emulator_on_a_missing_interface_is_a_message_not_a_traceback():
-    r = subprocess.run([VIVRIG, "bus", "emulate", "nosuch0", "vcta-bus/pluck.toml"],
-                       capture_output=True, text=True, timeout=120)  # fmt: skip
+    r = run_cli("bus", "emulate", "nosuch0", "vcta-bus/pluck.toml")
     assert r.returncode == 2
     assert "no network interface named 'nosuch0'" in " ".join(r.stderr.replace('"', "'").split())
     assert "Traceback" not in r.stderr
@@ -100,9 +95,7 @@ def test_the_latency_verdict_compares_the_tail_with_the_period_and_the_tolerance
 
 
 def test_the_latency_test_counts_every_wake_up_at_the_rigs_rate():
-    r = subprocess.run(
-        [VIVRIG, "latency", "--seconds", "0.3", "--json"], capture_output=True, text=True, timeout=60
-    )
+    r = run_cli("latency", "--seconds", "0.3", "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["count"] == 300 and d["period_s"] == 1e-3

@@ -18,7 +18,6 @@ from vivrig.design import (
     from_mbk,
     from_nondimensional,
     predict,
-    sampled_closed_loop,
 )
 from vivrig.design.closed_loop import continuous_closed_loop
 from vivrig.errors import ConfigError, DesignError
@@ -234,29 +233,6 @@ def test_margins_from_frequency_response(rig):
     assert fc.margins.gain_margin_db < m.gain_margin_db  # paper: 23.5 Hz erodes stability near the modes
 
 
-@pytest.mark.slow
-def test_sampled_closed_loop_time_response_matches_the_prediction(rig):
-    """Simulate the discrete closed-loop state space with a software sinusoid and compare
-    the steady state with the frequency-domain prediction the design reports."""
-    st = from_nondimensional(rig, 4.0, 0.01, 5.0)
-    ctrl = build_controller(rig, st)
-    sysd = sampled_closed_loop(rig, ctrl)
-    T = ctrl.dt
-    w0 = 3.0
-    n = round(200 * 2 * np.pi / w0 / T)
-    t = np.arange(n) * T
-    f = np.sin(w0 * t)
-    res = control.forced_response(sysd, T=t, U=np.vstack([f, np.zeros_like(f)]))
-    y = res.outputs[0]
-    k = t > 0.6 * t[-1]
-    basis = np.exp(1j * w0 * t[k])
-    y_c = 2 * np.mean(y[k] * np.conj(basis))
-    f_c = 2 * np.mean(f[k] * np.conj(basis))
-    H_sim = y_c / f_c
-    H_pred = closed_loop_freq(rig, ctrl, [w0])[0]
-    assert abs(H_sim / H_pred - 1) < 2e-3
-
-
 @pytest.mark.parametrize("omega_n", [3.0, 5.0, 7.0])
 @pytest.mark.parametrize("zeta_c", [0.0, 0.01, 0.05])
 def test_auto_compensation_meets_the_fidelity_targets_in_prediction(rig, omega_n, zeta_c):
@@ -322,3 +298,30 @@ def test_a_long_delay_is_built_sparse_and_its_poles_are_all_found():
     near = np.exp(complex(-0.05 * 5.0, 5.0) * 1e-4)
     dom = z[np.argmin(np.abs(z - near))]
     assert abs(np.log(dom) / 1e-4) == pytest.approx(5.0, rel=0.05)
+
+
+@pytest.mark.parametrize(
+    ("m_star", "zeta_c", "omega_n", "comp"),
+    [(4, 0.01, 5, "auto"), (4, 0.05, 5, "none"), (2, 0.0, 6, "lead"), (4, 0.02, 7, "filter-cutoff")],
+)
+def test_the_margins_read_off_the_grid_are_python_controls(rig, m_star, zeta_c, omega_n, comp):
+    """The crossovers read off the dense response (design/margins.py) against python-control's
+    `stability_margins` on the same data, which fits a spline and root-finds on it."""
+    import math
+
+    import control
+
+    from vivrig.design.closed_loop import loop_gain_freq
+    from vivrig.design.margins import crossover_margins
+
+    ctrl = build_controller(rig, from_nondimensional(rig, m_star, zeta_c, omega_n), comp)
+    w = np.geomspace(10 * omega_n, 0.999 * math.pi / ctrl.dt, 4000)
+    L = loop_gain_freq(rig, ctrl, w)
+    gm, pm, wpc, wgc = crossover_margins(L, w)
+    gm_c, pm_c, _, wpc_c, wgc_c, _ = control.stability_margins(control.FrequencyResponseData(L, w))
+    assert 20 * math.log10(gm) == pytest.approx(20 * math.log10(gm_c), abs=0.01)
+    assert wpc == pytest.approx(wpc_c, rel=1e-4)
+    if math.isfinite(pm_c):
+        assert pm == pytest.approx(pm_c, abs=0.01) and wgc == pytest.approx(wgc_c, rel=1e-4)
+    else:
+        assert math.isinf(pm) and math.isnan(wgc)

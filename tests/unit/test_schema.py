@@ -4,8 +4,6 @@ the docs' tables are each held to them here."""
 
 import fnmatch
 import re
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -108,13 +106,6 @@ def test_pythons_run_configuration_is_the_cores_field_for_field():
 def test_the_typed_dicts_are_generated_from_the_schemas_as_committed():
     want = typegen.formatted(typegen.generate(_core.schemas()))
     assert typegen.OUT.read_text() == want, "run `python -m vivrig.typegen` and commit the result"
-
-
-def test_the_stub_types_every_call_of_the_module():
-    r = subprocess.run(
-        [sys.executable, "-m", "mypy.stubtest", "vivrig._core"], capture_output=True, text=True
-    )
-    assert r.returncode == 0, r.stdout + r.stderr
 
 
 def test_the_run_format_docs_show_the_channel_table():

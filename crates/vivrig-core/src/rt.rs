@@ -235,15 +235,21 @@ mod tests {
     }
 
     #[test]
-    fn absolute_deadlines_keep_the_average_period() {
-        // no jitter bound is asserted (shared machines); only that time advances at the rate
+    fn deadlines_advance_by_whole_periods_and_no_wake_up_comes_early() {
+        // counted, not timed (shared machines): deadline k is start + k·T whatever the load,
+        // and each wake-up comes at or after its deadline
         let mut c = RtClock::new(1e-3);
-        let t0 = std::time::Instant::now();
-        for _ in 0..50 {
-            c.wait_next();
+        c.start();
+        let start = c.deadline;
+        for k in 1..=50 {
+            let t = c.wait_next();
+            let since = os::diff_s(&c.deadline, &start);
+            assert!(
+                (since - k as f64 * 1e-3).abs() < 1e-9,
+                "deadline {k} at {since} s"
+            );
+            assert!(os::diff_s(&os::now(), &c.deadline) >= 0.0 && t.lateness >= 0.0);
         }
-        let el = t0.elapsed().as_secs_f64();
-        assert!(el >= 0.049, "50 ticks of 1 ms took {el} s");
         let g = request_realtime(10);
         assert_eq!(g.sched_fifo, g.priority == 10);
         if !cfg!(all(feature = "realtime", target_os = "linux")) {

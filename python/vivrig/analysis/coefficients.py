@@ -237,7 +237,7 @@ def analyze(r: Record, opts: Options | None = None) -> Analysis:
     yd = signals.first_derivative(y, dt)
     ydd = signals.second_derivative(y, dt)
 
-    if channel == "lift" and c.amplifier_cutoff_hz is not None:
+    if channel == "lift" and c.amplifier_cutoff_hz is not None and c.amplifier_order is not None:
         # the motion as the load cells' amplifier would delay it, for the force projections
         y_q = signals.zero_phase(
             sos, signals.through_amplifier(y_raw, c.amplifier_cutoff_hz, c.amplifier_order, fs)
@@ -246,6 +246,7 @@ def analyze(r: Record, opts: Options | None = None) -> Analysis:
     else:
         yd_f, ydd_f = yd, ydd
     if channel == "f_ext":
+        assert r.f_ext is not None, "force_channel_for refuses f_ext where there is none"
         force = signals.zero_phase(sos, r.f_ext)
     else:
         force = signals.zero_phase(sos, r.lift) + c.mass_outside * ydd_f

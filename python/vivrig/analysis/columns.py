@@ -15,9 +15,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
+from vivrig.analysis.record import CHANNELS_OPTIONAL, CHANNELS_REQUIRED
 from vivrig.errors import DataError
+from vivrig.runtime.channels import CHANNELS
 
 UNITS = {
     "time": {"s": 1.0, "ms": 1e-3},
@@ -25,10 +27,13 @@ UNITS = {
     "force": {"N": 1.0, "kN": 1e3, "mN": 1e-3},
     "speed": {"m/s": 1.0, "cm/s": 1e-2, "mm/s": 1e-3},
 }
+# each channel the analysis reads, by the quantity its unit in the channel table measures
+QUANTITY = {"s": "time", "m": "length", "N": "force", "m/s": "speed"}
 KIND = {
-    "t": "time", "y": "length", "lift": "force", "lift_a": "force", "lift_b": "force",
-    "drag": "force", "f_ext": "force", "u": "speed",
-}  # fmt: skip
+    c.name: QUANTITY[c.unit]
+    for c in CHANNELS
+    if c.group == "channels" and c.name in (*CHANNELS_REQUIRED, *CHANNELS_OPTIONAL) and c.unit in QUANTITY
+}
 
 
 class Column(BaseModel):
@@ -39,18 +44,8 @@ class Column(BaseModel):
     unit: str | None = None
 
 
-class ColumnMap(BaseModel):
-    """vivrig channel → the lab's column (and its unit); `carry`: other columns to keep."""
-
+class _ColumnMap(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
-    t: str | Column | None = None
-    y: str | Column | None = None
-    lift: str | Column | None = None
-    lift_a: str | Column | None = None
-    lift_b: str | Column | None = None
-    drag: str | Column | None = None
-    f_ext: str | Column | None = None
-    u: str | Column | None = None
     carry: list[str] = Field(default_factory=list)
 
     def columns(self) -> dict[str, Column]:
@@ -60,6 +55,16 @@ class ColumnMap(BaseModel):
             if v is not None:
                 out[ch] = Column(name=v) if isinstance(v, str) else v
         return out
+
+
+# vivrig channel → the lab's column (and its unit), one field per channel of `KIND`; `carry`:
+# other columns to keep
+ColumnMap = create_model(
+    "ColumnMap",
+    __base__=_ColumnMap,
+    __doc__="vivrig channel → the lab's column (and its unit); `carry`: other columns to keep.",
+    **dict[str, Any]({ch: (str | Column | None, None) for ch in KIND}),
+)
 
 
 def column_map(data: Any, where: str) -> ColumnMap:

@@ -12,7 +12,7 @@ record (docs/run-format.md) carries all of this itself.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -21,12 +21,12 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from vivrig.errors import DataError, VivrigError
 from vivrig.physics import displaced_volume
+from vivrig.runtime.channels import CHANNELS
 
 Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 
 CHANNELS_REQUIRED = ("t", "y", "lift")
-CHANNELS_OPTIONAL = ("lift_a", "lift_b", "drag", "f_ext", "u", "p_harvest", "x")
 
 
 class Constants(BaseModel):
@@ -109,6 +109,11 @@ class Record:
     def dt(self) -> float:
         return float((self.t[-1] - self.t[0]) / (len(self.t) - 1))
 
+
+# the channel table's measured and commanded channels the analysis reads besides the required
+# ones: those `Record` holds (docs/run-format.md's table is the whole list)
+_HELD = {f.name for f in fields(Record)} - set(CHANNELS_REQUIRED)
+CHANNELS_OPTIONAL = tuple(c.name for c in CHANNELS if c.group == "channels" and c.name in _HELD)
 
 MIN_SAMPLES = 64
 
@@ -261,7 +266,7 @@ def load_csv(
             'then matches the lag), or amplifier = "none" if the forces were not low-passed or '
             "are already corrected (CLI: --amplifier-cutoff-hz and --amplifier-order, or --amplifier none)"
         )
-    return Record(constants=constants, source=str(p), carried=carried, **cols)
+    return Record(constants=constants, source=str(p), carried=carried, **cols)  # type: ignore[arg-type]
 
 
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
@@ -469,7 +474,7 @@ def record_from(
         consts = json.loads(attrs.get("constants", "{}"))
     except (TypeError, json.JSONDecodeError):
         raise DataError(f"{source}: root attribute 'constants' is not JSON") from None
-    extra = {k: attrs[k] for k in ("mode", "verdict", "abort_reason") if k in attrs}
+    extra: dict[str, Any] = {k: attrs[k] for k in ("mode", "verdict", "abort_reason") if k in attrs}
     if "inline" in attrs:  # a two-axis run: the in-line structure's m*_x, ζ_x, ω_nx
         try:
             extra["inline"] = json.loads(attrs["inline"])
@@ -478,7 +483,7 @@ def record_from(
     if extra.get("mode") == "pluck":
         extra["release_s"] = _pluck_release_s(attrs.get("config"), Path(source))
     consts.update({k: v for k, v in (overrides or {}).items() if v is not None})
-    return Record(constants=_constants(consts, source), source=source, extra=extra, **cols)
+    return Record(constants=_constants(consts, source), source=source, extra=extra, **cols)  # type: ignore[arg-type]
 
 
 def load_record(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from scipy import signal
@@ -24,11 +25,12 @@ def dominant_frequency(x: np.ndarray, dt: float) -> float:
     spec = np.abs(np.fft.rfft(x * np.hanning(n), nfft))
     spec[0] = 0.0
     k = int(np.argmax(spec))
+    peak = float(k)
     if 0 < k < len(spec) - 1 and spec[k - 1] > 0 and spec[k + 1] > 0:
         a, b, c = np.log(spec[k - 1 : k + 2])
         denom = a - 2 * b + c
-        k = k + (0.5 * (a - c) / denom if denom != 0 else 0.0)
-    return 2.0 * math.pi * k / (nfft * dt)
+        peak += 0.5 * (a - c) / denom if denom != 0 else 0.0
+    return 2.0 * math.pi * peak / (nfft * dt)
 
 
 def oscillation_fraction(x: np.ndarray, dt: float, omega: float) -> float:
@@ -49,8 +51,9 @@ def auto_cutoff_hz(f_osc_hz: float) -> float:
     return FREQUENCY_MARGIN * f_osc_hz / MAX_DISTORTION ** (1.0 / (2 * FILTER_ORDER))
 
 
-def amplitude_distortion(f_hz: float, cutoff_hz: float) -> float:
-    """1 − gain of the zero-phase filter at f: 1 − 1/(1 + (f/f_c)^(2n))."""
+def amplitude_distortion(f_hz: Any, cutoff_hz: float) -> Any:
+    """1 − gain of the zero-phase filter at f (a frequency or an array of them):
+    1 − 1/(1 + (f/f_c)^(2n))."""
     return 1.0 - 1.0 / (1.0 + (f_hz / cutoff_hz) ** (2 * FILTER_ORDER))
 
 

@@ -4,12 +4,15 @@ the emulated drive and terminal, with the rig's bus scaling, and the faults it i
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 from vivrig.bus.config import EthercatBackend
 from vivrig.config import read_toml
 from vivrig.errors import ConfigError
 from vivrig.runtime.experiment import RunRequest
+
+if TYPE_CHECKING:
+    from vivrig._core_types import EmulatorConfig
 
 FAULT_KINDS = {
     "drive_fault": "code",
@@ -51,7 +54,7 @@ def bus_of(L: RunRequest) -> EthercatBackend:
     return b
 
 
-def emulator_config(L: RunRequest, faults: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+def emulator_config(L: RunRequest, faults: list[dict[str, Any]] | None = None) -> EmulatorConfig:
     """The emulator's configuration. Its twin's delay is the rig's `loop.delay_s` less the one
     control period the bus itself adds (docs/bus.md, Timing), so the loop sees the rig file's
     delay."""
@@ -68,13 +71,13 @@ def emulator_config(L: RunRequest, faults: list[dict[str, Any]] | None = None) -
     truth["loop.delay_s"] = hardware_delay
     twin = L.with_updates({"twin.truth": truth})
     cfg = configure(twin, controller_for(L), twin=True).config.to_core()
-    return {
+    return cast("EmulatorConfig", {
         "run": cfg,
         "scaling": {"counts_per_metre": b.counts_per_m, "channels": list(b.channels),
                     "volts_per_unit": list(b.volts_per_unit)},
         "max_velocity": b.max_velocity_m_s, "quick_stop_decel": b.quick_stop_decel_m_s2,
         "faults": faults or [], "clock": "frames" if b.exchange == "lockstep" else "wall",
-    }  # fmt: skip
+    })  # fmt: skip
 
 
 def twin_counterpart(experiment: Path, folder: Path) -> Path:

@@ -10,7 +10,7 @@ from typing import Any
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
-from vivrig.campaign.executors import die_with_parent
+from vivrig.campaign.lifeline import die_with_parent
 
 
 class DieWithParent(WorkerPlugin):

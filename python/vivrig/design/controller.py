@@ -100,6 +100,13 @@ class Controller:
     # `auto` only: Λ(s) = 1 + λ₁ s + λ₂ s² over (M − M̂_c) s² + B s + K, all times the rolloffs
     shaping: tuple[float, float] | None = None
 
+    @property
+    def loop_law(self) -> Law:
+        """The law the loop runs; an improper design (no rolloff) has none and cannot run."""
+        if self.law is None:
+            raise DesignError("the controller is improper (no rolloff): the loop cannot run it")
+        return self.law
+
     # --- continuous ---------------------------------------------------------------
     def continuous_freq(self, omega: ArrayLike) -> Complex:
         """C(jω), evaluated factor by factor from Eq. 29 (valid even when improper)."""

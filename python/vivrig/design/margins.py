@@ -5,6 +5,13 @@ it in the negative-feedback convention L = −R_F D K Q, so the usual readings h
 margin at the phase crossovers, phase margin at the gain crossovers, and the modulus
 margin min |1 + L| (the distance of the Nyquist curve from −1), also reported over the
 structural-mode region 50–300 rad/s where the paper's rig was limited.
+
+The crossovers are read off the response on its dense grid, each interpolated between the two
+points around it (in log ω, and log |L| for the gain margin), and chosen as python-control's
+`stability_margins` chooses them (the gain margin nearest 0 dB, the phase margin nearest
+0°). python-control gets the same numbers (`tests/unit/test_design.py` holds the two within
+0.01 dB and 0.01°) by fitting a spline to the data and root-finding on it, which took 1.5 s of
+every run's 2 s of design on the reference rig; the grid reading takes milliseconds.
 """
 
 from __future__ import annotations
@@ -12,7 +19,6 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-import control
 import numpy as np
 
 from vivrig.config import Rig
@@ -45,6 +51,40 @@ def _finite(x: float) -> float | None:
     return None if (x is None or not math.isfinite(x)) else float(x)
 
 
+def _between(w: np.ndarray, f: np.ndarray, i: np.ndarray) -> np.ndarray:
+    """Where f crosses zero between grid points i and i + 1, linear in log ω."""
+    lw = np.log(w)
+    frac = f[i] / (f[i] - f[i + 1])
+    return np.exp(lw[i] + frac * (lw[i + 1] - lw[i]))
+
+
+def crossover_margins(L: np.ndarray, w: np.ndarray) -> tuple[float, float, float, float]:
+    """(gain margin, phase margin [deg], phase crossover, gain crossover [rad/s]) of a loop's
+    frequency response L(jω) on the grid w, as `control.stability_margins` reads them (inf and
+    nan where there is no crossover)."""
+    arg = np.angle(-L)  # zero where the phase is −180°
+    i = np.flatnonzero(np.diff(np.sign(arg)) != 0)
+    i = i[(np.abs(arg[i] - arg[i + 1]) < np.pi) & (L.real[i] <= 0)]  # not the ±180° wrap of −L
+    w180 = _between(w, arg, i)
+    frac = np.log(w180 / w[i]) / np.log(w[i + 1] / w[i])
+    mag180 = np.exp(np.log(np.abs(L[i])) + frac * np.log(np.abs(L[i + 1]) / np.abs(L[i])))
+    mod = np.abs(L) - 1.0
+    j = np.flatnonzero(np.diff(np.sign(mod)) != 0)
+    wc = _between(w, mod, j)
+    frac_c = np.log(wc / w[j]) / np.log(w[j + 1] / w[j])
+    phase = np.unwrap(np.angle(L))
+    pm = np.remainder(np.degrees(phase[j] + frac_c * (phase[j + 1] - phase[j])), 360.0) - 180.0
+    gm, wpc = math.inf, math.nan
+    if len(mag180):
+        k = int(np.argmin(np.abs(np.log(mag180))))
+        gm, wpc = float(1.0 / mag180[k]), float(w180[k])
+    pmin, wgc = math.inf, math.nan
+    if len(pm):
+        k = int(np.argmin(np.abs(pm)))
+        pmin, wgc = float(pm[k]), float(wc[k])
+    return gm, pmin, wpc, wgc
+
+
 def loop_margins(rig: Rig, ctrl: Controller, n_points: int = 4000) -> Margins:
     """Margins of the sampled loop, from its frequency response on a log grid from 10 ω_n
     up to Nyquist.
@@ -56,7 +96,7 @@ def loop_margins(rig: Rig, ctrl: Controller, n_points: int = 4000) -> Margins:
     w_hi = 0.999 * math.pi / ctrl.dt
     w = np.geomspace(10.0 * ctrl.structure.omega_n, w_hi, n_points)
     L = loop_gain_freq(rig, ctrl, w)
-    gm, pm, _, wpc, wgc, _ = control.stability_margins(control.FrequencyResponseData(L, w))
+    gm, pm, wpc, wgc = crossover_margins(L, w)
     d = np.abs(1.0 + L)
     i = int(np.argmin(d))
     band = (w >= STRUCTURAL_BAND[0]) & (w <= STRUCTURAL_BAND[1])

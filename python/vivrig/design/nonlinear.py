@@ -16,7 +16,7 @@ import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from scipy.interpolate import PchipInterpolator
@@ -26,6 +26,7 @@ from vivrig.design.structure import SimulatedStructure
 from vivrig.errors import ConfigError
 
 if TYPE_CHECKING:
+    from vivrig._core_types import StructureConfigNonlinear
     from vivrig.config import Rig
     from vivrig.runtime.experiment import Experiment, StructureSpec
 
@@ -82,9 +83,12 @@ class NonlinearStructure:
     spring: dict
     damper: dict
 
-    def config(self) -> dict:
-        """The law's `structure`, as the core takes it."""
-        return {"kind": "nonlinear", "mass": self.mass, "spring": self.spring, "damper": self.damper}
+    def config(self) -> StructureConfigNonlinear:
+        """The law's `structure`, as the core takes it (the core checks the spring and damper)."""
+        return cast(
+            "StructureConfigNonlinear",
+            {"kind": "nonlinear", "mass": self.mass, "spring": self.spring, "damper": self.damper},
+        )
 
     def forces(self, y: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """r(y), r'(y), d(v), d'(v) as the loop evaluates them [N, N/m, N, N·s/m]."""
@@ -127,7 +131,7 @@ def nonlinear_structure(
                   "stiffness": [k1 * r for r in sp.stiffness_ratios]}  # fmt: skip
     else:
         spring = {"kind": "table", **tables["spring"].core("x")}
-    damper = {
+    damper: dict[str, Any] = {
         "linear": st.B, "quadratic": dm.quadratic_N_s2_m2, "coulomb": dm.coulomb_N,
         "coulomb_velocity": dm.coulomb_velocity_m_s, "harvester": harvester_damping(exp.structure, st),
     }  # fmt: skip

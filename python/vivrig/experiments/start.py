@@ -79,6 +79,7 @@ def ramp_sweep(
     cycles = []
     for a, b in itertools.pairwise(up):
         mid = (a + b) // 2
+        assert r.u is not None, "a tow's record has the carriage speed"
         cycles.append({
             "t": float(r.t[mid]), "V_rn": 2 * np.pi * float(r.u[mid]) / (omega_n * r.constants.D),
             "A_D": float(np.ptp(r.y[a:b]) / 2 / r.constants.D), "rising": bool(r.t[mid] < ramp_s),

@@ -44,6 +44,7 @@ def _path(
     samples, for the report's orbit figure."""
     t0 = until_s - cycles / float(orbit["f_y_hz"])
     keep = (r.t >= t0) & (r.t <= until_s)
+    assert r.x is not None, "a two-axis record has the in-line channel"
     idx = np.linspace(0, int(keep.sum()) - 1, points).astype(int)
     y, x = r.y[keep][idx], r.x[keep][idx]
     D = r.constants.D
@@ -72,6 +73,7 @@ def axis_plucks(folder: Path, ratio: float, ideal: bool = False) -> dict[str, ob
         release = r.extra["release_s"]
         view = inline_view(r) if axis == "x" else r
         other = r.y if axis == "x" else r.x
+        assert other is not None, "a two-axis record has both axes"
         after = r.t > release
         out[axis] = _decay(view, release) | {
             "omega_n": view.constants.omega_n,

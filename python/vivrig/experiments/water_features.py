@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -97,7 +98,7 @@ def measured_end(rows: list[dict]) -> float:
     return math.inf if end == len(rows) - 1 else float(rows[end]["U_star"])
 
 
-def lower_branch(rows: list[dict], m_star: float) -> dict[str, float]:
+def lower_branch(rows: list[dict], m_star: float) -> dict[str, Any]:
     """The model's response where the lower branch should be: the tows between 1.2 times the
     upper branch's peak U* and the published end of synchronization, their mean A* and f*
     against f*_lower (Govardhan & Williamson 2000; the lower branch's A* is about 0.6 at m* ≈ 10

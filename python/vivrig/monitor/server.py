@@ -92,7 +92,9 @@ class MonitorServer:
         await runner.setup()
         site = web.TCPSite(runner, self.host, self.port)
         await site.start()
-        self.port = site._server.sockets[0].getsockname()[1]  # the port chosen for port 0
+        server = site._server
+        assert server is not None and hasattr(server, "sockets"), "a started TCP site has its sockets"
+        self.port = server.sockets[0].getsockname()[1]  # the port chosen for port 0
         self._ready.set()
         await self._stopping.wait()
         await runner.cleanup()
@@ -157,7 +159,7 @@ class MonitorServer:
             while not ws.closed and not self._stopping.is_set():
                 if self.store.version != sent_version or want != sent_want:
                     sent_version, sent_want = self.store.version, dict(want)
-                    msg = self._frame(sent_version, want["window"], want["bins"])
+                    msg = self._frame(sent_version, want["window"], int(want["bins"]))
                     try:
                         await asyncio.wait_for(ws.send_bytes(msg), SEND_TIMEOUT_S)
                     except TimeoutError:  # it stopped reading: dropped, and counted

@@ -5,14 +5,13 @@ the caller decides whether to show it, save it or both."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from matplotlib.figure import Figure
 
 
-def figure(
-    rows: int = 1, cols: int = 1, *, figsize: tuple[float, float], **subplots
-) -> tuple[Figure, object]:
-    """A new figure and its axes, as `pyplot.subplots` gives them."""
+def figure(rows: int = 1, cols: int = 1, *, figsize: tuple[float, float], **subplots) -> tuple[Figure, Any]:
+    """A new figure and its axes, as `pyplot.subplots` gives them (one, or an array of them)."""
     fig = Figure(figsize=figsize, layout="constrained")
     return fig, fig.subplots(rows, cols, **subplots)
 

@@ -80,7 +80,8 @@ def fig7_freqresp(results: dict) -> Figure:
                 color=ln.get_color(),
                 mfc="none" if comp == "auto" else None,
             )
-    x = np.linspace(*a2.get_xlim(), 10)
+    lo, hi = a2.get_xlim()
+    x = np.linspace(lo, hi, 10)
     for comp, style in (("none", "k-"), ("auto", "k--")):
         f = results[comp]["fit"]
         a2.plot(
@@ -351,7 +352,8 @@ def freqresp_series_figure(points: list[dict], fit: dict) -> Figure:
         a1.plot(w, [p["zeta_s"] for p in ps], "o", label=f"ω_n={wn:g}, ζ_c={zc:g}")
         a1.plot(w, [p["zeta_s_model"] for p in ps], "-", color=a1.lines[-1].get_color(), lw=0.8)
         a2.plot([float(omega_mod(p["omega"], wn)) for p in ps], [p["zeta_s"] - zc for p in ps], "o")
-    x = np.linspace(*a2.get_xlim(), 10)
+    lo, hi = a2.get_xlim()
+    x = np.linspace(lo, hi, 10)
     a2.plot(x, fit["slope_s_per_rad"] * x + fit["intercept"], "k-", lw=0.8,
             label=f"fit: {fit['slope_s_per_rad'] * 1e3:.2f} ms/rad")  # fmt: skip
     a1.set_xlabel("forcing ω [rad/s]")

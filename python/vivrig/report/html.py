@@ -6,7 +6,9 @@ import base64
 import html
 import json
 import re
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from vivrig import __version__, paper_values
 from vivrig.analysis.branches import peaks
@@ -58,7 +60,7 @@ def _fmt(x) -> str:
     return html.escape(str(x))
 
 
-def _table(head: list[str], rows: list[list]) -> str:
+def _table(head: list[str], rows: Sequence[Sequence[Any]]) -> str:
     h = "".join(f"<th>{html.escape(c)}</th>" for c in head)
     body = "".join("<tr>" + "".join(f"<td>{_fmt(v)}</td>" for v in r) + "</tr>" for r in rows)
     return f"<table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>"
@@ -284,7 +286,7 @@ def _two_axis_rows(ta: dict) -> list[list]:
 def _structures_section(st: dict, figdir: Path) -> list[str]:
     """The nonlinear structures' checks (docs/structures.md) and their figures."""
     hard, soft, lock = st["duffing_hardening"], st["duffing_softening"], st["lock_in"]
-    rows = [
+    rows: list[list[Any]] = [
         ["Duffing backbone, hardening: max |ω/ω₀√(1+¾αA²) − 1|", hard["max_error_first_order"], 0.01],
         ["Duffing backbone, softening", soft["max_error_first_order"], 0.01],
         ["undamped Duffing, energy lost over 50 cycles as ζ (linear beside it)",

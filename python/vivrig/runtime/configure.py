@@ -20,7 +20,7 @@ from vivrig.design.nonlinear import NonlinearStructure, nonlinear_structure
 from vivrig.errors import ConfigError, VivrigError
 from vivrig.physics import potential_added_mass
 from vivrig.runtime import core_config as cc
-from vivrig.runtime.experiment import RunRequest
+from vivrig.runtime.experiment import FLUIDS, RunRequest
 from vivrig.runtime.limits import default_channel, stop_lag_s
 from vivrig.twin import build_twin_plant, static_state, with_added_mass
 
@@ -28,12 +28,16 @@ CHUNK = 16384  # log records per hand-over from the loop at most (41 s at 400 Hz
 SPIKE_S = 0.01  # a spike holds its reading for ten ticks at 1 kHz
 
 
+def _fluid_spec(L: RunRequest) -> Any:
+    """The experiment's table of its fluid model's parameters, or None for a fluid with none."""
+    return getattr(L.exp, L.exp.fluid) if FLUIDS[L.exp.fluid] is not None else None
+
+
 def added_mass(L: RunRequest) -> float:
     """Potential-flow added mass of the cylinder in the twin's fluid [kg] (none in air)."""
-    if L.exp.fluid != "water":
-        return 0.0
+    coefficient = getattr(_fluid_spec(L), "added_mass_coefficient", 0.0)
     c = L.truth.cylinder
-    return potential_added_mass(L.exp.water.added_mass_coefficient, c.rho, c.D, c.L)
+    return potential_added_mass(coefficient, c.rho, c.D, c.L)
 
 
 def _sensor_spec(L: RunRequest) -> cc.Sensors:
@@ -71,7 +75,7 @@ def _faults(L: RunRequest, K: float) -> list[cc.Fault]:
     exp, sv = L.exp, L.exp.supervisor
     out: list[cc.Fault] = []
     for flt in exp.faults:
-        ch = flt.channel or default_channel(flt.kind, exp.mode)
+        ch = flt.channel or default_channel(flt.kind, exp.mode) or ""  # "": a fault of no channel
         at = flt.at_s
         if flt.kind == "nan":
             out.append(cc.NanFault(at=at, channel=ch))
@@ -94,13 +98,15 @@ def _faults(L: RunRequest, K: float) -> list[cc.Fault]:
     return out
 
 
-def _fluid(L: RunRequest) -> cc.Air | cc.Water:
-    if L.exp.fluid == "air":
-        return cc.Air()
-    w, c = L.exp.water, L.truth.cylinder
-    params = w.model_dump(exclude={"seed"})
-    seed = w.seed if w.seed is not None else (L.exp.seed * 7919 + 17) % 2**63
-    return cc.Water(rho=c.rho, d=c.D, span=c.L, nu=c.nu, seed=seed, **params)
+def _fluid(L: RunRequest) -> Any:
+    """The fluid as the core takes it: the experiment's table for its model, on the truth's
+    cylinder and flow, with its own seed or one drawn from the run's."""
+    model, spec = cc.FLUID_MODELS[L.exp.fluid], _fluid_spec(L)
+    if spec is None:
+        return model()
+    c = L.truth.cylinder
+    seed = spec.seed if getattr(spec, "seed", None) is not None else (L.exp.seed * 7919 + 17) % 2**63
+    return model(rho=c.rho, d=c.D, span=c.L, nu=c.nu, seed=seed, **spec.model_dump(exclude={"seed"}))
 
 
 def _mode(L: RunRequest, hold: float, hold_x: float) -> cc.Free | cc.Forced | cc.FreqResp | cc.Pluck:
@@ -141,13 +147,13 @@ def law_structure(L: RunRequest, ctrl: Controller) -> NonlinearStructure | None:
     compensation around it stays the linear design's), else None."""
     if not L.exp.structure.nonlinear:
         return None
-    return nonlinear_structure(L.exp, ctrl.structure, ctrl.law.mass, L.tables)
+    return nonlinear_structure(L.exp, ctrl.structure, ctrl.loop_law.mass, L.tables)
 
 
 def loop_law(L: RunRequest, ctrl: Controller) -> dict[str, Any]:
     """The law the loop runs, as the core takes it: the design's, with the request's
     structure where it is not the linear one."""
-    law = ctrl.law.config()
+    law = ctrl.loop_law.config()
     if (structure := law_structure(L, ctrl)) is not None:
         law["structure"] = structure.config()
     return law
@@ -198,7 +204,7 @@ def _inline(L: RunRequest, ctrl_x: Controller, substeps: int) -> _Inline:
     x0 = static_state(plant, x_cmd0) if x_cmd0 != 0.0 else np.zeros(plant.n)
     backlash = 0.0 if exp.twin.ideal else truth_x.drive.backlash
     return _Inline(
-        law=cc.AxisLaw(prewarp=ctrl_x.prewarp, **ctrl_x.law.config()),
+        law=cc.AxisLaw(prewarp=ctrl_x.prewarp, **ctrl_x.loop_law.config()),
         plant=cc.AxisTwin(phi=phi.tolist(), gamma=gamma.tolist(), c=plant.C.tolist(), d=plant.D.tolist(),
                           x0=x0.tolist(), encoder_step=_sensor_spec(L).encoder_step, backlash=backlash),
         limits=limits_for(L, inline=True), x_cmd0=x_cmd0, hold=ctrl_x.structure.K * x_cmd0,
@@ -253,7 +259,8 @@ def ethercat_backend(L: RunRequest) -> cc.EthercatBackend:
     ident = lambda s: cc.SubDevice(position=s.position, vendor=s.vendor, product=s.product)  # noqa: E731
     return cc.EthercatBackend(
         interface=b.interface, drive=ident(b.drive), analog=ident(b.analog),
-        scaling=cc.Scaling(counts_per_metre=b.counts_per_m, channels=b.channels, volts_per_unit=b.volts_per_unit),
+        scaling=cc.Scaling(counts_per_metre=b.counts_per_m, channels=b.channels,
+                           volts_per_unit=b.volts_per_unit),
         max_velocity=b.max_velocity_m_s, quick_stop_decel=b.quick_stop_decel_m_s2, watchdog=b.watchdog_s,
         wkc_limit=b.wkc_limit, frame_timeout=b.frame_timeout_s, following_window=b.following_window_m,
         delay=L.rig.loop.delay_s, lockstep=b.exchange == "lockstep", distributed_clocks=b.distributed_clocks,
@@ -280,7 +287,8 @@ def _common(L: RunRequest, realtime: bool) -> dict[str, Any]:
         driver="realtime" if realtime else "thread", priority=rig.loop.priority,
         verdict=cc.Verdict(max_period_jitter_p99=tm.max_period_jitter_p99_s, max_overruns=tm.max_overruns,
                            max_missed_deadlines=tm.max_missed_deadlines),
-        carriage=cc.Carriage(speed=u, accel=exp.tow.accel_m_s2, t_stop=exp.tow_stop_s) if u > 0 else cc.Carriage(),
+        carriage=(cc.Carriage(speed=u, accel=exp.tow.accel_m_s2, t_stop=exp.tow_stop_s) if u > 0
+                  else cc.Carriage()),
         limits=limits_for(L), soft_filter_sos=software_filter_sos(rig).tolist(),
     )  # fmt: skip
 
@@ -324,7 +332,7 @@ def configure(
     }
     if ctrl_x is not None:
         design["inline"] = {"sos": ctrl_x.sos.tolist(), "prewarp_rad_s": ctrl_x.prewarp,
-                            "law": ctrl_x.law.config()}  # fmt: skip
+                            "law": ctrl_x.loop_law.config()}  # fmt: skip
     attrs = record_attrs(L, design, substeps, rig_mass_outside=L.rig.cylinder.M_c, amplifier=True)
     return Configured(config, attrs, L.exp.structure.axes)
 

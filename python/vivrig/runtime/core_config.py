@@ -6,11 +6,13 @@ core generates from its own types (`vivrig._core.run_config_schema()`)."""
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Union, cast
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, create_model
 
+from vivrig import _core_types as core_types
 from vivrig.runtime.channels import SensorName
+from vivrig.runtime.experiment import FLUIDS
 
 Sos = list[Annotated[list[float], Field(min_length=6, max_length=6)]]
 
@@ -168,50 +170,22 @@ class Sensors(_M):
     adc_noise: float
 
 
-class Air(_M):
-    kind: Literal["air"] = "air"
+def _fluid_model(kind: str, spec: type[BaseModel] | None) -> type[_M]:
+    """The core's configuration of a fluid: its kind, and for a model with parameters the
+    cylinder and flow (ρ, D, span, ν, the model's seed) with every parameter of the
+    experiment's table for it (`experiment.FLUIDS`), which is where they are declared."""
+    fields: dict[str, Any] = {"kind": (Literal[kind], kind)}
+    if spec is not None:
+        fields |= {k: (float, ...) for k in ("rho", "d", "span", "nu")} | {"seed": (int, ...)}
+        fields |= {n: (f.annotation, ...) for n, f in spec.model_fields.items() if n != "seed"}
+    return create_model(kind.capitalize(), __base__=_M, __doc__=f"The {kind} as the core takes it.", **fields)
 
 
-class Water(_M):
-    """The water model's parameters (docs/fluid-models.md) with the cylinder and flow; the
-    experiment's `[water]` table (`runtime/experiment.py`, `WaterSpec`) gives every one."""
-
-    kind: Literal["water"] = "water"
-    rho: float
-    d: float
-    span: float
-    nu: float
-    strouhal: float
-    cl0: float
-    excitation_scale: float
-    excitation_small: float
-    amplitude_scale: float
-    limit_v_start: float
-    limit_v_full: float
-    limit_floor: float
-    sync_band_slow: float
-    sync_band_fast: float
-    wake_added_mass: float
-    wake_added_mass_low: float
-    wake_added_mass_v_start: float
-    wake_added_mass_v_end: float
-    added_mass_coefficient: float
-    effective_added_mass_min: float
-    lower_branch_onset: float
-    lower_branch_limit: float
-    sync_end_v: float
-    sync_amplitude: float
-    flow_damping: float
-    cd0: float
-    drag_fluctuation_fixed: float
-    drag_fluctuation: float
-    phase_diffusion: float
-    span_coupling: float
-    amplitude_noise: float
-    seed: int
-
-
-Fluid = Annotated[Air | Water, Field(discriminator="kind")]
+FLUID_MODELS: dict[str, Any] = {kind: _fluid_model(kind, spec) for kind, spec in FLUIDS.items()}
+if TYPE_CHECKING:
+    Fluid = Any
+else:
+    Fluid = Annotated[Union[tuple(FLUID_MODELS.values())], Field(discriminator="kind")]  # noqa: UP007
 
 
 class _Plant(_M):
@@ -311,6 +285,7 @@ class RunConfig(_M):
     faults: list[Fault]
     backend: Backend
 
-    def to_core(self) -> dict[str, Any]:
-        """What `vivrig._core.Runner` takes."""
-        return self.model_dump(mode="json")
+    def to_core(self) -> core_types.RunConfig:
+        """What `vivrig._core.Runner` takes: a dict of the core's own type, which
+        `tests/unit/test_schema.py` holds these models to."""
+        return cast("core_types.RunConfig", self.model_dump(mode="json"))

@@ -21,7 +21,6 @@ from vivrig.runtime.limits import check_experiment
 
 Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-FLUIDS = ("air", "water")
 
 
 class _S(BaseModel):
@@ -239,6 +238,13 @@ class WaterSpec(_S):
                 f"water.limit_v_start = {self.limit_v_start}"
             )
         return self
+
+
+# The fluids an experiment may name, each with the table of its model's parameters (the
+# experiment's section of the same name), or None for a fluid with none. Adding a model: its
+# Rust module and its variant in `crates/vivrig-core/src/fluid/mod.rs`, its spec here with an
+# entry below and a section of `Experiment`; the core's configuration takes it from this table.
+FLUIDS: dict[str, type[_S] | None] = {"air": None, "water": WaterSpec}
 
 
 class SupervisorSpec(_S):

@@ -59,6 +59,6 @@ def run_latency_test(period_s: float, seconds: float, priority: int, tolerance_s
     d = _core.latency_test(period_s, seconds, priority)
     return LatencyResult(
         period_s=d["period_s"], count=d["count"], p50_s=d["p50_s"], p99_s=d["p99_s"],
-        p999_s=d["p999_s"], max_s=d["max_s"], bins=[tuple(b) for b in d["bins"]],
+        p999_s=d["p999_s"], max_s=d["max_s"], bins=[(lo, hi, n) for lo, hi, n in d["bins"]],
         sched_fifo=d["sched_fifo"], priority=d["priority"], mlockall=d["mlockall"], tolerance_s=tolerance_s,
     )  # fmt: skip

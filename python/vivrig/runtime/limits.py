@@ -189,7 +189,7 @@ def check_faults(exp: Experiment) -> None:
             )
         if f.kind == "travel":
             ch = f.channel or default_channel("travel", exp.mode)
-            allowed = ("y",) if exp.mode == "forced" else ("y", "lift_a", "lift_b")
+            allowed: tuple[str, ...] = ("y",) if exp.mode == "forced" else ("y", "lift_a", "lift_b")
             if exp.structure.inline is not None:
                 allowed = (*allowed, "x")
             if ch not in allowed:

@@ -59,7 +59,7 @@ def execute(
     runner, c = runner_for(L, controller, realtime=realtime)
     if out is not None:
         guard_output(out, list(L.inputs.values()), force=force)
-        sinks.insert(0, RecordSink(out, provenance=provenance(L.inputs)))
+        sinks.insert(0, RecordSink(out, provenance=provenance(dict(L.inputs))))
     attrs = c.attrs | {"clock": runner.clock, "backend": runner.backend}
     for s in sinks:  # a sink that offers a stop (the monitor's) may ask the supervisor for one
         if hasattr(s, "attach_stop"):
@@ -82,12 +82,12 @@ def execute(
             if not drain():
                 time.sleep(idle)
         drain()
-        outcome = runner.outcome()
+        outcome: dict[str, Any] = dict(runner.outcome())
         verdict, reason = outcome["verdict"], outcome["reason"]
         live = [s for s in sinks if s.live]
         for s in live:  # first, so that what they missed goes into the record
             s.close(verdict, reason, outcome)
-        outcome["live_sink_drops"] = {type(s).__name__: s.dropped_samples for s in live}
+        outcome["live_sink_drops"] = {type(s).__name__: getattr(s, "dropped_samples", 0) for s in live}
         for s in sinks:
             if not s.live:
                 s.close(verdict, reason, outcome)

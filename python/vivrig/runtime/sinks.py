@@ -14,11 +14,14 @@ import queue
 import threading
 from abc import ABC, abstractmethod
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from vivrig.runtime.channels import Channel
+
+if TYPE_CHECKING:
+    from vivrig.runtime.recorder import RunRecorder
 
 
 class Sink(Protocol):
@@ -41,7 +44,7 @@ class RecordSink:
     def __init__(self, path: str | Path, provenance: dict[str, str] | None = None):
         self.path = Path(path)
         self.provenance = provenance
-        self.rec = None
+        self.rec: RunRecorder | None = None
 
     def open(self, channels: tuple[Channel, ...], attrs: dict[str, Any]) -> None:
         from vivrig.runtime.recorder import RunRecorder
@@ -49,9 +52,11 @@ class RecordSink:
         self.rec = RunRecorder(self.path, attrs, channels, provenance=self.provenance)
 
     def write(self, block: np.ndarray) -> None:
+        assert self.rec is not None, "opened before it is written"
         self.rec.append(block)
 
     def close(self, verdict: str, reason: str, outcome: dict[str, Any]) -> None:
+        assert self.rec is not None, "opened before it is closed"
         self.rec.finish(verdict, reason, outcome)
 
     def abort(self) -> None:

@@ -12,7 +12,10 @@ const GROUPS = [
 ];
 const COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"];
 const state = { frames: 0, header: null, centres: null, mins: {}, maxs: {}, charts: {}, window: 10,
-                allowStop: false, connected: false, drawnAt: 0, latency: [] };
+                allowStop: false, connected: false, drawnAt: 0, latency: [],
+                // counted, not timed: each frame's run time, the frame that first carried a trip,
+                // the draws made before it arrived and the draw that first showed its banner
+                runTimes: [], tripFrame: null, draws: 0, tripDraw: null, bannerDraw: null };
 window.vivrig = state;
 
 function text(el, s) { el.textContent = s; }
@@ -50,6 +53,7 @@ function makeChart(g, h) {
 function draw() {
   const h = state.header;
   if (!h) return;
+  state.draws += 1;
   if (!Object.keys(state.charts).length) {
     for (const g of groupsFor(h.channels)) state.charts[g.title] = makeChart(g, h);
   }
@@ -90,6 +94,7 @@ function draw() {
     : "");
   const banner = document.getElementById("banner");
   if (h.trips.length) {
+    if (banner.hidden) state.bannerDraw = state.draws;
     banner.hidden = false;
     text(banner, h.trips.map(t => `supervisor: ${t.phase} at t = ${t.t.toFixed(3)} s`).join("; "));
   }
@@ -117,6 +122,12 @@ function onFrame(buf) {
   });
   state.header = h;
   state.frames += 1;
+  state.runTimes.push(h.t_run);
+  if (state.runTimes.length > 20000) state.runTimes.shift();
+  if (h.trips.length && state.tripFrame === null) {
+    state.tripFrame = state.frames;
+    state.tripDraw = state.draws;
+  }
   requestAnimationFrame(draw);
 }
 

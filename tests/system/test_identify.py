@@ -1,17 +1,14 @@
 """Identification from an in-air sweep on a twin whose truth differs from the nominal rig."""
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import run_cli
 from vivrig.config import load_rig, read_toml, rig_from_dict
 from vivrig.design import Compensation, design_controller, from_nondimensional, predict
 from vivrig.identify import calibrate
-
-pytestmark = pytest.mark.slow  # every test here runs the loop for tens of seconds
 
 ROOT = Path(__file__).resolve().parents[2]
 RIG = ROOT / "examples" / "vcta" / "rig.toml"
@@ -72,21 +69,7 @@ def test_a_design_from_the_identified_rig_restores_the_target(identified):
 
 def test_calibrate_cli_writes_a_loadable_rig(tmp_path):
     out = tmp_path / "id.toml"
-    p = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "vivrig.cli",
-            "calibrate",
-            str(RIG),
-            "--out",
-            str(out),
-            "--set",
-            "twin.ideal=true",
-        ],
-        capture_output=True,
-        text=True,
-    )
+    p = run_cli("calibrate", RIG, "--out", out, "--set", "twin.ideal=true")
     assert p.returncode == 0, p.stderr
     assert "loop delay" in p.stdout
     r = load_rig(out)

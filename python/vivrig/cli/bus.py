@@ -9,13 +9,12 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 from rich.table import Table
 
+from vivrig.cli.app import console
 from vivrig.errors import ConfigError
 
 bus_app = typer.Typer(no_args_is_help=True, help="The EtherCAT bus: emulate a rig's SubDevices, scan a bus.")
-console = Console(markup=False)
 
 
 @bus_app.command("emulate")

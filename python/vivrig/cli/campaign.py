@@ -6,14 +6,13 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
+from vivrig.cli.app import console
 from vivrig.errors import ConfigError
 
 campaign_app = typer.Typer(no_args_is_help=True, help="Run a test matrix; export its results.")
-console = Console(markup=False)  # campaign names and reasons are user text, never markup
 
 
 @campaign_app.command("run")

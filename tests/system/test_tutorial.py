@@ -3,13 +3,11 @@
 from pathlib import Path
 
 import nbformat
-import pytest
 from nbclient import NotebookClient
 
 TUTORIAL = Path(__file__).resolve().parents[2] / "examples" / "tutorial.ipynb"
 
 
-@pytest.mark.slow
 def test_the_tutorial_executes_and_shows_its_results(tmp_path):
     nb = nbformat.read(TUTORIAL, as_version=4)
     NotebookClient(

@@ -18,8 +18,6 @@ from vivrig.experiments.freevib import plan, run_series
 from vivrig.runtime.experiment import load_experiment
 from vivrig.runtime.run import execute
 
-pytestmark = pytest.mark.slow  # every test here runs the loop for tens of seconds
-
 ROOT = Path(__file__).resolve().parents[2]
 FREE = ROOT / "examples" / "vcta" / "free.toml"
 FORCED = ROOT / "examples" / "vcta" / "forced.toml"

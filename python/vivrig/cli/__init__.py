@@ -1,0 +1,35 @@
+"""The `vivrig` command line: one module per verb (`vivrig.cli.<verb>`), each registering its
+command on the one application (`vivrig.cli.app`)."""
+
+from __future__ import annotations
+
+from rich.text import Text
+
+from vivrig.cli import (  # noqa: F401  (each registers its command)
+    analyze,
+    bode,
+    bus,
+    calibrate,
+    campaign,
+    demo,
+    design,
+    examples,
+    freqresp,
+    latency,
+    monitor,
+    run,
+)
+from vivrig.cli.app import app, err_console
+from vivrig.errors import VivrigError
+
+app.add_typer(campaign.campaign_app, name="campaign")
+app.add_typer(bus.bus_app, name="bus")
+
+
+def main() -> None:
+    """The `vivrig` command: a `VivrigError` becomes one line on stderr and exit code 2."""
+    try:
+        app()
+    except VivrigError as e:
+        err_console.print(Text.assemble(("error:", "bold red"), f" {e}"), highlight=False)
+        raise SystemExit(2) from None

@@ -1,0 +1,68 @@
+"""`vivrig monitor`: the live page of a running test, or of a record."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from vivrig.cli.app import app, console
+from vivrig.errors import DataError
+
+if TYPE_CHECKING:
+    pass
+
+
+@app.command("monitor")
+def monitor_cmd(
+    record: Annotated[Path, typer.Argument(help="a run record (HDF5) being written, or a campaign folder")],
+    at: Annotated[
+        str, typer.Option("--at", help="HOST:PORT of the page; 127.0.0.1 unless told otherwise")
+    ] = ("127.0.0.1:8765"),
+    linger: Annotated[
+        float, typer.Option("--linger", min=0.0, help="keep the page up after the record is sealed [s]")
+    ] = 60.0,
+) -> None:
+    """Serve a live page of a run record as it is written (SWMR), or of a campaign folder's
+    runs (done, failed with reasons, running, left, time left); read-only."""
+    import time
+
+    from vivrig.monitor.follow import follow
+    from vivrig.monitor.serve import parse_address
+    from vivrig.monitor.server import MonitorServer
+    from vivrig.monitor.store import RunStore
+
+    if not record.exists():
+        raise DataError(f"{record}: no such run record or campaign folder")
+    host, port = parse_address(at)
+    if record.is_dir():
+        from vivrig.monitor.campaign import campaign_status
+
+        campaign_status(record)  # a folder that is not a campaign is refused now, by name
+        server = MonitorServer(None, host, port, campaign=record).start()
+        console.print(
+            f"monitor: {server.url} watching the campaign in {record}; Ctrl-C ends it", highlight=False
+        )
+        try:
+            while True:
+                time.sleep(0.5)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            server.stop()
+        return
+    store = RunStore()
+    server = MonitorServer(store, host, port).start()
+    console.print(f"monitor: {server.url} following {record}", highlight=False)
+    follower = follow(record, store)
+    try:
+        while follower.is_alive():
+            time.sleep(0.2)
+        console.print(f"{record}: sealed, verdict {store.verdict}; the page stays up for {linger:g} s")
+        time.sleep(linger)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        follower.stop()
+        server.stop()

@@ -39,6 +39,8 @@ water-features  the water model against published free-vibration features: the e
 wake-oscillator  the candidate the water model was chosen against: Facchinetti et al.'s (2004) wake
           oscillator on the same ideal structure, with its published γ = 0.8 and refitted γ = 0.3,
           swept at m* = 4 and 10 and over mass–damping (docs/fluid-models.md).
+margins   a design's gain and phase margins read off its frequency grid against python-control's
+          `stability_margins` on the same response, in the same process.
 cli       start-up of `vivrig --version` and `vivrig --help` as a user types them (a new Python
           process each), beside a bare `python -c pass` in the same run: target under 0.3 s.
 
@@ -485,6 +487,38 @@ def bench_monitor() -> dict:
     }
 
 
+def bench_margins(repeats: int = 5) -> dict:
+    """Gain and phase margins of one design's loop, read off its 4 000-point response
+    (`design.margins.crossover_margins`) against python-control's `stability_margins` on the
+    same data, interleaved in this process."""
+    import control
+
+    from vivrig.config import reference_rig
+    from vivrig.design import Compensation, build_controller, from_nondimensional
+    from vivrig.design.closed_loop import loop_gain_freq
+    from vivrig.design.margins import crossover_margins
+
+    rig = reference_rig()
+    ctrl = build_controller(rig, from_nondimensional(rig, 4, 0.01, 5), Compensation.auto)
+    w = np.geomspace(50.0, 0.999 * math.pi / ctrl.dt, 4000)
+    L = loop_gain_freq(rig, ctrl, w)
+    grid, pc = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        gm, pm, _, _ = crossover_margins(L, w)
+        grid.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        gm_c, pm_c, *_ = control.stability_margins(control.FrequencyResponseData(L, w))
+        pc.append(time.perf_counter() - t0)
+    return {
+        "grid_ms": min(grid) * 1e3,
+        "python_control_ms": min(pc) * 1e3,
+        "speedup": min(pc) / min(grid),
+        "gain_margin_db": [20 * math.log10(gm), 20 * math.log10(gm_c)],
+        "phase_margin_deg": [pm, pm_c],
+    }
+
+
 def bench_cli(repeats: int = 7) -> dict:
     import subprocess
     import sys
@@ -741,6 +775,7 @@ if __name__ == "__main__":
         "calibration": bench_calibration,
         "realtime": bench_realtime,
         "cli": bench_cli,
+        "margins": bench_margins,
         "demo": bench_demo,
         "monitor": bench_monitor,
         "bus": bench_bus,

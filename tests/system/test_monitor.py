@@ -313,11 +313,15 @@ def test_a_trip_shows_in_the_banner_on_the_frame_that_carries_it_and_the_page_is
     # Chromium shares the two cores with the run: a deadline trip before the fault would test
     # the wrong trip, so deadlines are counted but do not trip here.
     sets = ["duration_s=8", 'faults=[{kind="velocity",at_s=3.0}]', "supervisor.max_missed_deadlines=1000000"]
-    proc, url, _ = _start(tmp_path, "trip", sets)
+    procs = []
     try:
         with sync_playwright() as pw:
+            # Chromium first, then the run: a loaded machine may take seconds to start it, and
+            # those must not come out of the 3 s before the trip
             browser = _browser(pw)
             page = browser.new_page(bypass_csp=True)
+            proc, url, _ = _start(tmp_path, "trip", sets)
+            procs.append(proc)
             page.goto(url)
             page.wait_for_function("window.vivrig.frames > 2", timeout=20000)
             assert page.is_hidden("#control")
@@ -335,7 +339,8 @@ def test_a_trip_shows_in_the_banner_on_the_frame_that_carries_it_and_the_page_is
         assert carried <= 0 and shown == 1, (carried, shown)  # never withheld; the next draw
         assert 3.0 <= trip["t"] < 4.0
     finally:
-        proc.kill()
+        for proc in procs:
+            proc.kill()
 
 
 def test_the_page_works_in_firefox(tmp_path):

@@ -4,16 +4,13 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import Annotated
 
 import typer
 from rich.table import Table
 
 from vivrig.cli.app import app, console
 from vivrig.errors import VivrigError
-
-if TYPE_CHECKING:
-    pass
 
 
 @app.command()

@@ -3,15 +3,12 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import Annotated
 
 import typer
 from rich.table import Table
 
 from vivrig.cli.app import app, console
-
-if TYPE_CHECKING:
-    pass
 
 
 @app.command()

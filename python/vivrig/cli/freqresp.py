@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import Annotated
 
 import typer
 from rich.table import Table
@@ -12,9 +12,6 @@ from rich.table import Table
 from vivrig.cli.app import app, console
 from vivrig.errors import ConfigError
 from vivrig.shipped import example
-
-if TYPE_CHECKING:
-    pass
 
 
 def _system(text: str) -> tuple[float, float]:

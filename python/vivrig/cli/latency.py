@@ -4,16 +4,13 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import Annotated
 
 import typer
 from rich.table import Table
 from rich.text import Text
 
 from vivrig.cli.app import app, console
-
-if TYPE_CHECKING:
-    pass
 
 
 @app.command()

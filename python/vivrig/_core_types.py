@@ -225,6 +225,7 @@ class Limits(TypedDict):
     hard_travel: float
     lag: float
     max_accel: float
+    max_following_error: float
     max_force: float
     max_missed: int
     max_speed_error: float

@@ -123,6 +123,11 @@ class Loop(_Section):
         description="τ of Eq. 9: all lag from force sample to motion command, including the "
         "zero-order hold's half sample [s]"
     )
+    delay_uncertainty_s: Annotated[float, Ranged(0.0, 1.0)] = Field(
+        0.002,
+        description="how much longer than delay_s the drive may take: every stop is planned for "
+        "delay_s plus this [s]",
+    )
     priority: Annotated[int, Field(ge=0, le=88, strict=True)] = Field(
         80,
         description="SCHED_FIFO priority of a real-time loop (an EtherCAT bus's threads run 5 and 10 "
@@ -186,6 +191,50 @@ class Inline(_Section):
     backlash: Annotated[float, Ranged(0.0, 0.05)] = Field(1.0e-3, description="in-line drive backlash [m]")
 
 
+class RigLimits(_Section):
+    """What the rig itself can do, as LinuxCNC keeps a joint's limits in the machine's INI
+    file: an experiment's `[supervisor]` may tighten each one and never exceed it, and takes
+    it where it names none (docs/config.md, "The rig's limits")."""
+
+    soft_travel_m: Annotated[float, Ranged(1e-3, 10.0)] = Field(
+        0.24, description="where a controlled stop begins unless an experiment asks for less [m]"
+    )
+    hard_travel_m: Annotated[float, Ranged(1e-3, 10.0)] = Field(
+        0.30, description="the slide's end stops, |y| from the centre [m]"
+    )
+    velocity_m_s: Annotated[float, Ranged(1e-3, 20.0)] = Field(1.5, description="the drive's velocity limit [m/s]")
+    accel_m_s2: Annotated[float, Ranged(1e-2, 1e3)] = Field(
+        30.0, description="the drive's acceleration limit, within which a controlled stop brakes [m/s²]"
+    )
+    emergency_decel_m_s2: Annotated[float, Ranged(1e-2, 1e4)] = Field(
+        60.0, description="the hardest braking the drive and the structure stand [m/s²]"
+    )
+    following_error_m: Annotated[float, Ranged(1e-5, 1.0)] = Field(
+        0.015, description="largest |integrated command − measured position| while running [m]"
+    )
+    tank_length_m: Annotated[float, Ranged(0.1, 5000.0)] = Field(
+        30.0, description="the tank's usable length for a tow [m]"
+    )
+    inline_soft_travel_m: Annotated[float, Ranged(1e-3, 10.0)] = Field(0.09, description="in-line soft travel [m]")
+    inline_hard_travel_m: Annotated[float, Ranged(1e-3, 10.0)] = Field(
+        0.15, description="the in-line slide's end stops [m]"
+    )
+
+    @model_validator(mode="after")
+    def _order(self) -> RigLimits:
+        for soft, hard in (("soft_travel_m", "hard_travel_m"), ("inline_soft_travel_m", "inline_hard_travel_m")):
+            if getattr(self, hard) <= getattr(self, soft):
+                raise ValueError(
+                    f"limits.{hard}: {getattr(self, hard)} m must exceed limits.{soft} = {getattr(self, soft)} m"
+                )
+        if self.emergency_decel_m_s2 < self.accel_m_s2:
+            raise ValueError(
+                f"limits.emergency_decel_m_s2: {self.emergency_decel_m_s2} m/s² is below limits.accel_m_s2 = "
+                f"{self.accel_m_s2} m/s²; allowed: >= accel_m_s2"
+            )
+        return self
+
+
 def inline_rig(rig: Rig) -> Rig:
     """The rig as its in-line axis sees it: the same model with the in-line slide and drive."""
     if rig.inline is None:
@@ -211,6 +260,7 @@ class Rig(_Section):
     controller: Controller = Field(default_factory=Controller)
     backend: Backend = Field(default_factory=TwinBackend)
     inline: Inline | None = Field(None, description="the in-line axis, where the rig has one")
+    limits: RigLimits = Field(default_factory=RigLimits)
 
     @property
     def inertia_mass(self) -> float:

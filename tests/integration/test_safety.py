@@ -11,7 +11,7 @@ from runs import MODES, supervised_run
 from vivrig import _core
 from vivrig.errors import ConfigError
 from vivrig.runtime.experiment import load_experiment
-from vivrig.runtime.limits import max_velocity_for, stop_lag_s
+from vivrig.runtime.limits import following_stop_distance, max_velocity_for, stop_lag_s
 
 ROOT = Path(__file__).resolve().parents[2]
 EX = ROOT / "examples" / "vcta"
@@ -72,6 +72,8 @@ def test_fault_matrix(tmp_path, reference, mode, kind, n_faults):
     )
     L, res, ch, timing = supervised_run(tmp_path, mode, faults)
     expected, window = KINDS[kind]
+    if mode == "forced" and kind == "travel":  # a drifting encoder runs away from the command
+        expected, window = "following error", 0.06
     assert_safe_stop(
         L, res, ch, timing, expected, T1, window, position_fault=(mode == "forced" and kind == "travel")
     )
@@ -92,7 +94,7 @@ def test_fault_matrix(tmp_path, reference, mode, kind, n_faults):
         ("spike", "lift_b", "force overload", "controlled stop"),
         ("spike", "drag", "force overload", "controlled stop"),
         ("spike", "u", "carriage speed", "controlled stop"),
-        ("travel", "y", "soft travel limit", "controlled stop"),
+        ("travel", "y", "following error", "controlled stop"),
         ("travel", "lift_b", "soft travel limit", "controlled stop"),
     ],
 )
@@ -104,30 +106,34 @@ def test_faults_on_every_sensor_channel(tmp_path, kind, channel, expected, actio
 
 
 def test_a_hard_travel_breach_during_a_stop_is_an_e_stop_of_its_own(tmp_path):
-    """A force trip, then the encoder drifting past the hard limit while the supervisor stops:
+    """A force trip, then the encoder reading past the hard limit while the supervisor stops:
     it keeps watching, and the breach is an e-stop with its own reason."""
-    # the encoder drifts at 0.3 m/s from 2.5 s: past the soft limit at 3.33 s, the hard at 3.5 s
-    faults = [{"kind": "spike", "at_s": 3.2}, {"kind": "travel", "at_s": 2.5, "channel": "y"}]
+    faults = [{"kind": "spike", "at_s": 3.2}, {"kind": "spike", "at_s": 3.25, "channel": "y"}]
     _, res, _, timing = supervised_run(tmp_path, "freqresp", faults)
     ev = timing["supervisor_events"]
     assert (ev[0]["cause"], ev[0]["action"]) == ("force overload", "controlled stop")
     assert (ev[-1]["cause"], ev[-1]["action"]) == ("hard travel limit", "e-stop")
+    assert ev[-1]["t"] == pytest.approx(3.25, abs=1e-9)
     assert "then e-stop (hard travel limit)" in res.abort_reason
 
 
-def test_a_truth_slower_than_the_design_brakes_harder_and_stays_inside(tmp_path):
-    """The rig file says 3.5 ms of delay; the twin's drive lags 12 ms more, so at the soft
-    limit more motion is in flight than the model allows for. The planner sees it in the
-    following error, brakes beyond the drive's limit (recorded as emergency braking) and still
-    rests inside the hard travel."""
+@pytest.mark.parametrize("extra_delay_s", [0.012, 0.032, 0.047, 0.097])
+def test_a_truth_slower_than_its_rig_file_is_caught_by_the_following_error_and_stays_inside(
+    tmp_path, extra_delay_s
+):
+    """The rig file says 3.5 ms of delay; the twin's drive lags 12–97 ms more (the last three
+    overshot the hard travel before the supervisor watched the following error: 0.3024,
+    0.3101 and 0.3440 m). A command drifting faster runs ahead of the slow drive, the
+    following error trips before the soft travel, and the stop rests inside the hard travel."""
     L, res, ch, timing = supervised_run(
-        tmp_path, "forced", [{"kind": "velocity", "at_s": T1}],
-        'twin.truth={"loop.delay_s"=0.0155}', "supervisor.soft_travel_m=0.07", "supervisor.hard_travel_m=0.12",
+        tmp_path, "forced", [{"kind": "velocity", "at_s": T1}], f'twin.truth={{"loop.delay_s"={0.0035 + extra_delay_s}}}',
     )  # fmt: skip
-    actions = [e["action"] for e in timing["supervisor_events"]]
-    assert res.abort_reason.startswith("soft travel limit")
-    assert "emergency braking" in actions and "e-stop" not in actions
-    assert np.abs(ch["true_y"]).max() <= L.exp.supervisor.hard_travel_m
+    assert res.abort_reason.startswith("following error"), res.abort_reason
+    assert "e-stop" not in [e["action"] for e in timing["supervisor_events"]]
+    sv = L.exp.supervisor
+    assert np.abs(ch["true_y"]).max() <= sv.hard_travel_m
+    # the motion in flight at the trip was at most the limit, so the drive rests near the trip
+    assert np.abs(ch["true_y"]).max() <= sv.soft_travel_m
 
 
 @pytest.mark.parametrize(
@@ -135,8 +141,17 @@ def test_a_truth_slower_than_the_design_brakes_harder_and_stays_inside(tmp_path)
     [
         (["supervisor.stop_time_s=100"], "supervisor.stop_time_s.*less than or equal to 2"),
         (["supervisor.stop_time_s=0.02"], r"stop_time_s >= 0\.05"),
-        (["supervisor.max_velocity_m_s=3"], r"needs 171\.5 mm.*max_velocity_m_s <= 1\.5"),
-        (["supervisor.soft_travel_m=0.27"], r"hard_travel_m − soft_travel_m is 30\.0 mm"),
+        (["supervisor.max_velocity_m_s=3"], r"max_velocity_m_s: 3 is beyond the rig's limits\.velocity_m_s = 1\.5"),
+        (["supervisor.hard_travel_m=0.31"], r"hard_travel_m: 0\.31 is beyond the rig's limits\.hard_travel_m = 0\.3"),
+        (["supervisor.max_accel_m_s2=100"], r"beyond the rig's limits\.accel_m_s2 = 30"),
+        (["supervisor.max_following_error_m=0.1"], r"beyond the rig's limits\.following_error_m"),
+        (["mode=tow", "tow.speed_m_s=0.5", "tow.tank_length_m=1e6"], r"tow\.tank_length_m: 1e\+06 is beyond the rig's limits\.tank_length_m = 30"),
+        (["supervisor.soft_travel_m=0.23", "supervisor.hard_travel_m=0.26"], r"needs 56\.2 mm.*hard_travel_m − soft_travel_m is 30\.0 mm.*or a lower max_velocity_m_s"),
+        (["supervisor.soft_travel_m=0.23", "supervisor.hard_travel_m=0.28"], r"needs 56\.2 mm.*max_following_error_m <= 0\.00875 m"),
+        (
+            ["supervisor.soft_travel_m=0.23", "supervisor.hard_travel_m=0.28", "supervisor.max_following_error_m=0.005"],
+            r"needs 51\.8 mm at max_accel_m_s2 = 30\.0 m/s² \(with 7\.50 ms.*max_velocity_m_s <= 1\.468",
+        ),
         (["supervisor.emergency_decel_m_s2=10"], "emergency_decel_m_s2.*below"),
         (["mode=forced", "forcing.ramp_cycles=1", "forcing.amplitude=1.0"], "forcing.amplitude.*travel"),
         (
@@ -169,7 +184,12 @@ def test_the_default_limits_pass_their_own_rule_with_the_stated_margin():
     L = load_experiment(EX / "freqresp.toml")
     sv, T = L.exp.supervisor, L.rig.loop.period
     lag = stop_lag_s(L.rig)
-    assert lag == pytest.approx(0.0055, abs=1e-6)  # τ 3.5 ms + two periods + the servo's 0.2 µs
+    assert lag == pytest.approx(0.0075, abs=1e-6)  # τ 3.5 ms + its 2 ms uncertainty + two periods + the servo's 0.2 µs
     need = _core.stop_distance(sv.max_velocity_m_s, sv.max_accel_m_s2, lag, T)
-    assert need == pytest.approx(0.04845, abs=1e-5) and need <= sv.hard_travel_m - sv.soft_travel_m
+    assert need == pytest.approx(0.05184, abs=1e-5) and need <= sv.hard_travel_m - sv.soft_travel_m
+    need_fe = following_stop_distance(sv.max_velocity_m_s, sv.max_accel_m_s2, sv.max_following_error_m, T)
+    assert need_fe == pytest.approx(0.05625, abs=1e-6) and need_fe <= sv.hard_travel_m - sv.soft_travel_m
     assert _core.stop_distance(max_velocity_for(0.05, 30.0, lag, T), 30.0, lag, T) == pytest.approx(0.05)
+    assert (sv.soft_travel_m, sv.hard_travel_m, sv.max_following_error_m) == (0.24, 0.30, 0.015)  # the rig's
+
+

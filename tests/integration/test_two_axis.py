@@ -96,18 +96,19 @@ def test_the_orbit_analysis_needs_an_in_line_channel():
 
 
 def test_an_in_line_runaway_stops_both_axes_inside_their_hard_travel(folder):
-    """A drifting in-line encoder: the in-line soft travel trips, the cross-flow axis stops
-    with it (`the other axis stopped`), and neither true position passes its hard travel."""
+    """A drifting in-line encoder: it runs away from the in-line command, so the in-line
+    following error trips, the cross-flow axis stops with it (`the other axis stopped`), and
+    neither true position passes its hard travel."""
     L = load_experiment(find("vcta/tow.toml"), [
         "fluid=water", "structure.omega_n=3.44", "design.compensation=auto",
         "structure.inline={frequency_ratio=2.0}", "duration_s=40",
         'faults=[{kind="travel", at_s=20.0, channel="x"}]',
     ])  # fmt: skip
     res = execute(L, folder / "runaway.h5")
-    assert res.verdict == "aborted" and res.abort_reason.startswith("soft travel limit")
+    assert res.verdict == "aborted" and res.abort_reason.startswith("following error")
     events = res.timing["supervisor_events"]
     assert [(e["axis"], e["cause"]) for e in events[:2]] == [
-        ("x", "soft travel limit"),
+        ("x", "following error"),
         ("y", "the other axis stopped"),
     ]
     assert events[1]["t"] - events[0]["t"] <= 1e-3 + 1e-12
@@ -225,7 +226,7 @@ def test_design_reports_the_in_line_axis_design_beside_the_cross_flow_one():
     assert x["controller"] != got["controller"]
 
 
-LAG = 0.0055  # the stop lag of both axes on the reference rig (docs/runtime.md, "Two axes")
+LAG = 0.0075  # the stop lag of both axes on the reference rig, with its 2 ms of delay uncertainty (docs/runtime.md)
 
 
 def test_both_axes_of_the_reference_rig_plan_their_stops_with_the_same_lag():

@@ -76,7 +76,7 @@ def test_the_shipped_two_axis_campaign_gives_each_runs_orbit(tmp_path):
     assert four.loc[four["A_D"].idxmax(), "structure.omega_n"] in (3.8, 4.2)
 
 
-LAG = 0.0055  # the stop lag of both axes on the reference rig (docs/runtime.md, "Two axes")
+LAG = 0.0075  # the stop lag of both axes on the reference rig, with its 2 ms of delay uncertainty (docs/runtime.md)
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

@@ -21,7 +21,7 @@ use crate::fluid::{Fluid, FluidConfig, FluidModel};
 use crate::ring::Ring;
 use crate::run::{ClockKind, Outcome, Phase, Shared, SpeedProfile, Stats, Stepper, Transition};
 use crate::structure::{Nonlinear, Structure, StructureConfig};
-use crate::supervisor::State;
+use crate::supervisor::{State, Trip};
 
 /// A rig-free run's backend section.
 #[derive(Debug, serde::Deserialize, schemars::JsonSchema)]
@@ -53,6 +53,8 @@ pub struct RigFree {
     stats: Stats,
     started: Option<std::time::Instant>,
     wall: f64,
+    /// When a stop was asked for: an ideal structure has no drive to brake, so it ends there.
+    stopped_at: Option<f64>,
 }
 
 impl RigFree {
@@ -101,6 +103,7 @@ impl RigFree {
             stats: Stats::default(),
             started: None,
             wall: 0.0,
+            stopped_at: None,
         })
     }
 
@@ -137,6 +140,12 @@ impl Stepper for RigFree {
         }
         self.go(Phase::Running, "first step");
         let t = self.k as f64 * self.step;
+        if self.shared.stop_requested() {
+            self.stopped_at = Some(t);
+            self.go(Phase::Stopping, "stop requested");
+            self.finish(Phase::Stopped, "stop requested");
+            return false;
+        }
         let u = self.profile.at(t);
         let (y, v, a) = self.state;
         let (fa, fb, drag) = self.fluid.force(t, self.step, &[y, 0.0], &[v, 0.0], u);
@@ -190,7 +199,7 @@ impl Stepper for RigFree {
     fn outcome(&self, ring: &Ring) -> Outcome {
         Outcome {
             stats: self.stats.clone(),
-            trip: None,
+            trip: self.stopped_at.map(|t| (Trip::Requested, t, 0.0)),
             events: Vec::new(),
             supervisor: State::Running,
             dropped: ring.dropped(),
@@ -249,6 +258,42 @@ mod tests {
         let n = ring.pop_into(&mut buf);
         rows.extend(buf[..n].iter().map(|b| b.0));
         Ok((rows, r.outcome(&ring)))
+    }
+
+    #[test]
+    fn a_stop_request_ends_a_rig_free_run_stopped_with_its_reason() {
+        let structure = StructureConfig::Linear(LinearConfig {
+            mass: 2.0,
+            damping: 0.4,
+            stiffness: 50.0,
+        });
+        let cfg = RigFreeConfig {
+            step: 1e-3,
+            added_mass: 0.0,
+            y0: 0.01,
+            fluid: FluidConfig::Air,
+        };
+        let shared = Arc::new(Shared::default());
+        let mut r = RigFree::new(
+            &cfg,
+            &structure,
+            5.0,
+            10.0,
+            1e-3,
+            SpeedProfile::still(),
+            shared.clone(),
+        )
+        .unwrap();
+        let ring = Ring::new(1 << 16);
+        r.enable().unwrap();
+        for _ in 0..100 {
+            assert!(r.tick(&ring));
+        }
+        shared.request_stop();
+        assert!(!r.tick(&ring));
+        let out = r.outcome(&ring);
+        assert_eq!(out.phase, Phase::Stopped);
+        assert_eq!(out.trip.map(|t| (t.0, t.1)), Some((Trip::Requested, 0.1)));
     }
 
     #[test]

@@ -274,6 +274,11 @@ impl Runner {
         self.shared.request_stop();
     }
 
+    /// Ask for an e-stop: command zero at once, through the supervisor.
+    pub fn request_estop(&self) {
+        self.shared.request_estop();
+    }
+
     /// The loop's timing so far, as it last published it (every 256 ticks).
     pub fn live(&self) -> LiveTiming {
         self.shared.live_timing()

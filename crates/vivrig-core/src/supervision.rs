@@ -66,6 +66,13 @@ impl Supervision {
         }
     }
 
+    /// Command zero at once on every axis: an operator's second interrupt.
+    pub fn halt(&mut self, t: f64, cause: Trip, value: f64) {
+        for s in &mut self.axes[..self.moving] {
+            s.halt(t, cause, value);
+        }
+    }
+
     /// Check this tick; returns the commands that may go out (0 on an axis that does not move).
     #[inline]
     pub fn check(

@@ -47,6 +47,10 @@ pub struct Limits {
     pub max_missed: u32,
     /// Trip after this many consecutive ticks without a fresh A/D sample.
     pub max_stale: u32,
+    /// Largest |integrated command − measured position| while running [m]: it bounds the
+    /// motion in flight whatever the drive's true delay, so a stop's length does not depend
+    /// on the drive being as fast as its rig file says.
+    pub max_following_error: f64,
     /// Longest time from a trip to zero commanded velocity [s].
     pub stop_time: f64,
     /// Time from a command to the motion it makes: loop delay, one tick of measurement age,
@@ -65,6 +69,8 @@ pub enum Trip {
     Deadline,
     StaleInput,
     CarriageSpeed,
+    /// The drive fell further behind its integrated command than the rig allows.
+    FollowingError,
     /// The stop could not be held inside the hard travel even at the emergency deceleration.
     StopOverrun,
     /// Someone asked the run to stop (an operator, a monitor, the caller).
@@ -87,6 +93,7 @@ impl Trip {
             Trip::Deadline => "missed deadlines",
             Trip::StaleInput => "stale input",
             Trip::CarriageSpeed => "carriage speed",
+            Trip::FollowingError => "following error",
             Trip::StopOverrun => "stop cannot hold inside the hard travel",
             Trip::Requested => "stop requested",
             Trip::BackendFault => "backend fault",
@@ -355,6 +362,10 @@ impl Supervisor {
         if y.abs() > l.soft_travel {
             return self.trip(t, Trip::SoftTravel, y);
         }
+        let following = self.y_cmd - y;
+        if following.abs() > l.max_following_error {
+            return self.trip(t, Trip::FollowingError, following);
+        }
         if self.axis == 0 {
             self.check_run(t, s, u_plan);
             if self.n_events > 0 {
@@ -495,6 +506,8 @@ pub(crate) mod tests {
             deadline_tolerance: 5e-4,
             max_missed: 3,
             max_stale: 3,
+            // the runaways here are positions fed in by hand, not a drive behind its command
+            max_following_error: 1.0,
             stop_time: 0.1,
             lag: 0.005,
         }
@@ -528,6 +541,39 @@ pub(crate) mod tests {
         }
         assert!(ticks as f64 * 1e-3 <= 0.1 + 1e-9 && s.stopped());
         assert_eq!(s.state(), State::Stopped);
+    }
+
+    #[test]
+    fn a_drive_falling_behind_its_command_trips_on_the_following_error() {
+        // commanding 0.04 m/s while the drive stays at 0: after 250 ticks the command is
+        // 10 mm ahead, the limit, and a tick later it is past it
+        let lim = Limits {
+            max_following_error: 0.01,
+            ..lim()
+        };
+        let mut s = Supervisor::new(lim, 1e-3, 0.0);
+        let mut k = 0;
+        while s.tripped().is_none() {
+            check(&mut s, k as f64 * 1e-3, &sensors(k + 1, 0.0, 0.0), 0.04);
+            k += 1;
+        }
+        let (cause, _, value) = s.tripped().unwrap();
+        assert_eq!(cause, Trip::FollowingError);
+        assert!(value > 0.01 && value <= 0.01 + 0.04e-3 + 1e-12, "{value}");
+        assert!((251..=252).contains(&k), "{k}");
+    }
+
+    #[test]
+    fn a_halt_after_a_controlled_stop_e_stops_at_once() {
+        let mut s = Supervisor::new(lim(), 1e-3, 0.0);
+        check(&mut s, 0.0, &sensors(1, 0.0, 0.0), 0.04);
+        s.request(0.001, Trip::Requested, 0.0);
+        let v = check(&mut s, 0.001, &sensors(2, 0.0, 0.0), 0.04);
+        assert!(v > 0.0 && s.state() == State::Stopping);
+        s.halt(0.002, Trip::Requested, 1.0);
+        assert_eq!(check(&mut s, 0.002, &sensors(3, 0.0, 0.0), 0.04), 0.0);
+        assert_eq!(s.state(), State::EStopped);
+        assert_eq!(s.events().last().unwrap().action, Action::EStop);
     }
 
     #[test]

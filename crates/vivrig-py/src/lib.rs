@@ -87,6 +87,10 @@ impl PyRunner {
         self.0.request_stop()
     }
 
+    fn request_estop(&self) {
+        self.0.request_estop()
+    }
+
     fn phase(&self) -> &'static str {
         self.0.phase().name()
     }

@@ -137,7 +137,8 @@ def limits_for(L: RunRequest, inline: bool = False) -> cc.Limits:
         soft_travel=soft, hard_travel=hard, max_velocity=sv.max_velocity_m_s,
         max_accel=sv.max_accel_m_s2, emergency_decel=sv.emergency_decel_m_s2, max_force=sv.max_force_N,
         max_speed_error=sv.max_speed_error_m_s, deadline_tolerance=sv.deadline_tolerance_periods * T,
-        max_missed=sv.max_missed_deadlines, max_stale=sv.max_stale_ticks, stop_time=sv.stop_time_s,
+        max_missed=sv.max_missed_deadlines, max_stale=sv.max_stale_ticks,
+        max_following_error=sv.max_following_error_m, stop_time=sv.stop_time_s,
         lag=stop_lag_s(rig),
     )  # fmt: skip
 

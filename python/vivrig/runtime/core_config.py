@@ -69,6 +69,7 @@ class Limits(_M):
     deadline_tolerance: float
     max_missed: int
     max_stale: int
+    max_following_error: float
     stop_time: float
     lag: float
 

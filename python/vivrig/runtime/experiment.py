@@ -17,7 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from vivrig.config import _format_validation_error, read_toml, rig_from_dict
 from vivrig.errors import ConfigError
 from vivrig.runtime.channels import SensorName
-from vivrig.runtime.limits import check_experiment
+from vivrig.runtime.limits import check_experiment, check_within_rig, rig_defaults
 
 Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
@@ -248,18 +248,22 @@ FLUIDS: dict[str, type[_S] | None] = {"air": None, "water": WaterSpec}
 
 
 class SupervisorSpec(_S):
-    soft_travel_m: Pos = 0.25
+    """The supervisor's limits for one experiment. Where a key is not given it is the rig's
+    (`[limits]` of the rig file, `rig_defaults`); a value beyond the rig's is refused."""
+
+    soft_travel_m: Pos = 0.24
     hard_travel_m: Pos = 0.30
     max_velocity_m_s: Pos = 1.5
     max_accel_m_s2: Pos = Field(30.0, description="the drive's acceleration limit; stops brake within it")
     emergency_decel_m_s2: Pos = Field(60.0, description="hardest braking when the margin needs it")
     max_force_N: Pos = 400.0
     max_speed_error_m_s: Pos = Field(0.05, description="carriage speed against its planned profile")
+    max_following_error_m: Pos = Field(0.015, description="|integrated command − measured position|")
     stop_time_s: Annotated[float, Field(gt=0, le=2.0, allow_inf_nan=False)] = 0.25
     deadline_tolerance_periods: Pos = 0.5
     max_missed_deadlines: Annotated[int, Field(ge=0)] = 20
     max_stale_ticks: Annotated[int, Field(ge=0)] = 10
-    inline_soft_travel_m: Pos = Field(0.10, description="two axes: the in-line soft travel [m]")
+    inline_soft_travel_m: Pos = Field(0.09, description="two axes: the in-line soft travel [m]")
     inline_hard_travel_m: Pos = Field(0.15, description="two axes: the in-line hard travel [m]")
 
     @model_validator(mode="after")
@@ -474,11 +478,12 @@ class RunRequest:
     `with_updates`, with typed values."""
 
     def __init__(self, data: dict[str, Any], source: str, rig_data: dict[str, Any], rig_source: str):
+        rig = rig_from_dict(rig_data, source=rig_source)
         try:
-            exp = Experiment.model_validate(data)
+            exp = Experiment.model_validate(rig_defaults(data, rig))
         except ValidationError as err:
             raise ConfigError(_format_validation_error(source, err)) from None
-        rig = rig_from_dict(rig_data, source=rig_source)
+        check_within_rig(exp, rig, rig_source)
         check_experiment(exp, rig)
         self.tables = _tables(exp, Path(source).parent)
         truth_data = copy.deepcopy(rig_data)

@@ -14,7 +14,7 @@ loop cannot disagree. docs/runtime.md states the rules with the reference rig's 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -27,6 +27,52 @@ if TYPE_CHECKING:
     from vivrig.runtime.experiment import Experiment
 
 
+# The experiment's keys that default to the rig's limits, and may only tighten them: the
+# supervisor's (or the tow's) key, the rig's `[limits]` key, and what the rig's value is.
+RIG_OWNED: tuple[tuple[str, str, str, str], ...] = (
+    ("supervisor", "soft_travel_m", "soft_travel_m", "the soft travel"),
+    ("supervisor", "hard_travel_m", "hard_travel_m", "the slide's end stops"),
+    ("supervisor", "max_velocity_m_s", "velocity_m_s", "the drive's velocity limit"),
+    ("supervisor", "max_accel_m_s2", "accel_m_s2", "the drive's acceleration limit"),
+    ("supervisor", "emergency_decel_m_s2", "emergency_decel_m_s2", "the hardest braking the rig stands"),
+    ("supervisor", "max_following_error_m", "following_error_m", "the following-error limit"),
+    ("supervisor", "inline_soft_travel_m", "inline_soft_travel_m", "the in-line soft travel"),
+    ("supervisor", "inline_hard_travel_m", "inline_hard_travel_m", "the in-line end stops"),
+    ("tow", "tank_length_m", "tank_length_m", "the tank's length"),
+)
+
+
+def rig_defaults(data: dict[str, Any], rig: Rig) -> dict[str, Any]:
+    """The experiment's data with every rig-owned key it does not give taken from the rig."""
+    out = dict(data)
+    for table, key, rig_key, _ in RIG_OWNED:
+        section = out.get(table, {})
+        if isinstance(section, dict) and key not in section:  # anything else: validation names it
+            out[table] = {**section, key: getattr(rig.limits, rig_key)}
+    return out
+
+
+def check_within_rig(exp: Experiment, rig: Rig, rig_source: str) -> None:
+    """Every rig-owned limit of the experiment at or inside the rig's own, and the supervisor's
+    velocity and braking within what a bus drive is written to do."""
+    for table, key, rig_key, what in RIG_OWNED:
+        got, own = getattr(getattr(exp, table), key), getattr(rig.limits, rig_key)
+        if got > own:
+            raise ConfigError(
+                f"{table}.{key}: {got:g} is beyond the rig's limits.{rig_key} = {own:g} ({what}, "
+                f"{rig_source}); an experiment may only tighten the rig's limits; allowed: <= {own:g}"
+            )
+    b = rig.backend
+    if b.kind == "ethercat":
+        sv = exp.supervisor
+        if sv.max_velocity_m_s > b.max_velocity_m_s:
+            raise ConfigError(
+                f"supervisor.max_velocity_m_s: {sv.max_velocity_m_s:g} m/s is beyond the drive's written "
+                f"limit backend.max_velocity_m_s = {b.max_velocity_m_s:g} m/s (0x607F, {rig_source}); "
+                f"allowed: <= {b.max_velocity_m_s:g}"
+            )
+
+
 def servo_lag_s(rig: Rig) -> float:
     """Low-frequency lag of the drive's position behind its integrated command, y/y_d [s]."""
     w = 1.0
@@ -36,9 +82,18 @@ def servo_lag_s(rig: Rig) -> float:
 
 def stop_lag_s(rig: Rig) -> float:
     """Time from a command to the motion it makes, as the supervisor plans with it: the loop
-    delay τ, one period of measurement age, one period of command hold, the servo's lag."""
+    delay τ and its uncertainty (the drive may be that much slower than its file), one period
+    of measurement age, one period of command hold, the servo's lag."""
     T = rig.loop.period
-    return rig.loop.delay_s + 2.0 * T + servo_lag_s(rig)
+    return rig.loop.delay_s + rig.loop.delay_uncertainty_s + 2.0 * T + servo_lag_s(rig)
+
+
+def following_stop_distance(v: float, decel: float, following: float, period: float) -> float:
+    """The travel a stop from `v` needs past the soft limit when the following error bounds
+    the motion in flight (a drive of any delay that follows its command): a tick of motion
+    before the trip is seen, the following error at the limit plus a tick, the braking ramp
+    v²/(2a) + vT/2. Independent of the drive's true delay."""
+    return following + 2.5 * v * period + v * v / (2.0 * decel)
 
 
 def max_velocity_for(margin: float, decel: float, lag: float, period: float) -> float:
@@ -85,6 +140,17 @@ def _check_margin(exp: Experiment, rig: Rig, prefix: str) -> None:
     lag = stop_lag_s(rig)
     margin = hard - soft
     need = _core.stop_distance(sv.max_velocity_m_s, sv.max_accel_m_s2, lag, T)
+    need_fe = following_stop_distance(sv.max_velocity_m_s, sv.max_accel_m_s2, sv.max_following_error_m, T)
+    if need_fe > margin:
+        fe_ok = margin - (need_fe - sv.max_following_error_m)
+        remedy = f"max_following_error_m <= {fe_ok:.4g} m" if fe_ok > 0 else "a lower max_velocity_m_s"
+        raise ConfigError(
+            f"supervisor: a stop from max_velocity_m_s = {sv.max_velocity_m_s} m/s tripped at "
+            f"{prefix}soft_travel_m = {soft} m with max_following_error_m = {sv.max_following_error_m} m "
+            f"of motion in flight needs {need_fe * 1e3:.1f} mm at max_accel_m_s2 = {sv.max_accel_m_s2} m/s², "
+            f"but {prefix}hard_travel_m − {prefix}soft_travel_m is {margin * 1e3:.1f} mm; allowed: a margin "
+            f"of at least {need_fe * 1e3:.1f} mm, or {remedy}"
+        )
     if need > margin:
         v_ok = max_velocity_for(margin, sv.max_accel_m_s2, lag, T)
         raise ConfigError(

@@ -230,6 +230,9 @@ impl<B: Backend, C: Clock, L: Law> Run<B, C, L> {
         if self.shared.stop.load(Ordering::Relaxed) && self.sup.tripped().is_none() {
             self.sup.request(t, Trip::Requested, 0.0);
         }
+        if self.shared.estop.load(Ordering::Relaxed) && self.sup.state() != State::EStopped {
+            self.sup.halt(t, Trip::Requested, 1.0);
+        }
         if let Err(fault) = read {
             self.hardware_fault(t, fault);
         }
@@ -523,6 +526,8 @@ mod tests {
             deadline_tolerance: 5e-4,
             max_missed: 20,
             max_stale: 10,
+            // the runaways here drift the encoder; the following error is tested on its own
+            max_following_error: 1.0,
             stop_time: 0.25,
             lag: 3e-3,
         }
@@ -676,6 +681,28 @@ mod tests {
             out.sim_time
         );
         assert_eq!(r.transitions().nth(2).unwrap().why, "stop requested");
+    }
+
+    #[test]
+    fn an_e_stop_request_during_a_controlled_stop_commands_zero_at_once() {
+        let ring = Ring::new(1 << 16);
+        let mut r = sim(Drive::new(20.0), law(10.0, 250.0), Mode::Free, 10.0, 0.0);
+        r.enable().unwrap();
+        let shared = r.shared();
+        for _ in 0..500 {
+            r.tick(&ring);
+        }
+        shared.request_stop();
+        r.tick(&ring);
+        shared.request_estop();
+        while r.tick(&ring) {}
+        use Phase::*;
+        assert_eq!(
+            phases(&r),
+            vec![Configured, Enabled, Running, Stopping, EStopped, Stopped]
+        );
+        let out = r.outcome(&ring);
+        assert_eq!(out.events.last().unwrap().action.name(), "e-stop");
     }
 
     #[test]

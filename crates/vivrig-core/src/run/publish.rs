@@ -12,6 +12,7 @@ use crate::hardware::BusCounters;
 pub struct Shared {
     pub(crate) phase: AtomicU8,
     pub(crate) stop: AtomicBool,
+    pub(crate) estop: AtomicBool,
     // the loop's timing so far, published every `LIVE_EVERY` ticks as f64 bits (no lock)
     live: [AtomicU64; LIVE_FIELDS],
 }
@@ -88,6 +89,13 @@ impl Shared {
     /// Ask for a controlled stop; the supervisor plans it on the next tick.
     pub fn request_stop(&self) {
         self.stop.store(true, Ordering::Release);
+    }
+
+    /// Ask for an e-stop (command zero at once, the drive's quick stop) on the next tick: an
+    /// operator's second interrupt, when the controlled stop is not wanted.
+    pub fn request_estop(&self) {
+        self.stop.store(true, Ordering::Release);
+        self.estop.store(true, Ordering::Release);
     }
 }
 

@@ -166,3 +166,17 @@ def test_run_and_info_cli(tmp_path):
     assert info.returncode == 0 and "pluck" in info.stdout and "4001" in info.stdout
     bad = run_cli("run", str(EX / "pluck.toml"), "--set", "mode=x")
     assert bad.returncode == 2 and "Traceback" not in bad.stderr and "mode" in bad.stderr
+
+
+def test_a_tripped_run_exits_with_its_own_code_and_keeps_its_record(tmp_path):
+    """Exit codes (docs/runtime.md): 0 a run to its end, 3 a supervisor's trip; before, a
+    tripped run exited 0 like a good one."""
+    from vivrig import exit_codes
+    from vivrig.analysis.record import being_written
+
+    out = tmp_path / "trip.h5"
+    p = run_cli("run", EX / "pluck.toml", "--out", out, "--set", "duration_s=4",
+                "--set", 'faults=[{kind="nan", at_s=3.0}]')  # fmt: skip
+    assert p.returncode == exit_codes.TRIPPED and "verdict aborted" in p.stdout, p.stdout + p.stderr
+    assert "non-finite value at t = 3.0" in p.stdout
+    assert out.is_file() and not being_written(out)

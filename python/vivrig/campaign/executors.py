@@ -13,6 +13,7 @@ from typing import Any, Protocol
 
 from vivrig.campaign.lifeline import die_with_parent
 from vivrig.errors import ConfigError
+from vivrig.runtime import interrupts
 
 
 class Executor(Protocol):
@@ -35,6 +36,8 @@ class SerialExecutor:
 
     def map(self, fn, batches, on_result) -> None:
         for b in batches:
+            if interrupts.count():  # a stop signal came: nothing more starts
+                return
             on_result(fn(b))
 
 
@@ -50,7 +53,11 @@ class ProcessExecutor:
         with ProcessPoolExecutor(max_workers=self.workers, initializer=die_with_parent) as pool:
             futures = [pool.submit(fn, b) for b in batches]
             for f in as_completed(futures):
-                on_result(f.result())
+                if interrupts.count():  # what has not started never will; what runs stops itself
+                    for other in futures:
+                        other.cancel()
+                if not f.cancelled():
+                    on_result(f.result())
 
 
 class DaskExecutor:
@@ -82,7 +89,10 @@ class DaskExecutor:
         try:
             futures = client.map(fn, list(batches), pure=False)
             for f in as_completed(futures):
-                on_result(f.result())
+                if interrupts.count():  # nothing more starts; a Dask worker's run goes to its end
+                    client.cancel([o for o in futures if o.status == "pending"])
+                if f.status != "cancelled":
+                    on_result(f.result())
         finally:
             client.close()
             if cluster is not None:

@@ -19,6 +19,7 @@ from typing import Any
 from vivrig.analysis import Options, analyze, load_record
 from vivrig.analysis.orbit import analyze_orbit
 from vivrig.errors import DataError, VivrigError
+from vivrig.runtime import interrupts
 from vivrig.runtime.experiment import RunRequest, load_experiment
 from vivrig.runtime.run import execute
 from vivrig.runtime.sinks import ArraySink
@@ -84,7 +85,9 @@ def run_job(job: Job, key: str, runs_dir: Path) -> dict[str, Any]:
         # the campaign owns runs/: whatever a killed run left there is replaced
         res = execute(job.request(), path if job.keep_record else None, sinks=[memory], force=True)
         row.update(verdict=res.verdict, reason=res.abort_reason)
-        if res.verdict == "aborted":
+        if res.interrupted is not None:  # stopped under its supervisor; a resume runs it again
+            row["status"] = "interrupted"
+        elif res.verdict == "aborted":
             row["status"] = "aborted"
         else:
             rec = load_record(path) if job.keep_record else memory.record(str(path))
@@ -118,6 +121,8 @@ def run_batch(batch: list[tuple[dict[str, Any], str]], runs_dir: str) -> list[di
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for jd, key in batch:
+        if interrupts.count():  # this worker was asked to stop: the rest of its batch waits
+            break
         updates = tuple((k, v) for k, v in jd.get("updates", ()))
         job = Job(
             jd["name"], jd["experiment"], tuple(jd["sets"]), dict(jd.get("analysis", {})), updates,

@@ -17,6 +17,7 @@ from vivrig.campaign.executors import Executor, SerialExecutor
 from vivrig.campaign.jobs import Job, run_batch
 from vivrig.errors import ConfigError, VivrigError
 from vivrig.provenance import provenance
+from vivrig.runtime import interrupts
 
 CATALOG = "catalog.sqlite"
 LOCK = ".campaign.lock"
@@ -87,7 +88,8 @@ def run_jobs(
         raise ConfigError(f"--batch {batch}: allowed 1 or more runs per task")
     out = Path(out_dir)
     files = {**(inputs or {}), **({"experiment": jobs[0].experiment} if jobs else {})}
-    with folder_lock(out):
+    interrupts.clear()
+    with folder_lock(out), interrupts.remembered():
         return _run_locked(jobs, out, executor or SerialExecutor(), batch, progress, provenance(files))
 
 
@@ -157,4 +159,7 @@ def _run_locked(jobs, out: Path, ex: Executor, batch, progress, prov) -> list[di
             landed,
         )
     order = [k if k is not None else "invalid-" + j.name for j, k, _ in keyed]
-    return [rows[k] for k in order]
+    stopped_by = interrupts.name_of(0)
+    # a run a stop signal kept from starting: not catalogued, so a resume runs it
+    never = {"status": "not-run", "reason": f"the campaign was interrupted by {stopped_by} first", "summary": {}}
+    return [rows.get(k) or {"hash": k, "name": j.name, **never} for (j, _, _), k in zip(keyed, order, strict=True)]

@@ -19,6 +19,7 @@ from vivrig.cli import (  # noqa: F401  (each registers its command)
     monitor,
     run,
 )
+from vivrig import exit_codes
 from vivrig.cli.app import app, err_console
 from vivrig.errors import VivrigError
 
@@ -32,4 +33,4 @@ def main() -> None:
         app()
     except VivrigError as e:
         err_console.print(Text.assemble(("error:", "bold red"), f" {e}"), highlight=False)
-        raise SystemExit(2) from None
+        raise SystemExit(exit_codes.USAGE) from None

@@ -9,6 +9,7 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
+from vivrig import exit_codes
 from vivrig.cli.app import console
 from vivrig.errors import ConfigError
 
@@ -41,7 +42,7 @@ def run_cmd(
     """Execute every run of the matrix not already complete; catalogue each in
     DIR/catalog.sqlite. A failed run is recorded with its reason and the rest go on; the exit
     code is then 1 (0 when every run is done, aborted by the supervisor, or without steady
-    motion; 2 for a bad campaign file)."""
+    motion; 2 for a bad campaign file; 4 when SIGINT, SIGTERM or SIGHUP stopped it)."""
     from vivrig.campaign import load_campaign, make_executor, run_jobs
 
     spec, jobs = load_campaign(campaign)
@@ -78,6 +79,9 @@ def run_cmd(
         )
     console.print(t)
     console.print(", ".join(f"{n} {k}" for k, n in sorted(counts.items())) + f"; {skipped} already complete")
+    if counts.get("interrupted") or counts.get("not-run"):
+        console.print("interrupted: the run going stopped under its supervisor; `campaign run` again resumes")
+        raise typer.Exit(exit_codes.INTERRUPTED)
     if counts.get("failed"):
         raise typer.Exit(1)
 

@@ -10,6 +10,7 @@ import typer
 from rich.table import Table
 from rich.text import Text
 
+from vivrig import exit_codes
 from vivrig.cli.app import app, console
 from vivrig.errors import DataError
 
@@ -115,6 +116,9 @@ def run(
             console.print(f"monitor: the page stays up for {linger:g} s", highlight=False)
             time.sleep(linger)
         server.stop()
+    code = exit_codes.for_run(res.verdict, res.interrupted)
+    if code != exit_codes.DONE:  # docs/runtime.md, "Interrupts and exit codes"
+        raise typer.Exit(code)
 
 
 @app.command()

@@ -120,16 +120,21 @@ def run_sweep(
         L = base.with_updates({
             "mode": "forced", "forcing.omega_rad_s": float(w), "forcing.amplitude": float(amp),
             "duration_s": float(dur), "forcing.drift_m_s": float(drift), "forcing.ramp_cycles": 2.0,
-            "supervisor.max_accel_m_s2": 5.0 * a_max,
+            # room for the drift's and the ramps' share, within what the rig itself allows
+            "supervisor.max_accel_m_s2": min(5.0 * a_max, base.rig.limits.accel_m_s2),
         })  # fmt: skip
         samples = ArraySink()
         res = execute(L, sinks=[samples])
         trip = res.timing["trip"]
         if trip is not None:
             why = f"{trip}: {res.timing['fault']}" if res.timing.get("fault") else trip
-            raise DataError(
-                f"calibration run at {w:.4g} rad/s tripped the supervisor ({why}); lower a_max or amp_max"
-            )
+            remedy = {
+                "missed deadlines": "the loop missed its deadlines: run it on a quieter machine, or allow "
+                "more with supervisor.max_missed_deadlines and supervisor.deadline_tolerance_periods",
+                "stale input": "the inputs stopped arriving: check the A/D link, or supervisor.max_stale_ticks",
+                "backend fault": "the backend reported a fault of its own: see the reason above",
+            }.get(trip, "lower a_max or amp_max")
+            raise DataError(f"calibration run at {w:.4g} rad/s tripped the supervisor ({why}); {remedy}")
         peak = float(np.max(np.abs(np.r_[samples["channels/lift_a"], samples["channels/lift_b"]])))
         if not L.exp.twin.ideal and peak >= 0.98 * L.exp.twin.adc_range_N:
             raise DataError(

@@ -16,6 +16,7 @@ from vivrig.errors import ConfigError
 from vivrig.provenance import provenance
 from vivrig.runtime.channels import Channel, recorded
 from vivrig.runtime.configure import CHUNK, configure
+from vivrig.runtime import interrupts
 from vivrig.runtime.experiment import RunRequest
 from vivrig.runtime.recorder import guard_output
 from vivrig.runtime.sinks import RecordSink, Sink
@@ -28,6 +29,8 @@ class RunResult:
     abort_reason: str
     timing: dict[str, Any]
     n_samples: int
+    # the signal (SIGINT, SIGTERM, SIGHUP) that asked the supervisor to stop the run, if one did
+    interrupted: str | None = None
 
 
 def runner_for(L: RunRequest, controller: Controller | None = None, *, realtime: bool = False):
@@ -78,11 +81,17 @@ def execute(
         except RuntimeError as e:  # the hardware refused to come up: what did not match
             raise ConfigError(f"{L.rig_source}: [backend]: {e}") from None
         idle = 0.05 if runner.clock == "realtime" else 0.0005
-        while not runner.is_done():
-            if not drain():
-                time.sleep(idle)
-        drain()
+        signals_before = interrupts.count()
+        with interrupts.handled(runner.request_stop, runner.request_estop):
+            while not runner.is_done():
+                if not drain():
+                    time.sleep(idle)
+            drain()
+        interrupted = interrupts.name_of(signals_before)
         outcome: dict[str, Any] = dict(runner.outcome())
+        if interrupted is not None:  # the supervisor stopped it; the record says who asked
+            outcome["interrupted_by"] = interrupted
+            outcome["reason"] = f"interrupted by {interrupted}: {outcome['reason']}"
         verdict, reason = outcome["verdict"], outcome["reason"]
         live = [s for s in sinks if s.live]
         for s in live:  # first, so that what they missed goes into the record
@@ -98,7 +107,7 @@ def execute(
         for s in opened:  # and the record keeps what was flushed
             if isinstance(s, RecordSink):
                 s.abort()
-    return RunResult(Path(out) if out is not None else None, verdict, reason, outcome, drain.n)
+    return RunResult(Path(out) if out is not None else None, verdict, reason, outcome, drain.n, interrupted)
 
 
 class _Drain:

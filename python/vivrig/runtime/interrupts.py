@@ -1,0 +1,94 @@
+"""Every stop goes through the supervisor: SIGINT, SIGTERM and SIGHUP ask it for a controlled
+stop instead of ending the process, and a second SIGINT for an e-stop (docs/runtime.md,
+"Interrupts and exit codes").
+
+While a run is going, `handled(stop, estop)` holds the three handlers; the drain loop goes on,
+the supervisor brings the drive to rest, and the record is sealed with how the run ended. A
+campaign asks `received()` between runs and starts no more once one came.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+import threading
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager, suppress
+from types import FrameType
+
+SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+# the signals this process has been asked to stop by, in order (process-wide: a campaign's
+# worker and its parent each keep their own)
+_received: list[int] = []
+
+
+def received() -> str | None:
+    """The name of the first stop signal this process has had, or None."""
+    return signal.Signals(_received[0]).name if _received else None
+
+
+def count() -> int:
+    """How many stop signals this process has had: a run compares it before and after."""
+    return len(_received)
+
+
+def clear() -> None:
+    """Forget earlier signals: a campaign starts with none (a process may run several)."""
+    _received.clear()
+
+
+def name_of(index: int) -> str | None:
+    """The name of the stop signal at `index` in the order they came, or None."""
+    return signal.Signals(_received[index]).name if index < len(_received) else None
+
+
+@contextmanager
+def handled(stop: Callable[[], None], estop: Callable[[], None]) -> Iterator[None]:
+    """Route SIGINT, SIGTERM and SIGHUP to `stop` (the first) and a repeated SIGINT to
+    `estop` for as long as the block runs. Off the main thread (a notebook's worker, a
+    test's thread) signals cannot be caught there, and nothing is installed."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def on_signal(signum: int, frame: FrameType | None) -> None:
+        again = bool(_received)
+        _received.append(signum)
+        if again and signum == signal.SIGINT:
+            estop()
+        else:
+            stop()
+
+    before = {s: signal.signal(s, on_signal) for s in SIGNALS}
+    try:
+        yield
+    finally:
+        for s, h in before.items():
+            signal.signal(s, h)
+
+
+@contextmanager
+def remembered() -> Iterator[None]:
+    """A campaign's parent between runs: a stop signal is remembered (`count()`), not fatal, so
+    the campaign catalogues what ran and starts nothing more. SIGTERM and SIGHUP, which come to
+    this process alone, are passed on to its worker processes, whose runs stop under their
+    supervisors; a terminal's SIGINT reaches them by itself."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def on_signal(signum: int, frame: FrameType | None) -> None:
+        _received.append(signum)
+        if signum != signal.SIGINT:
+            for child in multiprocessing.active_children():
+                with suppress(ProcessLookupError):
+                    os.kill(child.pid or 0, signum)
+
+    before = {s: signal.signal(s, on_signal) for s in SIGNALS}
+    try:
+        yield
+    finally:
+        for s, h in before.items():
+            signal.signal(s, h)

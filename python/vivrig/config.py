@@ -202,7 +202,9 @@ class RigLimits(_Section):
     hard_travel_m: Annotated[float, Ranged(1e-3, 10.0)] = Field(
         0.30, description="the slide's end stops, |y| from the centre [m]"
     )
-    velocity_m_s: Annotated[float, Ranged(1e-3, 20.0)] = Field(1.5, description="the drive's velocity limit [m/s]")
+    velocity_m_s: Annotated[float, Ranged(1e-3, 20.0)] = Field(
+        1.5, description="the drive's velocity limit [m/s]"
+    )
     accel_m_s2: Annotated[float, Ranged(1e-2, 1e3)] = Field(
         30.0, description="the drive's acceleration limit, within which a controlled stop brakes [m/s²]"
     )
@@ -215,17 +217,23 @@ class RigLimits(_Section):
     tank_length_m: Annotated[float, Ranged(0.1, 5000.0)] = Field(
         30.0, description="the tank's usable length for a tow [m]"
     )
-    inline_soft_travel_m: Annotated[float, Ranged(1e-3, 10.0)] = Field(0.09, description="in-line soft travel [m]")
+    inline_soft_travel_m: Annotated[float, Ranged(1e-3, 10.0)] = Field(
+        0.09, description="in-line soft travel [m]"
+    )
     inline_hard_travel_m: Annotated[float, Ranged(1e-3, 10.0)] = Field(
         0.15, description="the in-line slide's end stops [m]"
     )
 
     @model_validator(mode="after")
     def _order(self) -> RigLimits:
-        for soft, hard in (("soft_travel_m", "hard_travel_m"), ("inline_soft_travel_m", "inline_hard_travel_m")):
+        for soft, hard in (
+            ("soft_travel_m", "hard_travel_m"),
+            ("inline_soft_travel_m", "inline_hard_travel_m"),
+        ):
             if getattr(self, hard) <= getattr(self, soft):
                 raise ValueError(
-                    f"limits.{hard}: {getattr(self, hard)} m must exceed limits.{soft} = {getattr(self, soft)} m"
+                    f"limits.{hard}: {getattr(self, hard)} m must exceed "
+                    f"limits.{soft} = {getattr(self, soft)} m"
                 )
         if self.emergency_decel_m_s2 < self.accel_m_s2:
             raise ValueError(

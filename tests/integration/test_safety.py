@@ -141,15 +141,34 @@ def test_a_truth_slower_than_its_rig_file_is_caught_by_the_following_error_and_s
     [
         (["supervisor.stop_time_s=100"], "supervisor.stop_time_s.*less than or equal to 2"),
         (["supervisor.stop_time_s=0.02"], r"stop_time_s >= 0\.05"),
-        (["supervisor.max_velocity_m_s=3"], r"max_velocity_m_s: 3 is beyond the rig's limits\.velocity_m_s = 1\.5"),
-        (["supervisor.hard_travel_m=0.31"], r"hard_travel_m: 0\.31 is beyond the rig's limits\.hard_travel_m = 0\.3"),
+        (
+            ["supervisor.max_velocity_m_s=3"],
+            r"max_velocity_m_s: 3 is beyond the rig's limits\.velocity_m_s = 1\.5",
+        ),
+        (
+            ["supervisor.hard_travel_m=0.31"],
+            r"hard_travel_m: 0\.31 is beyond the rig's limits\.hard_travel_m = 0\.3",
+        ),
         (["supervisor.max_accel_m_s2=100"], r"beyond the rig's limits\.accel_m_s2 = 30"),
         (["supervisor.max_following_error_m=0.1"], r"beyond the rig's limits\.following_error_m"),
-        (["mode=tow", "tow.speed_m_s=0.5", "tow.tank_length_m=1e6"], r"tow\.tank_length_m: 1e\+06 is beyond the rig's limits\.tank_length_m = 30"),
-        (["supervisor.soft_travel_m=0.23", "supervisor.hard_travel_m=0.26"], r"needs 56\.2 mm.*hard_travel_m − soft_travel_m is 30\.0 mm.*or a lower max_velocity_m_s"),
-        (["supervisor.soft_travel_m=0.23", "supervisor.hard_travel_m=0.28"], r"needs 56\.2 mm.*max_following_error_m <= 0\.00875 m"),
         (
-            ["supervisor.soft_travel_m=0.23", "supervisor.hard_travel_m=0.28", "supervisor.max_following_error_m=0.005"],
+            ["mode=tow", "tow.speed_m_s=0.5", "tow.tank_length_m=1e6"],
+            r"tow\.tank_length_m: 1e\+06 is beyond the rig's limits\.tank_length_m = 30",
+        ),
+        (
+            ["supervisor.soft_travel_m=0.23", "supervisor.hard_travel_m=0.26"],
+            r"needs 56\.2 mm.*hard_travel_m − soft_travel_m is 30\.0 mm.*or a lower max_velocity_m_s",
+        ),
+        (
+            ["supervisor.soft_travel_m=0.23", "supervisor.hard_travel_m=0.28"],
+            r"needs 56\.2 mm.*max_following_error_m <= 0\.00875 m",
+        ),
+        (
+            [
+                "supervisor.soft_travel_m=0.23",
+                "supervisor.hard_travel_m=0.28",
+                "supervisor.max_following_error_m=0.005",
+            ],
             r"needs 51\.8 mm at max_accel_m_s2 = 30\.0 m/s² \(with 7\.50 ms.*max_velocity_m_s <= 1\.468",
         ),
         (["supervisor.emergency_decel_m_s2=10"], "emergency_decel_m_s2.*below"),
@@ -184,12 +203,12 @@ def test_the_default_limits_pass_their_own_rule_with_the_stated_margin():
     L = load_experiment(EX / "freqresp.toml")
     sv, T = L.exp.supervisor, L.rig.loop.period
     lag = stop_lag_s(L.rig)
-    assert lag == pytest.approx(0.0075, abs=1e-6)  # τ 3.5 ms + its 2 ms uncertainty + two periods + the servo's 0.2 µs
+    assert lag == pytest.approx(
+        0.0075, abs=1e-6
+    )  # τ 3.5 ms + its 2 ms uncertainty + two periods + the servo's 0.2 µs
     need = _core.stop_distance(sv.max_velocity_m_s, sv.max_accel_m_s2, lag, T)
     assert need == pytest.approx(0.05184, abs=1e-5) and need <= sv.hard_travel_m - sv.soft_travel_m
     need_fe = following_stop_distance(sv.max_velocity_m_s, sv.max_accel_m_s2, sv.max_following_error_m, T)
     assert need_fe == pytest.approx(0.05625, abs=1e-6) and need_fe <= sv.hard_travel_m - sv.soft_travel_m
     assert _core.stop_distance(max_velocity_for(0.05, 30.0, lag, T), 30.0, lag, T) == pytest.approx(0.05)
     assert (sv.soft_travel_m, sv.hard_travel_m, sv.max_following_error_m) == (0.24, 0.30, 0.015)  # the rig's
-
-

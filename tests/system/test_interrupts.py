@@ -31,7 +31,9 @@ def _sealed(path):
         return False
     with h5py.File(path) as f:
         n = f.attrs.get("n_samples")
-        return "verdict" in f.attrs and n is not None and all(len(f["channels"][k]) == n for k in f["channels"])
+        return (
+            "verdict" in f.attrs and n is not None and all(len(f["channels"][k]) == n for k in f["channels"])
+        )
 
 
 STOPPING = 3  # the phase's code in the record's `state` channel (docs/run-format.md)
@@ -84,7 +86,9 @@ def test_a_signal_mid_run_is_a_controlled_stop_with_the_record_sealed(tmp_path, 
 
 def test_a_second_sigint_is_an_e_stop(tmp_path):
     # a 2 s controlled stop, so that the second SIGINT comes while it brakes
-    code, said, out = _interrupted_run(tmp_path, signal.SIGINT, signal.SIGINT, sets=["supervisor.stop_time_s=2"])
+    code, said, out = _interrupted_run(
+        tmp_path, signal.SIGINT, signal.SIGINT, sets=["supervisor.stop_time_s=2"]
+    )
     assert code == exit_codes.INTERRUPTED, said
     assert _sealed(out)
     with h5py.File(out) as f:

@@ -79,7 +79,7 @@ def test_malformed_inputs_are_named_errors_with_exit_code_2(tmp_path, record):
     rows = [
         (["run", pluck, "--set", "[/x]=1"], "[/x]: unknown key"),
         (["run", pluck, "--out", tmp_path / "adir"], "is a directory"),
-        (["run", pluck, "--out", note], "not a vivrig run record"),
+        (["run", pluck, "--out", note], "not a file vivrig wrote"),
         (["run", pluck, "--out", RIG], "own input"),
         (["run", pluck, "--out", pluck], "own input"),
         (["run", pluck, "--out", note / "x.h5"], "is a file, not a directory"),

@@ -14,14 +14,13 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from runs import DURATION
-from vivrig import _core
 from vivrig.errors import ConfigError
 from vivrig.runtime.experiment import load_experiment
-from vivrig.runtime.limits import stop_lag_s
+from vivrig.runtime.limits import required_margin, stop_lag_s
 from vivrig.runtime.run import execute
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -41,12 +40,14 @@ LAG, PERIOD = stop_lag_s(_RIG), _RIG.loop.period
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(
-    soft=st.floats(0.05, 0.28),
-    v_max=st.floats(0.2, 3.0),
-    a_max=st.floats(5.0, 120.0),
+    soft=st.floats(0.05, 0.2),
+    v_max=st.floats(0.2, 1.5),
+    a_max=st.floats(5.0, 30.0),
+    following=st.floats(0.002, 0.015),
     margin_factor=st.floats(0.9, 2.0),
     stop_factor=st.floats(0.9, 20.0),
-    emergency=st.floats(1.0, 3.0),
+    emergency=st.floats(1.0, 2.0),
+    slower=st.floats(1.0, 30.0),
     kind=st.sampled_from(["velocity", "travel", "spike", "nan"]),
     at=st.floats(0.0, 5.0),
     amp_factor=st.floats(0.01, 1.0),
@@ -54,31 +55,24 @@ LAG, PERIOD = stop_lag_s(_RIG), _RIG.loop.period
     forced=st.booleans(),
 )
 def test_property_refused_or_the_stop_stays_inside_the_hard_travel(
-    tmp_path,
-    soft,
-    v_max,
-    a_max,
-    margin_factor,
-    stop_factor,
-    emergency,
-    kind,
-    at,
-    amp_factor,
-    omega_factor,
-    forced,
-):
-    """Random limits, motions and faults, drawn around the edge of what the rules allow (the
-    margin from 0.9 to 2 times a stop from the velocity limit, the stop time from 0.9 to 20
-    times the shortest the drive can make, forced motion up to 1.1 times the limits): either
-    the configuration is refused, or no true or measured position passes the hard limit and
-    the command is zero by the stop time."""
-    margin = margin_factor * _core.stop_distance(v_max, a_max, LAG, PERIOD)
+    tmp_path, soft, v_max, a_max, following, margin_factor, stop_factor, emergency, slower, kind, at,
+    amp_factor, omega_factor, forced,
+):  # fmt: skip
+    """Random limits inside the rig's, motions and faults, drawn around the edge of what the
+    rules allow (the margin from 0.9 to 2 times the larger of the two stop rules, the stop time
+    from 0.9 to 20 times the shortest the drive can make, forced motion up to 1.1 times the
+    limits), on a twin whose drive is 1 to 30 times slower than the rig file's τ: either the
+    configuration is refused, or no true or measured position passes the hard limit and the
+    command is zero by the stop time."""
+    margin = margin_factor * required_margin(v_max, a_max, LAG, PERIOD, following)
     stop_time = min(stop_factor * v_max / a_max, 2.0)
     sets = [
         f"supervisor.soft_travel_m={soft}", f"supervisor.hard_travel_m={soft + margin}",
         f"supervisor.max_velocity_m_s={v_max}", f"supervisor.max_accel_m_s2={a_max}",
+        f"supervisor.max_following_error_m={following}",
         f"supervisor.stop_time_s={stop_time}", f"supervisor.emergency_decel_m_s2={a_max * emergency}",
         f"duration_s={DURATION}", f'faults=[{{kind="{kind}", at_s={at}}}]',
+        f'twin.truth={{"loop.delay_s"={slower * _RIG.loop.delay_s}}}',
     ]  # fmt: skip
     if forced:
         amp = amp_factor * soft
@@ -93,9 +87,14 @@ def test_property_refused_or_the_stop_stays_inside_the_hard_travel(
         L = load_experiment(EX / "freqresp.toml", sets)
     except ConfigError:
         assert (
-            margin_factor < 1.0 + 1e-9 or stop_factor < 1.0 + 1e-9 or forced
-        )  # at the edge, rounding decides
+            margin_factor < 1.0 + 1e-9
+            or stop_factor < 1.0 + 1e-9
+            or forced
+            or soft + margin > _RIG.limits.hard_travel_m
+        )  # at the edge (rounding decides), or beyond the rig's own travel
+        event("refused")
         return
+    event("ran")
     out = tmp_path / "prop.h5"
     res = execute(L, out)
     with h5py.File(out, "r") as f:

@@ -13,10 +13,10 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from vivrig import _core
 from vivrig.errors import ConfigError
 from vivrig.experiments import two_axis
 from vivrig.runtime.experiment import load_experiment
+from vivrig.runtime.limits import required_margin
 from vivrig.runtime.run import execute
 from vivrig.shipped import find
 
@@ -81,10 +81,10 @@ LAG = 0.0075  # the stop lag of both axes on the reference rig, with its 2 ms of
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(
-    soft_x=st.floats(0.03, 0.2),
+    soft_x=st.floats(0.03, 0.09),
     margin_factor=st.floats(0.9, 2.0),
-    v_max=st.floats(0.3, 2.0),
-    a_max=st.floats(10.0, 80.0),
+    v_max=st.floats(0.3, 1.5),
+    a_max=st.floats(10.0, 30.0),
     channel=st.sampled_from(["x", "y"]),
     kind=st.sampled_from(["travel", "spike", "nan"]),
     at=st.floats(0.5, 4.0),
@@ -93,14 +93,15 @@ LAG = 0.0075  # the stop lag of both axes on the reference rig, with its 2 ms of
 def test_property_two_axes_refused_or_both_stop_inside_their_hard_travel(
     tmp_path, soft_x, margin_factor, v_max, a_max, channel, kind, at, forced
 ):
-    """Random in-line travel around the edge the stop rule allows, random limits, a fault on
-    either axis's encoder, free or forced two-axis motion: either the configuration is
-    refused, or neither axis's true position passes its hard travel and both commands are
-    zero by the stop time after the trip."""
-    need = _core.stop_distance(v_max, a_max, LAG, 1e-3)
+    """Random in-line travel around the edge the stop rules allow, random limits inside the
+    rig's, a fault on either axis's encoder, free or forced two-axis motion: either the
+    configuration is refused, or neither axis's true position passes its hard travel and both
+    commands are zero by the stop time after the trip."""
+    need = required_margin(v_max, a_max, LAG, 1e-3, 0.015)
     margin = margin_factor * need
     sets = [
-        f"supervisor.hard_travel_m={0.25 + 1.1 * need}",  # the cross-flow margin sound: the in-line one at the edge
+        "supervisor.soft_travel_m=0.15",
+        f"supervisor.hard_travel_m={0.15 + 1.1 * need}",  # the cross-flow margin sound: the in-line one at the edge
         "structure.inline={frequency_ratio=2.0}", "duration_s=6", f"supervisor.max_velocity_m_s={v_max}",
         f"supervisor.max_accel_m_s2={a_max}", f"supervisor.emergency_decel_m_s2={2 * a_max}",
         f"supervisor.stop_time_s={min(4 * v_max / a_max, 2.0)}",
@@ -115,7 +116,8 @@ def test_property_two_axes_refused_or_both_stop_inside_their_hard_travel(
     try:
         L = load_experiment(find("vcta/pluck.toml"), sets)
     except ConfigError:
-        assert margin_factor < 1.0 + 1e-9 or forced  # at the edge, or a trajectory past a limit
+        # at the edge, a trajectory past a limit, or beyond the rig's own in-line travel
+        assert margin_factor < 1.0 + 1e-9 or forced or soft_x + margin > 0.15
         event("refused")
         return
     event("ran")

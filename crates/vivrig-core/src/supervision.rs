@@ -66,6 +66,16 @@ impl Supervision {
         }
     }
 
+    /// Start each moving axis's integrated command at its measured position (`Supervisor::start_at`).
+    pub fn start_at(&mut self, s: &Sensors) {
+        for (i, sup) in self.axes[..self.moving].iter_mut().enumerate() {
+            let y = s.position(i);
+            if y.is_finite() {
+                sup.start_at(y);
+            }
+        }
+    }
+
     /// Command zero at once on every axis: an operator's second interrupt.
     pub fn halt(&mut self, t: f64, cause: Trip, value: f64) {
         for s in &mut self.axes[..self.moving] {

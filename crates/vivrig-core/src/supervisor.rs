@@ -211,6 +211,12 @@ impl Supervisor {
         }
     }
 
+    /// Start the integrated command at the drive's first measured position: a slide is where
+    /// its last run left it, and its following error counts from there.
+    pub fn start_at(&mut self, y: f64) {
+        self.y_cmd = y;
+    }
+
     /// The first trip: (reason, time, value).
     pub fn tripped(&self) -> Option<(Trip, f64, f64)> {
         self.events[0].map(|e| (e.cause, e.t, e.value))

@@ -87,6 +87,10 @@ def run_jobs(
     if batch is not None and batch < 1:
         raise ConfigError(f"--batch {batch}: allowed 1 or more runs per task")
     out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(
+            f"--out {out}: is a file, not a campaign folder; give a folder, e.g. {out.with_suffix('')}"
+        )
     files = {**(inputs or {}), **({"experiment": jobs[0].experiment} if jobs else {})}
     interrupts.clear()
     with folder_lock(out), interrupts.remembered():
@@ -161,5 +165,11 @@ def _run_locked(jobs, out: Path, ex: Executor, batch, progress, prov) -> list[di
     order = [k if k is not None else "invalid-" + j.name for j, k, _ in keyed]
     stopped_by = interrupts.name_of(0)
     # a run a stop signal kept from starting: not catalogued, so a resume runs it
-    never = {"status": "not-run", "reason": f"the campaign was interrupted by {stopped_by} first", "summary": {}}
-    return [rows.get(k) or {"hash": k, "name": j.name, **never} for (j, _, _), k in zip(keyed, order, strict=True)]
+    never = {
+        "status": "not-run",
+        "reason": f"the campaign was interrupted by {stopped_by} first",
+        "summary": {},
+    }
+    return [
+        rows.get(k) or {"hash": k, "name": j.name, **never} for (j, _, _), k in zip(keyed, order, strict=True)
+    ]

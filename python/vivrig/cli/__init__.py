@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from rich.text import Text
 
+from vivrig import exit_codes
 from vivrig.cli import (  # noqa: F401  (each registers its command)
     analyze,
     bode,
@@ -19,7 +20,6 @@ from vivrig.cli import (  # noqa: F401  (each registers its command)
     monitor,
     run,
 )
-from vivrig import exit_codes
 from vivrig.cli.app import app, err_console
 from vivrig.errors import VivrigError
 

@@ -18,6 +18,9 @@ def analyze(
     data: Annotated[Path, typer.Argument(help="run record RUN.h5 or DATA.csv (with DATA.toml beside it)")],
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
     cycles: Annotated[Path | None, typer.Option("--cycles", help="write the per-cycle table (CSV)")] = None,
+    force: Annotated[
+        bool, typer.Option("--force", help="let --cycles replace a file that is not a cycle table")
+    ] = False,
     U: Annotated[float | None, typer.Option("--U", help="towing speed [m/s]")] = None,
     D: Annotated[float | None, typer.Option("--D", help="diameter [m]")] = None,
     L: Annotated[float | None, typer.Option("--L", help="length [m]")] = None,
@@ -95,6 +98,15 @@ def analyze(
                  "amplifier_order": amplifier_order, "amplifier": amplifier}  # fmt: skip
     from vivrig.analysis.columns import parse_cli
 
+    if cycles is not None:  # before anything is read: the table may never replace the data
+        from vivrig.runtime.recorder import guard_output
+
+        def a_cycle_table(p: Path) -> bool:
+            with open(p, encoding="utf-8", errors="replace") as fh:
+                return fh.readline().startswith(",".join(CYCLE_COLUMNS[:2]))
+
+        guard_output(cycles, [data, data.with_suffix(".toml")], force=force, option="--cycles",
+                     replaceable=a_cycle_table)  # fmt: skip
     rec = load_record(data, overrides, parse_cli(column or [], carry or []) or None)
     if axis not in ("y", "x"):
         raise VivrigError(f"--axis {axis!r}: allowed: y (cross-flow) or x (in-line)")

@@ -131,7 +131,8 @@ def run_sweep(
             remedy = {
                 "missed deadlines": "the loop missed its deadlines: run it on a quieter machine, or allow "
                 "more with supervisor.max_missed_deadlines and supervisor.deadline_tolerance_periods",
-                "stale input": "the inputs stopped arriving: check the A/D link, or supervisor.max_stale_ticks",
+                "stale input": "the inputs stopped arriving: check the A/D link, or "
+                "supervisor.max_stale_ticks",
                 "backend fault": "the backend reported a fault of its own: see the reason above",
             }.get(trip, "lower a_max or amp_max")
             raise DataError(f"calibration run at {w:.4g} rad/s tripped the supervisor ({why}); {remedy}")

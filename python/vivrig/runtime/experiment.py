@@ -303,7 +303,9 @@ class Fault(_S):
 class Experiment(_S):
     rig: str
     mode: Literal["free", "forced", "freqresp", "pluck", "tow"]
-    duration_s: Pos = 60.0
+    # at least 1 s (a shorter run holds no cycle to analyse: 1e-9 s once gave a "valid" record
+    # of one sample), at most a day (1e300 s once wrote 746 MB in 20 s before anything stopped it)
+    duration_s: Annotated[float, Field(ge=1.0, le=86_400.0, allow_inf_nan=False)] = 60.0
     seed: Annotated[int, Field(ge=0, lt=2**63)] = 1
     fluid: str = "air"
     structure: StructureSpec = Field(default_factory=StructureSpec)

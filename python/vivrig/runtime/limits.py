@@ -105,6 +105,14 @@ def max_velocity_for(margin: float, decel: float, lag: float, period: float) -> 
     return decel * (-b + math.sqrt(b * b - 2.0 * c / decel))
 
 
+def required_margin(v: float, decel: float, lag: float, period: float, following: float) -> float:
+    """The soft-to-hard margin a stop from `v` needs: the larger of the rig model's rule and
+    the following-error bound (docs/runtime.md, "Limits refused at load time")."""
+    return max(
+        _core.stop_distance(v, decel, lag, period), following_stop_distance(v, decel, following, period)
+    )
+
+
 def check_supervisor(exp: Experiment, rig: Rig) -> None:
     sv = exp.supervisor
     T = rig.loop.period

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -58,41 +59,56 @@ def _series(group: h5py.Group, channels: tuple[Channel, ...]) -> dict[str, h5py.
 MAX_NAME_BYTES = 255
 
 
-def guard_output(out: str | Path, inputs: list[str | Path], *, force: bool = False) -> None:
-    """Refuse an output path that would lose data or cannot be written, before a run starts:
-    one of the run's own inputs (always), a file that is not a vivrig record (unless `force`),
-    a directory, a path under a file, a name the file system cannot hold."""
+def guard_output(
+    out: str | Path,
+    inputs: list[str | Path],
+    *,
+    force: bool = False,
+    option: str = "--out",
+    replaceable: Callable[[Path], bool] | None = None,
+) -> None:
+    """The one guard every file a command writes goes through, before anything is written:
+    never one of the command's own inputs, never an existing file that is not one of ours
+    (`replaceable`; a vivrig run record unless told otherwise) without `force`, never a
+    directory, a path under a file or a name the file system cannot hold. `option` names the
+    path in the message as the user gave it."""
     from vivrig.analysis.record import is_run_record
 
+    ours = replaceable or is_run_record
     p = Path(out)
     text = str(out)
     if "\0" in text:
-        raise ConfigError(f"--out {text!r}: a path cannot hold a NUL character")
+        raise ConfigError(f"{option} {text!r}: a path cannot hold a NUL character")
     long = [part for part in p.parts if len(part.encode("utf-8", "surrogateescape")) > MAX_NAME_BYTES]
     if long:
-        raise ConfigError(f"--out: the name {long[0][:40]!r}… is longer than {MAX_NAME_BYTES} bytes")
-    target = p.resolve()
+        raise ConfigError(f"{option}: the name {long[0][:40]!r}… is longer than {MAX_NAME_BYTES} bytes")
+    try:
+        target = p.resolve()
+    except OSError as err:
+        raise ConfigError(f"{option} {p}: {err.strerror}") from None
     for i in inputs:
         if target == Path(i).resolve():
-            raise ConfigError(f"--out {p}: that is this run's own input {i}; choose another file")
+            raise ConfigError(f"{option} {p}: that is this command's own input {i}; choose another file")
     if p.is_dir():
-        raise ConfigError(f"--out {p}: is a directory; give a file name such as {p / 'run.h5'}")
+        raise ConfigError(
+            f"{option} {p}: is a directory; give a file name such as {p / ('run' + (p.suffix or '.h5'))}"
+        )
     for parent in p.parents:
         if parent.exists():
             if not parent.is_dir():
-                raise ConfigError(f"--out {p}: {parent} is a file, not a directory")
+                raise ConfigError(f"{option} {p}: {parent} is a file, not a directory")
             break
-    if p.exists() and not force and not is_run_record(p):
+    if p.exists() and not force and not ours(p):
         raise ConfigError(
-            f"--out {p}: exists and is not a vivrig run record; refusing to overwrite it "
+            f"{option} {p}: exists and is not a file vivrig wrote; refusing to overwrite it "
             "(--force to replace it anyway)"
         )
     try:
         p.parent.mkdir(parents=True, exist_ok=True)
     except OSError as err:
-        raise ConfigError(f"--out {p}: cannot create {p.parent} ({err.strerror})") from None
+        raise ConfigError(f"{option} {p}: cannot create {p.parent} ({err.strerror})") from None
     if not os.access(p.parent, os.W_OK):
-        raise ConfigError(f"--out {p}: {p.parent} is not writable")
+        raise ConfigError(f"{option} {p}: {p.parent} is not writable")
 
 
 class RunRecorder:

@@ -14,9 +14,9 @@ from vivrig import _core
 from vivrig.design import Controller
 from vivrig.errors import ConfigError
 from vivrig.provenance import provenance
+from vivrig.runtime import interrupts
 from vivrig.runtime.channels import Channel, recorded
 from vivrig.runtime.configure import CHUNK, configure
-from vivrig.runtime import interrupts
 from vivrig.runtime.experiment import RunRequest
 from vivrig.runtime.recorder import guard_output
 from vivrig.runtime.sinks import RecordSink, Sink

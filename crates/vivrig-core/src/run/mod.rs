@@ -221,6 +221,16 @@ impl<B: Backend, C: Clock, L: Law> Run<B, C, L> {
 
         let read = self.backend.hw().read(&mut self.sensors);
         let s = self.sensors;
+        if self.k == 0 && read.is_ok() {
+            // the slide is where it is (a rig's last run left it there): the following
+            // error counts from its first reading, not from the configured start
+            self.sup.start_at(&s);
+            for (i, y) in self.y_cmd.iter_mut().enumerate().take(self.sup.axes()) {
+                if s.position(i).is_finite() {
+                    *y = s.position(i);
+                }
+            }
+        }
         let ex = mode.excitation(t, &mut self.soft_filter);
         let lift = s.lift_a + s.lift_b;
         // in forced mode the law is the prescribed trajectory (`Prescribed`), blind to force

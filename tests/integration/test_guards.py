@@ -1,0 +1,70 @@
+"""Outputs never clobber: every file a command writes goes through one guard, which refuses the
+command's own inputs, an existing file vivrig did not write (without --force), a directory and a
+campaign folder that is a file. Before it, `vivrig analyze X --cycles X` destroyed X (CSV and
+HDF5) and exited 0, and `campaign run base.toml --out base.toml` gave a FileExistsError."""
+
+import hashlib
+import shutil
+
+from conftest import run_cli
+
+
+def _digest(path):
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def test_analyze_refuses_to_write_its_cycle_table_over_its_own_input(record, tmp_path):
+    rec = tmp_path / "run.h5"
+    shutil.copy(record, rec)
+    before = _digest(rec)
+    p = run_cli("analyze", rec, "--cycles", rec)
+    assert p.returncode == 2 and "own input" in p.stderr and "Traceback" not in p.stderr
+    assert _digest(rec) == before
+
+
+def test_analyze_refuses_to_write_over_a_csv_it_reads_or_its_sidecar(tmp_path):
+    csv, side = tmp_path / "d.csv", tmp_path / "d.toml"
+    csv.write_text("t,y,lift\n0,0,0\n0.01,0.001,0.1\n")
+    side.write_text('mode = "free"\n')
+    for target in (csv, side):
+        before = _digest(target)
+        p = run_cli("analyze", csv, "--cycles", target)
+        assert p.returncode == 2 and "own input" in p.stderr, p.stderr
+        assert _digest(target) == before
+
+
+def test_analyze_replaces_only_its_own_tables_without_force(record, tmp_path):
+    note = tmp_path / "notes.csv"
+    note.write_text("my,own,notes\n")
+    p = run_cli("analyze", record, "--cycles", note)
+    assert (
+        p.returncode == 2 and "not a file vivrig wrote" in p.stderr and note.read_text() == "my,own,notes\n"
+    )
+    for bad, says in ((tmp_path, "is a directory"), (note / "x.csv", "is a file, not a directory")):
+        p = run_cli("analyze", record, "--cycles", bad)
+        assert p.returncode == 2 and says in p.stderr, p.stderr
+
+
+def test_a_campaign_folder_that_is_a_file_is_refused_by_name(tmp_path):
+    base = tmp_path / "base.toml"
+    from vivrig.shipped import example
+
+    base.write_text(
+        f'name = "b"\nexperiment = "{example("vcta/pluck.toml").as_posix()}"\n[matrix]\n"structure.zeta_c" = [0.01]\n'
+    )
+    before = _digest(base)
+    p = run_cli("campaign", "run", base, "--out", base)
+    assert p.returncode == 2 and "is a file, not a campaign folder" in p.stderr, p.stderr + p.stdout
+    assert _digest(base) == before
+
+
+def test_a_run_duration_outside_one_second_to_a_day_is_refused_by_name():
+    import pytest
+
+    from vivrig.errors import ConfigError
+    from vivrig.runtime.experiment import load_experiment
+    from vivrig.shipped import example
+
+    for bad, says in (("1e-9", "greater than or equal to 1"), ("1e300", "less than or equal to 86400")):
+        with pytest.raises(ConfigError, match=f"duration_s: Input should be {says}"):
+            load_experiment(example("vcta/pluck.toml"), [f"duration_s={bad}"])

@@ -47,7 +47,7 @@ LAG, PERIOD = stop_lag_s(_RIG), _RIG.loop.period
     margin_factor=st.floats(0.9, 2.0),
     stop_factor=st.floats(0.9, 20.0),
     emergency=st.floats(1.0, 2.0),
-    slower=st.floats(1.0, 30.0),
+    extra_periods=st.integers(0, 100),
     kind=st.sampled_from(["velocity", "travel", "spike", "nan"]),
     at=st.floats(0.0, 5.0),
     amp_factor=st.floats(0.01, 1.0),
@@ -55,13 +55,13 @@ LAG, PERIOD = stop_lag_s(_RIG), _RIG.loop.period
     forced=st.booleans(),
 )
 def test_property_refused_or_the_stop_stays_inside_the_hard_travel(
-    tmp_path, soft, v_max, a_max, following, margin_factor, stop_factor, emergency, slower, kind, at,
+    tmp_path, soft, v_max, a_max, following, margin_factor, stop_factor, emergency, extra_periods, kind, at,
     amp_factor, omega_factor, forced,
 ):  # fmt: skip
     """Random limits inside the rig's, motions and faults, drawn around the edge of what the
     rules allow (the margin from 0.9 to 2 times the larger of the two stop rules, the stop time
     from 0.9 to 20 times the shortest the drive can make, forced motion up to 1.1 times the
-    limits), on a twin whose drive is 1 to 30 times slower than the rig file's τ: either the
+    limits), on a twin whose drive lags 0 to 100 ms (up to 29 times τ) more than its rig file says: either the
     configuration is refused, or no true or measured position passes the hard limit and the
     command is zero by the stop time."""
     margin = margin_factor * required_margin(v_max, a_max, LAG, PERIOD, following)
@@ -72,7 +72,7 @@ def test_property_refused_or_the_stop_stays_inside_the_hard_travel(
         f"supervisor.max_following_error_m={following}",
         f"supervisor.stop_time_s={stop_time}", f"supervisor.emergency_decel_m_s2={a_max * emergency}",
         f"duration_s={DURATION}", f'faults=[{{kind="{kind}", at_s={at}}}]',
-        f'twin.truth={{"loop.delay_s"={slower * _RIG.loop.delay_s}}}',
+        f'twin.truth={{"loop.delay_s"={_RIG.loop.delay_s + extra_periods * PERIOD}}}',
     ]  # fmt: skip
     if forced:
         amp = amp_factor * soft

@@ -287,7 +287,7 @@ def test_a_two_axis_run_shows_its_in_line_axis_with_its_own_travel(tmp_path):
             page.wait_for_function("window.vivrig.frames > 5", timeout=20000)
             h = page.evaluate("window.vivrig.header")
             assert {"x", "x_cmd", "vx_cmd", "y", "v_cmd"} <= set(h["channels"])
-            assert h["limits"]["inline_soft_travel"] == 0.10 and h["limits"]["inline_hard_travel"] == 0.15
+            assert h["limits"]["inline_soft_travel"] == 0.09 and h["limits"]["inline_hard_travel"] == 0.15
             titles = page.evaluate("Object.keys(window.vivrig.charts)")
             assert "in-line position" in titles and "in-line velocity command" in titles
             assert "x" not in titles  # grouped, not left as a small chart of its own

@@ -24,6 +24,7 @@ import numpy as np
 from vivrig.config import Rig
 from vivrig.design.closed_loop import loop_gain_freq
 from vivrig.design.controller import Controller
+from vivrig.errors import DesignError
 
 STRUCTURAL_BAND = (50.0, 300.0)
 
@@ -94,7 +95,20 @@ def loop_margins(rig: Rig, ctrl: Controller, n_points: int = 4000) -> Margins:
     nothing about robustness (the sampled closed-loop eigenvalues decide stability).
     """
     w_hi = 0.999 * math.pi / ctrl.dt
-    w = np.geomspace(10.0 * ctrl.structure.omega_n, w_hi, n_points)
+    w_n = ctrl.structure.omega_n
+    if 10.0 * w_n > min(STRUCTURAL_BAND[1], w_hi):
+        # below 10 ω_n the simulated structure's own resonance dominates |L| (about 7 at the
+        # band's edge at ω_n = 45 rad/s), so the band's readings would judge the structure
+        # instead of the rig's modes
+        top = min(STRUCTURAL_BAND[1], w_hi)
+        raise DesignError(
+            f"structure.omega_n = {w_n:g} rad/s: compensation 'auto' keeps the loop away from the rig's "
+            f"structural modes, which it reads on {STRUCTURAL_BAND[0]:g}–{top:.4g} rad/s above 10 ω_n, "
+            f"where the simulated structure's own resonance no longer dominates; nothing of that band "
+            f"lies above {10 * w_n:g} rad/s; allowed with auto: omega_n <= {top / 10:.4g} rad/s "
+            "(another compensation above it)"
+        )
+    w = np.geomspace(10.0 * w_n, w_hi, n_points)
     L = loop_gain_freq(rig, ctrl, w)
     gm, pm, wpc, wgc = crossover_margins(L, w)
     d = np.abs(1.0 + L)

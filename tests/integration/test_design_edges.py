@@ -34,5 +34,5 @@ def test_a_free_tow_with_auto_at_35_rad_s_is_refused_by_name_and_without_auto_ru
             "--set", "duration_s=10")  # fmt: skip
     p = run_cli(*args, "--set", "design.compensation=auto")
     assert p.returncode == 2 and "allowed with auto: omega_n <= 30" in p.stderr and "Traceback" not in p.stderr, p.stderr
-    p = run_cli(*args, "--set", "design.compensation=lead")
+    p = run_cli(*args, "--set", "design.compensation=lead", "--set", "structure.zeta_c=0.05")
     assert p.returncode == 0 and "verdict valid" in p.stdout, p.stdout + p.stderr

@@ -25,7 +25,9 @@ def test_auto_designs_a_stable_loop_up_to_the_structural_band(rig, omega_n):
 @pytest.mark.parametrize("omega_n", [35.0, 100.0])
 def test_auto_above_a_tenth_of_the_band_is_refused_naming_the_limit(rig, omega_n):
     s = from_nondimensional(rig, m_star=4.0, zeta_c=0.02, omega_n=omega_n)
-    with pytest.raises(DesignError, match=rf"allowed with auto: omega_n <= {STRUCTURAL_BAND[1] / 10:g} rad/s"):
+    with pytest.raises(
+        DesignError, match=rf"allowed with auto: omega_n <= {STRUCTURAL_BAND[1] / 10:g} rad/s"
+    ):
         design_controller(rig, s, Compensation.auto)
 
 
@@ -33,6 +35,8 @@ def test_a_free_tow_with_auto_at_35_rad_s_is_refused_by_name_and_without_auto_ru
     args = ("run", "vcta/free.toml", "--out", tmp_path / "f.h5", "--set", "structure.omega_n=35",
             "--set", "duration_s=10")  # fmt: skip
     p = run_cli(*args, "--set", "design.compensation=auto")
-    assert p.returncode == 2 and "allowed with auto: omega_n <= 30" in p.stderr and "Traceback" not in p.stderr, p.stderr
+    assert (
+        p.returncode == 2 and "allowed with auto: omega_n <= 30" in p.stderr and "Traceback" not in p.stderr
+    ), p.stderr
     p = run_cli(*args, "--set", "design.compensation=lead", "--set", "structure.zeta_c=0.05")
     assert p.returncode == 0 and "verdict valid" in p.stdout, p.stdout + p.stderr

@@ -18,6 +18,7 @@ from vivrig.cli import (  # noqa: F401  (each registers its command)
     freqresp,
     latency,
     monitor,
+    repair,
     run,
 )
 from vivrig.cli.app import app, err_console

@@ -130,7 +130,7 @@ def info(record: Annotated[Path, typer.Argument(help="run record (HDF5)")]) -> N
 
 
 def _info_table(record: Path) -> Table:
-    from vivrig.analysis.record import open_h5
+    from vivrig.analysis.record import being_written, open_h5
 
     with open_h5(record) as f:
         a = f.attrs
@@ -138,6 +138,10 @@ def _info_table(record: Path) -> Table:
         table = Table(title=f"{record}")
         table.add_column("")
         table.add_column("", justify="left")
+        if being_written(record):
+            table.add_row(
+                "state", "left open by its writer (still running, or killed): `vivrig repair` seals it"
+            )
         for k in (
             "mode",
             "clock",

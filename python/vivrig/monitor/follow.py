@@ -48,15 +48,12 @@ class RecordFollower(threading.Thread):
             if not self.names:
                 self._discover(f)
             verdict = str(f.attrs.get("verdict", ""))
-            t = f["channels/t"]
-            t.refresh()
-            n = len(t)  # t is extended last: every other channel holds at least n samples
+            ds = [f[self._path(name)] for name in self.names]
+            for d in ds:
+                d.refresh()
+            n = min(len(d) for d in ds)  # mid-flush, some may have grown before the others
             if n > self.have:
-                cols = []
-                for name in self.names:
-                    d = f[self._path(name)]
-                    d.refresh()
-                    cols.append(np.asarray(d[self.have : n], dtype=float))
+                cols = [np.asarray(d[self.have : n], dtype=float) for d in ds]
                 self.store.append(np.column_stack(cols))
                 self.have = n
             if verdict in FINAL:

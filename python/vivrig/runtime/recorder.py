@@ -130,9 +130,6 @@ class RunRecorder:
             mine = tuple(c for c in channels if c.group == group)
             ds = _series(self.f.create_group(group), mine)
             self.columns += [(ds[c.name], c.column) for c in mine]
-        # `t` is extended last: a reader (or a killed writer's record) that sees t at length n
-        # finds every other channel at least that long
-        self.columns.sort(key=lambda dc: dc[0].name == "/channels/t")
         for k, v in attrs.items():
             self.f.attrs[k] = v
         # the constants as typed attributes too, for tools that read no JSON
@@ -174,10 +171,13 @@ class RunRecorder:
         """Write the chunk's unwritten samples, flushed (visible to SWMR readers, and on disk
         should the writer die); a full chunk starts the next."""
         lo, hi = self.written, self.written + self.fill - self.start
+        # every dataset extended and written, then one flush: a reader sees them all grow
+        # together, each as long as `t` (the dimension scale netCDF readers pad the others to);
+        # only a writer killed inside the flush leaves them unequal, which `vivrig repair` cuts
         for row, (d, _) in enumerate(self.columns):
             d.resize((hi,))
             d[lo:hi] = self.buf[row, self.start : self.fill]
-            d.flush()
+        self.f.flush()
         self.written = hi
         self.start = self.fill
         if self.fill == CHUNK_SAMPLES:

@@ -46,8 +46,11 @@ def _read_all(path: Path) -> dict[str, Any]:
                     "data": d[...],
                     "attrs": {k: v for k, v in d.attrs.items() if k not in SCALE_ATTRS},
                     "filters": {
-                        "chunks": d.chunks, "compression": d.compression, "compression_opts": d.compression_opts,
-                        "shuffle": d.shuffle, "fletcher32": d.fletcher32,
+                        "chunks": d.chunks,
+                        "compression": d.compression,
+                        "compression_opts": d.compression_opts,
+                        "shuffle": d.shuffle,
+                        "fletcher32": d.fletcher32,
                     },
                 }  # fmt: skip
             out["groups"][gname] = entry

@@ -372,6 +372,11 @@ def rig_from_dict(data: dict[str, Any], source: str = "<rig>") -> Rig:
 def read_toml(path: str | Path) -> dict[str, Any]:
     """Parse a TOML file; a missing file or bad TOML is a `ConfigError` that says where."""
     p = Path(path)
+    text = str(path)
+    if "\0" in text:
+        raise ConfigError(f"{text!r}: a path cannot hold a NUL character")
+    if any(len(part.encode("utf-8", "surrogateescape")) > 255 for part in p.parts):
+        raise ConfigError(f"{text[:80]!r}…: a name in this path is longer than 255 bytes")
     if not p.is_file():
         raise ConfigError(f"{p}: no such file")
     try:

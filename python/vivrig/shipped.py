@@ -33,7 +33,10 @@ def find(path: str | Path) -> Path:
     """`path` where it exists; else the shipped example of that name (``vcta/pluck.toml``
     from any directory); else `path` as given, for the reader to refuse by name."""
     p = Path(path)
-    if p.exists() or not (EXAMPLES / p).is_file():
+    try:
+        if p.exists() or not (EXAMPLES / p).is_file():
+            return p
+    except (OSError, ValueError):  # a name too long, a NUL: the reader names the problem
         return p
     return EXAMPLES / p
 

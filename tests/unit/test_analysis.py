@@ -284,7 +284,7 @@ def test_csv_with_sidecar_and_cli_overrides(tmp_path):
         ("t,y,lift\n0,1,x\n", None, "malformed CSV"),
         ("t,y,lift\n" + "".join(f"{i / 400},{math.sin(i / 80)},{math.cos(i / 80)}\n" for i in range(400)), "U = 0.25\n", "D: missing"),
         ("t,y,lift\n" + "".join(f"{i / 400},{math.sin(i / 80)},{math.cos(i / 80)}\n" for i in range(400)),
-         "U = 0.25\nD = -1\nL = 2\nrho = 1000\nmass_outside = 8\nm_star = 4\nomega_n = 5\n", "D: Input should be greater than 0"),
+         "U = 0.25\nD = -1\nL = 2\nrho = 1000\nmass_outside = 8\nm_star = 4\nomega_n = 5\n", "D: Input should be greater than or equal to 0.001"),
         ("t,y,lift\n" + "".join(f"{i / 400},{math.sin(i / 80)},{math.cos(i / 80)}\n" for i in range(400)),
          "U = 0.25\nD = 0.0762\nL = 2\nrho = 1000\nmass_outside = 8\nm_star = 4\nomega_n = 5\namplifier_cutoff_hz = 33\n",
          "amplifier_cutoff_hz and amplifier_order go together"),

@@ -19,6 +19,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from vivrig.config import Ranged
 from vivrig.errors import DataError, VivrigError
 from vivrig.physics import displaced_volume
 from vivrig.runtime.channels import CHANNELS
@@ -35,14 +36,20 @@ class Constants(BaseModel):
     # strict: a boolean or a quoted number in a sidecar is refused, not read as a number
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
-    U: NonNeg = Field(description="towing speed [m/s]; 0 for tests in still air")
-    D: Pos = Field(description="cylinder diameter [m]")
-    L: Pos = Field(description="cylinder length [m]")
-    rho: Pos = Field(description="fluid density [kg/m³]")
-    mass_outside: NonNeg = Field(description="mass outside the load cells, M_c [kg]")
-    m_star: Pos = Field(description="mass ratio of the simulated structure")
-    omega_n: Pos = Field(description="simulated natural frequency ω_n [rad/s]")
-    nu: Pos = Field(1.0e-6, description="kinematic viscosity [m²/s]")
+    # each in the range a rig file allows for the same quantity (vivrig.config): a sidecar's
+    # m_star = 1e308 is a typo, not a structure
+    U: Annotated[float, Ranged(0.0, 20.0)] = Field(description="towing speed [m/s]; 0 for tests in still air")
+    D: Annotated[float, Ranged(1e-3, 10.0)] = Field(description="cylinder diameter [m]")
+    L: Annotated[float, Ranged(1e-3, 100.0)] = Field(description="cylinder length [m]")
+    rho: Annotated[float, Ranged(0.1, 2e4)] = Field(description="fluid density [kg/m³]")
+    mass_outside: Annotated[float, Ranged(0.0, 1e5)] = Field(
+        description="mass outside the load cells, M_c [kg]"
+    )
+    m_star: Annotated[float, Ranged(1e-3, 1e4)] = Field(description="mass ratio of the simulated structure")
+    omega_n: Annotated[float, Ranged(1e-3, 1e4)] = Field(
+        description="simulated natural frequency ω_n [rad/s]"
+    )
+    nu: Annotated[float, Ranged(1e-8, 1e-2)] = Field(1.0e-6, description="kinematic viscosity [m²/s]")
     amplifier_cutoff_hz: Pos | None = Field(
         None, description="load-cell amplifier low-pass cut-off [Hz]; its phase lag is matched"
     )
@@ -266,7 +273,41 @@ def load_csv(
             'then matches the lag), or amplifier = "none" if the forces were not low-passed or '
             "are already corrected (CLI: --amplifier-cutoff-hz and --amplifier-order, or --amplifier none)"
         )
+    plausible_units(cols, constants, p, where)
     return Record(constants=constants, source=str(p), carried=carried, **cols)  # type: ignore[arg-type]
+
+
+# what a towing-tank record's SI values can be: samples 10 µs to 0.2 s apart, motion within
+# 5 D of its mean (the largest VIV responses reach 1.5–2 D)
+SAMPLE_STEP_S = (1e-5, 0.2)
+MAX_EXCURSION_D = 5.0
+
+
+def plausible_units(cols: dict[str, np.ndarray], c: Constants, p: Path, where: str) -> None:
+    """Refuse a CSV whose time or position, read as SI, cannot be a towing-tank run, and name the
+    unit it most likely is: a time in ms (step 2.5 at 400 Hz) or a position in mm (A/D in the
+    hundreds) once gave ω = 0.004 rad/s, C_m = 874 932 and A/D = 654 without a word."""
+    t, y = cols["t"], cols["y"]
+    if len(t) > 1:
+        step = float(np.median(np.diff(t)))
+        if step > SAMPLE_STEP_S[1]:
+            unit = "ms" if step * 1e-3 <= SAMPLE_STEP_S[1] else "a unit other than s"
+            raise DataError(
+                f"{p}: t looks like {unit}: its step is {step:.4g}, which in seconds is one sample every "
+                f"{step:.4g} s (allowed {SAMPLE_STEP_S[0]:g}–{SAMPLE_STEP_S[1]:g} s); state its unit in "
+                f'{where}: [columns] t = {{ name = "t", unit = "ms" }}'
+            )
+    if len(y):
+        excursion = float(np.max(np.abs(y - np.mean(y)))) / c.D
+        if excursion > MAX_EXCURSION_D:
+            scales = (("cm", 1e-2), ("mm", 1e-3))
+            guess = next((u for u, f in scales if excursion * f <= MAX_EXCURSION_D), None)
+            unit = f"y looks like {guess}" if guess else "y is not in metres"
+            raise DataError(
+                f"{p}: {unit}: it moves {excursion:.4g} D from its mean with D = {c.D:g} m (a cylinder "
+                f"moves at most about 2 D; allowed <= {MAX_EXCURSION_D:g} D); state its unit in {where}: "
+                f'[columns] y = {{ name = "y", unit = "{guess or "mm"}" }}'
+            )
 
 
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
@@ -360,6 +401,10 @@ def open_h5(path: str | Path):
     import h5py
 
     p = Path(path)
+    long = [part for part in p.parts if len(part.encode("utf-8", "surrogateescape")) > 255]
+    if long or "\0" in str(p):
+        why = f"the name {long[0][:40]!r}… is longer than 255 bytes" if long else "a path cannot hold a NUL"
+        raise DataError(f"{str(p)[:80]!r}: {why}")
     if not p.is_file():
         raise DataError(f"{p}: no such file")
     size = p.stat().st_size
@@ -463,6 +508,22 @@ def record_in_memory(channels: dict[str, np.ndarray], attrs: dict[str, Any], sou
     return record_from({n: channels[f"channels/{n}"] for n in names}, attrs, source)
 
 
+def json_table(attrs: Any, key: str, source: str) -> dict[str, Any]:
+    """A root attribute that holds a JSON object (`constants`, `timing`, `inline`), as a dict;
+    absent, an empty one. Anything else is a named error, never an AttributeError later."""
+    text = attrs.get(key, "{}") or "{}"
+    try:
+        got = json.loads(text)
+    except (TypeError, json.JSONDecodeError):
+        raise DataError(f"{source}: root attribute '{key}' is not JSON") from None
+    if not isinstance(got, dict):
+        raise DataError(
+            f"{source}: root attribute '{key}' is JSON of type {type(got).__name__}; allowed: an object "
+            "({...}, docs/run-format.md)"
+        )
+    return got
+
+
 def record_from(
     cols: dict[str, np.ndarray], attrs: dict[str, Any], source: str, overrides: dict[str, Any] | None = None
 ) -> Record:
@@ -470,16 +531,10 @@ def record_from(
     from an HDF5 file or held in memory by a run's `ArraySink`."""
     n = min(len(c) for c in cols.values())
     cols = {k: v[:n] for k, v in cols.items()}  # a record cut short by a crash: common length
-    try:
-        consts = json.loads(attrs.get("constants", "{}"))
-    except (TypeError, json.JSONDecodeError):
-        raise DataError(f"{source}: root attribute 'constants' is not JSON") from None
+    consts = json_table(attrs, "constants", source)
     extra: dict[str, Any] = {k: attrs[k] for k in ("mode", "verdict", "abort_reason") if k in attrs}
     if "inline" in attrs:  # a two-axis run: the in-line structure's m*_x, ζ_x, ω_nx
-        try:
-            extra["inline"] = json.loads(attrs["inline"])
-        except (TypeError, json.JSONDecodeError):
-            raise DataError(f"{source}: root attribute 'inline' is not JSON") from None
+        extra["inline"] = json_table(attrs, "inline", source)
     if extra.get("mode") == "pluck":
         extra["release_s"] = _pluck_release_s(attrs.get("config"), Path(source))
     consts.update({k: v for k, v in (overrides or {}).items() if v is not None})

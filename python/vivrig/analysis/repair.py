@@ -18,12 +18,14 @@ from typing import Any
 
 import numpy as np
 
-from vivrig.analysis.record import being_written, bounded_read, open_h5
+from vivrig.analysis.record import being_written, bounded_read, json_table, open_h5
 from vivrig.errors import DataError
 
 
 @dataclass(frozen=True)
 class Repaired:
+    """What `repair` did: the sealed record, where the original went, and the samples kept."""
+
     path: Path
     backup: Path
     kept: int  # samples in the sealed record
@@ -118,7 +120,10 @@ def _write(path: Path, content: dict[str, Any], n: int, found: int) -> None:
                         ds.dims[0].attach_scale(made["t"])
         for k, v in content["attrs"].items():
             f.attrs[k] = v
-        timing = _json(content["attrs"].get("timing", "{}"))
+        try:
+            timing = json_table(content["attrs"], "timing", str(path))
+        except DataError:  # a repair keeps what it can: a damaged timing becomes an empty one
+            timing = {}
         timing["repaired"] = {"kept_samples": n, "found_samples": found}
         f.attrs["timing"] = json.dumps(timing)
         f.attrs["n_samples"] = n
@@ -128,11 +133,3 @@ def _write(path: Path, content: dict[str, Any], n: int, found: int) -> None:
         )
         f.flush()
         f.attrs["verdict"] = "aborted"
-
-
-def _json(text: Any) -> dict[str, Any]:
-    try:
-        got = json.loads(text)
-    except (TypeError, ValueError):
-        return {}
-    return got if isinstance(got, dict) else {}

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
@@ -12,7 +11,6 @@ from rich.text import Text
 
 from vivrig import exit_codes
 from vivrig.cli.app import app, console
-from vivrig.errors import DataError
 
 
 @app.command()
@@ -130,7 +128,7 @@ def info(record: Annotated[Path, typer.Argument(help="run record (HDF5)")]) -> N
 
 
 def _info_table(record: Path) -> Table:
-    from vivrig.analysis.record import being_written, open_h5
+    from vivrig.analysis.record import being_written, json_table, open_h5
 
     with open_h5(record) as f:
         a = f.attrs
@@ -158,10 +156,7 @@ def _info_table(record: Path) -> Table:
         for k in ("git_commit", "date_utc", "rig_sha256"):
             if "provenance" in f and k in f["provenance"].attrs:
                 table.add_row(k, str(f["provenance"].attrs[k]))
-        try:
-            timing = json.loads(a.get("timing", "{}") or "{}")
-        except json.JSONDecodeError:
-            raise DataError(f"{record}: root attribute 'timing' is not JSON") from None
+        timing = json_table(a, "timing", str(record))
         if timing.get("compute_s"):
             table.add_row("compute p99", f"{timing['compute_s']['p99'] * 1e6:.2f} µs")
         if "supervisor_state" in timing:

@@ -539,5 +539,10 @@ def load_experiment(
         rig_name = Experiment.model_validate(data).rig
     except ValidationError as err:
         raise ConfigError(_format_validation_error(str(p), err)) from None
-    rig_path = (p.parent / rig_name).resolve()
+    if "\0" in rig_name:
+        raise ConfigError(f"{p}: rig: {rig_name!r}: a path cannot hold a NUL character")
+    try:
+        rig_path = (p.parent / rig_name).resolve()
+    except OSError as err:
+        raise ConfigError(f"{p}: rig: {rig_name[:80]!r}: {err.strerror}") from None
     return RunRequest(data, str(p), read_toml(rig_path), str(rig_path))

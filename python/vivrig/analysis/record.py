@@ -12,6 +12,7 @@ record (docs/run-format.md) carries all of this itself.
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -250,9 +251,13 @@ def load_csv(
     if absent:
         raise DataError(f"{p}: columns.carry names {', '.join(absent)}, which the header lacks")
     try:
-        data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
+        with warnings.catch_warnings():  # an empty file is named below, not warned about
+            warnings.simplefilter("ignore", UserWarning)
+            data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
     except ValueError as err:
         raise DataError(f"{p}: malformed CSV data: {err}") from None
+    if data.shape[0] == 0:
+        raise DataError(f"{p}: a header and no data rows")
     if data.shape[1] != len(names):
         raise DataError(f"{p}: {data.shape[1]} columns of data but {len(names)} names in the header")
     consts.update({k: v for k, v in (overrides or {}).items() if v is not None})
@@ -300,8 +305,9 @@ def plausible_units(cols: dict[str, np.ndarray], c: Constants, p: Path, where: s
     if len(y):
         excursion = float(np.max(np.abs(y - np.mean(y)))) / c.D
         if excursion > MAX_EXCURSION_D:
-            scales = (("cm", 1e-2), ("mm", 1e-3))
-            guess = next((u for u, f in scales if excursion * f <= MAX_EXCURSION_D), None)
+            # the unit that puts the motion where VIV responses lie (up to about 2 D)
+            scales = (("mm", 1e-3), ("cm", 1e-2))
+            guess = next((u for u, f in scales if 1e-3 <= excursion * f <= 2.0), None)
             unit = f"y looks like {guess}" if guess else "y is not in metres"
             raise DataError(
                 f"{p}: {unit}: it moves {excursion:.4g} D from its mean with D = {c.D:g} m (a cylinder "

@@ -295,6 +295,14 @@ def plausible_units(cols: dict[str, np.ndarray], c: Constants, p: Path, where: s
     t, y = cols["t"], cols["y"]
     if len(t) > 1:
         step = float(np.median(np.diff(t)))
+        if not step > 0:
+            raise DataError(f"{p}: t does not increase (its median step is {step:.4g}); t is time in seconds")
+        if step < SAMPLE_STEP_S[0]:
+            raise DataError(
+                f"{p}: t's step is {step:.4g} s, a sample rate of {1 / step:.4g} Hz (allowed steps "
+                f"{SAMPLE_STEP_S[0]:g}–{SAMPLE_STEP_S[1]:g} s); is t in seconds? State its unit in {where}: "
+                '[columns] t = { name = "t", unit = "s" }'
+            )
         if step > SAMPLE_STEP_S[1]:
             unit = "ms" if step * 1e-3 <= SAMPLE_STEP_S[1] else "a unit other than s"
             raise DataError(

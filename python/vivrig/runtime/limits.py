@@ -56,6 +56,8 @@ def check_within_rig(exp: Experiment, rig: Rig, rig_source: str) -> None:
     """Every rig-owned limit of the experiment at or inside the rig's own, and the supervisor's
     velocity and braking within what a bus drive is written to do."""
     for table, key, rig_key, what in RIG_OWNED:
+        if table == "tow" and exp.twin.rig_free:  # an ideal structure towed in a virtual tank
+            continue
         got, own = getattr(getattr(exp, table), key), getattr(rig.limits, rig_key)
         if got > own:
             raise ConfigError(

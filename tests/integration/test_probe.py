@@ -30,7 +30,8 @@ def _csv(folder, t_scale=1.0, y_scale=1.0, sidecar=SIDECAR):
     lift = 2.0 * np.cos(5.0 * t)
     csv = folder / "d.csv"
     csv.write_text(
-        "t,y,lift\n" + "".join(f"{a * t_scale},{b * y_scale},{c}\n" for a, b, c in zip(t, y, lift))
+        "t,y,lift\n"
+        + "".join(f"{a * t_scale},{b * y_scale},{c}\n" for a, b, c in zip(t, y, lift, strict=True))
     )
     (folder / "d.toml").write_text(sidecar)
     return csv

@@ -181,8 +181,10 @@ def harvester_in_water(folder: Path, zeta_h: float = 0.01) -> dict[str, float]:
 HARDENING_IN_WATER, SOFTENING_IN_WATER = 60.0, -8.0  # k₃/k₁ [1/m²]: ω_eq/ω_n ≈ 1.15 and 0.98 at A* ≈ 1.1
 WATER_OMEGA_NS = tuple(round(2.6 + 0.2 * i, 2) for i in range(13))  # V_rn 4.1 to 7.9 at 0.25 m/s
 # a softening spring keeps its well beyond the hard travel only if that travel is short
-SOFTENING_SUPERVISOR = ("supervisor.hard_travel_m=0.18", "supervisor.soft_travel_m=0.15",
-                        "supervisor.max_velocity_m_s=1.0", "supervisor.max_following_error_m=0.01")  # fmt: skip
+SOFTENING_SUPERVISOR = (
+    "supervisor.hard_travel_m=0.18", "supervisor.soft_travel_m=0.15", "supervisor.max_velocity_m_s=1.0",
+    "supervisor.max_following_error_m=0.01",
+)  # fmt: skip
 
 
 def duffing_in_water(

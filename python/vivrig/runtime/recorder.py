@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -18,7 +19,7 @@ import h5py
 import numpy as np
 
 from vivrig import __version__
-from vivrig.errors import ConfigError
+from vivrig.errors import ConfigError, VivrigError
 from vivrig.runtime.channels import Channel
 
 # Chunked, each chunk written once: the recorder keeps the samples of a chunk not yet full
@@ -111,6 +112,34 @@ def guard_output(
         raise ConfigError(f"{option} {p}: {p.parent} is not writable")
 
 
+# kept free on the record's disk for sealing it (sample count, verdict, timing, metadata)
+RESERVE_BYTES = 1 << 20
+
+
+class RecordFull(VivrigError):
+    """The record's disk cannot take the next block: nothing more is written, and the record
+    keeps every block written so far."""
+
+
+def record_bytes(n_samples: int, n_columns: int) -> int:
+    """Bytes a record of `n_samples` needs at most: every column as float64 before compression
+    (compression takes a free-vibration record to about half: 25.8 against 52.5 MB per 1 000 s)."""
+    return n_samples * n_columns * 8
+
+
+def check_free_space(out: str | Path, n_samples: int, n_columns: int) -> None:
+    """Refuse a run whose record cannot fit on its disk before it starts, with the numbers."""
+    p = Path(out)
+    need = record_bytes(n_samples, n_columns) + RESERVE_BYTES
+    free = shutil.disk_usage(p.parent if p.parent.exists() else Path.cwd()).free
+    if free < need:
+        raise ConfigError(
+            f"--out {p}: the record needs up to {need / 1e6:.3g} MB ({n_samples} samples × {n_columns} "
+            f"channels × 8 B before compression, and {RESERVE_BYTES / 1e6:.3g} MB to seal it), but its disk "
+            f"has {free / 1e6:.3g} MB free; free some space, write elsewhere, or shorten duration_s"
+        )
+
+
 class RunRecorder:
     def __init__(
         self,
@@ -130,6 +159,7 @@ class RunRecorder:
             mine = tuple(c for c in channels if c.group == group)
             ds = _series(self.f.create_group(group), mine)
             self.columns += [(ds[c.name], c.column) for c in mine]
+        self._t = next(i for i, (d, _) in enumerate(self.columns) if d.name == "/channels/t")
         for k, v in attrs.items():
             self.f.attrs[k] = v
         # the constants as typed attributes too, for tools that read no JSON
@@ -171,6 +201,15 @@ class RunRecorder:
         """Write the chunk's unwritten samples, flushed (visible to SWMR readers, and on disk
         should the writer die); a full chunk starts the next."""
         lo, hi = self.written, self.written + self.fill - self.start
+        free = shutil.disk_usage(self.path.parent).free
+        need = record_bytes(hi - lo, len(self.columns)) + RESERVE_BYTES
+        if free < need:  # before HDF5 meets a full disk, which leaves its file in a state it cannot close
+            t_end = float(self.columns[self._t][0][lo - 1]) if lo else 0.0
+            raise RecordFull(
+                f"{self.path}: its disk has {free / 1e6:.3g} MB free, less than the next block's "
+                f"{(need - RESERVE_BYTES) / 1e6:.3g} MB and the {RESERVE_BYTES / 1e6:.3g} MB kept to seal it; "
+                f"the record keeps the {lo} samples written (t <= {t_end:.3f} s)"
+            )
         # every dataset extended and written, then one flush: a reader sees them all grow
         # together, each as long as `t` (the dimension scale netCDF readers pad the others to);
         # only a writer killed inside the flush leaves them unequal, which `vivrig repair` cuts
@@ -184,11 +223,14 @@ class RunRecorder:
             self.fill = self.start = 0
         self.last_write = time.monotonic()
 
-    def finish(self, verdict: str, abort_reason: str, timing: dict[str, Any]) -> None:
+    def finish(self, verdict: str, abort_reason: str, timing: dict[str, Any], flush: bool = True) -> None:
         """Seal the record: the sample count, then the verdict, last, so that a record with a
-        final verdict is one whose every dataset was written to its end."""
-        if self.fill > self.start:
+        final verdict is one whose every dataset was written to its end. Without `flush` (its
+        disk is full) the samples not yet written are left out and the count is what was."""
+        if flush and self.fill > self.start:
             self._write()
+        if not flush:
+            self.n = self.written
         # attributes cannot change in SWMR write mode: reopen without it to finalize
         self.f.close()
         with h5py.File(self.path, "r+", libver="latest") as f:

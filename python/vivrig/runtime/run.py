@@ -4,6 +4,7 @@ fans what it drains out to the sinks and writes the record."""
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -18,7 +19,7 @@ from vivrig.runtime import interrupts
 from vivrig.runtime.channels import Channel, recorded
 from vivrig.runtime.configure import CHUNK, configure
 from vivrig.runtime.experiment import RunRequest
-from vivrig.runtime.recorder import guard_output
+from vivrig.runtime.recorder import check_free_space, guard_output
 from vivrig.runtime.sinks import RecordSink, Sink
 
 
@@ -60,9 +61,13 @@ def execute(
     has the request's controller."""
     sinks = list(sinks)
     runner, c = runner_for(L, controller, realtime=realtime)
+    record: RecordSink | None = None
     if out is not None:
         guard_output(out, list(L.inputs.values()), force=force)
-        sinks.insert(0, RecordSink(out, provenance=provenance(dict(L.inputs))))
+        n_samples = math.ceil(L.exp.duration_s * L.rig.loop.log_rate_hz) + 1
+        check_free_space(out, n_samples, len(recorded(axes=c.axes)))
+        record = RecordSink(out, provenance=provenance(dict(L.inputs)))
+        sinks.insert(0, record)
     attrs = c.attrs | {"clock": runner.clock, "backend": runner.backend}
     for s in sinks:  # a sink that offers a stop (the monitor's) may ask the supervisor for one
         if hasattr(s, "attach_stop"):
@@ -92,6 +97,9 @@ def execute(
         if interrupted is not None:  # the supervisor stopped it; the record says who asked
             outcome["interrupted_by"] = interrupted
             outcome["reason"] = f"interrupted by {interrupted}: {outcome['reason']}"
+        if record is not None and record.failed is not None:  # the disk filled: it could not go on
+            outcome["verdict"], outcome["record_failed"] = "failed", record.failed
+            outcome["reason"] = f"the record could not be written on: {record.failed}; {outcome['reason']}"
         verdict, reason = outcome["verdict"], outcome["reason"]
         live = [s for s in sinks if s.live]
         for s in live:  # first, so that what they missed goes into the record

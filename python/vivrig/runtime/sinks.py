@@ -13,11 +13,13 @@ from __future__ import annotations
 import queue
 import threading
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from vivrig.errors import DataError
 from vivrig.runtime.channels import Channel
 
 if TYPE_CHECKING:
@@ -45,6 +47,13 @@ class RecordSink:
         self.path = Path(path)
         self.provenance = provenance
         self.rec: RunRecorder | None = None
+        # why the record stopped taking samples (a full disk), if it did; the run stops with it
+        self.failed: str | None = None
+        self._stop: Callable[[], None] | None = None
+
+    def attach_stop(self, stop: Callable[[], None]) -> None:
+        """A record that cannot be written on asks the supervisor to stop the run."""
+        self._stop = stop
 
     def open(self, channels: tuple[Channel, ...], attrs: dict[str, Any]) -> None:
         from vivrig.runtime.recorder import RunRecorder
@@ -52,12 +61,27 @@ class RecordSink:
         self.rec = RunRecorder(self.path, attrs, channels, provenance=self.provenance)
 
     def write(self, block: np.ndarray) -> None:
+        from vivrig.runtime.recorder import RecordFull
+
         assert self.rec is not None, "opened before it is written"
-        self.rec.append(block)
+        if self.failed is not None:
+            return
+        try:
+            self.rec.append(block)
+        except RecordFull as err:
+            self.failed = str(err)
+            if self._stop is not None:
+                self._stop()
 
     def close(self, verdict: str, reason: str, outcome: dict[str, Any]) -> None:
         assert self.rec is not None, "opened before it is closed"
-        self.rec.finish(verdict, reason, outcome)
+        try:
+            self.rec.finish(verdict, reason, outcome, flush=self.failed is None)
+        except (OSError, RuntimeError) as err:
+            raise DataError(
+                f"{self.path}: the record could not be sealed ({err}); `vivrig repair {self.path}` keeps "
+                "every block written"
+            ) from None
 
     def abort(self) -> None:
         if self.rec is not None:

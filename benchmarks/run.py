@@ -39,6 +39,9 @@ water-features  the water model against published free-vibration features: the e
 wake-oscillator  the candidate the water model was chosen against: Facchinetti et al.'s (2004) wake
           oscillator on the same ideal structure, with its published γ = 0.8 and refitted γ = 0.3,
           swept at m* = 4 and 10 and over mass–damping (docs/fluid-models.md).
+soak      a real-time run for 30 minutes (VIVRIG_SOAK_MINUTES) with the monitor open in Chromium
+          and three more WebSocket clients: the run process's RSS growth (goal: none beyond 1 %),
+          its CPU, and the loop's overruns and missed deadlines over time.
 margins   a design's gain and phase margins read off its frequency grid against python-control's
           `stability_margins` on the same response, in the same process.
 cli       start-up of `vivrig --version` and `vivrig --help` as a user types them (a new Python
@@ -472,6 +475,73 @@ def _display_latency(duration: float = 15.0) -> dict:
             "p95_ms": float(np.percentile(lat, 95) * 1e3)}  # fmt: skip
 
 
+def _rss_and_cpu(pid: int) -> tuple[float, float]:
+    """The process's resident memory [MB] and its CPU time so far [s], from /proc."""
+    with open(f"/proc/{pid}/status") as fh:
+        rss = next(int(line.split()[1]) for line in fh if line.startswith("VmRSS:")) / 1024.0
+    with open(f"/proc/{pid}/stat") as fh:
+        fields = fh.read().rsplit(")", 1)[1].split()
+    return rss, (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def bench_soak(minutes: float | None = None, every_s: float = 30.0) -> dict:
+    """A real-time forced run for `minutes` (VIVRIG_SOAK_MINUTES, 30 by default) with its
+    monitor open in Chromium and three more WebSocket clients: the run process's RSS and CPU
+    over time, and the loop's ticks, overruns and missed deadlines as the page shows them.
+    RSS growth is measured from the end of the first tenth (start-up: imports, first buffers)."""
+    import shutil
+    import subprocess
+    import sys
+
+    from playwright.sync_api import sync_playwright
+
+    minutes = float(os.environ.get("VIVRIG_SOAK_MINUTES", "30")) if minutes is None else minutes
+    port = 8798
+    cmd = [sys.executable, "-m", "vivrig.cli", "run", "examples/vcta/forced.toml", "--realtime",
+           "--set", f"duration_s={minutes * 60 + 20}", "--set", "supervisor.max_missed_deadlines=100000000",
+           "--set", "supervisor.deadline_tolerance_periods=1000", "--out", "/tmp/vivrig-soak.h5", "--force",
+           "--monitor", "--monitor-at", f"127.0.0.1:{port}"]  # fmt: skip
+    run = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    time.sleep(5.0)
+    clients = subprocess.Popen([sys.executable, "-c", _CLIENTS, f"ws://127.0.0.1:{port}/ws", "3"])
+    samples = []
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=shutil.which("chromium"), args=["--no-sandbox"])
+        page = browser.new_page()
+        page.goto(f"http://127.0.0.1:{port}/")
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < minutes * 60 and run.poll() is None:
+            rss, cpu = _rss_and_cpu(run.pid)
+            tm = page.evaluate("(window.vivrig.header && window.vivrig.header.timing) || {}")
+            samples.append(
+                {
+                    "t_s": time.monotonic() - t0,
+                    "rss_mb": rss,
+                    "cpu_s": cpu,
+                    "frames": page.evaluate("window.vivrig.frames"),
+                    **{k: tm.get(k) for k in ("ticks", "overruns", "missed_deadlines")},
+                }
+            )
+            time.sleep(every_s)
+        browser.close()
+    clients.kill()
+    run.terminate()  # a controlled stop through the supervisor (SIGTERM)
+    run.wait(60)
+    settled = samples[max(1, len(samples) // 10)]
+    last = samples[-1]
+    dt = last["t_s"] - samples[0]["t_s"]
+    return {
+        "minutes": dt / 60.0,
+        "rss_mb_start": samples[0]["rss_mb"], "rss_mb_settled": settled["rss_mb"],
+        "rss_mb_end": last["rss_mb"],
+        "rss_growth_after_settling": last["rss_mb"] / settled["rss_mb"] - 1.0,
+        "cpu_core_share": (last["cpu_s"] - samples[0]["cpu_s"]) / dt if dt > 0 else None,
+        "ticks": last["ticks"], "overruns": last["overruns"], "missed_deadlines": last["missed_deadlines"],
+        "page_frames": last["frames"], "run_exit_code": run.returncode,
+        "samples": samples, "target": {"rss_growth": 0.01},
+    }  # fmt: skip
+
+
 def bench_monitor() -> dict:
     base, five = _server_cpu(0), _server_cpu(5)
     off, on = _compute_per_tick(False), _compute_per_tick(True)
@@ -778,6 +848,7 @@ if __name__ == "__main__":
         "margins": bench_margins,
         "demo": bench_demo,
         "monitor": bench_monitor,
+        "soak": bench_soak,
         "bus": bench_bus,
         "bus-identify": bench_bus_identify,
         "veth": bench_veth,

@@ -68,3 +68,17 @@ def test_a_run_duration_outside_one_second_to_a_day_is_refused_by_name():
     for bad, says in (("1e-9", "greater than or equal to 1"), ("1e300", "less than or equal to 86400")):
         with pytest.raises(ConfigError, match=f"duration_s: Input should be {says}"):
             load_experiment(example("vcta/pluck.toml"), [f"duration_s={bad}"])
+
+
+def test_calibrate_never_writes_over_its_rig_or_a_file_it_did_not_write(tmp_path):
+    from vivrig.shipped import example
+
+    rig = tmp_path / "rig.toml"
+    shutil.copy(example("vcta/rig.toml"), rig)
+    before = _digest(rig)
+    p = run_cli("calibrate", rig, "--out", rig)
+    assert p.returncode == 2 and "own input" in p.stderr and _digest(rig) == before
+    notes = tmp_path / "notes.toml"
+    notes.write_text("mine\n")
+    p = run_cli("calibrate", rig, "--out", notes)
+    assert p.returncode == 2 and "not a file vivrig wrote" in p.stderr and notes.read_text() == "mine\n"

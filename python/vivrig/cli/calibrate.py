@@ -12,6 +12,12 @@ from vivrig.cli.app import RigArg, app, console
 from vivrig.errors import ConfigError
 
 
+def _identified_rig(p: Path) -> bool:
+    """A rig file an earlier `vivrig calibrate` wrote, which a new one may replace."""
+    with open(p, encoding="utf-8", errors="replace") as fh:
+        return fh.readline().startswith("# Identified by `vivrig calibrate`")
+
+
 @app.command()
 def calibrate(
     rig_file: RigArg,
@@ -31,6 +37,9 @@ def calibrate(
     points: Annotated[
         int, typer.Option("--points", min=8, help="sweep frequencies, log-spaced [count, at least 8]")
     ] = 16,
+    force: Annotated[
+        bool, typer.Option("--force", help="let --out replace a file that is not an identified rig")
+    ] = False,
 ) -> None:
     """Identify loop delay, filter cut-off and order, inertia mass and structural mode from an
     in-air forced-motion sweep through the loop (on the rig's twin, or over its bus when the rig
@@ -39,6 +48,7 @@ def calibrate(
     from rich.progress import Progress
 
     from vivrig.identify import calibrate as run_calibration
+    from vivrig.runtime.recorder import guard_output
     from vivrig.shipped import find
 
     if omega_max <= omega_min:
@@ -46,6 +56,7 @@ def calibrate(
             f"--omega-max = {omega_max:g} rad/s must be above --omega-min = {omega_min:g} rad/s"
         )
     omegas = np.geomspace(omega_min, omega_max, points)
+    guard_output(out, [find(rig_file)], force=force, option="--out", replaceable=_identified_rig)
     with Progress(console=console, transient=True) as bar:
         task = bar.add_task("in-air sweep", total=points)
         ident, toml = run_calibration(

@@ -98,6 +98,11 @@ def export_cmd(
     path = folder / "catalog.sqlite"
     if not path.is_file():
         raise ConfigError(f"{folder}: no catalog.sqlite; run `vivrig campaign run` first")
+    from vivrig.runtime.recorder import guard_output
+
+    for wanted, name in ((csv, "results.csv"), (parquet, "results.parquet")):
+        if wanted:  # the campaign folder's own exports, which a new export replaces
+            guard_output(folder / name, [path], option="export", replaceable=lambda p: True)
     with Catalog(path) as cat:
         if csv:
             console.print(f"wrote {cat.export_csv(folder / 'results.csv')}")

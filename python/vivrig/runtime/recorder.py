@@ -207,8 +207,8 @@ class RunRecorder:
             t_end = float(self.columns[self._t][0][lo - 1]) if lo else 0.0
             raise RecordFull(
                 f"{self.path}: its disk has {free / 1e6:.3g} MB free, less than the next block's "
-                f"{(need - RESERVE_BYTES) / 1e6:.3g} MB and the {RESERVE_BYTES / 1e6:.3g} MB kept to seal it; "
-                f"the record keeps the {lo} samples written (t <= {t_end:.3f} s)"
+                f"{(need - RESERVE_BYTES) / 1e6:.3g} MB and the {RESERVE_BYTES / 1e6:.3g} MB kept to seal "
+                f"it; the record keeps the {lo} samples written (t <= {t_end:.3f} s)"
             )
         # every dataset extended and written, then one flush: a reader sees them all grow
         # together, each as long as `t` (the dimension scale netCDF readers pad the others to);

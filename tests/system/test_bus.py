@@ -430,6 +430,30 @@ def test_killing_the_maindevice_leaves_the_drive_watchdog_to_stop_the_motor(emul
     assert not math.isnan(wd["v_at_trip"])
 
 
+def test_a_sigterm_mid_run_on_the_bus_stops_the_drive_under_the_supervisor(emulator, tmp_path):
+    """Every stop through the supervisor on the bus too: SIGTERM to a bus run ramps the
+    drive's command to zero over the bus (where before the process died and left the drive to
+    its watchdog), seals the record and exits 4."""
+    from conftest import wait_for_samples
+    from vivrig import exit_codes
+    from vivrig.analysis.record import being_written
+
+    emulator(BUS_FREQRESP)
+    out = tmp_path / "term.h5"
+    proc = subprocess.Popen([VIVRIG, "run", str(BUS_FREQRESP), "--out", str(out), "--set", "duration_s=20"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    assert wait_for_samples(out, 1600, proc) >= 1600  # 4 s: the forcing is under way
+    proc.send_signal(signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == exit_codes.INTERRUPTED, stdout + stderr
+    assert not being_written(out)
+    timing = timing_of(out)
+    assert timing["interrupted_by"] == "SIGTERM" and timing["trip"] == "stop requested"
+    assert [e["action"] for e in timing["supervisor_events"]] == ["controlled stop"]
+    with h5py.File(out, "r") as f:
+        assert f["channels/v_cmd"][-1] == 0.0
+
+
 def test_an_emulator_restarted_mid_run_trips_the_run(emulator, tmp_path):
     emu = emulator(BUS_FREQRESP)
     out = tmp_path / "restart.h5"

@@ -14,7 +14,7 @@ import os
 import signal
 import threading
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager, suppress
+from contextlib import AbstractContextManager, contextmanager, suppress
 from types import FrameType
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
@@ -45,22 +45,13 @@ def name_of(index: int) -> str | None:
 
 
 @contextmanager
-def handled(stop: Callable[[], None], estop: Callable[[], None]) -> Iterator[None]:
-    """Route SIGINT, SIGTERM and SIGHUP to `stop` (the first) and a repeated SIGINT to
-    `estop` for as long as the block runs. Off the main thread (a notebook's worker, a
-    test's thread) signals cannot be caught there, and nothing is installed."""
+def _routed(on_signal: Callable[[int, FrameType | None], None]) -> Iterator[None]:
+    """`on_signal` for SIGINT, SIGTERM and SIGHUP while the block runs, the handlers before it
+    restored after. Off the main thread (a notebook's worker, a test's thread) signals cannot
+    be caught, and nothing is installed."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-
-    def on_signal(signum: int, frame: FrameType | None) -> None:
-        again = bool(_received)
-        _received.append(signum)
-        if again and signum == signal.SIGINT:
-            estop()
-        else:
-            stop()
-
     before = {s: signal.signal(s, on_signal) for s in SIGNALS}
     try:
         yield
@@ -69,15 +60,27 @@ def handled(stop: Callable[[], None], estop: Callable[[], None]) -> Iterator[Non
             signal.signal(s, h)
 
 
-@contextmanager
-def remembered() -> Iterator[None]:
+def handled(stop: Callable[[], None], estop: Callable[[], None]) -> AbstractContextManager[None]:
+    """Route SIGINT, SIGTERM and SIGHUP to `stop` (the first while the block runs) and a
+    repeated SIGINT to `estop`."""
+    start = len(_received)  # a notebook's kernel lives on: earlier runs' signals are not this one's
+
+    def on_signal(signum: int, frame: FrameType | None) -> None:
+        again = len(_received) > start
+        _received.append(signum)
+        if again and signum == signal.SIGINT:
+            estop()
+        else:
+            stop()
+
+    return _routed(on_signal)
+
+
+def remembered() -> AbstractContextManager[None]:
     """A campaign's parent between runs: a stop signal is remembered (`count()`), not fatal, so
     the campaign catalogues what ran and starts nothing more. SIGTERM and SIGHUP, which come to
     this process alone, are passed on to its worker processes, whose runs stop under their
     supervisors; a terminal's SIGINT reaches them by itself."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
 
     def on_signal(signum: int, frame: FrameType | None) -> None:
         _received.append(signum)
@@ -86,9 +89,4 @@ def remembered() -> Iterator[None]:
                 with suppress(ProcessLookupError):
                     os.kill(child.pid or 0, signum)
 
-    before = {s: signal.signal(s, on_signal) for s in SIGNALS}
-    try:
-        yield
-    finally:
-        for s, h in before.items():
-            signal.signal(s, h)
+    return _routed(on_signal)

@@ -82,3 +82,15 @@ def test_calibrate_never_writes_over_its_rig_or_a_file_it_did_not_write(tmp_path
     notes.write_text("mine\n")
     p = run_cli("calibrate", rig, "--out", notes)
     assert p.returncode == 2 and "not a file vivrig wrote" in p.stderr and notes.read_text() == "mine\n"
+
+
+def test_freqresp_series_keeps_an_aborted_runs_record_and_names_it(tmp_path):
+    """Before, the series ran in a temporary folder and an aborted run's record went with it."""
+    import h5py
+
+    out = tmp_path / "fr"
+    p = run_cli("freqresp-series", "--quick", "--out", out, "--set", 'faults=[{kind="nan", at_s=5.0}]')
+    kept = out / "aborted-runs" / "fr_5.0_0.01_2.0.h5"
+    assert p.returncode == 2 and "its record is" in p.stderr and kept.is_file(), p.stderr
+    with h5py.File(kept) as f:
+        assert str(f.attrs["verdict"]) == "aborted" and f["channels/t"][-1] > 5.0

@@ -52,6 +52,12 @@ def freqresp_series(
     m_star: Annotated[
         float, typer.Option("--m-star", min=0.1, help="mass ratio m* = M/ρ∇ of every system [–]")
     ] = 4.0,
+    keep_records: Annotated[
+        Path | None,
+        typer.Option(
+            "--keep-records", help="folder to keep every run's record in (aborted runs' always kept)"
+        ),
+    ] = None,
 ) -> None:
     """The paper's frequency-response series in air: ζ_s and δζ against ω_mod (Figs. 7–8).
 
@@ -74,7 +80,8 @@ def freqresp_series(
         task = bar.add_task("frequency-response runs", total=len(systems) * len(omegas))
         pts = run_series(experiment, set_ or [], systems, omegas,
                          min_cycles=cycles or (20 if quick else 50), m_star=m_star,
-                         progress=lambda k, n: bar.update(task, completed=k))  # fmt: skip
+                         progress=lambda k, n: bar.update(task, completed=k),
+                         keep_records=keep_records, failed_records=out / "aborted-runs")  # fmt: skip
     summary = write_results(pts, out)
     t = Table(title=f"frequency-response series ({len(pts)} runs)")
     for col in ("ω_n", "ζ_c", "ω", "ζ_s measured", "ζ_s model", "cycles"):

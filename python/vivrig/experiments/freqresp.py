@@ -15,6 +15,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import shutil
 import tempfile
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -68,13 +69,19 @@ def run_series(
     motion_m: float = 0.02,
     updates: dict | None = None,
     progress: Callable[[int, int], None] | None = None,
+    keep_records: Path | None = None,
+    failed_records: Path | None = None,
 ) -> list[Point]:
-    """The series on the twin; `sets` are CLI overrides, `updates` typed ones."""
+    """The series on the twin; `sets` are CLI overrides, `updates` typed ones. Every run's
+    record goes to `keep_records` where given (else a temporary folder); a run the supervisor
+    aborted keeps its record in `failed_records` (or `keep_records`), named in the error."""
     L0 = load_experiment(experiment, list(sets or []), updates)
     rig = L0.rig
     points: list[Point] = []
     total, done = len(systems) * len(omegas), 0
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as scratch:
+        tmp = keep_records or Path(scratch)
+        Path(tmp).mkdir(parents=True, exist_ok=True)
         for wn, zc in systems:
             # the experiment's structure for this system, designed once for all its points
             Ls = L0.with_updates({
@@ -108,8 +115,9 @@ def run_series(
                 out = Path(tmp) / f"fr_{wn}_{zc}_{w}.h5"
                 res = execute(L, out, controller=ctrl)
                 if res.verdict == "aborted":
+                    kept = _keep_failed(out, failed_records if keep_records is None else None)
                     raise DataError(f"the run at ω_n = {wn:g} rad/s, ζ_c = {zc:g}, ω = {w:g} rad/s was "
-                                    f"aborted: {res.abort_reason}")  # fmt: skip
+                                    f"aborted: {res.abort_reason}; its record is {kept}")  # fmt: skip
                 a = analyze(
                     load_record(out), Options(force_channel="f_ext", skip_s=skip, min_cycles=min_cycles)
                 )
@@ -123,6 +131,14 @@ def run_series(
                 if progress:
                     progress(done, total)
     return points
+
+
+def _keep_failed(record: Path, folder: Path | None) -> Path:
+    """An aborted run's record, moved out of the temporary folder into `folder` (if given)."""
+    if folder is None:
+        return record
+    folder.mkdir(parents=True, exist_ok=True)
+    return Path(shutil.move(str(record), folder / record.name))
 
 
 def fit_delta_zeta(points: list[Point]) -> dict[str, float]:

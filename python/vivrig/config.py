@@ -223,6 +223,15 @@ class RigLimits(_Section):
     inline_hard_travel_m: Annotated[float, Ranged(1e-3, 10.0)] = Field(
         0.15, description="the in-line slide's end stops [m]"
     )
+    inline_velocity_m_s: Annotated[float, Ranged(1e-3, 20.0)] = Field(
+        1.5, description="the in-line drive's velocity limit [m/s]"
+    )
+    inline_accel_m_s2: Annotated[float, Ranged(1e-2, 1e3)] = Field(
+        30.0, description="the in-line drive's acceleration limit [m/s²]"
+    )
+    inline_following_error_m: Annotated[float, Ranged(1e-5, 1.0)] = Field(
+        0.015, description="the in-line axis's largest following error [m]"
+    )
 
     @model_validator(mode="after")
     def _order(self) -> RigLimits:

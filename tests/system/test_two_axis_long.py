@@ -104,6 +104,7 @@ def test_property_two_axes_refused_or_both_stop_inside_their_hard_travel(
         f"supervisor.hard_travel_m={0.15 + 1.1 * need}",  # the cross-flow margin sound: the in-line one at the edge
         "structure.inline={frequency_ratio=2.0}", "duration_s=6", f"supervisor.max_velocity_m_s={v_max}",
         f"supervisor.max_accel_m_s2={a_max}", f"supervisor.emergency_decel_m_s2={2 * a_max}",
+        f"supervisor.inline_max_velocity_m_s={v_max}", f"supervisor.inline_max_accel_m_s2={a_max}",
         f"supervisor.stop_time_s={min(4 * v_max / a_max, 2.0)}",
         f"supervisor.inline_soft_travel_m={soft_x}", f"supervisor.inline_hard_travel_m={soft_x + margin}",
         f'faults=[{{kind="{kind}", at_s={at}, channel="{channel}"}}]',

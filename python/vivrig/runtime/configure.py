@@ -129,16 +129,15 @@ def limits_for(L: RunRequest, inline: bool = False) -> cc.Limits:
     """The supervisor's limits for this request, in the core's terms (docs/runtime.md, Supervisor):
     the cross-flow axis's, or with `inline` the in-line axis's (its own travel and drive lag)."""
     sv, T = L.exp.supervisor, L.rig.loop.period
-    if inline:
-        soft, hard, rig = sv.inline_soft_travel_m, sv.inline_hard_travel_m, inline_rig(L.rig)
-    else:
-        soft, hard, rig = sv.soft_travel_m, sv.hard_travel_m, L.rig
+    prefix, rig = ("inline_", inline_rig(L.rig)) if inline else ("", L.rig)
+    keys = ("soft_travel_m", "hard_travel_m", "max_velocity_m_s", "max_accel_m_s2", "max_following_error_m")
+    soft, hard, v, a, fe = (getattr(sv, f"{prefix}{k}") for k in keys)
     return cc.Limits(
-        soft_travel=soft, hard_travel=hard, max_velocity=sv.max_velocity_m_s,
-        max_accel=sv.max_accel_m_s2, emergency_decel=sv.emergency_decel_m_s2, max_force=sv.max_force_N,
+        soft_travel=soft, hard_travel=hard, max_velocity=v,
+        max_accel=a, emergency_decel=sv.emergency_decel_m_s2, max_force=sv.max_force_N,
         max_speed_error=sv.max_speed_error_m_s, deadline_tolerance=sv.deadline_tolerance_periods * T,
         max_missed=sv.max_missed_deadlines, max_stale=sv.max_stale_ticks,
-        max_following_error=sv.max_following_error_m, stop_time=sv.stop_time_s,
+        max_following_error=fe, stop_time=sv.stop_time_s,
         lag=stop_lag_s(rig),
     )  # fmt: skip
 

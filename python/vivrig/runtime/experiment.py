@@ -265,6 +265,9 @@ class SupervisorSpec(_S):
     max_stale_ticks: Annotated[int, Field(ge=0)] = 10
     inline_soft_travel_m: Pos = Field(0.09, description="two axes: the in-line soft travel [m]")
     inline_hard_travel_m: Pos = Field(0.15, description="two axes: the in-line hard travel [m]")
+    inline_max_velocity_m_s: Pos = Field(1.5, description="two axes: the in-line velocity limit")
+    inline_max_accel_m_s2: Pos = Field(30.0, description="two axes: the in-line drive's acceleration limit")
+    inline_max_following_error_m: Pos = Field(0.015, description="two axes: the in-line following error")
 
     @model_validator(mode="after")
     def _order(self) -> SupervisorSpec:

@@ -38,6 +38,9 @@ RIG_OWNED: tuple[tuple[str, str, str, str], ...] = (
     ("supervisor", "max_following_error_m", "following_error_m", "the following-error limit"),
     ("supervisor", "inline_soft_travel_m", "inline_soft_travel_m", "the in-line soft travel"),
     ("supervisor", "inline_hard_travel_m", "inline_hard_travel_m", "the in-line end stops"),
+    ("supervisor", "inline_max_velocity_m_s", "inline_velocity_m_s", "the in-line drive's velocity limit"),
+    ("supervisor", "inline_max_accel_m_s2", "inline_accel_m_s2", "the in-line drive's acceleration limit"),
+    ("supervisor", "inline_max_following_error_m", "inline_following_error_m", "the in-line following error"),
     ("tow", "tank_length_m", "tank_length_m", "the tank's length"),
 )
 
@@ -123,18 +126,20 @@ def check_supervisor(exp: Experiment, rig: Rig) -> None:
             f"supervisor.stop_time_s: {sv.stop_time_s} s is shorter than one loop period ({T} s); "
             f"allowed: stop_time_s >= {T}"
         )
-    t_min = sv.max_velocity_m_s / sv.max_accel_m_s2
-    if sv.stop_time_s < t_min - 1e-12:
-        raise ConfigError(
-            f"supervisor.stop_time_s: {sv.stop_time_s} s cannot stop {sv.max_velocity_m_s} m/s "
-            f"(supervisor.max_velocity_m_s) within the drive's limit supervisor.max_accel_m_s2 = "
-            f"{sv.max_accel_m_s2} m/s²; allowed: stop_time_s >= {t_min:.4g} s"
-        )
-    if sv.emergency_decel_m_s2 < sv.max_accel_m_s2:
-        raise ConfigError(
-            f"supervisor.emergency_decel_m_s2: {sv.emergency_decel_m_s2} m/s² is below the drive's "
-            f"limit supervisor.max_accel_m_s2 = {sv.max_accel_m_s2} m/s²; allowed: >= max_accel_m_s2"
-        )
+    for prefix in ("", "inline_") if exp.structure.inline is not None else ("",):
+        v, a = getattr(sv, f"{prefix}max_velocity_m_s"), getattr(sv, f"{prefix}max_accel_m_s2")
+        t_min = v / a
+        if sv.stop_time_s < t_min - 1e-12:
+            raise ConfigError(
+                f"supervisor.stop_time_s: {sv.stop_time_s} s cannot stop {v} m/s "
+                f"(supervisor.{prefix}max_velocity_m_s) within the drive's limit "
+                f"supervisor.{prefix}max_accel_m_s2 = {a} m/s²; allowed: stop_time_s >= {t_min:.4g} s"
+            )
+        if sv.emergency_decel_m_s2 < a:
+            raise ConfigError(
+                f"supervisor.emergency_decel_m_s2: {sv.emergency_decel_m_s2} m/s² is below the drive's "
+                f"limit supervisor.{prefix}max_accel_m_s2 = {a} m/s²; allowed: >= {prefix}max_accel_m_s2"
+            )
     _check_margin(exp, rig, "")
     if exp.structure.inline is not None:
         from vivrig.config import inline_rig
@@ -147,29 +152,36 @@ def _check_margin(exp: Experiment, rig: Rig, prefix: str) -> None:
     with `prefix`, must rest inside its hard travel at the drive's limit."""
     sv, T = exp.supervisor, rig.loop.period
     soft, hard = getattr(sv, f"{prefix}soft_travel_m"), getattr(sv, f"{prefix}hard_travel_m")
+    v, a, fe = (
+        getattr(sv, f"{prefix}{k}") for k in ("max_velocity_m_s", "max_accel_m_s2", "max_following_error_m")
+    )
     lag = stop_lag_s(rig)
     margin = hard - soft
-    need = _core.stop_distance(sv.max_velocity_m_s, sv.max_accel_m_s2, lag, T)
-    need_fe = following_stop_distance(sv.max_velocity_m_s, sv.max_accel_m_s2, sv.max_following_error_m, T)
+    need = _core.stop_distance(v, a, lag, T)
+    need_fe = following_stop_distance(v, a, fe, T)
     if need_fe > margin:
-        fe_ok = margin - (need_fe - sv.max_following_error_m)
-        remedy = f"max_following_error_m <= {fe_ok:.4g} m" if fe_ok > 0 else "a lower max_velocity_m_s"
+        fe_ok = margin - (need_fe - fe)
+        remedy = (
+            f"{prefix}max_following_error_m <= {fe_ok:.4g} m"
+            if fe_ok > 0
+            else f"a lower {prefix}max_velocity_m_s"
+        )
         raise ConfigError(
-            f"supervisor: a stop from max_velocity_m_s = {sv.max_velocity_m_s} m/s tripped at "
-            f"{prefix}soft_travel_m = {soft} m with max_following_error_m = {sv.max_following_error_m} m "
-            f"of motion in flight needs {need_fe * 1e3:.1f} mm at max_accel_m_s2 = {sv.max_accel_m_s2} m/s², "
+            f"supervisor: a stop from {prefix}max_velocity_m_s = {v} m/s tripped at "
+            f"{prefix}soft_travel_m = {soft} m with {prefix}max_following_error_m = {fe} m "
+            f"of motion in flight needs {need_fe * 1e3:.1f} mm at {prefix}max_accel_m_s2 = {a} m/s², "
             f"but {prefix}hard_travel_m − {prefix}soft_travel_m is {margin * 1e3:.1f} mm; allowed: a margin "
             f"of at least {need_fe * 1e3:.1f} mm, or {remedy}"
         )
     if need > margin:
-        v_ok = max_velocity_for(margin, sv.max_accel_m_s2, lag, T)
+        v_ok = max_velocity_for(margin, a, lag, T)
         raise ConfigError(
-            "supervisor: a stop from max_velocity_m_s = "
-            f"{sv.max_velocity_m_s} m/s tripped at {prefix}soft_travel_m = {soft} m needs "
-            f"{need * 1e3:.1f} mm at max_accel_m_s2 = {sv.max_accel_m_s2} m/s² (with {lag * 1e3:.2f} ms of "
+            f"supervisor: a stop from {prefix}max_velocity_m_s = "
+            f"{v} m/s tripped at {prefix}soft_travel_m = {soft} m needs "
+            f"{need * 1e3:.1f} mm at {prefix}max_accel_m_s2 = {a} m/s² (with {lag * 1e3:.2f} ms of "
             f"motion in flight), but {prefix}hard_travel_m − {prefix}soft_travel_m is {margin * 1e3:.1f} mm; "
-            f"allowed: a margin of at least {need * 1e3:.1f} mm, or max_velocity_m_s <= {v_ok:.4g} m/s, "
-            "or a higher max_accel_m_s2"
+            f"allowed: a margin of at least {need * 1e3:.1f} mm, or {prefix}max_velocity_m_s <= "
+            f"{v_ok:.4g} m/s, or a higher {prefix}max_accel_m_s2"
         )
 
 
@@ -200,19 +212,18 @@ def check_forced(exp: Experiment) -> None:
     if exp.mode != "forced":
         return
     sv = exp.supervisor
-    axes = [("forcing.amplitude", exp.forcing.amplitude, 1.0, forced_peaks(exp), "soft_travel_m")]
+    axes = [("forcing.amplitude", exp.forcing.amplitude, 1.0, forced_peaks(exp), "")]
     if exp.forcing.inline_amplitude_m > 0:
         r = exp.forcing.inline_frequency_ratio
         peaks = inline_forced_peaks(exp)
-        axes.append(
-            ("forcing.inline_amplitude_m", exp.forcing.inline_amplitude_m, r, peaks, "inline_soft_travel_m")
-        )
-    for key0, amp, ratio, (y, v, a), travel in axes:
-        for what, got, lim, key in (
-            ("travel", y, getattr(sv, travel), travel),
-            ("velocity", v, sv.max_velocity_m_s, "max_velocity_m_s"),
-            ("acceleration", a, sv.max_accel_m_s2, "max_accel_m_s2"),
+        axes.append(("forcing.inline_amplitude_m", exp.forcing.inline_amplitude_m, r, peaks, "inline_"))
+    for key0, amp, ratio, (y, v, a), prefix in axes:
+        for what, got, key in (
+            ("travel", y, f"{prefix}soft_travel_m"),
+            ("velocity", v, f"{prefix}max_velocity_m_s"),
+            ("acceleration", a, f"{prefix}max_accel_m_s2"),
         ):
+            lim = getattr(sv, key)
             if got > lim:
                 raise ConfigError(
                     f"{key0}: forced motion of {amp} m at {ratio * exp.forcing.omega_rad_s:g} rad/s "

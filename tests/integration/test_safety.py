@@ -212,3 +212,33 @@ def test_the_default_limits_pass_their_own_rule_with_the_stated_margin():
     assert need_fe == pytest.approx(0.05625, abs=1e-6) and need_fe <= sv.hard_travel_m - sv.soft_travel_m
     assert _core.stop_distance(max_velocity_for(0.05, 30.0, lag, T), 30.0, lag, T) == pytest.approx(0.05)
     assert (sv.soft_travel_m, sv.hard_travel_m, sv.max_following_error_m) == (0.24, 0.30, 0.015)  # the rig's
+
+
+def test_an_experiment_on_a_rig_with_tighter_limits_takes_them_and_may_only_tighten_further(tmp_path):
+    """The limits are the rig's: the same experiment on a rig whose slide is shorter and slower
+    gets that rig's travel, velocity and tank without naming them."""
+    rig = (EX / "rig.toml").read_text()
+    for a, b in (("soft_travel_m = 0.24 ", "soft_travel_m = 0.12 "), ("hard_travel_m = 0.30 ", "hard_travel_m = 0.18 "),
+                 ("velocity_m_s = 1.5 ", "velocity_m_s = 1.0 "), ("tank_length_m = 30.0 ", "tank_length_m = 12.0 ")):  # fmt: skip
+        assert a in rig
+        rig = rig.replace(a, b, 1)
+    (tmp_path / "rig.toml").write_text(rig)
+    (tmp_path / "pluck.toml").write_text((EX / "pluck.toml").read_text())
+    L = load_experiment(tmp_path / "pluck.toml")
+    sv = L.exp.supervisor
+    assert (sv.soft_travel_m, sv.hard_travel_m, sv.max_velocity_m_s, L.exp.tow.tank_length_m) == (
+        0.12,
+        0.18,
+        1.0,
+        12.0,
+    )
+    assert (
+        load_experiment(
+            tmp_path / "pluck.toml", ["supervisor.max_velocity_m_s=0.5"]
+        ).exp.supervisor.max_velocity_m_s
+        == 0.5
+    )
+    with pytest.raises(
+        ConfigError, match=r"supervisor\.max_velocity_m_s: 1\.2 is beyond the rig's limits\.velocity_m_s = 1"
+    ):
+        load_experiment(tmp_path / "pluck.toml", ["supervisor.max_velocity_m_s=1.2"])

@@ -538,10 +538,13 @@ def load_experiment(
     need them to be valid, as a procedure's template does)."""
     p = Path(path)
     data = _set_updates(apply_sets(read_toml(p), sets or []), updates or {})
-    try:
-        rig_name = Experiment.model_validate(data).rig
-    except ValidationError as err:
-        raise ConfigError(_format_validation_error(str(p), err)) from None
+    rig_name = data.get("rig")
+    if not isinstance(rig_name, str):  # validated whole (with the rig's limits) once the rig is read
+        try:
+            Experiment.model_validate(data)
+        except ValidationError as err:
+            raise ConfigError(_format_validation_error(str(p), err)) from None
+        raise ConfigError(f'{p}: rig: missing; the experiment names its rig file, e.g. rig = "rig.toml"')
     if "\0" in rig_name:
         raise ConfigError(f"{p}: rig: {rig_name!r}: a path cannot hold a NUL character")
     try:

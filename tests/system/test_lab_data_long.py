@@ -83,7 +83,7 @@ def test_malformed_inputs_are_named_errors_with_exit_code_2(tmp_path, record):
         (["run", pluck, "--out", RIG], "own input"),
         (["run", pluck, "--out", pluck], "own input"),
         (["run", pluck, "--out", note / "x.h5"], "is a file, not a directory"),
-        (["run", pluck, "--out", "/proc/vivrig-test.h5"], "cannot"),
+        (["run", pluck, "--out", "/proc/vivrig-test.h5"], "its disk has 0 MB free"),
         (["run", pluck, "--out", tmp_path / ("x" * 300 + ".h5")], "longer than 255 bytes"),
         (["run", pluck, "--set", "seed=true"], "seed: Input should be a valid integer"),
         (

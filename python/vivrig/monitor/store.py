@@ -17,6 +17,13 @@ from vivrig.monitor.envelope import envelope
 # the run's phases (the `state` channel) that mean it is being stopped or was
 STOPPING = {3: "stopping", 4: "e-stopped", 6: "faulted"}
 
+# Memory that does not grow with the run: every sample of the last RECENT_S run seconds (the
+# page's 10 s and 60 s windows, the sink's 120 s analysis), and before that each channel's
+# minimum and maximum per HISTORY_BIN_S, from which the whole-run view is drawn with every
+# peak kept. A 30-minute soak grew the server's RSS by 45 % when every sample was kept.
+RECENT_S = 300.0
+HISTORY_BIN_S = 0.5
+
 
 @dataclass
 class Trip:
@@ -40,6 +47,7 @@ class RunStore:
         self._blocks: list[np.ndarray] = []
         self._data = np.zeros((0, max(len(self.channels), 1)))
         self._n = 0
+        self._history = _History()
         self.trips: list[Trip] = []
         self.verdict = ""
         self.reason = ""
@@ -57,7 +65,7 @@ class RunStore:
     def start(self, channels: list[str], units: dict[str, str], title: str) -> None:
         with self._lock:
             self.channels, self.units, self.title = list(channels), dict(units), title
-            self._data, self._n = np.zeros((0, len(channels))), 0
+            self._data, self._n, self._history = np.zeros((0, len(channels))), 0, _History()
             self.version += 1
 
     def append(self, block: np.ndarray) -> None:
@@ -86,11 +94,15 @@ class RunStore:
             self.version += 1
 
     def data(self) -> np.ndarray:
-        """Every sample so far (a view: samples × channels). The buffer doubles when full, so a
-        run of hours is copied a few times in all, not at every frame."""
+        """Every sample of the last `RECENT_S` run seconds or more (a view: samples × channels;
+        the whole run while it is shorter). When the buffer is full, the samples older than
+        `RECENT_S` go into the history, and only a buffer that holds no older ones doubles, so a
+        run of hours costs the memory of its last few minutes."""
         with self._lock:
             if self._blocks:
                 add = sum(len(b) for b in self._blocks)
+                if self._n + add > len(self._data):
+                    self._compact()
                 if self._n + add > len(self._data):
                     grown = np.empty((max(2 * len(self._data), self._n + add, 4096), self._data.shape[1]))
                     grown[: self._n] = self._data[: self._n]
@@ -100,6 +112,30 @@ class RunStore:
                     self._n += len(b)
                 self._blocks.clear()
             return self._data[: self._n]
+
+    @property
+    def samples(self) -> int:
+        """Samples the run has given, the summarised ones included."""
+        return self._history.samples + self._n + sum(len(b) for b in self._blocks)
+
+    def _compact(self) -> None:
+        """Move the samples older than `RECENT_S` before the newest into the history, keeping
+        the buffer's size (called with the lock held, when the buffer is full)."""
+        if "t" not in self.channels or self._n == 0:
+            return
+        t = self._data[: self._n, self.channels.index("t")]
+        cut = int(np.searchsorted(t, t[-1] - RECENT_S, "left"))
+        if cut == 0:
+            return
+        self._history.add(t[:cut], self._data[:cut], self._fe(self._data[:cut]))
+        self._data[: self._n - cut] = self._data[cut : self._n]
+        self._n -= cut
+
+    def _fe(self, d: np.ndarray) -> float:
+        """The largest |y_cmd − y| in `d`, or 0 without those channels."""
+        if not ({"y", "y_cmd"} <= set(self.channels)) or not len(d):
+            return 0.0
+        return float(np.max(np.abs(d[:, self.channels.index("y_cmd")] - d[:, self.channels.index("y")])))
 
     def frame(self, window_s: float, bins: int) -> tuple[dict[str, Any], np.ndarray]:
         """The header and the envelope (centres, then min and max per channel) of the last
@@ -111,18 +147,24 @@ class RunStore:
         t0 = max(0.0, t_end - window_s) if window_s > 0 else 0.0
         t1 = max(t_end, t0 + 1e-9)
         centres, mins, maxs = envelope(t, d, t0, t1, bins)
+        old = self._history
+        if old.samples and t0 < old.t_end:  # the window reaches back into the summarised run
+            mins, maxs = old.merge(centres, t0, t1, mins, maxs)
         latest = {c: float(d[-1, i]) for i, c in enumerate(self.channels)} if len(t) else {}
         following = None
         if len(t) and {"y", "y_cmd"} <= set(self.channels):  # the drive's: command less position
             err = d[:, self.channels.index("y_cmd")] - d[:, self.channels.index("y")]
             inside = (t >= t0) & (t <= t1)
-            following = {"now": float(err[-1]), "max_abs_window": float(np.max(np.abs(err[inside])))}
+            worst = float(np.max(np.abs(err[inside]))) if inside.any() else 0.0
+            if old.samples and t0 < old.t_end:
+                worst = max(worst, old.fe_max)
+            following = {"now": float(err[-1]), "max_abs_window": worst}
         header = {
             "title": self.title, "channels": self.channels, "units": self.units, "limits": self.limits,
             "t_run": t_end, "window": [t0, t1], "bins": len(centres), "latest": latest,
             "trips": [{"t": tr.t, "phase": tr.phase} for tr in self.trips],
             "verdict": self.verdict, "reason": self.reason, "dropped_samples": self.dropped_samples,
-            "samples": len(t), "start_wall": self.start_wall, "steady": self.steady,
+            "samples": self.samples, "start_wall": self.start_wall, "steady": self.steady,
             "following_error": following, "timing": self.timing() if self.timing else {},
             **self.server_stats,
         }  # fmt: skip
@@ -139,3 +181,41 @@ class RunStore:
             return False
         self._stop()
         return True
+
+
+class _History:
+    """A run's older samples as each channel's minimum and maximum per `HISTORY_BIN_S` of run
+    time: what the whole-run view needs to draw every peak, at a fixed cost per run second."""
+
+    def __init__(self) -> None:
+        self.t: list[np.ndarray] = []  # bin centres [s], per added chunk
+        self.lo: list[np.ndarray] = []
+        self.hi: list[np.ndarray] = []
+        self.samples = 0
+        self.t_end = 0.0
+        self.fe_max = 0.0
+
+    def add(self, t: np.ndarray, d: np.ndarray, fe_max: float) -> None:
+        k = np.floor(t / HISTORY_BIN_S).astype(np.int64)
+        starts = np.flatnonzero(np.r_[True, np.diff(k) != 0])
+        self.t.append((k[starts] + 0.5) * HISTORY_BIN_S)
+        self.lo.append(np.minimum.reduceat(d, starts, axis=0))
+        self.hi.append(np.maximum.reduceat(d, starts, axis=0))
+        self.samples += len(t)
+        self.t_end = float(t[-1])
+        self.fe_max = max(self.fe_max, fe_max)
+
+    def merge(self, centres: np.ndarray, t0: float, t1: float, mins: np.ndarray, maxs: np.ndarray):
+        """`mins` and `maxs` (display bins × channels over [t0, t1]) widened by the history's
+        bins that fall in each display bin."""
+        tc, lo, hi = np.concatenate(self.t), np.concatenate(self.lo), np.concatenate(self.hi)
+        inside = (tc >= t0) & (tc <= t1)
+        if not inside.any():
+            return mins, maxs
+        bins = len(centres)
+        which = np.minimum(((tc[inside] - t0) / (t1 - t0) * bins).astype(np.int64), bins - 1)
+        mins, maxs = mins.copy(), maxs.copy()
+        old_lo, old_hi = np.full_like(mins, np.nan), np.full_like(maxs, np.nan)
+        np.fmin.at(old_lo, which, lo[inside])
+        np.fmax.at(old_hi, which, hi[inside])
+        return np.fmin(mins, old_lo), np.fmax(maxs, old_hi)

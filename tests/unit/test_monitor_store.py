@@ -44,7 +44,10 @@ def test_the_whole_run_view_keeps_an_old_peak_and_an_old_following_error():
     header, payload = store.frame(0.0, 600)
     bins = header["bins"]
     centres, mins, maxs = payload[:bins], payload[bins : 4 * bins], payload[4 * bins :]
-    y_max = maxs.reshape(3, bins)[1]
+    y_max, y_min = maxs.reshape(3, bins)[1], mins.reshape(3, bins)[1]
+    assert np.nanmin(y_min) == np.float32(-0.05) or np.nanmin(y_min) >= np.float32(
+        -0.05
+    )  # the sine's trough, no lower
     assert np.nanmax(y_max) == np.float32(0.2)  # the spike at t = 100 s, long since summarised
     assert abs(centres[int(np.nanargmax(y_max))] - 100.0) <= 1800.0 / bins + HISTORY_BIN_S
     assert header["following_error"]["max_abs_window"] >= 0.01 - 1e-12  # the one at t = 200 s

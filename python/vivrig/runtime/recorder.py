@@ -151,7 +151,10 @@ class RunRecorder:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         try:
-            self.f = h5py.File(self.path, "w", libver="latest")
+            # a chunk cache of two chunks per dataset: the one being filled stays cached between
+            # flushes, and memory stays bounded. HDF5 2.0's default kept every chunk written, up
+            # to its much larger cache per dataset: +110 MB over a 30-minute real-time run
+            self.f = h5py.File(self.path, "w", libver="latest", rdcc_nbytes=2 * CHUNK_SAMPLES * 8)
         except OSError as err:
             raise ConfigError(f"{self.path}: cannot be written ({err})") from None
         self.columns: list[tuple[h5py.Dataset, int]] = []

@@ -4,7 +4,7 @@ stop instead of ending the process, and a second SIGINT for an e-stop (docs/runt
 
 While a run is going, `handled(stop, estop)` holds the three handlers; the drain loop goes on,
 the supervisor brings the drive to rest, and the record is sealed with how the run ended. A
-campaign asks `received()` between runs and starts no more once one came.
+campaign asks `count()` between runs and starts no more once one came.
 """
 
 from __future__ import annotations
@@ -22,11 +22,6 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 # the signals this process has been asked to stop by, in order (process-wide: a campaign's
 # worker and its parent each keep their own)
 _received: list[int] = []
-
-
-def received() -> str | None:
-    """The name of the first stop signal this process has had, or None."""
-    return signal.Signals(_received[0]).name if _received else None
 
 
 def count() -> int:

@@ -2,7 +2,9 @@
 chromium, no `playwright install`), and its server's security and load behaviour."""
 
 import asyncio
+import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -432,6 +434,7 @@ def test_a_campaign_view_counts_runs_as_they_land(tmp_path):
     """`vivrig monitor DIR`: done, failed with its reason, running, left, and a record to click."""
     from playwright.sync_api import sync_playwright
 
+    from vivrig.monitor.campaign import campaign_status
     from vivrig.shipped import example
 
     camp = tmp_path / "c.toml"
@@ -440,11 +443,30 @@ def test_a_campaign_view_counts_runs_as_they_land(tmp_path):
         '"structure.omega_n" = [3.0, 3.25, 3.5, 3.75, 4.0, 4.25, 4.5, 4.75, 5.0, 5.25, 5.5, 5.75, -1.0]\n'
     )
     folder = tmp_path / "c"
+    # The campaign runs in a process group of its own, held (SIGSTOP) between the page's polls
+    # and let go until one more run lands: the page then sees the runs land one by one however
+    # slow the browser is to start (a fast machine finishes the 13 runs in a few seconds).
     runner = subprocess.Popen([sys.executable, "-m", "vivrig.cli", "campaign", "run", str(camp), "--out", str(folder)],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                              start_new_session=True)  # fmt: skip
     deadline = time.time() + 60
     while not (folder / "plan.json").exists() and time.time() < deadline:
-        time.sleep(0.1)
+        time.sleep(0.01)
+    os.killpg(runner.pid, signal.SIGSTOP)
+
+    def finished() -> int:
+        st = campaign_status(folder)
+        return st["done"] + st["failed"]
+
+    def let_one_land() -> None:
+        before = finished()
+        os.killpg(runner.pid, signal.SIGCONT)
+        deadline = time.time() + 120
+        while finished() == before and runner.poll() is None and time.time() < deadline:
+            time.sleep(0.02)
+        if runner.poll() is None:
+            os.killpg(runner.pid, signal.SIGSTOP)
+
     port = _free_port()
     mon = subprocess.Popen([sys.executable, "-m", "vivrig.cli", "monitor", str(folder), "--at", f"127.0.0.1:{port}"],
                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
@@ -465,6 +487,7 @@ def test_a_campaign_view_counts_runs_as_they_land(tmp_path):
                 seen.append(st)
                 if st["left"] == 0 and st["running"] == 0:
                     break
+                let_one_land()
             shown = page.eval_on_selector_all("#runs tbody tr", "rs => rs.map(r => r.dataset.state)")
             reason = page.text_content("#runs tbody tr[data-state='failed'] td:nth-child(6)")
             link = page.get_attribute("#runs tbody tr[data-state='done'] a", "href")
@@ -472,6 +495,7 @@ def test_a_campaign_view_counts_runs_as_they_land(tmp_path):
                 f"fetch('{link}').then(r => r.arrayBuffer()).then(b => Array.from(new Uint8Array(b, 0, 8)))"
             )
             browser.close()
+        os.killpg(runner.pid, signal.SIGCONT)
         runner.wait(60)
         done = [s["done"] for s in seen]
         assert done == sorted(done) and any(0 < d < 12 for d in done), done  # counted as they landed
@@ -480,4 +504,5 @@ def test_a_campaign_view_counts_runs_as_they_land(tmp_path):
         assert head == [0x89, 0x48, 0x44, 0x46, 0x0D, 0x0A, 0x1A, 0x0A]  # an HDF5 file
     finally:
         mon.kill()
-        runner.kill()
+        if runner.poll() is None:
+            os.killpg(runner.pid, signal.SIGKILL)

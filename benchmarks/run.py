@@ -44,6 +44,11 @@ soak      a real-time run for 30 minutes (VIVRIG_SOAK_MINUTES) with the monitor 
           its CPU, and the loop's overruns and missed deadlines over time.
 margins   a design's gain and phase margins read off its frequency grid against python-control's
           `stability_margins` on the same response, in the same process.
+adaptive  adaptive campaigns (a GP choosing each next run) against a uniform grid and a Sobol
+          design of the same sizes, all fitted with the same GP, on the twin: the forced map
+          C_lv(A*, V_r) against a 195-run reference (RMS error, C_lv = 0 contour error in A*), and
+          the free response A*(V_rn) at two ζ_c against a 62-run reference; runs each design needs
+          to reach 0.05, over 5 seeds (VIVRIG_ADAPTIVE_SEEDS). benchmarks/adaptive.py.
 cli       start-up of `vivrig --version` and `vivrig --help` as a user types them (a new Python
           process each), beside a bare `python -c pass` in the same run: target under 0.3 s.
 
@@ -828,6 +833,12 @@ def bench_veth() -> dict:
     return out
 
 
+def _bench_adaptive() -> dict:
+    from adaptive import bench_adaptive  # benchmarks/adaptive.py, beside this file
+
+    return bench_adaptive()
+
+
 if __name__ == "__main__":
     import sys
 
@@ -855,5 +866,6 @@ if __name__ == "__main__":
         "structures": bench_structures,
         "water-features": bench_water_features,
         "wake-oscillator": bench_wake_oscillator,
+        "adaptive": _bench_adaptive,
     }
     print(json.dumps({k: benches[k]() for k in which}, indent=2))

@@ -54,3 +54,29 @@ def test_campaign_file_matrix_and_cli(tmp_path):
     assert "4 already complete" in p.stdout
     p = run_cli("campaign", "export", str(tmp_path / "c"))  # fmt: skip
     assert p.returncode == 0 and (tmp_path / "c" / "results.parquet").is_file()
+
+
+def test_an_adaptive_campaign_chooses_the_same_runs_on_every_executor(tmp_path):
+    """Serial, local processes and a Dask LocalCluster (kept up across the rounds): the same
+    seed gives the same points and the same results, bit for bit, so where a campaign ran does
+    not change what it learned."""
+    from vivrig.campaign import SerialExecutor, load_adaptive, run_adaptive
+    from vivrig.shipped import example
+
+    f = tmp_path / "a.toml"
+    f.write_text(
+        f'experiment = "{example("vcta/forced-water.toml")}"\n[adaptive]\nlearn = "C_lv"\ngoal = "contour"\n'
+        "budget = 8\nbatch = 2\nseed = 3\n[adaptive.parameters]\nA_star = [0.1, 1.2]\nV_r = [4.0, 8.0]\n"
+        '[analysis]\nskip_s = 15.0\nforce_channel = "lift"\n'
+    )
+    got = {}
+    for name, ex in (
+        ("serial", SerialExecutor()),
+        ("processes", ProcessExecutor(2)),
+        ("dask", DaskExecutor(2)),
+    ):
+        _, problem = load_adaptive(f)
+        res = run_adaptive(problem, tmp_path / name, ex)
+        got[name] = [(s.point, s.row["summary"]["C_lv"]) for s in res.samples]
+        assert len(res.samples) == 8 and all(s.row["status"] == "done" for s in res.samples)
+    assert got["serial"] == got["processes"] == got["dask"]

@@ -1,4 +1,5 @@
-"""Campaigns: a matrix of runs executed through one executor interface, resumable, catalogued."""
+"""Campaigns: a matrix of runs, or runs a GP chooses (adaptive); run through one executor
+interface, resumable, catalogued."""
 
 from typing import TYPE_CHECKING
 
@@ -15,6 +16,8 @@ _WHERE = {
     "run_batch": ".jobs",
     "run_jobs": ".runner",
     "load_campaign": ".spec",
+    "load_adaptive": ".spec",
+    "run_adaptive": ".adaptive",
 }
 __all__ = [
     "Catalog",
@@ -23,14 +26,17 @@ __all__ = [
     "Job",
     "ProcessExecutor",
     "SerialExecutor",
+    "load_adaptive",
     "load_campaign",
     "make_executor",
+    "run_adaptive",
     "run_batch",
     "run_jobs",
 ]
 __getattr__, __dir__ = lazy_exports(__name__, _WHERE)
 
 if TYPE_CHECKING:
+    from vivrig.campaign.adaptive import run_adaptive
     from vivrig.campaign.catalog import Catalog
     from vivrig.campaign.executors import (
         DaskExecutor,
@@ -41,4 +47,4 @@ if TYPE_CHECKING:
     )
     from vivrig.campaign.jobs import Job, run_batch
     from vivrig.campaign.runner import run_jobs
-    from vivrig.campaign.spec import load_campaign
+    from vivrig.campaign.spec import load_adaptive, load_campaign

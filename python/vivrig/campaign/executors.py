@@ -7,8 +7,9 @@ by one process only.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import AbstractContextManager, contextmanager
 from typing import Any, Protocol
 
 from vivrig.campaign.lifeline import die_with_parent
@@ -27,12 +28,20 @@ class Executor(Protocol):
         self, fn: Callable[[Any], Any], batches: Iterable[Any], on_result: Callable[[Any], None]
     ) -> None: ...
 
+    def kept_open(self) -> AbstractContextManager[Any]:
+        """Keep the workers up across several `map` calls (an adaptive campaign's rounds)."""
+        ...
+
 
 class SerialExecutor:
     """Every batch in this process, one after another."""
 
     name = "serial"
     workers = 1
+
+    @contextmanager
+    def kept_open(self) -> Iterator[SerialExecutor]:
+        yield self
 
     def map(self, fn, batches, on_result) -> None:
         for b in batches:
@@ -48,16 +57,39 @@ class ProcessExecutor:
 
     def __init__(self, workers: int):
         self.workers = workers
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(max_workers=self.workers, initializer=die_with_parent)
+
+    @contextmanager
+    def kept_open(self) -> Iterator[ProcessExecutor]:
+        if self._pool is not None:  # already open: the outermost holder closes it
+            yield self
+            return
+        with self._new_pool() as pool:
+            self._pool = pool
+            try:
+                yield self
+            finally:
+                self._pool = None
 
     def map(self, fn, batches, on_result) -> None:
-        with ProcessPoolExecutor(max_workers=self.workers, initializer=die_with_parent) as pool:
-            futures = [pool.submit(fn, b) for b in batches]
-            for f in as_completed(futures):
-                if interrupts.count():  # what has not started never will; what runs stops itself
-                    for other in futures:
-                        other.cancel()
-                if not f.cancelled():
-                    on_result(f.result())
+        if self._pool is not None:
+            self._map(self._pool, fn, batches, on_result)
+            return
+        with self._new_pool() as pool:
+            self._map(pool, fn, batches, on_result)
+
+    @staticmethod
+    def _map(pool: ProcessPoolExecutor, fn, batches, on_result) -> None:
+        futures = [pool.submit(fn, b) for b in batches]
+        for f in as_completed(futures):
+            if interrupts.count():  # what has not started never will; what runs stops itself
+                for other in futures:
+                    other.cancel()
+            if not f.cancelled():
+                on_result(f.result())
 
 
 class DaskExecutor:
@@ -68,9 +100,11 @@ class DaskExecutor:
 
     def __init__(self, workers: int = 2, scheduler: str | None = None):
         self.workers, self.scheduler = workers, scheduler
+        self._open: Any = None
 
-    def map(self, fn, batches, on_result) -> None:
-        from distributed import Client, LocalCluster, as_completed
+    @contextmanager
+    def _client(self) -> Iterator[Any]:
+        from distributed import Client, LocalCluster
 
         from vivrig.campaign.dask_plugin import DieWithParent
 
@@ -87,16 +121,41 @@ class DaskExecutor:
             client = Client(cluster)
             client.register_plugin(DieWithParent())
         try:
-            futures = client.map(fn, list(batches), pure=False)
-            for f in as_completed(futures):
-                if interrupts.count():  # nothing more starts; a Dask worker's run goes to its end
-                    client.cancel([o for o in futures if o.status == "pending"])
-                if f.status != "cancelled":
-                    on_result(f.result())
+            yield client
         finally:
             client.close()
             if cluster is not None:
                 cluster.close()
+
+    @contextmanager
+    def kept_open(self) -> Iterator[DaskExecutor]:
+        if self._open is not None:  # already open: the outermost holder closes it
+            yield self
+            return
+        with self._client() as client:
+            self._open = client
+            try:
+                yield self
+            finally:
+                self._open = None
+
+    def map(self, fn, batches, on_result) -> None:
+        if self._open is not None:
+            self._map(self._open, fn, batches, on_result)
+            return
+        with self._client() as client:
+            self._map(client, fn, batches, on_result)
+
+    @staticmethod
+    def _map(client: Any, fn, batches, on_result) -> None:
+        from distributed import as_completed
+
+        futures = client.map(fn, list(batches), pure=False)
+        for f in as_completed(futures):
+            if interrupts.count():  # nothing more starts; a Dask worker's run goes to its end
+                client.cancel([o for o in futures if o.status == "pending"])
+            if f.status != "cancelled":
+                on_result(f.result())
 
 
 def make_executor(kind: str | None, workers: int, scheduler: str | None) -> Executor:

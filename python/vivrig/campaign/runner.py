@@ -112,56 +112,72 @@ def _write_plan(out: Path, keyed: list[tuple[Job, str | None, str]]) -> None:
 def _run_locked(jobs, out: Path, ex: Executor, batch, progress, prov) -> list[dict[str, Any]]:
     runs_dir = out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
+    keyed = key_jobs(jobs)
+    _write_plan(out, keyed)
+    with Catalog(out / CATALOG) as cat:
+        cat.add_provenance(prov)
+        _adopt_rows(cat, runs_dir)
+        rows = execute_keyed(keyed, cat, runs_dir, ex, batch, progress)
+    return rows
+
+
+def key_jobs(jobs: list[Job]) -> list[tuple[Job, str | None, str]]:
+    """Each job with its hash, or None and why its configuration is broken."""
     keyed: list[tuple[Job, str | None, str]] = []
     for j in jobs:
         try:
             keyed.append((j, j.config_hash(), ""))
         except VivrigError as err:  # a broken run config: recorded, the others go on
             keyed.append((j, None, " ".join(str(err).split())))
-    _write_plan(out, keyed)
+    return keyed
+
+
+def execute_keyed(
+    keyed: list[tuple[Job, str | None, str]],
+    cat: Catalog,
+    runs_dir: Path,
+    ex: Executor,
+    batch: int | None,
+    progress: Callable[[int, int, dict[str, Any]], None] | None,
+) -> list[dict[str, Any]]:
+    """Run every keyed job not already complete in `cat`, catalogue each row as it lands, and
+    return one row per job in job order (`not-run` for what a stop signal kept from starting)."""
     rows: dict[str, dict[str, Any]] = {}
-    with Catalog(out / CATALOG) as cat:
-        cat.add_provenance(prov)
-        _adopt_rows(cat, runs_dir)
-        todo = []
-        for j, key, why in keyed:
-            if key is None:
-                key = "invalid-" + j.name
-                row = {
-                    "hash": key,
-                    "name": j.name,
-                    "sets": j.labels(),
-                    "status": "failed",
-                    "reason": why,
-                    "path": "",
-                    "summary": {},
-                }
-                cat.record(row)
-                rows[key] = row
-                continue
-            prev = cat.get(key)
-            kept = record_complete(out / prev["path"]) if prev and j.keep_record else True
-            if prev and prev["status"] == "done" and kept:
-                rows[key] = prev | {"skipped": True}
-                continue
-            # anything else runs (again): a record without its row, from a crash between the two, too
-            todo.append((j.to_dict(), key))
-        total, done = len(todo), 0
+    todo = []
+    for j, key, why in keyed:
+        if key is None:
+            key = "invalid-" + j.name
+            row = {
+                "hash": key,
+                "name": j.name,
+                "sets": j.labels(),
+                "status": "failed",
+                "reason": why,
+                "path": "",
+                "summary": {},
+            }
+            cat.record(row)
+            rows[key] = row
+            continue
+        prev = cat.get(key)
+        kept = record_complete(runs_dir.parent / prev["path"]) if prev and j.keep_record else True
+        if prev and prev["status"] == "done" and kept:
+            rows[key] = prev | {"skipped": True}
+            continue
+        # anything else runs (again): a record without its row, from a crash between the two, too
+        todo.append((j.to_dict(), key))
+    total, done = len(todo), 0
 
-        def landed(result: list[dict[str, Any]]) -> None:
-            nonlocal done
-            for row in result:
-                cat.record(row)
-                rows[row["hash"]] = row
-                done += 1
-                if progress:
-                    progress(done, total, row)
+    def landed(result: list[dict[str, Any]]) -> None:
+        nonlocal done
+        for row in result:
+            cat.record(row)
+            rows[row["hash"]] = row
+            done += 1
+            if progress:
+                progress(done, total, row)
 
-        ex.map(
-            partial(run_batch, runs_dir=str(runs_dir)),
-            _batches(todo, ex.workers, batch),
-            landed,
-        )
+    ex.map(partial(run_batch, runs_dir=str(runs_dir)), _batches(todo, ex.workers, batch), landed)
     order = [k if k is not None else "invalid-" + j.name for j, k, _ in keyed]
     stopped_by = interrupts.name_of(0)
     # a run a stop signal kept from starting: not catalogued, so a resume runs it

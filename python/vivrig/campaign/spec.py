@@ -16,8 +16,9 @@ import itertools
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from vivrig.campaign.adaptive_spec import AdaptiveSpec
 from vivrig.campaign.jobs import Job
 from vivrig.config import _format_validation_error, read_toml
 from vivrig.errors import ConfigError
@@ -37,7 +38,8 @@ class AnalysisSpec(BaseModel):
 
 class CampaignSpec(BaseModel):
     """A campaign file (docs/campaigns.md): its name, experiment, fixed `set` overrides,
-    repeats, the `[matrix]` of dotted keys and their lists, and the analysis."""
+    repeats, the `[matrix]` of dotted keys and their lists or an `[adaptive]` table, and the
+    analysis."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
     name: str = "campaign"
@@ -46,6 +48,16 @@ class CampaignSpec(BaseModel):
     repeats: Annotated[int, Field(ge=1, le=1000)] = 1
     matrix: dict[str, list[Scalar]] = Field(default_factory=dict)
     analysis: AnalysisSpec = Field(default_factory=AnalysisSpec)
+    adaptive: AdaptiveSpec | None = None
+
+    @model_validator(mode="after")
+    def _matrix_or_adaptive(self) -> CampaignSpec:
+        if self.adaptive is not None and (self.matrix or self.repeats != 1):
+            raise ValueError(
+                "[adaptive] chooses the runs itself: give either [matrix] (with repeats) "
+                "or [adaptive], not both"
+            )
+        return self
 
     @field_validator("matrix")
     @classmethod
@@ -69,9 +81,9 @@ def _toml_value(v: Any) -> str:
     return repr(v)
 
 
-def load_campaign(path: str | Path) -> tuple[CampaignSpec, list[Job]]:
-    """Read and check a campaign file; returns it and its jobs, the cartesian product of the
-    matrix (times the repeats, seeded 1, 2, …). Errors name the key and what is allowed."""
+def read_campaign(path: str | Path) -> tuple[CampaignSpec, Path]:
+    """Read and check a campaign file; returns it and its experiment's path. Errors name the
+    key and what is allowed."""
     p = Path(path)
     try:
         spec = CampaignSpec.model_validate(read_toml(p))
@@ -80,6 +92,16 @@ def load_campaign(path: str | Path) -> tuple[CampaignSpec, list[Job]]:
     exp = (p.parent / spec.experiment).resolve()
     if not exp.is_file():
         raise ConfigError(f"{p}: experiment: {exp} does not exist")
+    return spec, exp
+
+
+def load_campaign(path: str | Path) -> tuple[CampaignSpec, list[Job]]:
+    """Read and check a campaign file; returns it and its jobs, the cartesian product of the
+    matrix (times the repeats, seeded 1, 2, …); an adaptive campaign has none until it runs
+    (`load_adaptive`)."""
+    spec, exp = read_campaign(path)
+    if spec.adaptive is not None:
+        return spec, []
     keys = list(spec.matrix)
     jobs = []
     for values in itertools.product(*(spec.matrix[k] for k in keys)):
@@ -90,3 +112,20 @@ def load_campaign(path: str | Path) -> tuple[CampaignSpec, list[Job]]:
             label = " ".join(short + seed) or "run"
             jobs.append(Job(label, str(exp), (*spec.set, *point, *seed), spec.analysis.model_dump()))
     return spec, jobs
+
+
+def load_adaptive(path: str | Path, budget: int | None = None):
+    """An adaptive campaign file as its spec and `vivrig.campaign.adaptive.Problem`; `budget`
+    (`--budget`) replaces the file's adaptive.budget."""
+    from vivrig.campaign.adaptive import Problem
+
+    spec, exp = read_campaign(path)
+    if spec.adaptive is None:
+        raise ConfigError(f"{path}: no [adaptive] table; this campaign runs its [matrix]")
+    a = spec.adaptive
+    if budget is not None:
+        try:
+            a = AdaptiveSpec.model_validate(a.model_dump() | {"budget": budget})
+        except ValidationError as err:
+            raise ConfigError(_format_validation_error(f"--budget {budget}", err)) from None
+    return spec, Problem(a, str(exp), tuple(spec.set), spec.analysis.model_dump())

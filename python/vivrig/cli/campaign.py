@@ -18,7 +18,12 @@ campaign_app = typer.Typer(no_args_is_help=True, help="Run a test matrix; export
 
 @campaign_app.command("run")
 def run_cmd(
-    campaign: Annotated[Path, typer.Argument(help="campaign TOML (experiment, set, matrix, analysis)")],
+    campaign: Annotated[
+        Path,
+        typer.Argument(
+            help="campaign TOML (experiment, set, matrix or adaptive, analysis), or a shipped one's name",
+        ),
+    ],
     out: Annotated[
         Path | None, typer.Option("--out", help="campaign folder (default: next to the file)")
     ] = None,
@@ -38,16 +43,35 @@ def run_cmd(
     batch: Annotated[
         int | None, typer.Option("--batch", help="runs per task [runs] (default ~4 tasks per worker)")
     ] = None,
+    budget: Annotated[
+        int | None,
+        typer.Option(
+            "--budget", help="an adaptive campaign's most runs [runs] (default: its adaptive.budget)"
+        ),
+    ] = None,
 ) -> None:
-    """Execute every run of the matrix not already complete; catalogue each in
+    """Execute every run of the matrix not already complete, or, for an `[adaptive]` campaign,
+    the runs a Gaussian process chooses one batch at a time; catalogue each in
     DIR/catalog.sqlite. A failed run is recorded with its reason and the rest go on; the exit
     code is then 1 (0 when every run is done, aborted by the supervisor, or without steady
     motion; 2 for a bad campaign file; 4 when SIGINT, SIGTERM or SIGHUP stopped it)."""
     from vivrig.campaign import load_campaign, make_executor, run_jobs
+    from vivrig.shipped import find
 
+    given, campaign = campaign, find(campaign)  # a shipped one by name, as `vivrig run` takes
+    if not campaign.is_file():
+        raise ConfigError(f"{given}: no such campaign file, nor a shipped one (`vivrig examples` lists them)")
     spec, jobs = load_campaign(campaign)
-    folder = out or campaign.with_suffix("")
+    # beside the file; a shipped campaign's folder goes in the working directory, not the package
+    folder = out or (campaign.with_suffix("") if campaign == given else Path(campaign.stem))
     ex = make_executor(executor, workers, scheduler)
+    if spec.adaptive is not None:
+        from vivrig.cli.adaptive import run_adaptive_cmd
+
+        run_adaptive_cmd(campaign, folder, ex, budget)
+        return
+    if budget is not None:
+        raise ConfigError(f"--budget {budget}: applies to an [adaptive] campaign; {given} runs its [matrix]")
     with Progress(
         TextColumn("{task.description}", style="bold", markup=False),
         BarColumn(),

@@ -1,0 +1,182 @@
+"""`benchmarks/run.py adaptive`: adaptive campaigns against a uniform grid and a Sobol design of
+the same sizes, every design fitted with the same GP, on the twin.
+
+Forced case (examples/vcta/adaptive-forced-map.toml and adaptive-clv-zero.toml): a reference
+grid of 15 A* × 13 V_r = 195 tows; for each design and size n, the RMS error of the GP's C_lv
+over the reference points and the RMS error in A* of its C_lv = 0 contour against the
+reference's (per V_r column of the reference, the first crossing in A*). Free case
+(adaptive-free-response.toml): a reference of 31 V_rn × 2 ζ_c; the RMS error of A/D.
+
+Every run goes through one shared campaign folder, so a point two designs share runs once.
+VIVRIG_ADAPTIVE_SEEDS (5) seeds, and VIVRIG_ADAPTIVE_WORKERS (2) worker processes.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from vivrig.campaign import ProcessExecutor, load_adaptive, run_adaptive, run_jobs
+from vivrig.campaign.adaptive import Problem
+from vivrig.campaign.learner import fit_regressor
+from vivrig.shipped import example
+
+FORCED_SIZES = [9, 16, 25, 36, 49, 64, 81, 100]
+FREE_SIZES = [6, 10, 14, 20, 26, 32, 40, 50]
+
+
+def _values(problem: Problem, points: np.ndarray, folder: Path, ex) -> np.ndarray:
+    """The learned quantity at each point (SI by parameter), run through the shared folder with
+    the experiment's own seed (NaN where a run gave none)."""
+    jobs = []
+    for p in points:
+        point = dict(zip(problem.domain.names, (float(f"{v:.6g}") for v in p), strict=True))
+        j = problem.job(point, 0)
+        jobs.append(type(j)(j.name, j.experiment, j.sets, j.analysis, j.updates[:-1], keep_record=False))
+    rows = run_jobs(jobs, folder, ex)
+    return np.array([np.nan if (v := problem.value(r)) is None else v for r in rows])
+
+
+def _grid(problem: Problem, n: int) -> np.ndarray:
+    """A uniform grid of about n points over the domain (k per range; a list's values each)."""
+    d = problem.domain
+    free = [p for p in d.params if p.values is None]
+    per_value = int(np.prod([len(p.values) for p in d.params if p.values is not None])) or 1
+    k = max(2, round((n / per_value) ** (1 / max(len(free), 1))))
+    axes = [np.asarray(p.values, float) if p.values is not None else np.linspace(*p.bounds, k)
+            for p in d.params]  # fmt: skip
+    mesh = np.meshgrid(*axes, indexing="ij")
+    return np.stack([m.ravel() for m in mesh], axis=1)
+
+
+def _fit_error(problem: Problem, X, y, ref_X, ref_y, seed: int):
+    """The GP fitted on (X, y), and its RMS error over the reference points."""
+    ok = np.isfinite(y)
+    gp = fit_regressor(problem.domain.to_unit(X[ok]), y[ok], seed)
+    good = np.isfinite(ref_y)
+    mu = gp.predict(problem.domain.to_unit(ref_X[good]))
+    return gp, float(np.sqrt(np.mean((mu - ref_y[good]) ** 2)))
+
+
+def _crossings(a_axis: np.ndarray, values: np.ndarray) -> float:
+    """The first A* where values (along a_axis) cross zero from above, linearly; NaN if none."""
+    for i in range(len(a_axis) - 1):
+        v0, v1 = values[i], values[i + 1]
+        if np.isfinite(v0) and np.isfinite(v1) and v0 > 0 >= v1:
+            return float(a_axis[i] + (a_axis[i + 1] - a_axis[i]) * v0 / (v0 - v1))
+    return np.nan
+
+
+def _contour_error(problem: Problem, gp, a_ref: np.ndarray, v_ref: np.ndarray, ref: np.ndarray) -> float:
+    """RMS over the reference's V_r columns of the GP's zero crossing in A* against the reference's."""
+    fine = np.linspace(a_ref[0], a_ref[-1], 400)
+    errs = []
+    for j, vr in enumerate(v_ref):
+        want = _crossings(a_ref, ref[:, j])
+        if not np.isfinite(want):
+            continue
+        mu = gp.predict(problem.domain.to_unit(np.column_stack([fine, np.full_like(fine, vr)])))
+        got = _crossings(fine, mu)
+        errs.append((got - want) if np.isfinite(got) else 1.0)  # no contour found: off by the domain
+    return float(np.sqrt(np.mean(np.square(errs)))) if errs else np.nan
+
+
+def _first(ns: list[int], errs: list[float], target: float) -> int | None:
+    for n, e in zip(ns, errs, strict=True):
+        if np.isfinite(e) and e <= target:
+            return n
+    return None
+
+
+def _adaptive_curve(campaign: str, seed: int, budget: int, folder: Path, ex, sizes, score) -> dict:
+    spec, problem = load_adaptive(example(campaign))
+    assert spec.adaptive is not None
+    a = spec.adaptive.model_copy(update={"seed": seed, "budget": budget})
+    problem = Problem(a, problem.experiment, problem.sets, problem.analysis)
+    res = run_adaptive(problem, folder / f"{Path(campaign).stem}-seed{seed}", ex)
+    X = problem.domain.from_unit(np.array([s.unit for s in res.samples]))
+    vals = np.array([np.nan if (v := problem.value(s.row)) is None else v for s in res.samples])
+    out = {}
+    for n in [s for s in sizes if s <= len(res.samples)]:
+        out[n] = score(problem, X[:n], vals[:n], seed)
+    return out
+
+
+def _forced(seeds: list[int], folder: Path, ex) -> dict:
+    _, problem = load_adaptive(example("vcta/adaptive-forced-map.toml"))
+    a_ref, v_ref = np.linspace(0.1, 1.2, 15), np.linspace(4.0, 8.0, 13)
+    ref_X = np.array([[a, v] for a in a_ref for v in v_ref])
+    ref_y = _values(problem, ref_X, folder / "shared", ex)
+    ref = ref_y.reshape(len(a_ref), len(v_ref))
+
+    def score(prob: Problem, X: np.ndarray, y: np.ndarray, seed: int) -> tuple[float, float]:
+        gp, rms = _fit_error(prob, X, y, ref_X, ref_y, seed)
+        return rms, _contour_error(prob, gp, a_ref, v_ref, ref)
+
+    table: dict[str, dict] = {}
+    grid = {n: score(problem, (X := _grid(problem, n)), _values(problem, X, folder / "shared", ex), 1)
+            for n in FORCED_SIZES}  # fmt: skip
+    table["grid"] = {"per_seed": [grid]}
+    sob, amap, acon = [], [], []
+    for seed in seeds:
+        X = problem.domain.from_unit(problem.domain.sobol(max(FORCED_SIZES), 1000 + seed))
+        y = _values(problem, X, folder / "shared", ex)
+        sob.append({n: score(problem, X[:n], y[:n], seed) for n in FORCED_SIZES})
+        for out, campaign in ((amap, "adaptive-forced-map"), (acon, "adaptive-clv-zero")):
+            out.append(_adaptive_curve(f"vcta/{campaign}.toml", seed, 64, folder, ex, FORCED_SIZES, score))
+    table["sobol"], table["adaptive_map"], table["adaptive_contour"] = (
+        {"per_seed": sob}, {"per_seed": amap}, {"per_seed": acon},
+    )  # fmt: skip
+    summary = {"reference_runs": int(np.isfinite(ref_y).sum()), "reference_C_lv_range": [
+        float(np.nanmin(ref_y)), float(np.nanmax(ref_y))]}  # fmt: skip
+    for name, t in table.items():
+        runs_rms = [_first(sorted(c), [c[n][0] for n in sorted(c)], 0.05) for c in t["per_seed"]]
+        runs_con = [_first(sorted(c), [c[n][1] for n in sorted(c)], 0.05) for c in t["per_seed"]]
+        summary[name] = {
+            "runs_to_rms_0.05": runs_rms,
+            "runs_to_contour_0.05": runs_con,
+            "curve": {n: [[round(c[n][0], 4), round(c[n][1], 4)] for c in t["per_seed"] if n in c]
+                      for n in FORCED_SIZES},
+        }  # fmt: skip
+    return summary
+
+
+def _free(seeds: list[int], folder: Path, ex) -> dict:
+    _, problem = load_adaptive(example("vcta/adaptive-free-response.toml"))
+    v_ref = np.linspace(*problem.domain.params[0].bounds, 31)
+    zetas = problem.domain.params[1].values
+    assert zetas is not None
+    ref_X = np.array([[v, z] for z in zetas for v in v_ref])
+    ref_y = _values(problem, ref_X, folder / "shared-free", ex)
+
+    def score(prob: Problem, X: np.ndarray, y: np.ndarray, seed: int) -> tuple[float, float]:
+        return _fit_error(prob, X, y, ref_X, ref_y, seed)[1], np.nan
+
+    grid = {n: score(problem, (X := _grid(problem, n)), _values(problem, X, folder / "shared-free", ex), 1)
+            for n in FREE_SIZES}  # fmt: skip
+    sob, ada = [], []
+    for seed in seeds:
+        X = problem.domain.from_unit(problem.domain.sobol(max(FREE_SIZES), 1000 + seed))
+        y = _values(problem, X, folder / "shared-free", ex)
+        sob.append({n: score(problem, X[:n], y[:n], seed) for n in FREE_SIZES})
+        curve = _adaptive_curve("vcta/adaptive-free-response.toml", seed, 50, folder, ex, FREE_SIZES, score)
+        ada.append(curve)
+    out = {"reference_runs": int(np.isfinite(ref_y).sum()),
+           "reference_A_D_range": [float(np.nanmin(ref_y)), float(np.nanmax(ref_y))]}  # fmt: skip
+    for name, per in (("grid", [grid]), ("sobol", sob), ("adaptive_map", ada)):
+        out[name] = {
+            "runs_to_rms_0.05": [_first(sorted(c), [c[n][0] for n in sorted(c)], 0.05) for c in per],
+            "curve": {n: [round(c[n][0], 4) for c in per if n in c] for n in FREE_SIZES},
+        }
+    return out
+
+
+def bench_adaptive() -> dict:
+    seeds = list(range(1, int(os.environ.get("VIVRIG_ADAPTIVE_SEEDS", "5")) + 1))
+    ex = ProcessExecutor(int(os.environ.get("VIVRIG_ADAPTIVE_WORKERS", "2")))
+    with tempfile.TemporaryDirectory() as tmp, ex.kept_open():
+        folder = Path(tmp)
+        return {"seeds": seeds, "forced": _forced(seeds, folder, ex), "free": _free(seeds, folder, ex)}

@@ -430,11 +430,65 @@ def test_a_record_is_followed_as_it_is_written_and_to_its_seal(tmp_path):
     assert "truth/y_c" in store.channels and store.units["y"] == "m"
 
 
+class _HeldCampaign:
+    """`vivrig campaign run` in a process group of its own, held (SIGSTOP) from the moment its
+    plan exists and let go (SIGCONT) only until one more run lands: a page polling it then sees
+    the runs land one by one however slow the browser is to start (a fast machine finishes a
+    small campaign in a few seconds)."""
+
+    def __init__(self, camp, folder):
+        from vivrig.monitor.campaign import campaign_status
+
+        self.status = lambda: campaign_status(folder)
+        self.proc = subprocess.Popen([sys.executable, "-m", "vivrig.cli", "campaign", "run", str(camp), "--out", str(folder)],
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                     start_new_session=True)  # fmt: skip
+        deadline = time.time() + 60
+        while not (folder / "plan.json").exists() and time.time() < deadline:
+            time.sleep(0.01)
+        os.killpg(self.proc.pid, signal.SIGSTOP)
+
+    def _finished(self) -> int:
+        st = self.status()
+        return st["done"] + st["failed"]
+
+    def let_one_land(self) -> None:
+        before = self._finished()
+        os.killpg(self.proc.pid, signal.SIGCONT)
+        deadline = time.time() + 120
+        while self._finished() == before and self.proc.poll() is None and time.time() < deadline:
+            time.sleep(0.02)
+        if self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGSTOP)
+
+    def finish(self) -> int:
+        os.killpg(self.proc.pid, signal.SIGCONT)
+        return self.proc.wait(120)
+
+    def kill(self) -> None:
+        if self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+
+
+def _campaign_page(pw, folder):
+    port = _free_port()
+    mon = subprocess.Popen([sys.executable, "-m", "vivrig.cli", "monitor", str(folder), "--at", f"127.0.0.1:{port}"],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    browser = _browser(pw)
+    page = browser.new_page(bypass_csp=True)
+    for _ in range(100):
+        try:
+            page.goto(f"http://127.0.0.1:{port}/")
+            break
+        except Exception:
+            time.sleep(0.2)
+    return mon, browser, page
+
+
 def test_a_campaign_view_counts_runs_as_they_land(tmp_path):
     """`vivrig monitor DIR`: done, failed with its reason, running, left, and a record to click."""
     from playwright.sync_api import sync_playwright
 
-    from vivrig.monitor.campaign import campaign_status
     from vivrig.shipped import example
 
     camp = tmp_path / "c.toml"
@@ -443,43 +497,11 @@ def test_a_campaign_view_counts_runs_as_they_land(tmp_path):
         '"structure.omega_n" = [3.0, 3.25, 3.5, 3.75, 4.0, 4.25, 4.5, 4.75, 5.0, 5.25, 5.5, 5.75, -1.0]\n'
     )
     folder = tmp_path / "c"
-    # The campaign runs in a process group of its own, held (SIGSTOP) between the page's polls
-    # and let go until one more run lands: the page then sees the runs land one by one however
-    # slow the browser is to start (a fast machine finishes the 13 runs in a few seconds).
-    runner = subprocess.Popen([sys.executable, "-m", "vivrig.cli", "campaign", "run", str(camp), "--out", str(folder)],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                              start_new_session=True)  # fmt: skip
-    deadline = time.time() + 60
-    while not (folder / "plan.json").exists() and time.time() < deadline:
-        time.sleep(0.01)
-    os.killpg(runner.pid, signal.SIGSTOP)
-
-    def finished() -> int:
-        st = campaign_status(folder)
-        return st["done"] + st["failed"]
-
-    def let_one_land() -> None:
-        before = finished()
-        os.killpg(runner.pid, signal.SIGCONT)
-        deadline = time.time() + 120
-        while finished() == before and runner.poll() is None and time.time() < deadline:
-            time.sleep(0.02)
-        if runner.poll() is None:
-            os.killpg(runner.pid, signal.SIGSTOP)
-
-    port = _free_port()
-    mon = subprocess.Popen([sys.executable, "-m", "vivrig.cli", "monitor", str(folder), "--at", f"127.0.0.1:{port}"],
-                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    runner = _HeldCampaign(camp, folder)
+    mon = None
     try:
         with sync_playwright() as pw:
-            browser = _browser(pw)
-            page = browser.new_page(bypass_csp=True)
-            for _ in range(100):
-                try:
-                    page.goto(f"http://127.0.0.1:{port}/")
-                    break
-                except Exception:
-                    time.sleep(0.2)
+            mon, browser, page = _campaign_page(pw, folder)
             seen = []
             while True:
                 page.wait_for_function(f"window.vivrig.polls > {len(seen)}", timeout=10000)
@@ -487,22 +509,82 @@ def test_a_campaign_view_counts_runs_as_they_land(tmp_path):
                 seen.append(st)
                 if st["left"] == 0 and st["running"] == 0:
                     break
-                let_one_land()
+                runner.let_one_land()
             shown = page.eval_on_selector_all("#runs tbody tr", "rs => rs.map(r => r.dataset.state)")
             reason = page.text_content("#runs tbody tr[data-state='failed'] td:nth-child(6)")
             link = page.get_attribute("#runs tbody tr[data-state='done'] a", "href")
             head = page.evaluate(
                 f"fetch('{link}').then(r => r.arrayBuffer()).then(b => Array.from(new Uint8Array(b, 0, 8)))"
             )
+            hidden = page.evaluate("document.getElementById('adaptive').hidden")
             browser.close()
-        os.killpg(runner.pid, signal.SIGCONT)
-        runner.wait(60)
+        runner.finish()
         done = [s["done"] for s in seen]
         assert done == sorted(done) and any(0 < d < 12 for d in done), done  # counted as they landed
         assert seen[-1]["done"] == 12 and seen[-1]["failed"] == 1 and seen[-1]["total"] == 13
         assert sorted(shown) == ["done"] * 12 + ["failed"] and "omega_n" in reason
         assert head == [0x89, 0x48, 0x44, 0x46, 0x0D, 0x0A, 0x1A, 0x0A]  # an HDF5 file
+        assert hidden  # a matrix campaign has no map
     finally:
-        mon.kill()
-        if runner.poll() is None:
-            os.killpg(runner.pid, signal.SIGKILL)
+        if mon is not None:
+            mon.kill()
+        runner.kill()
+
+
+def test_an_adaptive_campaign_page_redraws_its_map_after_every_round(tmp_path):
+    """`vivrig monitor DIR` of an adaptive forced map: the budget counts as left until chosen,
+    the map's mean and σ are drawn after each round (more runs each time, the accuracy
+    reported), with axis ticks and the runs numbered; the canvas read back has the colour range
+    of a heat map, not a blank."""
+    from playwright.sync_api import sync_playwright
+
+    from vivrig.shipped import example
+
+    camp = tmp_path / "a.toml"
+    camp.write_text(
+        f'experiment = "{example("vcta/forced-water.toml")}"\n[adaptive]\nlearn = "C_lv"\ngoal = "contour"\n'
+        "budget = 10\nbatch = 2\nseed = 1\n[adaptive.parameters]\nA_star = [0.1, 1.2]\nV_r = [4.0, 8.0]\n"
+        '[analysis]\nskip_s = 15.0\nforce_channel = "lift"\n'
+    )
+    folder = tmp_path / "a"
+    runner = _HeldCampaign(camp, folder)
+    mon = None
+    try:
+        with sync_playwright() as pw:
+            mon, browser, page = _campaign_page(pw, folder)
+            page.wait_for_function("window.vivrig.polls > 0", timeout=10000)
+            first = page.evaluate("window.vivrig.status")
+            drawn = []
+            while True:
+                runner.let_one_land()
+                n = page.evaluate("window.vivrig.polls")
+                page.wait_for_function(f"window.vivrig.polls > {n}", timeout=10000)
+                st = page.evaluate("window.vivrig.status")
+                drawn.append(page.evaluate("[window.vivrig.mapDraws, window.vivrig.mapRuns]"))
+                if st["left"] == 0 and st["running"] == 0:
+                    break
+            code = runner.finish()  # the last round's map is written after its last run lands
+            page.wait_for_function("window.vivrig.mapRuns === 10", timeout=10000)
+            acc = page.text_content("#accuracy")
+            title = page.text_content("#map-title")
+            colours = page.evaluate(
+                """() => { const c = document.getElementById('map-mean');
+                const d = c.getContext('2d').getImageData(48, 10, c.width - 60, c.height - 44).data;
+                const s = new Set(); for (let i = 0; i < d.length; i += 4) s.add(d[i] << 16 | d[i+1] << 8 | d[i+2]);
+                return s.size; }"""
+            )
+            page.screenshot(path=str(tmp_path / "adaptive.png"))
+            browser.close()
+        assert code == 0
+        assert first["total"] == 10 and first["left"] >= 6  # the budget's runs not yet chosen count as left
+        runs_drawn = sorted({r for d, r in drawn if d > 0})
+        assert runs_drawn == [6, 8], (
+            drawn
+        )  # redrawn as each round landed (6 first, then 2 a round; 10 waited above)
+        assert "accuracy after" in acc and "contour of C_lv: 10 runs of 10" in title
+        assert colours > 50, colours
+        assert (tmp_path / "adaptive.png").stat().st_size > 20_000
+    finally:
+        if mon is not None:
+            mon.kill()
+        runner.kill()

@@ -30,7 +30,15 @@ from vivrig.campaign.adaptive_spec import REDUCED, AdaptiveSpec, to_key_value
 from vivrig.campaign.catalog import Catalog
 from vivrig.campaign.executors import Executor, SerialExecutor
 from vivrig.campaign.jobs import Job
-from vivrig.campaign.learner import Domain, Proposal, accuracy, fit_classifier, fit_regressor, p_fail, propose
+from vivrig.campaign.learner import (
+    Domain,
+    Proposal,
+    accuracy,
+    fit_classifier,
+    fit_regressor,
+    p_fail,
+    propose,
+)
 from vivrig.campaign.runner import CATALOG, PLAN, _adopt_rows, execute_keyed, folder_lock, key_jobs
 from vivrig.errors import ConfigError
 from vivrig.provenance import provenance
@@ -148,50 +156,37 @@ def run_adaptive(
         runs_dir.mkdir(parents=True, exist_ok=True)
         cat.add_provenance(provenance({**(inputs or {}), "experiment": problem.experiment}))
         _adopt_rows(cat, runs_dir)
-        round_no = 0
-        while len(res.samples) < spec.budget:
-            n = min(spec.initial_runs if round_no == 0 else spec.batch, spec.budget - len(res.samples))
-            if round_no == 0:
-                units = problem.domain.sobol(n, spec.seed)
-            else:
-                U, y, U_all, failed = learned(res.samples, problem)
-                if len(y) < 2:  # nothing to model yet: the Sobol design goes on, away from trips
-                    prop = explore(problem, res.samples, U_all, failed, n)
-                    units = _refuse(cat, res, problem, prop, round_no)
-                    if len(units) == 0:
-                        res.stopped = "every candidate is above the trip probability allowed"
-                        break
-                    res.samples += _run_round(problem, units, res, out, cat, runs_dir, ex, progress)
-                    if res.stopped:
-                        break
-                    write_outputs(out, problem, res)
-                    round_no += 1
-                    continue
-                res.gp = fit_regressor(U, y, spec.seed)
+        units, round_no = problem.domain.sobol(min(spec.initial_runs, spec.budget), spec.seed), 0
+        while True:
+            res.samples += _run_round(problem, units, res, out, cat, runs_dir, ex, progress)
+            if res.stopped:  # interrupted: the last round's map stands
+                break
+            U, y, U_all, failed = learned(res.samples, problem)
+            res.gp = fit_regressor(U, y, spec.seed) if len(y) >= 2 else None
+            if res.gp is not None:
                 acc = accuracy(res.gp, spec.goal, spec.level, problem.domain.sobol(256, 10_000 + spec.seed))
                 res.accuracy.append((len(res.samples), acc))
                 if progress:
                     progress(len(res.samples), spec.budget, acc)
                 if spec.target is not None and acc <= spec.target:
                     res.stopped = f"the accuracy {acc:.3g} reached the target {spec.target:g}"
-                    break
-                prop = propose(problem.domain, spec, U, y, U_all, failed, n, spec.seed * 7919 + round_no)
-                units = _refuse(cat, res, problem, prop, round_no)
-                if len(units) == 0:
-                    res.stopped = "every candidate is above the trip probability allowed"
-                    break
-            res.samples += _run_round(problem, units, res, out, cat, runs_dir, ex, progress)
-            if res.stopped:
+            done = bool(res.stopped) or len(res.samples) >= spec.budget
+            write_outputs(out, problem, res, final=done)
+            if done:
                 break
-            write_outputs(out, problem, res)
             round_no += 1
-        U, y, _, _ = learned(res.samples, problem)
-        if len(y) >= 2 and not res.stopped.startswith("interrupted"):
-            res.gp = fit_regressor(U, y, spec.seed)
-            acc = accuracy(res.gp, spec.goal, spec.level, problem.domain.sobol(256, 10_000 + spec.seed))
-            if not res.accuracy or res.accuracy[-1][0] != len(res.samples):
-                res.accuracy.append((len(res.samples), acc))
-            write_outputs(out, problem, res, final=True)
+            n = min(spec.batch, spec.budget - len(res.samples))
+            if res.gp is None:  # nothing to model yet: the Sobol design goes on, away from trips
+                prop = explore(problem, res.samples, U_all, failed, n)
+            else:
+                prop = propose(
+                    problem.domain, spec, U, y, U_all, failed, n, spec.seed * 7919 + round_no, res.gp
+                )
+            units = _refuse(cat, res, problem, prop, round_no)
+            if len(units) == 0:
+                res.stopped = "every candidate is above the trip probability allowed"
+                write_outputs(out, problem, res, final=True)
+                break
     return res
 
 

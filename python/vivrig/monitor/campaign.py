@@ -32,6 +32,9 @@ def campaign_status(folder: Path) -> dict[str, Any]:
     runs, counts = [], {"done": 0, "failed": 0, "running": 0, "left": 0}
     for p in plan["runs"]:
         r = rows.get(p["hash"])
+        if r is None and p["hash"].startswith("to-choose-"):  # an adaptive campaign's budget left
+            counts["left"] += 1
+            continue
         if r is None:
             state = "running" if (folder / "runs" / f"{p['hash']}.h5").exists() else "left"
         else:
@@ -48,7 +51,18 @@ def campaign_status(folder: Path) -> dict[str, Any]:
     elapsed = time.time() - float(plan.get("started_at", time.time()))
     remaining = counts["left"] + counts["running"]
     eta = elapsed / finished * remaining if finished and remaining else (0.0 if not remaining else None)
-    return {"folder": str(folder), "total": len(plan["runs"]), **counts, "eta_s": eta, "runs": runs}
+    return {"folder": str(folder), "total": len(plan["runs"]), **counts, "eta_s": eta, "runs": runs,
+            "adaptive": _adaptive_map(folder)}  # fmt: skip
+
+
+def _adaptive_map(folder: Path) -> dict[str, Any] | None:
+    """An adaptive campaign's map.json (written atomically after each round), or None."""
+    from vivrig.campaign.adaptive_map import MAP_JSON
+
+    try:
+        return json.loads((folder / MAP_JSON).read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
 
 
 def _mean(pair: Any) -> float | None:

@@ -177,6 +177,7 @@ def _free(seeds: list[int], folder: Path, ex) -> dict:
 def bench_adaptive() -> dict:
     seeds = list(range(1, int(os.environ.get("VIVRIG_ADAPTIVE_SEEDS", "5")) + 1))
     ex = ProcessExecutor(int(os.environ.get("VIVRIG_ADAPTIVE_WORKERS", "2")))
-    with tempfile.TemporaryDirectory() as tmp, ex.kept_open():
+    # a pool per campaign folder: workers forked while one folder's lock is held keep it held
+    with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         return {"seeds": seeds, "forced": _forced(seeds, folder, ex), "free": _free(seeds, folder, ex)}

@@ -489,26 +489,12 @@ def _rss_and_cpu(pid: int) -> tuple[float, float]:
     return rss, (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def bench_soak(minutes: float | None = None, every_s: float = 30.0) -> dict:
-    """A real-time forced run for `minutes` (VIVRIG_SOAK_MINUTES, 30 by default) with its
-    monitor open in Chromium and three more WebSocket clients: the run process's RSS and CPU
-    over time, and the loop's ticks, overruns and missed deadlines as the page shows them.
-    RSS growth is measured from the end of the first tenth (start-up: imports, first buffers)."""
+def _soak_samples(run, port: int, minutes: float, every_s: float) -> list[dict]:
+    """The run's RSS, CPU and loop counters every `every_s`, with its live page open in Chromium."""
     import shutil
-    import subprocess
-    import sys
 
     from playwright.sync_api import sync_playwright
 
-    minutes = float(os.environ.get("VIVRIG_SOAK_MINUTES", "30")) if minutes is None else minutes
-    port = 8798
-    cmd = [sys.executable, "-m", "vivrig.cli", "run", "examples/vcta/forced.toml", "--realtime",
-           "--set", f"duration_s={minutes * 60 + 20}", "--set", "supervisor.max_missed_deadlines=100000000",
-           "--set", "supervisor.deadline_tolerance_periods=1000", "--out", "/tmp/vivrig-soak.h5", "--force",
-           "--monitor", "--monitor-at", f"127.0.0.1:{port}"]  # fmt: skip
-    run = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    time.sleep(5.0)
-    clients = subprocess.Popen([sys.executable, "-c", _CLIENTS, f"ws://127.0.0.1:{port}/ws", "3"])
     samples = []
     with sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=shutil.which("chromium"), args=["--no-sandbox"])
@@ -529,10 +515,39 @@ def bench_soak(minutes: float | None = None, every_s: float = 30.0) -> dict:
             )
             time.sleep(every_s)
         browser.close()
-    clients.kill()
-    run.terminate()  # a controlled stop through the supervisor (SIGTERM)
-    run.wait(60)
+    return samples
+
+
+def bench_soak(minutes: float | None = None, every_s: float = 30.0) -> dict:
+    """A real-time forced run for `minutes` (VIVRIG_SOAK_MINUTES, 30 by default) with its
+    monitor open in Chromium and three more WebSocket clients: the run process's RSS and CPU
+    over time, and the loop's ticks, overruns and missed deadlines as the page shows them.
+    RSS growth is measured from the end of the first tenth (start-up: imports, first buffers)."""
+    import shutil
+    import subprocess
+    import sys
+
+    if shutil.which("chromium") is None:
+        raise SystemExit("soak: Debian's chromium is missing (`make system-deps` installs it)")
+    minutes = float(os.environ.get("VIVRIG_SOAK_MINUTES", "30")) if minutes is None else minutes
+    port = 8798
+    cmd = [sys.executable, "-m", "vivrig.cli", "run", "examples/vcta/forced.toml", "--realtime",
+           "--set", f"duration_s={minutes * 60 + 20}", "--set", "supervisor.max_missed_deadlines=100000000",
+           "--set", "supervisor.deadline_tolerance_periods=1000", "--out", "/tmp/vivrig-soak.h5", "--force",
+           "--monitor", "--monitor-at", f"127.0.0.1:{port}"]  # fmt: skip
+    run = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    time.sleep(5.0)
+    if run.poll() is not None:
+        raise SystemExit(f"soak: the run ended at once: {run.stderr.read()[-1000:] if run.stderr else ''}")
+    clients = subprocess.Popen([sys.executable, "-c", _CLIENTS, f"ws://127.0.0.1:{port}/ws", "3"])
+    try:
+        samples = _soak_samples(run, port, minutes, every_s)
+    finally:  # never leave the run going: a controlled stop through the supervisor (SIGTERM)
+        clients.kill()
+        run.terminate()
+        run.wait(60)
     settled = samples[max(1, len(samples) // 10)]
+
     last = samples[-1]
     dt = last["t_s"] - samples[0]["t_s"]
     return {

@@ -125,3 +125,12 @@ def test_the_cli_runs_a_shipped_adaptive_campaign_by_name(tmp_path):
     assert np.isfinite(a).sum() > 10 and 0.3 < np.nanmedian(a) < 1.2
     p = run_cli("campaign", "run", "vcta/adaptive-clv-zero.toml", "--budget", "1", cwd=tmp_path)
     assert p.returncode == 2 and "budget" in p.stderr and "greater than or equal to 2" in p.stderr
+
+
+@pytest.mark.parametrize("name", ["adaptive-forced-map", "adaptive-clv-zero", "adaptive-free-response"])
+def test_every_shipped_adaptive_campaign_reads_and_its_domain_is_inside_the_rig(name):
+    """The examples' whole domains can run (every corner built as a run configuration)."""
+    spec, problem = load_adaptive(example(f"vcta/{name}.toml"))
+    problem.check_domain()
+    assert spec.adaptive is not None and spec.adaptive.budget >= 40
+    assert set(problem.domain.names) in ({"A_star", "V_r"}, {"V_rn", "structure.zeta_c"})

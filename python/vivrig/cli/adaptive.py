@@ -32,8 +32,10 @@ def run_adaptive_cmd(campaign: Path, folder: Path, ex: Executor, budget: int | N
         task = bar.add_task(f"{spec.name} ({ex.name}, {a.goal} of {a.learn})", total=a.budget, acc="")
 
         def tick(done: int, budget: int, acc: float | None) -> None:
-            fields = {"acc": f"accuracy {acc:.3g}"} if acc is not None else {}
-            bar.update(task, completed=done, total=budget, **fields)
+            if acc is None:
+                bar.update(task, completed=done, total=budget)
+            else:
+                bar.update(task, completed=done, total=budget, acc=f"accuracy {acc:.3g}")
 
         res = run_adaptive(problem, folder, ex, progress=tick, inputs={"campaign": campaign})
     t = Table(title=f"{spec.name}: {len(res.samples)} runs of {a.budget} in {folder}")

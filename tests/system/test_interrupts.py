@@ -98,6 +98,21 @@ def test_a_second_sigint_is_an_e_stop(tmp_path):
     assert "e-stopped" in [p["to"] for p in timing["transitions"]]
 
 
+def _sigterm_once_a_run_lands(camp, folder) -> tuple[int, str]:
+    """`vivrig campaign run` sent SIGTERM once the first run's row has landed (the campaign is
+    under way): its exit code and what it printed."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "vivrig.cli", "campaign", "run", str(camp), "--out", str(folder)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    rows = folder / "runs"
+    while proc.poll() is None and not (rows.is_dir() and any(rows.glob("*.row.json"))):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=120)
+    return proc.returncode, stdout + stderr
+
+
 def test_a_campaign_stopped_by_a_signal_catalogues_what_ran_and_a_rerun_finishes_it(tmp_path):
     from vivrig.shipped import example
 
@@ -107,17 +122,8 @@ def test_a_campaign_stopped_by_a_signal_catalogues_what_ran_and_a_rerun_finishes
         '[matrix]\n"forcing.amplitude" = [0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08]\n'
     )
     folder = tmp_path / "out"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "vivrig.cli", "campaign", "run", str(camp), "--out", str(folder)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
-    rows = folder / "runs"
-    # the first run's row has landed: the campaign is under way
-    while proc.poll() is None and not (rows.is_dir() and any(rows.glob("*.row.json"))):
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGTERM)
-    stdout, stderr = proc.communicate(timeout=120)
-    assert proc.returncode == exit_codes.INTERRUPTED, stdout + stderr
+    code, said = _sigterm_once_a_run_lands(camp, folder)
+    assert code == exit_codes.INTERRUPTED, said
     from vivrig.campaign.catalog import Catalog
 
     with Catalog(folder / "catalog.sqlite") as cat:
@@ -127,3 +133,33 @@ def test_a_campaign_stopped_by_a_signal_catalogues_what_ran_and_a_rerun_finishes
     assert f"{len(done_first)} already complete" in again.stdout
     with Catalog(folder / "catalog.sqlite") as cat:
         assert sorted(r["status"] for r in cat.rows()) == ["done"] * 8
+
+
+def test_an_adaptive_campaign_stopped_by_a_signal_resumes_with_the_same_choices(tmp_path):
+    """SIGTERM once the first run has landed: exit 4, the runs that finished catalogued. Run
+    again, it finishes the budget, and its runs are those an uninterrupted campaign of the same
+    seed chooses, point for point."""
+    from vivrig.campaign import load_adaptive, run_adaptive
+    from vivrig.campaign.catalog import Catalog
+    from vivrig.shipped import example
+
+    camp = tmp_path / "a.toml"
+    camp.write_text(
+        f'experiment = "{example("vcta/forced-water.toml")}"\n[adaptive]\nlearn = "C_lv"\ngoal = "map"\n'
+        "budget = 10\nbatch = 2\nseed = 2\n[adaptive.parameters]\nA_star = [0.1, 1.2]\nV_r = [4.0, 8.0]\n"
+        '[analysis]\nskip_s = 15.0\nforce_channel = "lift"\n'
+    )
+    folder = tmp_path / "out"
+    code, said = _sigterm_once_a_run_lands(camp, folder)
+    assert code == exit_codes.INTERRUPTED, said
+    with Catalog(folder / "catalog.sqlite") as cat:
+        first = [r for r in cat.rows() if r["status"] == "done"]
+    assert 1 <= len(first) < 10
+    again = run_cli("campaign", "run", camp, "--out", folder, check=True)
+    assert "10 runs of 10" in again.stdout
+    _, problem = load_adaptive(camp)
+    resumed = run_adaptive(problem, folder)  # a third time: everything is in the catalog
+    assert all(s.row.get("skipped") for s in resumed.samples)
+    _, fresh_problem = load_adaptive(camp)
+    fresh = run_adaptive(fresh_problem, tmp_path / "fresh")
+    assert [s.point for s in resumed.samples] == [s.point for s in fresh.samples]

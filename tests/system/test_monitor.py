@@ -9,6 +9,7 @@ import socket
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 
 import aiohttp
 import h5py
@@ -485,9 +486,26 @@ def _campaign_page(pw, folder):
     return mon, browser, page
 
 
+@contextmanager
+def _watched(camp, folder):
+    """A held campaign (`_HeldCampaign`) and Chromium on `vivrig monitor DIR` of it; both
+    ended, whatever the test did."""
+    from playwright.sync_api import sync_playwright
+
+    runner, mon = _HeldCampaign(camp, folder), None
+    try:
+        with sync_playwright() as pw:
+            mon, browser, page = _campaign_page(pw, folder)
+            yield runner, page
+            browser.close()
+    finally:
+        if mon is not None:
+            mon.kill()
+        runner.kill()
+
+
 def test_a_campaign_view_counts_runs_as_they_land(tmp_path):
     """`vivrig monitor DIR`: done, failed with its reason, running, left, and a record to click."""
-    from playwright.sync_api import sync_playwright
 
     from vivrig.shipped import example
 
@@ -497,38 +515,29 @@ def test_a_campaign_view_counts_runs_as_they_land(tmp_path):
         '"structure.omega_n" = [3.0, 3.25, 3.5, 3.75, 4.0, 4.25, 4.5, 4.75, 5.0, 5.25, 5.5, 5.75, -1.0]\n'
     )
     folder = tmp_path / "c"
-    runner = _HeldCampaign(camp, folder)
-    mon = None
-    try:
-        with sync_playwright() as pw:
-            mon, browser, page = _campaign_page(pw, folder)
-            seen = []
-            while True:
-                page.wait_for_function(f"window.vivrig.polls > {len(seen)}", timeout=10000)
-                st = page.evaluate("window.vivrig.status")
-                seen.append(st)
-                if st["left"] == 0 and st["running"] == 0:
-                    break
-                runner.let_one_land()
-            shown = page.eval_on_selector_all("#runs tbody tr", "rs => rs.map(r => r.dataset.state)")
-            reason = page.text_content("#runs tbody tr[data-state='failed'] td:nth-child(6)")
-            link = page.get_attribute("#runs tbody tr[data-state='done'] a", "href")
-            head = page.evaluate(
-                f"fetch('{link}').then(r => r.arrayBuffer()).then(b => Array.from(new Uint8Array(b, 0, 8)))"
-            )
-            hidden = page.evaluate("document.getElementById('adaptive').hidden")
-            browser.close()
+    with _watched(camp, folder) as (runner, page):
+        seen = []
+        while True:
+            page.wait_for_function(f"window.vivrig.polls > {len(seen)}", timeout=10000)
+            st = page.evaluate("window.vivrig.status")
+            seen.append(st)
+            if st["left"] == 0 and st["running"] == 0:
+                break
+            runner.let_one_land()
+        shown = page.eval_on_selector_all("#runs tbody tr", "rs => rs.map(r => r.dataset.state)")
+        reason = page.text_content("#runs tbody tr[data-state='failed'] td:nth-child(6)")
+        link = page.get_attribute("#runs tbody tr[data-state='done'] a", "href")
+        head = page.evaluate(
+            f"fetch('{link}').then(r => r.arrayBuffer()).then(b => Array.from(new Uint8Array(b, 0, 8)))"
+        )
+        hidden = page.evaluate("document.getElementById('adaptive').hidden")
         runner.finish()
-        done = [s["done"] for s in seen]
-        assert done == sorted(done) and any(0 < d < 12 for d in done), done  # counted as they landed
-        assert seen[-1]["done"] == 12 and seen[-1]["failed"] == 1 and seen[-1]["total"] == 13
-        assert sorted(shown) == ["done"] * 12 + ["failed"] and "omega_n" in reason
-        assert head == [0x89, 0x48, 0x44, 0x46, 0x0D, 0x0A, 0x1A, 0x0A]  # an HDF5 file
-        assert hidden  # a matrix campaign has no map
-    finally:
-        if mon is not None:
-            mon.kill()
-        runner.kill()
+    done = [s["done"] for s in seen]
+    assert done == sorted(done) and any(0 < d < 12 for d in done), done  # counted as they landed
+    assert seen[-1]["done"] == 12 and seen[-1]["failed"] == 1 and seen[-1]["total"] == 13
+    assert sorted(shown) == ["done"] * 12 + ["failed"] and "omega_n" in reason
+    assert head == [0x89, 0x48, 0x44, 0x46, 0x0D, 0x0A, 0x1A, 0x0A]  # an HDF5 file
+    assert hidden  # a matrix campaign has no map
 
 
 def test_an_adaptive_campaign_page_redraws_its_map_after_every_round(tmp_path):
@@ -536,7 +545,6 @@ def test_an_adaptive_campaign_page_redraws_its_map_after_every_round(tmp_path):
     the map's mean and σ are drawn after each round (more runs each time, the accuracy
     reported), with axis ticks and the runs numbered; the canvas read back has the colour range
     of a heat map, not a blank."""
-    from playwright.sync_api import sync_playwright
 
     from vivrig.shipped import example
 
@@ -547,44 +555,35 @@ def test_an_adaptive_campaign_page_redraws_its_map_after_every_round(tmp_path):
         '[analysis]\nskip_s = 15.0\nforce_channel = "lift"\n'
     )
     folder = tmp_path / "a"
-    runner = _HeldCampaign(camp, folder)
-    mon = None
-    try:
-        with sync_playwright() as pw:
-            mon, browser, page = _campaign_page(pw, folder)
-            page.wait_for_function("window.vivrig.polls > 0", timeout=10000)
-            first = page.evaluate("window.vivrig.status")
-            drawn = []
-            while True:
-                runner.let_one_land()
-                n = page.evaluate("window.vivrig.polls")
-                page.wait_for_function(f"window.vivrig.polls > {n}", timeout=10000)
-                st = page.evaluate("window.vivrig.status")
-                drawn.append(page.evaluate("[window.vivrig.mapDraws, window.vivrig.mapRuns]"))
-                if st["left"] == 0 and st["running"] == 0:
-                    break
-            code = runner.finish()  # the last round's map is written after its last run lands
-            page.wait_for_function("window.vivrig.mapRuns === 10", timeout=10000)
-            acc = page.text_content("#accuracy")
-            title = page.text_content("#map-title")
-            colours = page.evaluate(
-                """() => { const c = document.getElementById('map-mean');
-                const d = c.getContext('2d').getImageData(48, 10, c.width - 60, c.height - 44).data;
-                const s = new Set(); for (let i = 0; i < d.length; i += 4) s.add(d[i] << 16 | d[i+1] << 8 | d[i+2]);
-                return s.size; }"""
-            )
-            page.screenshot(path=str(tmp_path / "adaptive.png"))
-            browser.close()
-        assert code == 0
-        assert first["total"] == 10 and first["left"] >= 6  # the budget's runs not yet chosen count as left
-        runs_drawn = sorted({r for d, r in drawn if d > 0})
-        assert runs_drawn == [6, 8], (
-            drawn
-        )  # redrawn as each round landed (6 first, then 2 a round; 10 waited above)
-        assert "accuracy after" in acc and "contour of C_lv: 10 runs of 10" in title
-        assert colours > 50, colours
-        assert (tmp_path / "adaptive.png").stat().st_size > 20_000
-    finally:
-        if mon is not None:
-            mon.kill()
-        runner.kill()
+    with _watched(camp, folder) as (runner, page):
+        page.wait_for_function("window.vivrig.polls > 0", timeout=10000)
+        first = page.evaluate("window.vivrig.status")
+        drawn = []
+        while True:
+            runner.let_one_land()
+            n = page.evaluate("window.vivrig.polls")
+            page.wait_for_function(f"window.vivrig.polls > {n}", timeout=10000)
+            st = page.evaluate("window.vivrig.status")
+            drawn.append(page.evaluate("[window.vivrig.mapDraws, window.vivrig.mapRuns]"))
+            if st["left"] == 0 and st["running"] == 0:
+                break
+        code = runner.finish()  # the last round's map is written after its last run lands
+        page.wait_for_function("window.vivrig.mapRuns === 10", timeout=10000)
+        acc = page.text_content("#accuracy")
+        title = page.text_content("#map-title")
+        colours = page.evaluate(
+            """() => { const c = document.getElementById('map-mean');
+            const d = c.getContext('2d').getImageData(48, 10, c.width - 60, c.height - 44).data;
+            const s = new Set(); for (let i = 0; i < d.length; i += 4) s.add(d[i] << 16 | d[i+1] << 8 | d[i+2]);
+            return s.size; }"""
+        )
+        page.screenshot(path=str(tmp_path / "adaptive.png"))
+    assert code == 0
+    assert first["total"] == 10 and first["left"] >= 6  # the budget's runs not yet chosen count as left
+    runs_drawn = sorted({r for d, r in drawn if d > 0})
+    assert runs_drawn == [6, 8], (
+        drawn
+    )  # redrawn as each round landed (6 first, then 2 a round; 10 waited above)
+    assert "accuracy after" in acc and "contour of C_lv: 10 runs of 10" in title
+    assert colours > 50, colours
+    assert (tmp_path / "adaptive.png").stat().st_size > 20_000

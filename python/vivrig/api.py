@@ -266,7 +266,9 @@ def run_campaign(path: PathLike, out: PathLike | None = None, *, workers: int = 
     pandas.DataFrame
         One row per run: name, status, verdict, reason, record path, the matrix keys, and each
         summary quantity with its ``_std``. Runs already complete in the folder are kept; a
-        failed run is a row with its reason, never an exception.
+        failed run is a row with its reason, never an exception. For an ``[adaptive]``
+        campaign, the runs its Gaussian process chose, in the order taken; the map is then in
+        the folder's ``map.nc`` (``xarray.open_dataset(folder / "map.nc")``).
     """
     import pandas as pd
 
@@ -274,9 +276,16 @@ def run_campaign(path: PathLike, out: PathLike | None = None, *, workers: int = 
     from vivrig.campaign.catalog import flat_row
 
     p = _experiment_path(path)
-    _, jobs = load_campaign(p)
+    spec, jobs = load_campaign(p)
     folder = Path(out) if out is not None else p.with_suffix("")
-    rows = run_jobs(jobs, folder, make_executor(None, workers, None), inputs={"campaign": p})
+    ex = make_executor(None, workers, None)
+    if spec.adaptive is not None:  # the runs its GP chose, in the order taken; the map in map.nc
+        from vivrig.campaign import load_adaptive, run_adaptive
+
+        res = run_adaptive(load_adaptive(p)[1], folder, ex, inputs={"campaign": p})
+        rows = [s.row for s in res.samples]
+    else:
+        rows = run_jobs(jobs, folder, ex, inputs={"campaign": p})
     return pd.DataFrame([flat_row(r) for r in rows])
 
 

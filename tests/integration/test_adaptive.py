@@ -134,3 +134,15 @@ def test_every_shipped_adaptive_campaign_reads_and_its_domain_is_inside_the_rig(
     problem.check_domain()
     assert spec.adaptive is not None and spec.adaptive.budget >= 40
     assert set(problem.domain.names) in ({"A_star", "V_r"}, {"V_rn", "structure.zeta_c"})
+
+
+def test_the_notebook_runs_an_adaptive_campaign_as_the_cli_does(tmp_path):
+    """`vivrig.run_campaign` of an adaptive file: one row per run chosen, in order, each with the
+    keys it set and its result (not an empty table, as a matrix of no keys would give)."""
+    import vivrig
+
+    f = _campaign(tmp_path, "A_star = [0.1, 1.2]\nV_r = [4.0, 8.0]", budget=8)
+    df = vivrig.run_campaign(f, tmp_path / "c")
+    assert len(df) == 8 and list(df["status"]) == ["done"] * 8
+    assert df["name"].str.startswith("#00").all() and df["C_lv"].notna().all()
+    assert (df["forcing.amplitude"] / 0.0762).between(0.1, 1.2).all()

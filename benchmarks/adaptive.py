@@ -6,6 +6,8 @@ grid of 15 A* × 13 V_r = 195 tows; for each design and size n, the RMS error of
 over the reference points and the RMS error in A* of its C_lv = 0 contour against the
 reference's (per V_r column of the reference, the first crossing in A*). Free case
 (adaptive-free-response.toml): a reference of 31 V_rn × 2 ζ_c; the RMS error of A/D.
+The contour in A* at each V_r is clipped to the domain (the top of the range where C_lv stays
+positive), so a contour leaving the domain is compared as the domain's edge.
 
 Every run goes through one shared campaign folder, so a point two designs share runs once.
 VIVRIG_ADAPTIVE_SEEDS (5) seeds, and VIVRIG_ADAPTIVE_WORKERS (2) worker processes.
@@ -61,27 +63,26 @@ def _fit_error(problem: Problem, X, y, ref_X, ref_y, seed: int):
     return gp, float(np.sqrt(np.mean((mu - ref_y[good]) ** 2)))
 
 
-def _crossings(a_axis: np.ndarray, values: np.ndarray) -> float:
-    """The first A* where values (along a_axis) cross zero from above, linearly; NaN if none."""
+def _contour_at(a_axis: np.ndarray, values: np.ndarray) -> float:
+    """Where C_lv first falls through zero along A* (linearly between points), clipped to the
+    domain: the top of the range when it stays positive (the contour lies beyond it), the
+    bottom when it is never positive."""
     for i in range(len(a_axis) - 1):
         v0, v1 = values[i], values[i + 1]
         if np.isfinite(v0) and np.isfinite(v1) and v0 > 0 >= v1:
             return float(a_axis[i] + (a_axis[i + 1] - a_axis[i]) * v0 / (v0 - v1))
-    return np.nan
+    return float(a_axis[-1] if np.nanmax(values) > 0 else a_axis[0])
 
 
 def _contour_error(problem: Problem, gp, a_ref: np.ndarray, v_ref: np.ndarray, ref: np.ndarray) -> float:
-    """RMS over the reference's V_r columns of the GP's zero crossing in A* against the reference's."""
+    """RMS over the reference's 13 V_r columns of the GP's C_lv = 0 contour in A* against the
+    reference's (each clipped to the domain)."""
     fine = np.linspace(a_ref[0], a_ref[-1], 400)
     errs = []
     for j, vr in enumerate(v_ref):
-        want = _crossings(a_ref, ref[:, j])
-        if not np.isfinite(want):
-            continue
         mu = gp.predict(problem.domain.to_unit(np.column_stack([fine, np.full_like(fine, vr)])))
-        got = _crossings(fine, mu)
-        errs.append((got - want) if np.isfinite(got) else 1.0)  # no contour found: off by the domain
-    return float(np.sqrt(np.mean(np.square(errs)))) if errs else np.nan
+        errs.append(_contour_at(fine, mu) - _contour_at(a_ref, ref[:, j]))
+    return float(np.sqrt(np.mean(np.square(errs))))
 
 
 def _first(ns: list[int], errs: list[float], target: float) -> int | None:
@@ -177,7 +178,10 @@ def _free(seeds: list[int], folder: Path, ex) -> dict:
 def bench_adaptive() -> dict:
     seeds = list(range(1, int(os.environ.get("VIVRIG_ADAPTIVE_SEEDS", "5")) + 1))
     ex = ProcessExecutor(int(os.environ.get("VIVRIG_ADAPTIVE_WORKERS", "2")))
-    # a pool per campaign folder: workers forked while one folder's lock is held keep it held
+    # a pool per campaign folder: workers forked while one folder's lock is held keep it held.
+    # VIVRIG_ADAPTIVE_DIR keeps the campaign folders, so a rerun takes every run it has from
+    # their catalogs (the runs are identified by their configuration) and redoes only the fits
+    keep = os.environ.get("VIVRIG_ADAPTIVE_DIR")
     with tempfile.TemporaryDirectory() as tmp:
-        folder = Path(tmp)
+        folder = Path(keep or tmp)
         return {"seeds": seeds, "forced": _forced(seeds, folder, ex), "free": _free(seeds, folder, ex)}

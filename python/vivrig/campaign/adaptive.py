@@ -61,6 +61,10 @@ class Sample:
 
 @dataclass
 class AdaptiveResult:
+    """What an adaptive campaign did: every run in order, the picks refused for their trip
+    probability, the accuracy after each round, why it ended before its budget (if it did),
+    and the last model fitted."""
+
     samples: list[Sample]
     refused: list[dict[str, Any]]
     accuracy: list[tuple[int, float]] = field(default_factory=list)  # (runs, accuracy) after each round

@@ -15,6 +15,8 @@ from vivrig.cli.app import console
 
 
 def run_adaptive_cmd(campaign: Path, folder: Path, ex: Executor, budget: int | None = None) -> None:
+    """Run an adaptive campaign file into `folder` with a progress bar; print its runs, the
+    accuracy reached and where the map is; exit 4 when a signal stopped it, 1 when a run failed."""
     from vivrig.campaign.adaptive import run_adaptive
     from vivrig.campaign.adaptive_map import ACCURACY_MEANING, MAP_NC, MAP_PNG
     from vivrig.campaign.spec import load_adaptive

@@ -522,7 +522,8 @@ def bench_soak(minutes: float | None = None, every_s: float = 30.0) -> dict:
     """A real-time forced run for `minutes` (VIVRIG_SOAK_MINUTES, 30 by default) with its
     monitor open in Chromium and three more WebSocket clients: the run process's RSS and CPU
     over time, and the loop's ticks, overruns and missed deadlines as the page shows them.
-    RSS growth is measured from the end of the first tenth (start-up: imports, first buffers)."""
+    RSS growth is measured from the later of the first tenth (start-up: imports, first buffers)
+    and the monitor store's full-rate window (RECENT_S + 60 s), which fills by design."""
     import shutil
     import subprocess
     import sys
@@ -546,13 +547,18 @@ def bench_soak(minutes: float | None = None, every_s: float = 30.0) -> dict:
         clients.kill()
         run.terminate()
         run.wait(60)
-    settled = samples[max(1, len(samples) // 10)]
+    # settled: past the first tenth and past the monitor store's full-rate window (every sample
+    # of the last RECENT_S run seconds is kept by design), whichever is later
+    from vivrig.monitor.store import RECENT_S
 
+    settle_s = max(samples[-1]["t_s"] / 10, RECENT_S + 60.0)
+    settled = next((x for x in samples if x["t_s"] >= settle_s), samples[-1])
     last = samples[-1]
     dt = last["t_s"] - samples[0]["t_s"]
     return {
         "minutes": dt / 60.0,
-        "rss_mb_start": samples[0]["rss_mb"], "rss_mb_settled": settled["rss_mb"],
+        "rss_mb_start": samples[0]["rss_mb"], "settled_at_s": settled["t_s"],
+        "rss_mb_settled": settled["rss_mb"],
         "rss_mb_end": last["rss_mb"],
         "rss_growth_after_settling": last["rss_mb"] / settled["rss_mb"] - 1.0,
         "cpu_core_share": (last["cpu_s"] - samples[0]["cpu_s"]) / dt if dt > 0 else None,

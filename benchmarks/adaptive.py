@@ -185,3 +185,44 @@ def bench_adaptive() -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(keep or tmp)
         return {"seeds": seeds, "forced": _forced(seeds, folder, ex), "free": _free(seeds, folder, ex)}
+
+
+def plot(results: dict, out: Path) -> None:
+    """The errors against the number of runs, median and range over the seeds, per design:
+    `.venv/bin/python benchmarks/adaptive.py RESULTS.json OUT.png` (RESULTS.json as
+    `benchmarks/run.py adaptive` prints it)."""
+    from matplotlib.figure import Figure
+
+    r = results["adaptive"]
+    panels = [("forced", 0, "RMS error of C_lv"), ("forced", 1, "C_lv = 0 contour error in A*"),
+              ("free", None, "RMS error of A* (free response)")]  # fmt: skip
+    fig = Figure(figsize=(13, 4), layout="constrained")
+    for ax, (case, k, title) in zip(fig.subplots(1, 3), panels, strict=True):
+        for name, t in r[case].items():
+            if not isinstance(t, dict):
+                continue
+            ns, med, lo, hi = [], [], [], []
+            for n, v in t["curve"].items():
+                if not v:
+                    continue
+                a = np.asarray(v, float)
+                a = a[:, k] if a.ndim == 2 else a
+                ns.append(int(n))
+                med.append(np.median(a))
+                lo.append(a.min())
+                hi.append(a.max())
+            line = ax.plot(ns, med, "o-", label=name.replace("_", " "))[0]
+            ax.fill_between(ns, lo, hi, color=line.get_color(), alpha=0.15)
+        ax.axhline(0.05, color="k", lw=0.8, ls="--")
+        ax.set_yscale("log")
+        ax.set_xlabel("runs")
+        ax.set_title(title)
+        ax.legend(fontsize=8)
+    fig.savefig(out, dpi=110)
+
+
+if __name__ == "__main__":
+    import json
+    import sys
+
+    plot(json.loads(Path(sys.argv[1]).read_text()), Path(sys.argv[2]))

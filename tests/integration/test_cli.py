@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import run_cli
 from runs import vivrig
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -141,3 +142,34 @@ def test_malformed_rig_file_names_the_key(tmp_path):
     bad.write_text(RIG.read_text().replace("M_c = 8.0", "M_c = 0.0"))
     p = vivrig("design", str(bad), "--m-star", "4", "--zeta", "0.05", "--omega-n", "5", check=False)
     assert p.returncode == 2 and "cylinder.M_c" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_help_shows_every_bracket_it_was_written_with(monkeypatch):
+    """Rich read `[m/s]`, `[backend]`, `[adaptive]` in help texts as markup and dropped them:
+    `vivrig analyze --help` said "towing speed" with no unit. Every command's rendered help now
+    holds each bracketed word of its docstring and of its flags' help."""
+    import re
+
+    import typer
+
+    from vivrig.cli import app
+
+    monkeypatch.setenv("COLUMNS", "250")  # no wrapping: a bracket is found whole
+    root = typer.main.get_command(app)
+    checked = 0
+
+    def walk(cmd, path: list[str]) -> None:
+        nonlocal checked
+        if hasattr(cmd, "commands"):  # a group (typer's own click, not the installed one)
+            for name, sub in cmd.commands.items():
+                walk(sub, [*path, name])
+            return
+        written = " ".join([cmd.help or "", *(getattr(p, "help", None) or "" for p in cmd.params)])
+        wanted = set(re.findall(r"\[[^\]\s][^\]]*\]", written.replace("\\[", "[")))
+        out = " ".join(run_cli(*path, "--help").stdout.split())
+        lost = [w for w in wanted if " ".join(w.split()) not in out]
+        assert not lost, (path, lost)
+        checked += len(wanted)
+
+    walk(root, [])
+    assert checked >= 30, checked  # units on the numeric flags, tables in the docstrings

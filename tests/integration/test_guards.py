@@ -94,3 +94,18 @@ def test_freqresp_series_keeps_an_aborted_runs_record_and_names_it(tmp_path):
     assert p.returncode == 2 and "its record is" in p.stderr and kept.is_file(), p.stderr
     with h5py.File(kept) as f:
         assert str(f.attrs["verdict"]) == "aborted" and f["channels/t"][-1] > 5.0
+
+
+def test_a_missing_data_file_is_named_before_scipy_is_imported(tmp_path):
+    """`vivrig analyze nothere.h5` took 4–6 s to say so, because the analysis (scipy) was loaded
+    first; the check now comes before any import of it."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\nfrom vivrig.cli import main\nsys.argv = ['vivrig', 'analyze', 'nothere.h5']\n"
+        "try:\n    main()\nexcept SystemExit as e:\n    print(e.code, 'scipy' in sys.modules, 'h5py' in sys.modules)\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert p.stdout.split() == ["2", "False", "False"], (p.stdout, p.stderr)
+    assert "nothere.h5: no such file" in p.stderr

@@ -21,11 +21,12 @@ from vivrig.cli import (  # noqa: F401  (each registers its command)
     repair,
     run,
 )
-from vivrig.cli.app import app, err_console
+from vivrig.cli.app import app, err_console, help_as_written
 from vivrig.errors import VivrigError
 
 app.add_typer(campaign.campaign_app, name="campaign")
 app.add_typer(bus.bus_app, name="bus")
+help_as_written(app, campaign.campaign_app, bus.bus_app)
 
 
 def main() -> None:

@@ -43,3 +43,31 @@ def _root(
 RigArg = Annotated[
     Path, typer.Argument(help="rig TOML file, e.g. examples/vcta/rig.toml (`vivrig examples` copies it out)")
 ]
+
+
+def help_as_written(*apps: typer.Typer) -> None:
+    """Escape every help text's brackets for rich, once, when the commands are registered.
+    Rich reads `[m/s]`, `[backend]` or `[adaptive]` in a help text as markup and drops it, so
+    every unit in the flags' help and every table named in a docstring was missing from
+    `--help`."""
+    import inspect
+    import typing
+
+    from rich.markup import escape
+
+    for a in apps:
+        for cmd in a.registered_commands:
+            cb = cmd.callback
+            if cb is None:
+                continue
+            if cmd.help is None and cb.__doc__:
+                cmd.help = escape(inspect.getdoc(cb) or "")
+            # the annotations are strings (PEP 563) that typer evaluates anew: evaluate them
+            # once here, escape their help, and leave the evaluated ones for typer to read
+            for name, hint in typing.get_type_hints(cb, include_extras=True).items():
+                if typing.get_origin(hint) is not typing.Annotated:
+                    continue
+                for meta in typing.get_args(hint)[1:]:
+                    if isinstance(getattr(meta, "help", None), str):
+                        meta.help = escape(meta.help)
+                cb.__annotations__[name] = hint

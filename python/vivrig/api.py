@@ -310,7 +310,10 @@ def _experiment_path(source: PathLike) -> Path:
 
     p = find(source)
     if not p.is_file():
-        raise ConfigError(f"{source}: no such experiment file, nor a shipped example (see vivrig.shipped)")
+        from vivrig.shipped import did_you_mean
+
+        hint = did_you_mean(source) or " (see vivrig.shipped)"
+        raise ConfigError(f"{source}: no such experiment file, nor a shipped example{hint}")
     return p
 
 

@@ -387,7 +387,9 @@ def read_toml(path: str | Path) -> dict[str, Any]:
     if any(len(part.encode("utf-8", "surrogateescape")) > 255 for part in p.parts):
         raise ConfigError(f"{text[:80]!r}…: a name in this path is longer than 255 bytes")
     if not p.is_file():
-        raise ConfigError(f"{p}: no such file")
+        from vivrig.shipped import did_you_mean
+
+        raise ConfigError(f"{p}: no such file{did_you_mean(p)}")
     try:
         return tomllib.loads(p.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as err:

@@ -46,6 +46,19 @@ def names() -> list[str]:
     return sorted(str(p.relative_to(EXAMPLES)) for p in EXAMPLES.rglob("*") if p.is_file())
 
 
+def did_you_mean(path: str | Path) -> str:
+    """ ", did you mean vcta/free.toml?" for a name close to a shipped example's (difflib),
+    else ""."""
+    import difflib
+
+    stem = Path(path).stem  # compared by stem: "vcta/" and ".toml" alone would match anything
+    scored = sorted(
+        (difflib.SequenceMatcher(None, stem, Path(n).stem).ratio(), n) for n in names() if n.endswith(".toml")
+    )
+    close = [n for r, n in reversed(scored) if r >= 0.75][:2]
+    return f"; did you mean {' or '.join(close)}?" if close else ""
+
+
 def copy_examples(dest: Path, overwrite: bool = False) -> list[Path]:
     """Copy every shipped example into `dest` (created), keeping the folder layout.
 

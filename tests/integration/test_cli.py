@@ -173,3 +173,14 @@ def test_help_shows_every_bracket_it_was_written_with(monkeypatch):
 
     walk(root, [])
     assert checked >= 30, checked  # units on the numeric flags, tables in the docstrings
+
+
+def test_a_misspelt_shipped_name_gets_a_did_you_mean(tmp_path):
+    """`vivrig run vcta/fre.toml` said only "no such file"; a name close to a shipped one (by
+    its stem) is now suggested, and a name close to none gets no guess."""
+    p = run_cli("run", "vcta/fre.toml", cwd=tmp_path)
+    assert p.returncode == 2 and "did you mean vcta/free.toml?" in p.stderr, p.stderr
+    p = run_cli("campaign", "run", "vcta/adaptive-clv-zro.toml", cwd=tmp_path)
+    assert p.returncode == 2 and "did you mean vcta/adaptive-clv-zero.toml?" in p.stderr, p.stderr
+    p = run_cli("run", "vcta/nothing.toml", cwd=tmp_path)
+    assert p.returncode == 2 and "no such file" in p.stderr and "did you mean" not in p.stderr

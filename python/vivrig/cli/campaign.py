@@ -60,7 +60,10 @@ def run_cmd(
 
     given, campaign = campaign, find(campaign)  # a shipped one by name, as `vivrig run` takes
     if not campaign.is_file():
-        raise ConfigError(f"{given}: no such campaign file, nor a shipped one (`vivrig examples` lists them)")
+        from vivrig.shipped import did_you_mean
+
+        hint = did_you_mean(given) or " (`vivrig examples --list` lists them)"
+        raise ConfigError(f"{given}: no such campaign file, nor a shipped one{hint}")
     spec, jobs = load_campaign(campaign)
     # beside the file; a shipped campaign's folder goes in the working directory, not the package
     folder = out or (campaign.with_suffix("") if campaign == given else Path(campaign.stem))

@@ -184,3 +184,22 @@ def test_a_misspelt_shipped_name_gets_a_did_you_mean(tmp_path):
     assert p.returncode == 2 and "did you mean vcta/adaptive-clv-zero.toml?" in p.stderr, p.stderr
     p = run_cli("run", "vcta/nothing.toml", cwd=tmp_path)
     assert p.returncode == 2 and "no such file" in p.stderr and "did you mean" not in p.stderr
+
+
+def test_the_analyze_table_has_units_and_never_prints_nan(tmp_path):
+    """`vivrig analyze` of a forced run in air (U = 0) printed `C_lv … nan` and no units:
+    every row now has its SI unit, and an absent value says why instead of `nan`."""
+    from vivrig.analysis.coefficients import SUMMARY_KEYS, SUMMARY_UNITS
+    from vivrig.runtime.experiment import load_experiment
+    from vivrig.runtime.run import execute
+
+    assert set(SUMMARY_UNITS) == set(SUMMARY_KEYS)
+    out = tmp_path / "forced.h5"
+    execute(load_experiment(ROOT / "examples" / "vcta" / "forced.toml", ["duration_s=30"]), out)
+    p = run_cli("analyze", out)
+    assert p.returncode == 0, p.stderr
+    assert "nan" not in p.stdout.lower()
+    rows = {line.split("│")[1].strip(): line for line in p.stdout.splitlines() if line.count("│") >= 5}
+    assert set(SUMMARY_KEYS) <= set(rows)
+    assert "rad/s" in rows["omega"] and "N/m" in rows["k_eff"] and "°" in rows["phi_deg"]
+    assert "needs a towing speed (U = 0)" in rows["C_lv"] and "—" in rows["C_lv"]

@@ -49,6 +49,13 @@ SUMMARY_KEYS = (
     "C_d", "F_c", "Re", "V_rn", "V_rm", "V_f", "omega_a", "k_eff", "c_eff", "P_harvest",
 )  # fmt: skip
 
+# SI unit of each summary quantity, for tables ("–" dimensionless)
+SUMMARY_UNITS = {
+    "A_D": "–", "omega": "rad/s", "omega_f": "rad/s", "C_lv": "–", "C_la": "–", "C_l": "–",
+    "phi_deg": "°", "C_m": "–", "zeta": "–", "C_d": "–", "F_c": "–", "Re": "–", "V_rn": "–",
+    "V_rm": "–", "V_f": "–", "omega_a": "rad/s", "k_eff": "N/m", "c_eff": "N·s/m", "P_harvest": "W",
+}  # fmt: skip
+
 CYCLE_COLUMNS = (
     "t_start", "t_end", "omega", "A_D", "y0", "F_v", "F_a", "C_lv", "C_la", "C_l",
     "phi_deg", "C_m", "zeta", "C_d", "F_c", "V_rm", "omega_a", "k_eff", "c_eff", "P_harvest",

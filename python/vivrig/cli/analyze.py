@@ -140,11 +140,17 @@ def analyze(
         typer.echo(json.dumps(out, indent=2))
         return
     t = Table(title=f"vivrig analyze: {data} ({res.n_cycles} of {res.n_cycles_total} cycles steady)")
+    from vivrig.analysis.coefficients import SUMMARY_UNITS
+
     t.add_column("quantity")
+    t.add_column("unit")
     t.add_column("mean", justify="right")
     t.add_column("std", justify="right")
     for k, (m, sd) in res.summary.items():
-        t.add_row(k, f"{m:.5g}", f"{sd:.3g}")
+        if m == m:  # a spread that cannot be estimated (one window of ω_f) shows as —
+            t.add_row(k, SUMMARY_UNITS.get(k, ""), f"{m:.5g}", f"{sd:.3g}" if sd == sd else "—")
+        else:  # absent: say why, never print nan
+            t.add_row(k, SUMMARY_UNITS.get(k, ""), "—", _absent_because(k, rec))
     console.print(t)
     console.print(
         f"filter cut-off {res.cutoff_hz:.4g} Hz (amplitude distortion "
@@ -162,6 +168,22 @@ def analyze(
         )
     if cycles is not None:
         console.print(f"wrote {cycles}")
+
+
+def _absent_because(key: str, rec) -> str:
+    """Why a summary quantity has no value for this record, in the table's std column."""
+    towed = rec.constants.U > 0
+    if key in ("C_lv", "C_la", "C_l", "V_rn", "V_rm", "V_f") and not towed:
+        return "needs a towing speed (U = 0)"
+    if key == "C_d":
+        return "no drag channel" if rec.drag is None else "needs a towing speed (U = 0)"
+    if key == "F_c":
+        return "needs the two load cells' forces"
+    if key == "P_harvest":
+        return "no harvester in the structure"
+    if key == "omega_a":
+        return "m* + C_m <= 0 (Eq. 33)"
+    return "not computable from this record"
 
 
 def _damping_fit(rec, d, laws: str, parasitic: Path | None):

@@ -15,6 +15,7 @@ VIVRIG_ADAPTIVE_SEEDS (5) seeds, and VIVRIG_ADAPTIVE_WORKERS (2) worker processe
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import tempfile
 from pathlib import Path
@@ -37,7 +38,7 @@ def _values(problem: Problem, points: np.ndarray, folder: Path, ex) -> np.ndarra
     for p in points:
         point = dict(zip(problem.domain.names, (float(f"{v:.6g}") for v in p), strict=True))
         j = problem.job(point, 0)
-        jobs.append(type(j)(j.name, j.experiment, j.sets, j.analysis, j.updates[:-1], keep_record=False))
+        jobs.append(dataclasses.replace(j, updates=j.updates[:-1], keep_record=False))  # the file's seed
     rows = run_jobs(jobs, folder, ex)
     return np.array([np.nan if (v := problem.value(r)) is None else v for r in rows])
 

@@ -63,13 +63,14 @@ class Sample:
 class AdaptiveResult:
     """What an adaptive campaign did: every run in order, the picks refused for their trip
     probability, the accuracy after each round, why it ended before its budget (if it did),
-    and the last model fitted."""
+    and the last models fitted."""
 
     samples: list[Sample]
     refused: list[dict[str, Any]]
     accuracy: list[tuple[int, float]] = field(default_factory=list)  # (runs, accuracy) after each round
     stopped: str = ""  # why it ended before the budget, if it did
     gp: Any = None
+    clf: Any = None  # the trip classifier of every run so far (None until both outcomes are seen)
 
 
 class Problem:
@@ -94,11 +95,13 @@ class Problem:
         kv = [to_key_value(n, v, self.speed, self.D) for n, v in point.items()]
         return (*((k, float(f"{v:.9g}")) for k, v in kv), ("seed", index + 1))
 
+    @staticmethod
+    def label(point: dict[str, float]) -> str:
+        return " ".join(f"{n}={v:.4g}" for n, v in point.items())
+
     def job(self, point: dict[str, float], index: int) -> Job:
-        label = " ".join(f"{n}={v:.4g}" for n, v in point.items())
-        return Job(
-            f"#{index + 1:03d} {label}", self.experiment, self.sets, self.analysis, self.updates(point, index)
-        )
+        name = f"#{index + 1:03d} {self.label(point)}"
+        return Job(name, self.experiment, self.sets, self.analysis, self.updates(point, index))
 
     def point(self, unit: np.ndarray) -> dict[str, float]:
         x = self.domain.from_unit(unit[None, :])[0]
@@ -167,6 +170,7 @@ def run_adaptive(
                 break
             U, y, U_all, failed = learned(res.samples, problem)
             res.gp = fit_regressor(U, y, spec.seed) if len(y) >= 2 else None
+            res.clf = fit_classifier(U_all, failed, spec.seed)  # once a round: the map and the picks
             if res.gp is not None:
                 acc = accuracy(res.gp, spec.goal, spec.level, problem.domain.sobol(256, 10_000 + spec.seed))
                 res.accuracy.append((len(res.samples), acc))
@@ -181,10 +185,10 @@ def run_adaptive(
             round_no += 1
             n = min(spec.batch, spec.budget - len(res.samples))
             if res.gp is None:  # nothing to model yet: the Sobol design goes on, away from trips
-                prop = explore(problem, res.samples, U_all, failed, n)
+                prop = explore(problem, res, failed, n)
             else:
                 prop = propose(
-                    problem.domain, spec, U, y, U_all, failed, n, spec.seed * 7919 + round_no, res.gp
+                    problem.domain, spec, U, y, U_all, failed, n, spec.seed * 7919 + round_no, res.gp, res.clf
                 )
             units = _refuse(cat, res, problem, prop, round_no)
             if len(units) == 0:
@@ -194,15 +198,13 @@ def run_adaptive(
     return res
 
 
-def explore(
-    problem: Problem, samples: list[Sample], U_all: np.ndarray, failed: np.ndarray, n: int
-) -> Proposal:
+def explore(problem: Problem, res: AdaptiveResult, failed: np.ndarray, n: int) -> Proposal:
     """Before two runs have given a result: the next points of the seed's Sobol sequence (the
     continuation of round 0's design), those the trip classifier puts above the allowed
     probability refused."""
-    spec = problem.spec
-    seq = problem.domain.sobol(len(samples) + 64 * n, spec.seed)[len(samples) :]
-    pf = p_fail(fit_classifier(U_all, failed, spec.seed), seq, failed)
+    spec, done = problem.spec, len(res.samples)
+    seq = problem.domain.sobol(done + 64 * n, spec.seed)[done:]
+    pf = p_fail(res.clf, seq, failed)
     ok = pf <= spec.max_trip_probability
     refused = [(u, float(p)) for u, p in zip(seq[:n][~ok[:n]], pf[:n][~ok[:n]], strict=True)]
     return Proposal(seq[ok][:n], refused)
@@ -224,9 +226,9 @@ def _run_round(
     interrupted it."""
     first, budget = len(res.samples), problem.spec.budget
     batch = [(first + i, problem.point(u)) for i, u in enumerate(units)]
-    jobs = [problem.job(pt, i) for i, pt in batch]
-    _write_plan(out, res.samples, jobs, budget)
-    rows = execute_keyed(key_jobs(jobs), cat, runs_dir, ex, 1, _tick(progress, first, budget))
+    keyed = key_jobs([problem.job(pt, i) for i, pt in batch])  # each job's hash, once
+    _write_plan(out, res.samples, keyed, budget)
+    rows = execute_keyed(keyed, cat, runs_dir, ex, 1, _tick(progress, first, budget))
     if any(r["status"] in ("not-run", "interrupted") for r in rows):
         res.stopped = f"interrupted by {interrupts.name_of(0)}"
     return [Sample(i, pt, u, r) for (i, pt), u, r in zip(batch, units, rows, strict=True)]
@@ -240,7 +242,7 @@ def _tick(progress, first: int, budget: int):
 
 def _refused_row(problem: Problem, unit: np.ndarray, p: float, round_no: int) -> dict[str, Any]:
     point, thr = problem.point(unit), problem.spec.max_trip_probability
-    label = " ".join(f"{n}={v:.4g}" for n, v in point.items())
+    label = problem.label(point)
     return {
         "hash": f"refused-{round_no}-{label.replace(' ', '-')}",
         "name": f"refused {label}",
@@ -252,11 +254,13 @@ def _refused_row(problem: Problem, unit: np.ndarray, p: float, round_no: int) ->
     }
 
 
-def _write_plan(out: Path, samples: list[Sample], jobs: list[Job], budget: int) -> None:
+def _write_plan(
+    out: Path, samples: list[Sample], keyed: list[tuple[Job, str | None, str]], budget: int
+) -> None:
     """The runs so far and this round's (by hash), then the budget's rest as still to choose,
     for `vivrig monitor DIR` to count."""
     runs = [{"hash": s.row["hash"], "name": s.row["name"]} for s in samples]
-    for j, key, _ in key_jobs(jobs):
+    for j, key, _ in keyed:
         runs.append({"hash": key or "invalid-" + j.name, "name": j.name})
     runs += [{"hash": f"to-choose-{i}", "name": "to be chosen"} for i in range(len(runs), budget)]
     tmp = out / f".{PLAN}.tmp"

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from vivrig.campaign.learner import fit_classifier, p_fail
+from vivrig.campaign.learner import p_fail
 
 if TYPE_CHECKING:
     from vivrig.campaign.adaptive import AdaptiveResult, Problem
@@ -39,7 +39,7 @@ def posterior(problem: Problem, res: AdaptiveResult, per_axis: int) -> dict[str,
     a run tripped) on it; None while there is neither."""
     from vivrig.campaign.adaptive import learned
 
-    _, _, U_all, failed = learned(res.samples, problem)
+    _, _, _, failed = learned(res.samples, problem)
     if res.gp is None and not failed.any():
         return None
     axes, G = problem.domain.grid(per_axis)
@@ -49,7 +49,7 @@ def posterior(problem: Problem, res: AdaptiveResult, per_axis: int) -> dict[str,
         mu, sd = res.gp.predict(G, return_std=True)
         out["mean"], out["std"] = mu.reshape(shape), sd.reshape(shape)
     if failed.any():
-        out["p_trip"] = p_fail(fit_classifier(U_all, failed, problem.spec.seed), G, failed).reshape(shape)
+        out["p_trip"] = p_fail(res.clf, G, failed).reshape(shape)
     return out
 
 
@@ -161,7 +161,7 @@ def figure(ds):
     """The mean (runs numbered in the order taken, the contour where asked) and σ."""
     from matplotlib.figure import Figure
 
-    names = [n for n in ds["mean"].dims]
+    names = list(ds["mean"].dims)
     learn, goal = ds.attrs["learn"], ds.attrs["goal"]
     fig = Figure(figsize=(11, 4.4), layout="constrained")
     axs = fig.subplots(1, 2)

@@ -191,12 +191,13 @@ def propose(
     n: int,
     round_seed: int,
     gp=None,
+    clf=None,
 ) -> Proposal:
-    """The next n runs: the GP of (U, y) (fitted here unless given) and the classifier of every
-    run so far, then picks by the goal's acquisition with the kriging believer. A pick whose
-    P(trip) exceeds `max_trip_probability` is refused and the best candidate below it taken."""
+    """The next n runs: the GP of (U, y) and the classifier of every run so far (each fitted
+    here unless given), then picks by the goal's acquisition with the kriging believer. A pick
+    whose P(trip) exceeds `max_trip_probability` is refused and the best candidate below it taken."""
     gp = gp if gp is not None else fit_regressor(U, y, spec.seed)
-    clf = fit_classifier(U_all, failed, spec.seed)
+    clf = clf if clf is not None else fit_classifier(U_all, failed, spec.seed)
     cands = domain.sobol(CANDIDATES, round_seed)
     ivr_at = domain.sobol(IVR_POINTS, 10_000 + spec.seed)
     pf = p_fail(clf, cands, failed)

@@ -146,3 +146,15 @@ def test_the_notebook_runs_an_adaptive_campaign_as_the_cli_does(tmp_path):
     assert len(df) == 8 and list(df["status"]) == ["done"] * 8
     assert df["name"].str.startswith("#00").all() and df["C_lv"].notna().all()
     assert (df["forcing.amplitude"] / 0.0762).between(0.1, 1.2).all()
+
+
+def test_a_quantity_no_run_can_give_is_refused_once_the_first_runs_show_it(tmp_path):
+    """C_lv of forced runs in air without a tow is NaN in every run: the campaign stops after
+    its first round with an error naming the key and why, instead of spending its budget on a
+    map of nothing; the runs it did are catalogued."""
+    f = _campaign(tmp_path, '"forcing.amplitude" = [0.01, 0.05]', budget=10, experiment="vcta/forced.toml",
+                  analysis="skip_s = 5.0")  # fmt: skip
+    p = run_cli("campaign", "run", f, "--out", tmp_path / "c")
+    assert p.returncode == 2 and "adaptive.learn = 'C_lv'" in p.stderr and "towing speed" in p.stderr
+    with sqlite3.connect(tmp_path / "c" / "catalog.sqlite") as db:
+        assert db.execute("SELECT count(*) FROM runs WHERE status = 'done'").fetchone()[0] == 4

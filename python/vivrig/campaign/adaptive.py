@@ -158,7 +158,7 @@ def run_adaptive(
         raise ConfigError(f"--out {out}: is a file, not a campaign folder; give a folder")
     interrupts.clear()
     res = AdaptiveResult([], [])
-    runs_dir = out / "runs"
+    runs_dir, unlearnable = out / "runs", ""
     with folder_lock(out), interrupts.remembered(), Catalog(out / CATALOG) as cat, ex.kept_open():
         runs_dir.mkdir(parents=True, exist_ok=True)
         cat.add_provenance(provenance({**(inputs or {}), "experiment": problem.experiment}))
@@ -178,6 +178,13 @@ def run_adaptive(
                     progress(len(res.samples), spec.budget, acc)
                 if spec.target is not None and acc <= spec.target:
                     res.stopped = f"the accuracy {acc:.3g} reached the target {spec.target:g}"
+            ran = sum(s.row.get("status") == "done" for s in res.samples)
+            if ran >= 2 and len(y) == 0:  # e.g. C_lv of runs without a tow: all NaN, nothing to learn
+                res.stopped = unlearnable = (
+                    f"adaptive.learn = {spec.learn!r}: none of the {ran} runs done gave a value; "
+                    "C_lv, C_la, C_d and the reduced velocities need a towing speed (tow.speed_m_s), "
+                    "A_x_D and the other orbit results a two-axis run"
+                )
             done = bool(res.stopped) or len(res.samples) >= spec.budget
             write_outputs(out, problem, res, final=done)
             if done:
@@ -195,6 +202,8 @@ def run_adaptive(
                 res.stopped = "every candidate is above the trip probability allowed"
                 write_outputs(out, problem, res, final=True)
                 break
+    if unlearnable:  # the runs are catalogued; the campaign file asks for what they cannot give
+        raise ConfigError(unlearnable)
     return res
 
 

@@ -2,7 +2,9 @@
 chromium, no `playwright install`), and its server's security and load behaviour."""
 
 import asyncio
+import json
 import os
+import re
 import shutil
 import signal
 import socket
@@ -103,11 +105,11 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _start(tmp_path, name, sets, *flags):
+def _start(tmp_path, name, sets, *flags, linger: str | None = "30"):
     port = _free_port()
     out = tmp_path / f"{name}.h5"
     cmd = [sys.executable, "-m", "vivrig.cli", "run", "vcta/free.toml", "--realtime", "--out", str(out),
-           "--monitor", "--monitor-at", f"127.0.0.1:{port}", "--linger", "30", *flags]  # fmt: skip
+           "--monitor", "--monitor-at", f"127.0.0.1:{port}", *(("--linger", linger) if linger else ()), *flags]  # fmt: skip
     for s in sets:
         cmd += ["--set", s]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
@@ -267,6 +269,99 @@ def test_a_running_twin_in_the_browser(tmp_path):
         with h5py.File(alone) as f:
             for c, v in monitored.items():
                 assert np.array_equal(v[before], f["channels"][c][...][: before.sum()]), c
+    finally:
+        proc.kill()
+
+
+def _tick_rows(png: bytes, gutter: int) -> int:
+    """Read off a chart's screenshot: how many separate rows of dark text its value axis (the
+    left `gutter` pixels) holds, i.e. how many tick labels a reader sees."""
+    from io import BytesIO
+
+    from PIL import Image
+
+    im = np.asarray(Image.open(BytesIO(png)).convert("L"))
+    top = 40  # below the title
+    dark = (im[top:, 8:gutter] < 110).any(axis=1)
+    return int(np.sum(np.diff(dark.astype(int)) == 1) + dark[0])
+
+
+_AXES = """Object.values(window.vivrig.charts).map(c => ({title: c.plot.root.querySelector('.u-title').textContent,
+  key: c.group.title, values: c.plot.axes[1]._values || [], levels: c.group.levels || null}))"""
+
+
+def test_every_panel_reads_and_the_end_stays_on_the_page(tmp_path):
+    """Each panel: a unit in its title and at least two tick labels, read off its screenshot;
+    `state` as named steps. After the run the page keeps the verdict and the record's path,
+    the server stays (no --linger: until the page is closed) until Ctrl-C, and the page still
+    shows the end once the server has gone. Then `vivrig monitor RUN.h5` on the sealed record
+    shows its timing and its per-cycle analysis, and ends when its page is closed."""
+    from playwright.sync_api import sync_playwright
+
+    from vivrig.runtime.channels import PHASES
+
+    sets = ["duration_s=20", "structure.omega_n=4.5", "supervisor.max_missed_deadlines=1000000"]
+    proc, url, out = _start(tmp_path, "end", sets, linger=None)
+    try:
+        with sync_playwright() as pw:
+            browser = _browser(pw)
+            page = browser.new_page(viewport={"width": 1280, "height": 900}, bypass_csp=True)
+            page.goto(url)
+            page.wait_for_function("window.vivrig.frames > 5 && window.vivrig.header.t_run > 3", timeout=30000)
+            page.wait_for_timeout(300)  # one more draw
+            page.screenshot(path=str(tmp_path / "mid-run.png"), full_page=True)
+            axes = page.evaluate(_AXES)
+            assert len(axes) >= 10
+            for a in axes:
+                assert re.search(r"\[[^\]]+\]$", a["title"]), a["title"]  # a unit (or "phase", "–")
+                assert len([v for v in a["values"] if v]) >= 2, a
+            state = next(a for a in axes if a["key"] == "state")
+            assert state["title"] == "state [phase]" and state["levels"] == list(PHASES)
+            assert state["values"] == list(PHASES)
+            u = next(a for a in axes if a["key"] == "u")  # the tow speed of 0.25 m/s, not at a lone "0" tick
+            assert u["title"] == "u [m/s]" and 0.2 <= max(float(v) for v in u["values"] if v) < 0.4
+            charts = page.query_selector_all("#charts > div")
+            for div, a in zip(charts, axes, strict=True):
+                assert _tick_rows(div.screenshot(), 72) >= 2, a["key"]
+            page.wait_for_function("window.vivrig.header.verdict !== ''", timeout=60000)
+            page.wait_for_timeout(300)
+            live_steady = page.text_content("#steady")
+            assert proc.poll() is None  # the page is open: the server stays
+            proc.send_signal(signal.SIGINT)  # Ctrl-C
+            assert proc.wait(60) == 0, proc.stderr.read()[-2000:]
+            page.wait_for_function("document.querySelector('#link').textContent.includes('stopped serving')",
+                                   timeout=30000)  # fmt: skip
+            verdict = page.text_content("#verdict")
+            assert page.is_visible("#verdict") and verdict.startswith("run over: ")
+            assert f"record: {out}" in verdict
+            page.screenshot(path=str(tmp_path / "after-end.png"), full_page=True)
+            with h5py.File(out) as f:
+                assert f"run over: {f.attrs['verdict']}" in verdict
+            # the sealed record, as `vivrig monitor RUN.h5` shows it
+            port = _free_port()
+            mon = subprocess.Popen([sys.executable, "-m", "vivrig.cli", "monitor", str(out), "--at", f"127.0.0.1:{port}"],
+                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+            for _ in range(300):
+                try:
+                    with socket.create_connection(("127.0.0.1", port), timeout=0.5):
+                        break
+                except OSError:
+                    time.sleep(0.1)
+            rec = browser.new_page(viewport={"width": 1280, "height": 900}, bypass_csp=True)
+            rec.goto(f"http://127.0.0.1:{port}/")
+            rec.wait_for_function("window.vivrig.header && window.vivrig.header.verdict !== ''", timeout=30000)
+            rec.wait_for_function("window.vivrig.header.steady.cycles !== undefined", timeout=30000)
+            rec.wait_for_timeout(300)
+            timing, steady = rec.text_content("#timing"), rec.text_content("#steady")
+            with h5py.File(out) as f:
+                ticks = json.loads(f.attrs["timing"])["ticks"]
+            assert f"loop: {ticks} ticks" in timing and "overruns" in timing
+            assert steady == live_steady and "steady cycles" in steady and "mean A/D" in steady
+            assert f"record: {out}" in rec.text_content("#verdict")
+            rec.screenshot(path=str(tmp_path / "record.png"), full_page=True)
+            rec.close()  # the last page closed: the follower's server ends by itself
+            assert mon.wait(60) == 0, mon.stderr.read()[-2000:]
+            browser.close()
     finally:
         proc.kill()
 

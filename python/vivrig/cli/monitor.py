@@ -15,24 +15,31 @@ from vivrig.errors import DataError
 def monitor_cmd(
     record: Annotated[Path, typer.Argument(help="a run record (HDF5) being written, or a campaign folder")],
     at: Annotated[
-        str, typer.Option("--at", help="HOST:PORT of the page; 127.0.0.1 unless told otherwise")
+        str, typer.Option("--at", help="HOST:PORT of the page; a HOST beyond loopback needs --public")
     ] = ("127.0.0.1:8765"),
+    public: Annotated[
+        bool, typer.Option("--public", help="serve the page beyond this machine (plain HTTP: warned)")
+    ] = False,
     linger: Annotated[
-        float, typer.Option("--linger", min=0.0, help="keep the page up after the record is sealed [s]")
-    ] = 60.0,
+        float | None,
+        typer.Option("--linger", min=0.0, help="keep the page up after the seal [s]; default: until closed"),
+    ] = None,
 ) -> None:
     """Serve a live page of a run record as it is written (SWMR), or of a campaign folder's
     runs (done, failed with reasons, running, left, time left); read-only."""
     import time
 
     from vivrig.monitor.follow import follow
-    from vivrig.monitor.serve import parse_address
+    from vivrig.monitor.serve import linger as keep_page
+    from vivrig.monitor.serve import parse_address, public_warning
     from vivrig.monitor.server import MonitorServer
     from vivrig.monitor.store import RunStore
 
     if not record.exists():
         raise DataError(f"{record}: no such run record or campaign folder")
-    host, port = parse_address(at)
+    host, port = parse_address(at, public, flag="--at")
+    if warning := public_warning(host, allow_stop=False):
+        console.print(warning, style="yellow", highlight=False)
     if record.is_dir():
         from vivrig.monitor.campaign import campaign_status
 
@@ -49,15 +56,15 @@ def monitor_cmd(
         finally:
             server.stop()
         return
-    store = RunStore()
+    store = RunStore(record=str(record))
     server = MonitorServer(store, host, port).start()
     console.print(f"monitor: {server.url} following {record}", highlight=False)
     follower = follow(record, store)
     try:
         while follower.is_alive():
             time.sleep(0.2)
-        console.print(f"{record}: sealed, verdict {store.verdict}; the page stays up for {linger:g} s")
-        time.sleep(linger)
+        console.print(f"{record}: sealed, verdict {store.verdict}", highlight=False)
+        keep_page(server, linger, lambda s: console.print(s, highlight=False))
     except KeyboardInterrupt:
         pass
     finally:

@@ -36,14 +36,18 @@ def run(
         bool, typer.Option("--monitor", help="serve a live page of the run (docs/monitor.md)")
     ] = False,
     monitor_at: Annotated[
-        str, typer.Option("--monitor-at", help="HOST:PORT of the page; 127.0.0.1 unless told otherwise")
+        str, typer.Option("--monitor-at", help="HOST:PORT of the page; a HOST beyond loopback needs --public")
     ] = "127.0.0.1:8765",
+    public: Annotated[
+        bool, typer.Option("--public", help="serve the page beyond this machine (plain HTTP: warned)")
+    ] = False,
     allow_stop: Annotated[
         bool, typer.Option("--allow-stop", help="offer the supervisor's controlled stop on the page (token)")
     ] = False,
     linger: Annotated[
-        float, typer.Option("--linger", min=0.0, help="keep the page up after the run [s]")
-    ] = 0.0,
+        float | None,
+        typer.Option("--linger", min=0.0, help="keep the page up after the run [s]; default: until closed"),
+    ] = None,
 ) -> None:
     """Run an experiment through the fixed-rate loop on the digital twin and record it."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
@@ -58,11 +62,13 @@ def run(
     total = L.exp.duration_s
     sinks, server = [], None
     if monitor:
-        from vivrig.monitor.serve import start_monitor
+        from vivrig.monitor.serve import public_warning, start_monitor
 
-        sink, server = start_monitor(L, monitor_at, allow_stop)
+        sink, server = start_monitor(L, monitor_at, allow_stop, record=out, public=public)
         sinks.append(sink)
         console.print(f"monitor: {server.url}", highlight=False)
+        if warning := public_warning(server.host, allow_stop):
+            console.print(warning, style="yellow", highlight=False)
         if allow_stop:
             console.print(
                 f"  stop token: {server.token} (or open {server.url}?token={server.token})", highlight=False
@@ -108,11 +114,9 @@ def run(
             f"mlockall {'yes' if res.timing.get('mlockall') else 'no'}"
         )
     if server is not None:
-        if linger > 0:
-            import time
+        from vivrig.monitor.serve import linger as keep_page
 
-            console.print(f"monitor: the page stays up for {linger:g} s", highlight=False)
-            time.sleep(linger)
+        keep_page(server, linger, lambda s: console.print(s, highlight=False))
         server.stop()
     code = exit_codes.for_run(res.verdict, res.interrupted)
     if code != exit_codes.DONE:  # docs/runtime.md, "Interrupts and exit codes"

@@ -1,4 +1,6 @@
-"""Follow a run record as it is written (SWMR) and feed what it gains to a `RunStore`.
+"""Follow a run record as it is written (SWMR) and feed what it gains to a `RunStore`, with
+the per-cycle analysis of the run so far, and at the seal the loop's timing the record keeps:
+a finished record shows what its live run showed.
 
 The follower opens the file for each poll and closes it again, without a file lock, so the
 writer is never kept from sealing its record: a reader only reads, and a poll that meets the
@@ -7,13 +9,16 @@ writer mid-change is retried at the next one.
 
 from __future__ import annotations
 
+import json
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import h5py
 import numpy as np
 
+from vivrig.monitor.sink import ANALYSIS_EVERY_S, steady_of
 from vivrig.monitor.store import RunStore
 
 FINAL = {"valid", "invalid", "aborted"}
@@ -27,6 +32,8 @@ class RecordFollower(threading.Thread):
         self.path, self.store, self.poll_s = Path(path), store, poll_s
         self.have = 0
         self.names: list[str] = []
+        self.attrs: dict[str, Any] = {}
+        self._analysed_at = -float("inf")
         self._halt = threading.Event()
 
     def stop(self) -> None:
@@ -57,9 +64,23 @@ class RecordFollower(threading.Thread):
                 self.store.append(np.column_stack(cols))
                 self.have = n
             if verdict in FINAL:
+                self.attrs = dict(f.attrs)
+                timing = _live_timing(f.attrs.get("timing", ""))
+                self.store.timing = lambda: timing
+                self._analyse(force=True)
                 self.store.finish(verdict, str(f.attrs.get("abort_reason", "")))
                 return True
+        self._analyse()
         return False
+
+    def _analyse(self, force: bool = False) -> None:
+        """The per-cycle analysis of what has been read, every `ANALYSIS_EVERY_S` (and at the seal)."""
+        if not force and time.monotonic() - self._analysed_at < ANALYSIS_EVERY_S:
+            return
+        self._analysed_at = time.monotonic()
+        keys = [name if "/" in name else f"channels/{name}" for name in self.names]
+        if self.have:
+            self.store.steady = steady_of(self.store.data(), keys, self.attrs)
 
     def _discover(self, f: h5py.File) -> None:
         names, units = [], {}
@@ -72,11 +93,34 @@ class RecordFollower(threading.Thread):
                 units[name] = str(d.attrs.get("units", ""))
         names.sort(key=lambda n: n != "t")  # t first, as a run's sink gives it
         self.names = names
+        self.attrs = dict(f.attrs)  # the constants the analysis needs are there from the start
         self.store.start(names, units, f"record {self.path.name} ({f.attrs.get('mode', '?')})")
 
     @staticmethod
     def _path(name: str) -> str:
         return name if "/" in name else f"channels/{name}"
+
+
+def _live_timing(text: str) -> dict[str, float]:
+    """A sealed record's loop timing (its `timing` attribute) in the live run's terms
+    (`LiveTiming`), for the page's timing line; empty where the record has none."""
+    try:
+        tm = json.loads(text) if text else {}
+    except json.JSONDecodeError:
+        return {}
+    if not isinstance(tm, dict) or not tm.get("ticks"):
+        return {}
+    compute, late = tm.get("compute_s") or {}, tm.get("lateness_s") or {}
+    live = {
+        "ticks": tm["ticks"], "overruns": tm.get("overruns", 0), "missed_deadlines": tm.get("missed_deadlines", 0),
+        "compute_p50_s": compute.get("p50", 0.0), "compute_p99_s": compute.get("p99", 0.0),
+        "lateness_p99_s": late.get("p99", 0.0), "lateness_max_s": late.get("max", 0.0),
+    }  # fmt: skip
+    bus = tm.get("bus")
+    if isinstance(bus, dict) and "frames" in bus:
+        live |= {"bus_frames": bus["frames"], "bus_frames_lost": bus.get("frames_lost", 0),
+                 "bus_wkc_errors": bus.get("wkc_errors", 0)}  # fmt: skip
+    return live
 
 
 def follow(path: str | Path, store: RunStore, timeout_s: float = 30.0) -> RecordFollower:

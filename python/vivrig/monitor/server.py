@@ -1,18 +1,23 @@
 """The monitor's web server: the page, its static files and one websocket per client, on a
 thread of its own with its own event loop.
 
-Security, by default: it binds to 127.0.0.1; it is read-only; the one control (the
-supervisor's controlled stop) exists only with `allow_stop` and needs the run's token; a
-websocket whose Origin is not this server's is refused (cross-site websocket hijacking); the
-page puts every value from a run into the document as text, never as markup.
+Security, by default: it binds to 127.0.0.1 (another address needs `public`, said on the
+command line as --public); it is read-only; the one control (the supervisor's controlled
+stop) exists only with `allow_stop` and needs the run's token; a request whose Host header is
+not one of the served address's names is refused (DNS rebinding: a page of another site whose
+name was made to resolve to this machine sends its own name as Host), and so is a websocket
+or stop whose Origin is not one of them (cross-site websocket hijacking); the page puts every
+value from a run into the document as text, never as markup.
 """
 
 from __future__ import annotations
 
 import asyncio
+import ipaddress
 import json
 import re
 import secrets
+import socket
 import struct
 import threading
 from importlib import resources
@@ -45,8 +50,10 @@ class MonitorServer:
         """Serve a run's `store`, or with `campaign` (and no store) a campaign folder's progress."""
         self.store, self.host, self.port, self.allow_stop = store or RunStore(), host, port, allow_stop
         self.campaign = campaign
+        self.hosts: frozenset[str] = frozenset()  # the Host values this server answers, once bound
         self.token = secrets.token_urlsafe(16)
         self.clients = 0
+        self.served_pages = 0  # websockets ever opened: a page was there to be closed
         self.dropped_clients = 0
         self._frames: dict[tuple[int, float, int], bytes] = {}
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -83,7 +90,7 @@ class MonitorServer:
 
     async def _main(self) -> None:
         self._stopping = asyncio.Event()
-        app = web.Application()
+        app = web.Application(middlewares=[self._host_check])
         app.add_routes([web.get("/", self._index), web.get("/static/{name}", self._static),
                         web.get("/ws", self._ws), web.post("/stop", self._stop),
                         web.get("/campaign.json", self._campaign),
@@ -95,6 +102,7 @@ class MonitorServer:
         server = site._server
         assert server is not None and hasattr(server, "sockets"), "a started TCP site has its sockets"
         self.port = server.sockets[0].getsockname()[1]  # the port chosen for port 0
+        self.hosts = served_names(self.host, self.port)
         self._ready.set()
         await self._stopping.wait()
         await runner.cleanup()
@@ -127,11 +135,20 @@ class MonitorServer:
             raise web.HTTPNotFound()
         return web.FileResponse(path, headers={"Content-Disposition": f"attachment; filename={name}"})
 
+    @web.middleware
+    async def _host_check(self, request: web.Request, handler):
+        if request.host.lower() not in self.hosts:
+            raise web.HTTPMisdirectedRequest(
+                text=f"Host {request.host!r} is not this monitor's address (it answers {', '.join(sorted(self.hosts))})"
+            )
+        return await handler(request)
+
     def _same_origin(self, request: web.Request) -> bool:
         origin = request.headers.get("Origin")
         # a browser always sends Origin on a websocket; a script without one is not a page
-        # another site could have opened, so it cannot be the hijacking this check defeats
-        return origin is None or origin == f"http://{request.host}"
+        # another site could have opened, so it cannot be the hijacking this check defeats.
+        # The Origin is held to the served address's names, never to the client's own Host.
+        return origin is None or (origin.startswith("http://") and origin[7:].lower() in self.hosts)
 
     async def _stop(self, request: web.Request) -> web.Response:
         if not self.allow_stop:
@@ -150,6 +167,7 @@ class MonitorServer:
         ws = web.WebSocketResponse(heartbeat=10.0)
         await ws.prepare(request)
         self.clients += 1
+        self.served_pages += 1
         want = {"window": 10.0, "bins": 600}
         hello = {"hello": True, "allow_stop": self.allow_stop, "frame_hz": FRAME_HZ}
         await ws.send_str(json.dumps(hello))
@@ -197,6 +215,37 @@ class MonitorServer:
                 want["bins"] = int(min(max(int(ask.get("bins", want["bins"])), 10), 4000))
             except (ValueError, TypeError, AttributeError):
                 continue  # a malformed request changes nothing
+
+
+def is_loopback(host: str) -> bool:
+    """Whether `host` (a name or an address) is this machine's loopback only."""
+    if host.lower() == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:
+        return False
+
+
+def served_names(host: str, port: int) -> frozenset[str]:
+    """The `Host` header values a server bound to `host`:`port` answers: the address it was
+    given, and for loopback or an any-address bind the names and addresses a user would type
+    (this machine's name and its own addresses), never a name that only resolves here."""
+    names = {host}
+    if is_loopback(host) or host in ("0.0.0.0", "::", ""):
+        names |= {"localhost", "127.0.0.1", "[::1]"}
+    if host in ("0.0.0.0", "::", ""):
+        own = {socket.gethostname(), socket.getfqdn()}
+        for name in list(own):
+            try:
+                own |= {a[4][0] for a in socket.getaddrinfo(name, None)}
+            except OSError:
+                pass
+        names |= {f"[{n}]" if ":" in n else n for n in own}
+    names = {f"[{n}]" if ":" in n and not n.startswith("[") else n for n in names}
+    names -= {"0.0.0.0", "[::]", ""}
+    bare = {n.lower() for n in names} if port == 80 else set()  # a browser leaves out port 80
+    return frozenset({f"{n.lower()}:{port}" for n in names} | bare)
 
 
 _NO_FRAMING = {"X-Frame-Options": "DENY", "Content-Security-Policy": "default-src 'self'; connect-src 'self'",

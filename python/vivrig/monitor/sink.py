@@ -17,6 +17,26 @@ ANALYSIS_EVERY_S = 2.0  # wall seconds between the per-cycle analyses of the run
 ANALYSIS_SPAN_S = 120.0  # run seconds analysed: the latest, so an hour's run costs what a tow does
 
 
+def steady_of(data: np.ndarray, keys: list[str], attrs: dict[str, Any]) -> dict[str, Any]:
+    """The per-cycle analysis of a run so far (`data`: samples × the channels at record paths
+    `keys`; its last `ANALYSIS_SPAN_S`): the last steady cycle's A/D and C_lv and the mean over
+    the steady ones, or why there is none."""
+    from vivrig.analysis import Options, analyze
+    from vivrig.analysis.record import record_in_memory
+    from vivrig.errors import DataError
+
+    t = data[:, keys.index("channels/t")]
+    data = data[t >= t[-1] - ANALYSIS_SPAN_S] if len(t) else data
+    try:
+        rec = record_in_memory({k: data[:, i] for i, k in enumerate(keys)}, attrs, "live run")
+        a = analyze(rec, Options(skip_s=0.0))
+    except (DataError, ValueError) as err:
+        return {"cycles": 0, "why": str(err).splitlines()[0]}
+    last = {k: float(a.cycles[k][-1]) for k in ("A_D", "C_lv") if len(a.cycles.get(k, ()))}
+    mean = {k: a.summary[k][0] for k in ("A_D", "C_lv") if k in a.summary}
+    return {"cycles": a.n_cycles, "last": last, "mean": mean}
+
+
 class MonitorSink(LiveSink):
     """Hands a run's samples to a `RunStore`; the store learns how to stop the run. Every
     couple of seconds it also analyses the run so far (the paper's Eqs. 1–7, per cycle), on
@@ -48,23 +68,7 @@ class MonitorSink(LiveSink):
             self.store.steady = self._steady()
 
     def _steady(self) -> dict[str, Any]:
-        """The per-cycle analysis of the run so far (its last `ANALYSIS_SPAN_S`): the last
-        steady cycle's A/D and C_lv and the mean over the steady ones, or why there is none."""
-        from vivrig.analysis import Options, analyze
-        from vivrig.analysis.record import record_in_memory
-        from vivrig.errors import DataError
-
-        data = self.store.data()
-        t = data[:, self.keys.index("channels/t")]
-        data = data[t >= t[-1] - ANALYSIS_SPAN_S] if len(t) else data
-        try:
-            rec = record_in_memory({k: data[:, i] for i, k in enumerate(self.keys)}, self.attrs, "live run")
-            a = analyze(rec, Options(skip_s=0.0))
-        except (DataError, ValueError) as err:
-            return {"cycles": 0, "why": str(err).splitlines()[0]}
-        last = {k: float(a.cycles[k][-1]) for k in ("A_D", "C_lv") if len(a.cycles.get(k, ()))}
-        mean = {k: a.summary[k][0] for k in ("A_D", "C_lv") if k in a.summary}
-        return {"cycles": a.n_cycles, "last": last, "mean": mean}
+        return steady_of(self.store.data(), self.keys, self.attrs)
 
     def behind(self, samples: int) -> None:
         super().behind(samples)

@@ -13,9 +13,12 @@ from typing import Any
 import numpy as np
 
 from vivrig.monitor.envelope import envelope
+from vivrig.runtime.channels import PHASES
 
 # the run's phases (the `state` channel) that mean it is being stopped or was
 STOPPING = {3: "stopping", 4: "e-stopped", 6: "faulted"}
+# channels whose values are levels with names, drawn by the page as named steps
+LEVELS: dict[str, tuple[str, ...]] = {"state": PHASES}
 
 # Memory that does not grow with the run: every sample of the last RECENT_S run seconds (the
 # page's 10 s and 60 s windows, the sink's 120 s analysis), and before that each channel's
@@ -41,6 +44,7 @@ class RunStore:
     units: dict[str, str] = field(default_factory=dict)
     title: str = ""
     limits: dict[str, float] = field(default_factory=dict)
+    record: str = ""  # the run record's path, shown by the page after the end
 
     def __post_init__(self) -> None:
         self._lock = threading.Lock()
@@ -161,6 +165,7 @@ class RunStore:
             following = {"now": float(err[-1]), "max_abs_window": worst}
         header = {
             "title": self.title, "channels": self.channels, "units": self.units, "limits": self.limits,
+            "levels": {c: list(LEVELS[c]) for c in self.channels if c in LEVELS}, "record": self.record,
             "t_run": t_end, "window": [t0, t1], "bins": len(centres), "latest": latest,
             "trips": [{"t": tr.t, "phase": tr.phase} for tr in self.trips],
             "verdict": self.verdict, "reason": self.reason, "dropped_samples": self.dropped_samples,

@@ -21,19 +21,44 @@ window.vivrig = state;
 function text(el, s) { el.textContent = s; }
 function fmt(x) { return x === null || x === undefined ? "—" : Math.abs(x) >= 1e4 || (Math.abs(x) < 1e-3 && x !== 0) ? x.toExponential(3) : x.toPrecision(4); }
 
-function groupsFor(channels) {
+function groupsFor(h) {
   const used = new Set(GROUPS.flatMap(g => g.channels).concat(["t"]));
-  const rest = channels.filter(c => !used.has(c)).map(c => ({ title: c, channels: [c], small: true }));
-  return GROUPS.filter(g => g.channels.some(c => channels.includes(c))).concat(rest);
+  const rest = h.channels.filter(c => !used.has(c))
+    .map(c => ({ title: c, unit: h.units[c] || "", channels: [c], small: true, levels: (h.levels || {})[c] }));
+  return GROUPS.filter(g => g.channels.some(c => h.channels.includes(c))).concat(rest);
+}
+
+// Ticks a reader can read: as many decimals as the tick step needs, exponents only for very
+// large or small values; a range that is a single value (a constant tow speed) is widened
+// around it, never drawn at a lone "0" tick.
+function tickText(v, step) {
+  if (v === null || !isFinite(v)) return "";
+  const big = Math.max(Math.abs(v), Math.abs(step));
+  if (big >= 1e5 || (step !== 0 && Math.abs(step) < 1e-4)) return v.toExponential(1);
+  const dec = step > 0 ? Math.max(0, Math.min(6, Math.ceil(-Math.log10(step) - 1e-9))) : 3;
+  return (Math.abs(v) < step / 2 ? 0 : v).toFixed(dec);
+}
+function paddedRange(lo, hi) {
+  if (lo === null || hi === null || !isFinite(lo) || !isFinite(hi)) return [-1, 1];
+  const span = hi - lo;
+  const pad = span > 0 ? span * 0.08 : hi !== 0 ? Math.abs(hi) * 0.1 : 1;  // all zero: ±1
+  return [lo - pad, hi + pad];
+}
+function valueAxis(g) {
+  if (g.levels) {  // a discrete channel: one tick per named level
+    return { size: 90, space: 12, splits: () => g.levels.map((_, i) => i), values: (u, splits) => splits.map(i => g.levels[i] || "") };
+  }
+  return { size: 72, space: 18, values: (u, splits, ax, space, incr) => splits.map(v => tickText(v, incr)) };
 }
 
 function makeChart(g, h) {
   const series = [{}];
   const bands = [];
+  const paths = g.levels ? uPlot.paths.stepped({ align: 1 }) : undefined;
   g.channels.filter(c => h.channels.includes(c)).forEach((c, i) => {
     const col = COLORS[i % COLORS.length];
-    series.push({ label: `${c} min [${h.units[c] || ""}]`, stroke: col, width: 1 });
-    series.push({ label: `${c} max`, stroke: col, width: 1 });
+    series.push({ label: `${c} min [${h.units[c] || ""}]`, stroke: col, width: 1, paths });
+    series.push({ label: `${c} max`, stroke: col, width: 1, paths });
     bands.push({ series: [series.length - 1, series.length - 2], fill: col + "33" });
   });
   for (const name of g.limits || []) {
@@ -44,9 +69,12 @@ function makeChart(g, h) {
   }
   const div = document.createElement("div");
   document.getElementById("charts").appendChild(div);
-  const opts = { title: `${g.title}${g.unit ? " [" + g.unit + "]" : ""}`, width: Math.min(1100, window.innerWidth - 40),
-                 height: g.small ? 110 : 190, series, bands, scales: { x: { time: false } },
-                 axes: [{ label: "run time [s]" }, {}] };
+  const unit = g.levels ? "phase" : g.unit || "–";
+  const y = g.levels ? { range: () => [-0.5, g.levels.length - 0.5] } : { range: (u, lo, hi) => paddedRange(lo, hi) };
+  const opts = { title: `${g.title} [${unit}]`, width: Math.min(1100, window.innerWidth - 40),
+                 height: g.levels ? 210 : g.small ? 170 : 210, series, bands, scales: { x: { time: false }, y },
+                 axes: [{ label: "run time [s]", values: (u, splits, ax, space, incr) => splits.map(v => tickText(v, incr)) },
+                        valueAxis(g)] };
   return { plot: new uPlot(opts, [[]].concat(series.slice(1).map(() => [])), div), group: g };
 }
 
@@ -55,7 +83,7 @@ function draw() {
   if (!h) return;
   state.draws += 1;
   if (!Object.keys(state.charts).length) {
-    for (const g of groupsFor(h.channels)) state.charts[g.title] = makeChart(g, h);
+    for (const g of groupsFor(h)) state.charts[g.title] = makeChart(g, h);
   }
   for (const { plot, group } of Object.values(state.charts)) {
     const cols = [Array.from(state.centres)];
@@ -75,7 +103,8 @@ function draw() {
   nums.replaceChildren(...h.channels.map(c => {
     const d = document.createElement("div");
     d.dataset.channel = c;
-    text(d, `${c} = ${fmt(h.latest[c])} ${h.units[c] || ""}`);
+    const level = (h.levels || {})[c];
+    text(d, level ? `${c} = ${level[h.latest[c]] ?? fmt(h.latest[c])}` : `${c} = ${fmt(h.latest[c])} ${h.units[c] || ""}`);
     return d;
   }));
   const st = h.steady || {};
@@ -101,12 +130,25 @@ function draw() {
   const done = h.verdict ? `; run over: ${h.verdict}${h.reason ? " (" + h.reason + ")" : ""}` : "";
   const drops = h.dropped_samples ? `; ${h.dropped_samples} samples missed by the monitor` : "";
   text(document.getElementById("status"), `t = ${h.t_run.toFixed(2)} s, ${h.samples} samples${done}${drops}`);
+  showVerdict(h);
   text(document.getElementById("title"), `vivrig monitor${h.title ? ": " + h.title : ""}`);
   state.drawnAt = performance.now();
   if (typeof h.start_wall === "number" && !h.verdict) {  // display latency: drawn now, made at start + t_run
     state.latency.push(Date.now() / 1000 - (h.start_wall + h.t_run));
     if (state.latency.length > 2000) state.latency.shift();
   }
+}
+
+// The end of a run stays on the page: the verdict, why a stop was made and where the record
+// is, whatever happens to the connection afterwards.
+function showVerdict(h) {
+  const el = document.getElementById("verdict");
+  if (!h.verdict) { el.hidden = true; return; }
+  el.hidden = false;
+  el.dataset.verdict = h.verdict;
+  const trip = h.trips.length ? `; supervisor: ${h.trips[0].phase} at t = ${h.trips[0].t.toFixed(3)} s` : "";
+  text(el, `run over: ${h.verdict}${h.reason ? " (" + h.reason + ")" : ""}${trip}` +
+           `${h.record ? "; record: " + h.record : ""}; t = ${h.t_run.toFixed(2)} s, ${h.samples} samples`);
 }
 
 function onFrame(buf) {
@@ -134,7 +176,7 @@ function onFrame(buf) {
 function connect() {
   const ws = new WebSocket(`ws://${location.host}/ws`);
   ws.binaryType = "arraybuffer";
-  ws.onopen = () => { state.connected = true; ws.send(JSON.stringify({ window: state.window, bins: 600 })); };
+  ws.onopen = () => { state.connected = true; text(document.getElementById("link"), ""); ws.send(JSON.stringify({ window: state.window, bins: 600 })); };
   ws.onmessage = ev => {
     if (typeof ev.data === "string") {
       const hello = JSON.parse(ev.data);
@@ -144,7 +186,14 @@ function connect() {
     }
     onFrame(ev.data);
   };
-  ws.onclose = () => { state.connected = false; text(document.getElementById("status"), "connection lost: reconnecting…"); setTimeout(connect, 1000); };
+  ws.onclose = () => {
+    state.connected = false;
+    // after the end the server may go: the verdict stays, and only the link line says so
+    const over = state.header && state.header.verdict;
+    text(document.getElementById("link"), over ? "the monitor has stopped serving; the page keeps the run's end"
+                                                : "connection lost: reconnecting…");
+    setTimeout(connect, over ? 5000 : 1000);
+  };
   state.ws = ws;
 }
 

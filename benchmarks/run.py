@@ -535,7 +535,7 @@ def bench_soak(minutes: float | None = None, every_s: float = 30.0) -> dict:
     cmd = [sys.executable, "-m", "vivrig.cli", "run", "examples/vcta/forced.toml", "--realtime",
            "--set", f"duration_s={minutes * 60 + 20}", "--set", "supervisor.max_missed_deadlines=100000000",
            "--set", "supervisor.deadline_tolerance_periods=1000", "--out", "/tmp/vivrig-soak.h5", "--force",
-           "--monitor", "--monitor-at", f"127.0.0.1:{port}"]  # fmt: skip
+           "--monitor", "--monitor-at", f"127.0.0.1:{port}", "--linger", "0"]  # fmt: skip
     run = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     time.sleep(5.0)
     if run.poll() is not None:

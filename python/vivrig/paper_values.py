@@ -17,3 +17,23 @@ CORRECTION_SPREAD = 0.003
 PLUCK_ZETA_AT_ZERO = 0.002
 # Fig. 15: A/D where C_lv of forced motion crosses zero, by V_r (5.75, 6.0: 1.1–1.15)
 FORCED_ZERO_CROSSING = {5.5: 0.1, 5.75: 1.125, 6.0: 1.125, 6.25: 0.9}
+
+# Where the paper puts the free-vibration extremes. No figure survives, so each is derived from
+# the text, with the sentence it rests on:
+# - A/D: "The amplitude ratio reaches maximum a little above V_rm = 5" (free-vibration results)
+#   and "The peak oscillation amplitudes in free vibrations occur for reduced velocities V_r
+#   between 5.75 and 6" (forced-vibration results). A forced test's V_r is the V_rm of the
+#   free motion it stands for (2πU/(ωD), ω the motion's frequency), so the two sentences
+#   together put the peak at 5 < V_rm ≤ 6.
+PEAK_A_D_V_RM = (5.0, 6.0)
+# - C_lv: "reaching maximum at V_rm ≈ 5 … shifted a little up in V_rm with increasing damping
+#   ratio". The paper quotes reduced velocities in quarter steps (5.5, 5.75, 6.0, 6.25), so
+#   "≈ 5" is read as within a quarter step of 5.
+PEAK_C_LV_V_RM = (4.75, 5.25)
+# - C_la: "reaching a minimum of −3 for V_rm just below 5": within a half step below 5.
+MIN_C_LA = -3.0
+MIN_C_LA_V_RM = (4.5, 5.0)
+# - φ: "a shift at approximately V_rm ≈ 6. This corresponds to a natural frequency of 3.4 rad/s"
+PHASE_SHIFT_V_RM = 6.0
+# - F_c: "exactly 1 for V_rm from 3.7 to 5.5"
+F_C_ONE_V_RM = (3.7, 5.5)

@@ -307,7 +307,9 @@ def test_every_panel_reads_and_the_end_stays_on_the_page(tmp_path):
             browser = _browser(pw)
             page = browser.new_page(viewport={"width": 1280, "height": 900}, bypass_csp=True)
             page.goto(url)
-            page.wait_for_function("window.vivrig.frames > 5 && window.vivrig.header.t_run > 3", timeout=30000)
+            page.wait_for_function(
+                "window.vivrig.frames > 5 && window.vivrig.header.t_run > 3", timeout=30000
+            )
             page.wait_for_timeout(300)  # one more draw
             page.screenshot(path=str(tmp_path / "mid-run.png"), full_page=True)
             axes = page.evaluate(_AXES)
@@ -349,7 +351,9 @@ def test_every_panel_reads_and_the_end_stays_on_the_page(tmp_path):
                     time.sleep(0.1)
             rec = browser.new_page(viewport={"width": 1280, "height": 900}, bypass_csp=True)
             rec.goto(f"http://127.0.0.1:{port}/")
-            rec.wait_for_function("window.vivrig.header && window.vivrig.header.verdict !== ''", timeout=30000)
+            rec.wait_for_function(
+                "window.vivrig.header && window.vivrig.header.verdict !== ''", timeout=30000
+            )
             rec.wait_for_function("window.vivrig.header.steady.cycles !== undefined", timeout=30000)
             rec.wait_for_timeout(300)
             timing, steady = rec.text_content("#timing"), rec.text_content("#steady")

@@ -140,12 +140,44 @@ def test_report_figures_read_as_intended(quick_demo):
                 assert min(t.get_fontsize() for t in ax.get_legend().get_texts()) >= 7, name
             for line in ax.get_lines():
                 if line.get_marker() == "*":  # the paper's values only: black, or edged in black
-                    assert line.get_label() == "paper" or line.get_markeredgecolor() in ("k", "black"), name
+                    edge = line.get_markeredgecolor()
+                    assert line.get_label().startswith("paper") or edge in ("k", "black", (0, 0, 0, 1)), name
     for line in figs["fig8_detail.png"].axes[0].get_lines():
         assert line.get_marker() != "_", "Fig. 8: a model drawn as tick marks"
     phase_ax = figs["fig6_bode.png"].axes[1]
     for line in phase_ax.get_lines():
         assert max(line.get_ydata()) <= 0.0 and min(line.get_ydata()) > -360.0  # one branch
+
+
+def test_free_vibration_figures_are_points_and_fitted_paths_with_the_paper_where_its_text_is(quick_demo):
+    """Figs. 11–14: each ζ_s series as points (no line joining runs) and one fitted line; the
+    paper's stars at the V_rm its text gives (paper_values), not at a hard-coded 5.2; the
+    peak's place in the headline beside its height."""
+    from vivrig import paper_values as pv
+    from vivrig.report.figures import all_figures
+    from vivrig.report.html import load_results
+
+    figs = all_figures(load_results(quick_demo[0]))
+    for name in ("fig11_Cl_phi.png", "fig12_Clv_Cla.png", "fig13_free_vs_Vrm.png", "fig14_free_vs_Vf.png"):
+        for ax in figs[name].axes:
+            runs = [ln for ln in ax.get_lines() if ln.get_marker() == "o"]
+            fits = [
+                ln
+                for ln in ax.get_lines()
+                if ln.get_marker() in ("None", None, "") and ln.get_linestyle() == "-"
+            ]
+            assert runs and all(ln.get_linestyle() == "None" for ln in runs), name  # points only
+            assert len(fits) == len(runs), name  # one fitted path per ζ_s series
+    a_d, _, c_lv, c_la, *_ = figs["fig13_free_vs_Vrm.png"].axes
+    for ax, band, values in ((a_d, pv.PEAK_A_D_V_RM, pv.PEAK_A_D.values()),
+                             (c_lv, pv.PEAK_C_LV_V_RM, pv.PEAK_C_LV.values()),
+                             (c_la, pv.MIN_C_LA_V_RM, [pv.MIN_C_LA])):  # fmt: skip
+        (stars,) = [ln for ln in ax.get_lines() if ln.get_marker() == "*"]
+        assert list(stars.get_xdata()) == [sum(band) / 2] * len(values)
+        assert list(stars.get_ydata()) == list(values)
+    head = json.loads((quick_demo[0] / "summary.json").read_text())["headline"]
+    for z in pv.PEAK_A_D:
+        assert pv.PEAK_A_D_V_RM[0] <= head[f"peak_A_D_V_rm_zeta_s_{z:g}"]["ours"] <= pv.PEAK_A_D_V_RM[1]
 
 
 def test_drawing_a_figure_leaves_the_backend_alone():
@@ -200,6 +232,14 @@ def test_report_opens_in_chromium_with_every_figure_and_nothing_too_wide(quick_d
             "h2 + ul + h2 + table tbody tr td:last-child, h2 + p + h2 + table tbody tr td:last-child",
             "els => els.map(e => e.textContent)",
         )
-        assert verdicts and set(verdicts) <= {"agree", "MISS", "—"}
+        assert verdicts and set(verdicts) <= {"agrees", "better than the paper", "MISS", "—"}
+        rows = page.eval_on_selector_all(
+            "h2 + ul + h2 + table tbody tr, h2 + p + h2 + table tbody tr",
+            "els => els.map(e => [e.cells[0].textContent, e.cells[e.cells.length - 1].textContent])",
+        )
+        by_name = dict(rows)
+        assert by_name["δζ against ω_mod: slope, auto compensation"] == "better than the paper"
+        assert by_name["δζ against ω_mod: slope, the paper's controller"] == "agrees"
+        assert any(n.startswith("free vibration: V_rm of the peak A/D") for n in by_name)
         assert verdicts == sorted(verdicts, key=lambda v: v != "MISS")  # misses listed first
         browser.close()

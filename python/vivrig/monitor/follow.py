@@ -112,7 +112,8 @@ def _live_timing(text: str) -> dict[str, float]:
         return {}
     compute, late = tm.get("compute_s") or {}, tm.get("lateness_s") or {}
     live = {
-        "ticks": tm["ticks"], "overruns": tm.get("overruns", 0), "missed_deadlines": tm.get("missed_deadlines", 0),
+        "ticks": tm["ticks"], "overruns": tm.get("overruns", 0),
+        "missed_deadlines": tm.get("missed_deadlines", 0),
         "compute_p50_s": compute.get("p50", 0.0), "compute_p99_s": compute.get("p99", 0.0),
         "lateness_p99_s": late.get("p99", 0.0), "lateness_max_s": late.get("max", 0.0),
     }  # fmt: skip

@@ -13,6 +13,7 @@ value from a run into the document as text, never as markup.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import ipaddress
 import json
 import re
@@ -138,8 +139,9 @@ class MonitorServer:
     @web.middleware
     async def _host_check(self, request: web.Request, handler):
         if request.host.lower() not in self.hosts:
+            answers = ", ".join(sorted(self.hosts))
             raise web.HTTPMisdirectedRequest(
-                text=f"Host {request.host!r} is not this monitor's address (it answers {', '.join(sorted(self.hosts))})"
+                text=f"Host {request.host!r} is not this monitor's address (it answers {answers})"
             )
         return await handler(request)
 
@@ -237,10 +239,8 @@ def served_names(host: str, port: int) -> frozenset[str]:
     if host in ("0.0.0.0", "::", ""):
         own = {socket.gethostname(), socket.getfqdn()}
         for name in list(own):
-            try:
-                own |= {a[4][0] for a in socket.getaddrinfo(name, None)}
-            except OSError:
-                pass
+            with contextlib.suppress(OSError):  # a name that does not resolve adds nothing
+                own |= {str(a[4][0]) for a in socket.getaddrinfo(name, None)}
         names |= {f"[{n}]" if ":" in n else n for n in own}
     names = {f"[{n}]" if ":" in n and not n.startswith("[") else n for n in names}
     names -= {"0.0.0.0", "[::]", ""}

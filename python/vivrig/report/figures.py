@@ -1,5 +1,8 @@
 """Figures equivalent to the paper's Figs. 6–15, drawn from a demo folder's results JSON.
-Where the paper states a value, it is drawn beside ours as a black star (`vivrig.paper_values`).
+Where the paper states a value, it is drawn beside ours as a black star (`vivrig.paper_values`),
+at the place the paper's text puts it, with a bar over the range of that place.
+Free-vibration series are points (with their per-cycle standard deviation) and one fitted curve
+per ζ_s (`vivrig.report.curves`), never lines joining runs in V_rm order.
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ from matplotlib.figure import Figure
 from vivrig import paper_values
 from vivrig.design.fidelity import omega_mod
 from vivrig.report.canvas import figure, save
+from vivrig.report.curves import fitted_path
 
 PAPER_STYLE = {"marker": "*", "color": "black", "markersize": 13, "linestyle": "none", "label": "paper"}
 # the results' keys as a reader reads them on an axis
@@ -134,25 +138,28 @@ def _ok(rows: list[dict]) -> list[dict]:
     return [r for r in rows if r.get("status") == "ok"]
 
 
-def _series(ax, rows, x: str, y: str, paper: dict | None = None):
+def _series(ax, rows, x: str, y: str) -> None:
+    """Per ζ_s: the runs as points with their per-cycle standard deviation, and the fitted
+    path through them (fitted against the series' V_rn, `vivrig.report.curves`)."""
     for z in sorted({r["zeta_target"] for r in rows}):
-        rs = sorted((r for r in _ok(rows) if r["zeta_target"] == z), key=lambda r: r[x])
+        rs = [r for r in _ok(rows) if r["zeta_target"] == z]
         if not rs:
             continue
-        ax.errorbar(
-            [r[x] for r in rs],
-            [r[y] for r in rs],
-            yerr=[r.get(f"{y}_std", 0) for r in rs],
-            fmt="o-",
-            ms=3,
-            lw=0.6,
-            capsize=2,
-            color=ZETA_COLORS.get(z),
-            label=f"ζ_s = {z:g}",
-        )
-    if paper:
-        ax.plot(list(paper), list(paper.values()), **PAPER_STYLE)
+        color = ZETA_COLORS.get(z)
+        xs, ys = [r[x] for r in rs], [r[y] for r in rs]
+        ax.errorbar(xs, ys, yerr=[r.get(f"{y}_std", 0) for r in rs], fmt="o", ms=3, elinewidth=0.5,
+                    capsize=1.5, alpha=0.7, color=color, label=f"ζ_s = {z:g}")  # fmt: skip
+        gx, gy = fitted_path([r["V_rn"] for r in rs], xs, ys)
+        ax.plot(gx, gy, "-", lw=1.2, color=color)
     ax.grid(True, alpha=0.3)
+
+
+def _paper_at(ax, where: tuple[float, float], values: list[float], label: str | None = "paper") -> None:
+    """The paper's `values`, drawn as stars at the middle of the V_rm range `where` its text
+    puts them, with a bar over that range."""
+    mid, half = (where[0] + where[1]) / 2, (where[1] - where[0]) / 2
+    ax.errorbar([mid] * len(values), values, xerr=half, capsize=3, elinewidth=0.8,
+                **(PAPER_STYLE | {"label": label}))  # fmt: skip
 
 
 def figs9_10_frequencies(rows: list[dict]) -> tuple[Figure, Figure]:
@@ -183,49 +190,43 @@ def figs11_12_low_damping(rows: list[dict]) -> tuple[Figure, Figure]:
         (("C_lv", "C_la"), "Fig. 12: C_lv and C_la"),
     ):
         fig, axes = figure(1, 2, figsize=(10, 3.8))
+        z, pv = low[0]["zeta_target"], paper_values
         for ax, k in zip(axes, keys, strict=True):
             _series(ax, low, "V_rm", k)
+            if k == "C_lv" and z in pv.PEAK_C_LV:
+                _paper_at(ax, pv.PEAK_C_LV_V_RM, [pv.PEAK_C_LV[z]], "paper: peak, V_rm ≈ 5")
+            if k == "C_la":
+                _paper_at(ax, pv.MIN_C_LA_V_RM, [pv.MIN_C_LA], "paper: minimum, just below 5")
+            if k == "phi_deg":
+                ax.axvline(pv.PHASE_SHIFT_V_RM, color="k", ls=":", lw=0.8, label="paper: phase shift")
             ax.set_xlabel("V_rm")
             ax.set_ylabel(AXIS_LABELS[k])
+            ax.legend(fontsize=7)
         fig.suptitle(f"{title} with per-cycle standard deviation, ζ_s = {low[0]['zeta_target']:g}")
         figs.append(fig)
     return figs[0], figs[1]
 
 
 def figs13_14_free(rows: list[dict], x: str, title: str) -> Figure:
-    """Figs. 13 and 14: the free-vibration coefficients against `x` (V_rm or V_f)."""
+    """Figs. 13 and 14: the free-vibration coefficients against `x` (V_rm or V_f); against
+    V_rm, the paper's values where its text puts them (`vivrig.paper_values`)."""
     fig, axes = figure(3, 2, figsize=(11, 10))
-    panels = (
-        ("A_D", "A/D", {5.2: paper_values.PEAK_A_D[0.01]}),
-        ("C_d", "C_d", None),
-        (
-            "C_lv",
-            "C_lv",
-            {
-                5.0: paper_values.PEAK_C_LV[0.01],
-                5.01: paper_values.PEAK_C_LV[0.02],
-                5.02: paper_values.PEAK_C_LV[0.05],
-            },
-        ),
-        ("C_la", "C_la", {4.8: -3.0}),
-        ("phi_deg", "φ [deg]", None),
-        ("F_c", "F_c", None),
-    )
-    for ax, (k, label, paper) in zip(axes.flat, panels, strict=True):
-        _series(ax, rows, x, k, paper if x == "V_rm" else None)
+    panels = (("A_D", "A/D"), ("C_d", "C_d"), ("C_lv", "C_lv"), ("C_la", "C_la"), ("phi_deg", "φ [deg]"),
+              ("F_c", "F_c"))  # fmt: skip
+    for ax, (k, label) in zip(axes.flat, panels, strict=True):
+        _series(ax, rows, x, k)
         ax.set_ylabel(label)
         ax.set_xlabel(x)
     if x == "V_rm":
-        axes.flat[4].axvline(6.0, color="k", ls=":", lw=0.8, label="paper: phase shift")
-        axes.flat[5].axvspan(3.7, 5.5, color="gray", alpha=0.15, label="paper: F_c = 1")
-        axes.flat[0].plot(
-            [5.2, 5.2],
-            [paper_values.PEAK_A_D[0.02], paper_values.PEAK_A_D[0.05]],
-            **(PAPER_STYLE | {"label": None}),
-        )
+        pv = paper_values
+        _paper_at(axes.flat[0], pv.PEAK_A_D_V_RM, list(pv.PEAK_A_D.values()), "paper: peaks, 5 < V_rm ≤ 6")
+        _paper_at(axes.flat[2], pv.PEAK_C_LV_V_RM, list(pv.PEAK_C_LV.values()), "paper: peaks, V_rm ≈ 5")
+        _paper_at(axes.flat[3], pv.MIN_C_LA_V_RM, [pv.MIN_C_LA], "paper: minimum, just below 5")
+        axes.flat[4].axvline(pv.PHASE_SHIFT_V_RM, color="k", ls=":", lw=0.8, label="paper: phase shift")
+        axes.flat[5].axvspan(*pv.F_C_ONE_V_RM, color="gray", alpha=0.15, label="paper: F_c = 1")
     for ax in axes.flat:
         ax.legend(fontsize=7)
-    fig.suptitle(title)
+    fig.suptitle(f"{title} (points: runs ± per-cycle std; lines: fitted per ζ_s)")
     return fig
 
 

@@ -19,6 +19,11 @@ def _num(x) -> float | None:
     return None if x is None or x != x else float(x)
 
 
+def _mid(band: tuple[float, float]) -> float:
+    """A range's middle: the one number a range of the paper's text is shown as."""
+    return (band[0] + band[1]) / 2
+
+
 def headline(out: Path) -> dict[str, dict[str, float | None]]:
     """{name: {"ours": x, "paper": y}} from the saved results (None where a stage is missing)."""
     h: dict[str, dict[str, float | None]] = {}
@@ -27,6 +32,11 @@ def headline(out: Path) -> dict[str, dict[str, float | None]]:
         for z, p in peaks(free).items():
             h[f"peak_A_D_zeta_s_{z:g}"] = {"ours": _num(p["A_D"]), "paper": paper.PEAK_A_D.get(z)}
             h[f"peak_C_lv_zeta_s_{z:g}"] = {"ours": _num(p["C_lv"]), "paper": paper.PEAK_C_LV.get(z)}
+        for z, p in peaks(free).items():  # where the peaks are, against where the paper's text puts them
+            if z in paper.PEAK_A_D:
+                a_d, c_lv = _mid(paper.PEAK_A_D_V_RM), _mid(paper.PEAK_C_LV_V_RM)
+                h[f"peak_A_D_V_rm_zeta_s_{z:g}"] = {"ours": _num(p["V_rm_at_peak"]), "paper": a_d}
+                h[f"peak_C_lv_V_rm_zeta_s_{z:g}"] = {"ours": _num(p["V_rm_at_C_lv"]), "paper": c_lv}
     fr = load_result(out, "freqresp")
     if fr:
         for comp, name in (("none", "paper_controller"), ("auto", "auto")):

@@ -15,7 +15,7 @@ from vivrig.analysis.branches import peaks
 from vivrig.errors import DataError
 from vivrig.report.figures import write_all
 from vivrig.report.headline import headline
-from vivrig.report.verdicts import reading, tolerance_text, verdict
+from vivrig.report.verdicts import MISS, reading, tolerance_text, verdict
 
 STAGES = ("design", "freqresp", "correction", "pluck", "free", "forced", "structures", "timing")
 
@@ -88,15 +88,15 @@ def _headline(head: dict) -> list[str]:
         r = reading(key)
         ratio, flag = verdict(r, v["ours"], v["paper"])
         row = [r.name, r.unit, v["ours"], v["paper"], r.source, ratio, tolerance_text(r), flag]
-        rows.append((flag != "MISS", row))
-        if flag == "MISS":
+        rows.append((flag != MISS, row))
+        if flag == MISS:
             why = html.escape(r.why_miss or "no reason recorded")
             said = f"ours {_fmt(v['ours'])}, the paper's {_fmt(v['paper'])}"
             misses.append(f"<li>{html.escape(r.name)}: {said}. {why}</li>")
     out = ["<h2>Where we differ from the paper</h2>"]
     out.append(f"<ul>{''.join(misses)}</ul>" if misses else "<p>Nowhere, within the stated tolerances.</p>")
     out.append("<h2>Headline: ours beside the paper</h2>")
-    head_cols = ["quantity", "unit", "ours", "paper", "paper's value", "ours / paper", "agree if", "verdict"]
+    head_cols = ["quantity", "unit", "ours", "paper", "paper's value", "ours / paper", "agrees if", "verdict"]
     out.append(_table(head_cols, [row for _, row in sorted(rows, key=lambda x: x[0])]))
     return out
 

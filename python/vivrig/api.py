@@ -133,6 +133,15 @@ class RunData:
         source = str(self.path or "<run in memory>")
         return record_in_memory(self.channels, {**self.attrs, "verdict": self.verdict}, source)
 
+    def plot(self, channels: tuple[str, ...] = ("y", "lift", "v_cmd")):
+        """Channels of the run against time, one axis each, with units: a matplotlib Figure
+        of its own (the notebook's backend is left alone). `channels` by name or record path."""
+        from vivrig.report.notebook_plots import run_figure
+
+        for name in channels:
+            self[name]  # an unknown channel is a KeyError naming the ones there are
+        return run_figure(self.channels, self.units, channels, repr(self))
+
     def __repr__(self) -> str:
         t = self.channels["channels/t"]
         span = f"{t[-1]:.1f} s" if len(t) else "empty"
@@ -206,7 +215,8 @@ def run(
 
 
 def analyze(data: Any, **options):
-    """Force coefficients per oscillation cycle (the paper's Eqs. 1–7).
+    """Force coefficients per oscillation cycle (the paper's Eqs. 1–7); for a pluck record, its
+    free decay, as `vivrig analyze` gives them.
 
     Parameters
     ----------
@@ -220,7 +230,11 @@ def analyze(data: Any, **options):
     Returns
     -------
     vivrig.analysis.Analysis
-        Per-cycle table (`cycles_frame()`), summary (`summary_frame()`), notes.
+        Per-cycle table (`cycles_frame()`), summary (`summary_frame()`), notes, figures
+        (`plot()`, `plot_cycles()`).
+    vivrig.analysis.Decay
+        For a pluck record: ζ by logarithmic decrement, ω_d and the backbone (`plot()`), after
+        the release (and after ``skip_s``, the one option a decay takes).
     """
     from dataclasses import fields
 
@@ -239,6 +253,12 @@ def analyze(data: Any, **options):
         rec = data
     else:
         rec = load_record(data)
+    if rec.extra.get("mode") == "pluck":  # a free decay: no steady forcing for Eq. 7
+        from vivrig.analysis import analyze_decay
+
+        if set(options) - {"skip_s"}:
+            raise ConfigError(f"analyze: a pluck record takes only skip_s; got {', '.join(sorted(options))}")
+        return analyze_decay(rec, after_s=max(rec.extra["release_s"], options.get("skip_s", 0.0)))
     return per_cycle(rec, Options(**options))
 
 

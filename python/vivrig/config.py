@@ -352,7 +352,44 @@ class Rig(_Section):
         return self
 
 
-def _format_validation_error(source: str, err: ValidationError) -> str:
+def _fields_at(model: type[BaseModel] | None, loc: tuple) -> list[str]:
+    """The keys a table at `loc` inside `model` allows ([] where that is not a model's table)."""
+    import types
+    import typing
+
+    for part in loc:
+        if model is None:
+            return []
+        if isinstance(part, int):  # an item of a list of tables: the same model
+            continue
+        field = model.model_fields.get(str(part))
+        if field is None:
+            return []
+        kinds = [field.annotation]
+        while kinds:  # the first model inside Optional, a union or a list
+            kind = kinds.pop(0)
+            if isinstance(kind, type) and issubclass(kind, BaseModel):
+                model = kind
+                break
+            if typing.get_origin(kind) in (typing.Union, types.UnionType, list, tuple, typing.Annotated):
+                kinds = list(typing.get_args(kind)) + kinds
+        else:
+            model = None
+    return list(model.model_fields) if model is not None else []
+
+
+def unknown_key_hint(key: str, allowed: list[str]) -> str:
+    """ "; did you mean zeta_c?" for a key close to an allowed one (difflib), and the allowed
+    keys, for an unknown key's message."""
+    import difflib
+
+    last = key.rsplit(".", 1)[-1]
+    close = difflib.get_close_matches(last, allowed, n=2, cutoff=0.6)
+    hint = f"; did you mean {' or '.join(close)}?" if close else ""
+    return f"{hint} allowed here: {', '.join(allowed)}" if allowed else hint
+
+
+def _format_validation_error(source: str, err: ValidationError, model: type[BaseModel] | None = None) -> str:
     lines = [f"{source}: invalid configuration"]
     for e in err.errors():
         key = ".".join(str(p) for p in e["loc"])
@@ -360,7 +397,8 @@ def _format_validation_error(source: str, err: ValidationError) -> str:
         if e["type"] == "missing":
             lines.append(f"  {key}: missing; this key is required")
         elif e["type"] == "extra_forbidden":
-            lines.append(f"  {key}: unknown key (check the spelling; see docs/config.md)")
+            hint = unknown_key_hint(key, _fields_at(model, tuple(e["loc"][:-1])))
+            lines.append(f"  {key}: unknown key{hint} (docs/config.md)")
         elif key:
             got = e.get("input")
             got_txt = "" if isinstance(got, dict | list) else f" (got {got!r})"
@@ -375,7 +413,7 @@ def rig_from_dict(data: dict[str, Any], source: str = "<rig>") -> Rig:
     try:
         return Rig.model_validate(data)
     except ValidationError as err:
-        raise ConfigError(_format_validation_error(source, err)) from None
+        raise ConfigError(_format_validation_error(source, err, Rig)) from None
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:

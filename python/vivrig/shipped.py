@@ -31,14 +31,19 @@ def example(name: str) -> Path:
 
 def find(path: str | Path) -> Path:
     """`path` where it exists; else the shipped example of that name (``vcta/pluck.toml``
-    from any directory); else `path` as given, for the reader to refuse by name."""
+    from any directory, and ``examples/vcta/pluck.toml`` as the README and docs write it from
+    the checkout); else `path` as given, for the reader to refuse by name. Every verb and the
+    API resolve files through this one function."""
     p = Path(path)
     try:
-        if p.exists() or not (EXAMPLES / p).is_file():
+        if p.exists():
             return p
+        for name in (p, Path(*p.parts[1:]) if p.parts[:1] == ("examples",) else None):
+            if name is not None and name.parts and (EXAMPLES / name).is_file():
+                return EXAMPLES / name
     except (OSError, ValueError):  # a name too long, a NUL: the reader names the problem
         return p
-    return EXAMPLES / p
+    return p
 
 
 def names() -> list[str]:

@@ -109,3 +109,50 @@ def test_every_public_function_and_class_says_what_it_is():
                 if not doc.strip() or doc.startswith(f"{obj.__name__}("):
                     missing.append(f"{m.name}.{name}")
     assert not missing, missing
+
+
+def test_a_pluck_is_analysed_as_the_cli_analyses_it_and_every_result_draws_itself(tmp_path):
+    """`vivrig.analyze(pluck)` refused and pointed to `analyze_decay`, while `vivrig analyze`
+    handled plucks; and a notebook user drew every figure by hand. The API now gives the CLI's
+    decay, and runs, analyses and decays each return a Figure with labelled axes, leaving the
+    backend as it was."""
+    import json
+
+    import matplotlib
+    from matplotlib.figure import Figure
+
+    from conftest import run_cli
+    from vivrig.analysis import Decay
+
+    backend = matplotlib.get_backend()
+    pluck = vivrig.run("vcta/pluck.toml", tmp_path / "pluck.h5", duration_s=20)
+    d = vivrig.analyze(pluck)
+    assert isinstance(d, Decay) and d.cycles > 5
+    cli = json.loads(run_cli("analyze", tmp_path / "pluck.h5", "--json", check=True).stdout)
+    assert cli["zeta"] == d.zeta and cli["cycles"] == d.cycles
+    assert vivrig.analyze(tmp_path / "pluck.h5").zeta == d.zeta
+    with pytest.raises(ConfigError, match="takes only skip_s"):
+        vivrig.analyze(pluck, min_cycles=3)
+    fig = d.plot()
+    assert isinstance(fig, Figure) and [a.get_ylabel() for a in fig.axes] == ["y [m]", "ω [rad/s]"]
+    (peaks,) = [ln for ln in fig.axes[0].get_lines() if ln.get_marker() == "o"]
+    assert (
+        list(peaks.get_ydata()) == list(d.peaks) and len(d.peaks) == d.cycles
+    )  # the peaks the decrement used
+    fig = pluck.plot(("y", "lift"))
+    assert [a.get_ylabel() for a in fig.axes] == ["y [m]", "lift [N]"] and fig.axes[
+        -1
+    ].get_xlabel() == "t [s]"
+    with pytest.raises(KeyError, match="no such channel"):
+        pluck.plot(("nothing",))
+    free = vivrig.run("vcta/free.toml", duration_s=60, structure={"omega_n": 4.0})
+    a = vivrig.analyze(free)
+    fig = a.plot()
+    assert [ax.get_ylabel() for ax in fig.axes] == ["A/D", "C_lv", "C_la", "φ [°]"]
+    (per_cycle,) = [ln for ln in fig.axes[1].get_lines() if ln.get_marker() == "o"]
+    assert list(per_cycle.get_ydata()) == list(a.cycles["C_lv"])
+    fig = a.plot_cycles()
+    assert fig.axes[0].get_xlabel() == "A/D" and len(fig.axes[0].collections[0].get_offsets()) == a.n_cycles
+    with pytest.raises(KeyError, match="not per-cycle"):
+        a.plot(("nothing",))
+    assert matplotlib.get_backend() == backend

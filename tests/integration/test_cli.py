@@ -203,3 +203,130 @@ def test_the_analyze_table_has_units_and_never_prints_nan(tmp_path):
     assert set(SUMMARY_KEYS) <= set(rows)
     assert "rad/s" in rows["omega"] and "N/m" in rows["k_eff"] and "°" in rows["phi_deg"]
     assert "needs a towing speed (U = 0)" in rows["C_lv"] and "—" in rows["C_lv"]
+
+
+_HELP_AT_80 = """
+import contextlib, io, json, sys
+import typer.main
+from vivrig.cli import app
+root = typer.main.get_command(app)
+def walk(c, path):
+    if hasattr(c, "commands"):
+        for n, s in c.commands.items():
+            yield from walk(s, path + [n])
+    else:
+        yield path, c
+got = {}
+for path, c in walk(root, []):
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.suppress(SystemExit):
+        app(path + ["--help"], prog_name="vivrig")
+    numeric = [(p.opts[0], p.help or "") for p in c.params
+               if p.param_type_name == "option" and any(t in p.bare_type() for t in ("float", "int"))]
+    got[" ".join(path)] = {"help": out.getvalue(), "numeric": numeric}
+print(json.dumps(got))
+"""
+
+
+def test_every_help_fits_80_columns_and_every_numeric_flag_has_its_unit():
+    """At 80 columns `--allow-unstable-cont…` was cut off, comma lists ended in "…", and
+    docstrings broke at their own newlines; `--omega-n`, `--M`, `--U` … had no unit."""
+    import re
+
+    env = {k: v for k, v in __import__("os").environ.items() if k not in ("COLUMNS", "LINES")}
+    p = subprocess.run([sys.executable, "-c", _HELP_AT_80], capture_output=True, text=True, cwd=ROOT,
+                       env=env | {"COLUMNS": "80", "TERMINAL_WIDTH": "80"})  # fmt: skip
+    assert p.returncode == 0, p.stderr[-2000:]
+    got = json.loads(p.stdout)
+    assert len(got) >= 18 and {"design", "run", "campaign run", "analyze", "bus scan"} <= set(got)
+    numeric = 0
+    for verb, g in got.items():
+        lines = g["help"].splitlines()
+        assert lines and max(len(line) for line in lines) <= 80, verb
+        assert not [line for line in lines if "…" in line], (verb, [line for line in lines if "…" in line])
+        for flag, text in g["numeric"]:
+            assert re.search(r"\[[^\]]+\]", text.replace("\\[", "[")), (verb, flag, text)
+            numeric += 1
+    assert numeric >= 25
+    design = " ".join(got["design"]["help"].split())
+    assert "--allow-unstable-controller " in design and re.search(r"ω_n[ │]*\[rad/s\]", design)
+
+
+_BLOCK_HEAVY = """
+import contextlib, io, json, sys
+class Block:
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in ("scipy", "h5py", "matplotlib", "control", "sklearn", "dask", "xarray"):
+            raise ImportError("heavy import " + name)
+sys.meta_path.insert(0, Block())
+from vivrig.cli import main
+out = {}
+for argv in json.loads(sys.argv[1]):
+    err = io.StringIO()
+    sys.argv = ["vivrig", *argv]
+    code = 0
+    with contextlib.redirect_stderr(err):
+        try:
+            main()
+        except SystemExit as e:
+            code = e.code
+        except ImportError as e:
+            code, err = "import", io.StringIO(str(e))
+    out[" ".join(argv)] = [code, " ".join(err.getvalue().split())]
+print(json.dumps(out))
+"""
+
+
+def test_file_and_key_errors_come_before_anything_heavy_is_imported(tmp_path):
+    """`vivrig analyze nothere.h5` took 4–6 s to say "no such file" because scipy loaded first.
+    Counted in imports, not seconds: with scipy, h5py, matplotlib, python-control, sklearn,
+    dask and xarray made unimportable, every verb still names a missing file, and `run` and
+    `design` a misspelt key, with a "did you mean"."""
+    cases = {
+        "analyze nothere.h5": "nothere.h5: no such file or folder",
+        "info nothere.h5": "no such file",
+        "repair nothere.h5": "no such file",
+        "report nothere": "no such file",
+        "run nothere.toml": "no such file",
+        "run vcta/fre.toml": "did you mean vcta/free.toml?",
+        "design nothere.toml": "no such file",
+        "bode nothere.toml": "no such file",
+        "calibrate nothere.toml": "no such file",
+        "freqresp-series nothere.toml": "no such file",
+        "latency --rig nothere.toml": "no such file",
+        "monitor nothere.h5": "no such file",
+        "campaign run nothere.toml": "no such file",
+        "campaign export nothere": "no such file",
+        "analyze nothere.h5 --parasitic gone.h5": "no such file",
+        "run vcta/free.toml --set structure.zeta=0.02": "structure.zeta: unknown key; did you mean zeta_c?",
+        "run vcta/free.toml --set durtion_s=3": "durtion_s: unknown key; did you mean duration_s?",
+        "design vcta/free.toml --set structure.omega=3": "structure.omega: unknown key; did you mean omega_n?",
+    }
+    argv = [c.split() for c in cases]
+    p = subprocess.run([sys.executable, "-c", _BLOCK_HEAVY, json.dumps(argv)], capture_output=True, text=True,
+                       cwd=tmp_path)  # fmt: skip
+    assert p.returncode == 0, p.stderr[-2000:]
+    got = json.loads(p.stdout)
+    for case, want in cases.items():
+        code, err = got[case]
+        assert code == 2 and want in err, (case, code, err)
+
+
+def test_a_config_key_misspelt_in_a_file_gets_a_did_you_mean(tmp_path):
+    (tmp_path / "rig.toml").write_text(RIG.read_text().replace("M_c = 8.0", "M_cc = 8.0"))
+    (tmp_path / "exp.toml").write_text('rig = "rig.toml"\nmode = "free"\n[structure]\nzeta = 0.02\n')
+    p = run_cli("run", tmp_path / "exp.toml", cwd=tmp_path)
+    assert p.returncode == 2 and "did you mean M_c?" in p.stderr, p.stderr
+    (tmp_path / "rig.toml").write_text(RIG.read_text())
+    p = run_cli("run", tmp_path / "exp.toml", cwd=tmp_path)
+    assert p.returncode == 2 and "structure.zeta: unknown key; did you mean zeta_c?" in p.stderr, p.stderr
+    assert "allowed here: m_star, zeta_c, omega_n" in p.stderr
+
+
+def test_the_readmes_examples_paths_work_outside_the_checkout(tmp_path):
+    """The README's `vivrig design examples/vcta/rig.toml` failed from any other folder: a
+    path under examples/ that is not there is the shipped example of that name."""
+    p = run_cli("design", "examples/vcta/rig.toml", "--m-star", "4", "--zeta", "0.01", "--omega-n", "5",
+                "--json", cwd=tmp_path)  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)["stable"] is True

@@ -121,6 +121,25 @@ class Analysis:
         title = f"per-cycle analysis: {self.n_cycles} of {self.n_cycles_total} cycles steady"
         return html_table(title, rows)
 
+    def plot(self, keys: tuple[str, ...] = ("A_D", "C_lv", "C_la", "phi_deg")):
+        """The per-cycle coefficients `keys` against time, with the steady mean ± std: a
+        matplotlib Figure of its own (the notebook's backend is left alone)."""
+        from vivrig.report.notebook_plots import coefficients_figure
+
+        unknown = [k for k in keys if k not in self.cycles]
+        if unknown:
+            raise KeyError(
+                f"{', '.join(unknown)}: not per-cycle quantities; there are: {', '.join(self.cycles)}"
+            )
+        return coefficients_figure(self.cycles, self.summary, keys, repr(self))
+
+    def plot_cycles(self):
+        """Each steady cycle in the plane of the paper's Fig. 15 (C_lv and C_la against A/D),
+        coloured by time: a matplotlib Figure of its own."""
+        from vivrig.report.notebook_plots import cycles_map_figure
+
+        return cycles_map_figure(self.cycles, repr(self))
+
     def summary_json(self) -> dict:
         def clean(x: float) -> float | None:
             return float(x) if math.isfinite(x) else None

@@ -61,6 +61,23 @@ class Decay:
     amplitude: np.ndarray  # each cycle's amplitude, the geometric mean of its two peaks [m]
     omega: np.ndarray  # 2π over the time between those peaks [rad/s]
     peaks: np.ndarray  # the peaks themselves, one more than the cycles [m]
+    peak_times: np.ndarray  # when each peak is, from the parabola through it [s]
+    t: np.ndarray  # the decay after the release [s]
+    y: np.ndarray  # its position about the final rest, signed so that the first peak is up [m]
+    source: str = ""
+
+    def plot(self):
+        """The decay with the peaks the decrement used, and the backbone ω(A): a matplotlib
+        Figure of its own (the notebook's backend is left alone)."""
+        from vivrig.report.notebook_plots import decay_figure
+
+        title = f"pluck {self.source}: ζ = {self.zeta:.4g} over {self.cycles} cycles"
+        return decay_figure(
+            self.t, self.y, self.amplitude, self.omega, self.peak_times, self.peaks, self.zeta, title
+        )
+
+    def __repr__(self) -> str:
+        return f"Decay(ζ = {self.zeta:.5g}, ω_d = {self.omega_d:.5g} rad/s, {self.cycles} cycles)"
 
     def to_json(self) -> dict:
         return {
@@ -88,7 +105,7 @@ def analyze_decay(r: Record, after_s: float = 0.0, floor_fraction: float = 0.02)
     # a cycle's frequency from peak to peak, at the amplitude midway through it (the
     # geometric mean of its peaks: the decay is exponential to first order)
     omega = 2 * math.pi / np.diff(t_pk)
-    return Decay(zeta, w_d, n, np.sqrt(pk[:-1] * pk[1:]), omega, pk)
+    return Decay(zeta, w_d, n, np.sqrt(pk[:-1] * pk[1:]), omega, pk, t_pk, t, y, r.source)
 
 
 def _vertex(t: np.ndarray, y: np.ndarray, i: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -88,7 +88,7 @@ def read_campaign(path: str | Path) -> tuple[CampaignSpec, Path]:
     try:
         spec = CampaignSpec.model_validate(read_toml(p))
     except ValidationError as err:
-        raise ConfigError(_format_validation_error(str(p), err)) from None
+        raise ConfigError(_format_validation_error(str(p), err, CampaignSpec)) from None
     exp = (p.parent / spec.experiment).resolve()
     if not exp.is_file():
         raise ConfigError(f"{p}: experiment: {exp} does not exist")
@@ -127,5 +127,5 @@ def load_adaptive(path: str | Path, budget: int | None = None):
         try:
             a = AdaptiveSpec.model_validate(a.model_dump() | {"budget": budget})
         except ValidationError as err:
-            raise ConfigError(_format_validation_error(f"--budget {budget}", err)) from None
+            raise ConfigError(_format_validation_error(f"--budget {budget}", err, AdaptiveSpec)) from None
     return spec, Problem(a, str(exp), tuple(spec.set), spec.analysis.model_dump())

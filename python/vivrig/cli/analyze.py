@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from vivrig.cli.app import app, console
+from vivrig.cli.app import app, console, existing_input
 from vivrig.errors import VivrigError
 
 
@@ -66,13 +66,15 @@ def analyze(
         str | None,
         typer.Option(
             "--damping-laws",
-            help="a pluck: fit these laws to its decay, comma-separated from linear,quadratic,coulomb",
+            help="a pluck: fit these laws to its decay, comma-separated, of linear, quadratic, coulomb",
         ),
     ] = None,
     parasitic: Annotated[
         Path | None,
         typer.Option(
-            "--parasitic", help="a pluck of the rig alone: its linear + Coulomb damping comes off the fit"
+            "--parasitic",
+            help="a pluck of the rig alone: its linear + Coulomb damping comes off the fit",
+            callback=existing_input,
         ),
     ] = None,
     axis: Annotated[

@@ -27,8 +27,8 @@ def demo(
         str | None,
         typer.Option(
             "--only",
-            help="comma-separated stages: design,freqresp,correction,pluck,free,forced; and structures "
-            "(nonlinear virtual structures, run only when named)",
+            help="comma-separated stages, of design, freqresp, correction, pluck, free, forced; and "
+            "structures (nonlinear virtual structures, run only when named)",
         ),
     ] = None,
     keep_records: Annotated[

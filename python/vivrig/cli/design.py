@@ -56,11 +56,19 @@ def design(
     B: Annotated[float | None, typer.Option("--B", help="simulated damping [N s/m]")] = None,
     K: Annotated[float | None, typer.Option("--K", help="simulated stiffness [N/m]")] = None,
     compensation: Annotated[
-        Compensation, typer.Option(help="phase-lag compensation (none: the paper's Eq. 29)")
+        Compensation,
+        typer.Option(
+            metavar="MODE",
+            help="phase-lag compensation: none (the paper's Eq. 29), lead, filter-cutoff or auto",
+        ),
     ] = Compensation.none,
     allow_unstable_controller: Annotated[
         bool,
-        typer.Option(help="accept a controller pole on/outside |z| = 1 if the closed loop is stable"),
+        typer.Option(
+            "--allow-unstable-controller",
+            help="accept a controller pole on/outside |z| = 1 if the closed loop is stable",
+            show_default=False,
+        ),
     ] = False,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
     amplitude: Annotated[
@@ -81,16 +89,20 @@ def design(
     --amplitude, the describing function's equivalent linear structure at each amplitude and
     the δζ the design gives it (docs/structures.md)."""
     from vivrig.config import load_rig, read_toml
-    from vivrig.design import design_controller
     from vivrig.shipped import find
 
     path = find(rig_file)
     equivalent, inline = None, None
-    if "mode" in read_toml(path):  # an experiment, not a rig
-        from vivrig.design.nonlinear import equivalents, nonlinear_structure
+    is_experiment = "mode" in read_toml(path)  # an experiment, not a rig
+    if is_experiment:
         from vivrig.runtime.experiment import load_experiment
 
-        L = load_experiment(path, sets or [])
+        L = load_experiment(path, sets or [])  # a bad key is named before scipy loads
+    from vivrig.design import design_controller
+
+    if is_experiment:
+        from vivrig.design.nonlinear import equivalents, nonlinear_structure
+
         if any(x is not None for x in (m_star, zeta, omega_n, M, B, K)):
             raise VivrigError(
                 "an experiment file gives the structure: drop --m-star/--zeta/--omega-n/--M/--B/--K"

@@ -10,13 +10,18 @@ import typer
 from rich.table import Table
 from rich.text import Text
 
-from vivrig.cli.app import app, console
+from vivrig.cli.app import app, console, existing_input
 
 
 @app.command()
 def latency(
     rig: Annotated[
-        Path, typer.Option("--rig", help="rig TOML whose loop rate to test (or a shipped one by name)")
+        Path,
+        typer.Option(
+            "--rig",
+            help="rig TOML whose loop rate to test (or a shipped one by name)",
+            callback=existing_input,
+        ),
     ] = Path("vcta/rig.toml"),
     seconds: Annotated[float, typer.Option("--seconds", min=0.01, help="how long to measure [s]")] = 10.0,
     priority: Annotated[

@@ -53,10 +53,11 @@ def run(
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
     from vivrig.runtime.experiment import load_experiment
-    from vivrig.runtime.run import execute
     from vivrig.shipped import find
 
-    L = load_experiment(find(experiment), set_ or [])
+    L = load_experiment(find(experiment), set_ or [])  # a bad key is named before scipy loads
+    from vivrig.runtime.run import execute
+
     if out is None:  # beside the user's other outputs, never loose in the working directory
         out = Path("out") / f"{Path(experiment).stem}.h5"
     total = L.exp.duration_s

@@ -487,7 +487,7 @@ class RunRequest:
         try:
             exp = Experiment.model_validate(rig_defaults(data, rig))
         except ValidationError as err:
-            raise ConfigError(_format_validation_error(source, err)) from None
+            raise ConfigError(_format_validation_error(source, err, Experiment)) from None
         check_within_rig(exp, rig, rig_source)
         check_experiment(exp, rig)
         self.tables = _tables(exp, Path(source).parent)
@@ -543,7 +543,7 @@ def load_experiment(
         try:
             Experiment.model_validate(data)
         except ValidationError as err:
-            raise ConfigError(_format_validation_error(str(p), err)) from None
+            raise ConfigError(_format_validation_error(str(p), err, Experiment)) from None
         raise ConfigError(f'{p}: rig: missing; the experiment names its rig file, e.g. rig = "rig.toml"')
     if "\0" in rig_name:
         raise ConfigError(f"{p}: rig: {rig_name!r}: a path cannot hold a NUL character")

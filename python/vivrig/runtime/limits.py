@@ -21,7 +21,6 @@ import numpy as np
 from vivrig import _core
 from vivrig.config import Rig
 from vivrig.errors import ConfigError
-from vivrig.model.plant import rig_path_freq
 
 if TYPE_CHECKING:
     from vivrig.runtime.experiment import Experiment
@@ -81,6 +80,8 @@ def check_within_rig(exp: Experiment, rig: Rig, rig_source: str) -> None:
 def servo_lag_s(rig: Rig) -> float:
     """Low-frequency lag of the drive's position behind its integrated command, y/y_d [s]."""
     w = 1.0
+    from vivrig.model.plant import rig_path_freq  # python-control: loaded when a limit needs the plant
+
     yv, _ = rig_path_freq(rig, "c", [w])
     return float(max(-np.angle(yv[0] * 1j * w) / w, 0.0))
 

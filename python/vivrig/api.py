@@ -42,8 +42,12 @@ def design_for(
 
     Parameters
     ----------
-    m_star, zeta_c, omega_n
-        Mass ratio m* [–], commanded damping ratio ζ_c [–] and natural frequency ω_n [rad/s].
+    m_star
+        Mass ratio m* = M/(ρ∇) of the simulated structure [–].
+    zeta_c
+        Commanded damping ratio ζ_c [–], > 0 unless `allow_unstable_controller`.
+    omega_n
+        Natural frequency ω_n of the simulated structure in vacuum [rad/s].
     rig
         A `vivrig.config.Rig`, a rig TOML path, or None for the built-in reference rig.
     compensation
@@ -56,6 +60,15 @@ def design_for(
     -------
     vivrig.design.Design
         Controller, margins, prediction; shows itself as a table in a notebook.
+
+    Examples
+    --------
+    >>> d = vivrig.design_for(m_star=4, zeta_c=0.02, omega_n=5)
+    >>> d.stable, d.controller_radius < 1.0
+    (True, True)
+    >>> vivrig.design_for(m_star=4, zeta_c=0.02, omega_n=5, compensation="lag")
+    Traceback (most recent call last):
+    vivrig.errors.ConfigError: compensation 'lag': allowed none, lead, filter-cutoff, auto
     """
     from vivrig.choices import Compensation
     from vivrig.design import design_controller, from_nondimensional
@@ -84,6 +97,15 @@ def experiment(source: PathLike | Mapping[str, Any] = "vcta/pluck.toml", /, upda
     Returns
     -------
     vivrig.runtime.experiment.RunRequest
+
+    Examples
+    --------
+    >>> req = vivrig.experiment("vcta/free.toml", structure={"omega_n": 4.0}, duration_s=30)
+    >>> req.exp.mode, req.exp.structure.omega_n, req.exp.duration_s
+    ('free', 4.0, 30.0)
+    >>> vivrig.experiment("vcta/free.toml", structure={"zeta": 0.02})
+    Traceback (most recent call last):
+    vivrig.errors.ConfigError: ...structure.zeta: unknown key; did you mean zeta_c?...
     """
     from vivrig.runtime.experiment import RunRequest, load_experiment
 
@@ -191,7 +213,13 @@ def run(
     Returns
     -------
     RunData
-        Channels by record path, units, verdict and timing.
+        Channels by record path, units, verdict and timing; `plot()` draws them.
+
+    Examples
+    --------
+    >>> r = vivrig.run("vcta/pluck.toml", duration_s=10)
+    >>> r.verdict, len(r["y"]), r.units["channels/y"]
+    ('valid', 4001, 'm')
     """
     from vivrig.runtime.experiment import RunRequest
     from vivrig.runtime.run import execute
@@ -235,6 +263,16 @@ def analyze(data: Any, **options):
     vivrig.analysis.Decay
         For a pluck record: ζ by logarithmic decrement, ω_d and the backbone (`plot()`), after
         the release (and after ``skip_s``, the one option a decay takes).
+
+    Examples
+    --------
+    >>> free = vivrig.run("vcta/free.toml", duration_s=60, structure={"omega_n": 4.0})
+    >>> a = vivrig.analyze(free)
+    >>> 1.0 < a.summary["A_D"][0] < 1.3, a.summary["C_lv"][0] > 0  # lock-in: the fluid drives it
+    (True, True)
+    >>> decay = vivrig.analyze(vivrig.run("vcta/pluck.toml", duration_s=20))
+    >>> decay.cycles > 5 and 0 < decay.zeta < 0.1
+    True
     """
     from dataclasses import fields
 
@@ -263,7 +301,25 @@ def analyze(data: Any, **options):
 
 
 def load_record(path: PathLike):
-    """A run record (HDF5) or a lab's CSV with its sidecar, as a `vivrig.analysis.Record`."""
+    """A run record (HDF5) or a lab's CSV with its sidecar, as a `vivrig.analysis.Record`.
+
+    Parameters
+    ----------
+    path
+        The record (``.h5``, docs/run-format.md) or the CSV (docs/analysis.md).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> r = vivrig.run("vcta/pluck.toml", folder / "pluck.h5", duration_s=10)
+    >>> rec = vivrig.load_record(folder / "pluck.h5")
+    >>> len(rec.t) == len(r["t"]), float(rec.y[-1]) == float(r["y"][-1])
+    (True, True)
+    >>> vivrig.load_record(folder / "nothere.h5")
+    Traceback (most recent call last):
+    vivrig.errors.DataError: ...nothere.h5...
+    """
     from vivrig.analysis import load_record as load
 
     return load(path)
@@ -289,6 +345,18 @@ def run_campaign(path: PathLike, out: PathLike | None = None, *, workers: int = 
         failed run is a row with its reason, never an exception. For an ``[adaptive]``
         campaign, the runs its Gaussian process chose, in the order taken; the map is then in
         the folder's ``map.nc`` (``xarray.open_dataset(folder / "map.nc")``).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> free = vivrig.shipped.example("vcta/free.toml")
+    >>> lines = ['name = "two"', f'experiment = "{free}"', 'set = ["duration_s=60"]',
+    ...          '[matrix]', '"structure.omega_n" = [4.0, 4.5]']
+    >>> _ = (folder / "two.toml").write_text(chr(10).join(lines))
+    >>> df = vivrig.run_campaign(folder / "two.toml")
+    >>> list(df["status"]), sorted(df["structure.omega_n"])
+    (['done', 'done'], [4.0, 4.5])
     """
     import pandas as pd
 

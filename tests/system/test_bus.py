@@ -220,6 +220,23 @@ def test_the_ethercrab_scan_lists_identities_states_and_pdos(emulator, link):
     assert len(found[1]["pdos"]) == 4
 
 
+def test_the_scan_reads_in_80_columns(emulator, link):
+    """One row per SubDevice squeezed eight columns into 80 and cut the PDOs off; a table per
+    SubDevice wraps its entries instead."""
+    import os
+
+    emulator()
+    env = {k: v for k, v in os.environ.items() if k != "LINES"} | {"COLUMNS": "80"}
+    r = subprocess.run(
+        [VIVRIG, "bus", "scan", link.main_end], capture_output=True, text=True, timeout=60, env=env
+    )
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert max(len(line) for line in lines) <= 80 and not [line for line in lines if "…" in line], r.stdout
+    flat = " ".join(r.stdout.split())
+    assert "vendor 0x00000f1d, product 0x04020009" in flat and "0x60ff:0x00 (32 bits)" in flat
+
+
 def test_a_scan_of_an_empty_link_says_nothing_answered(link):
     r = subprocess.run([VIVRIG, "bus", "scan", link.main_end], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2

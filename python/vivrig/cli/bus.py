@@ -72,15 +72,30 @@ def scan_cmd(
     if as_json:
         typer.echo(json.dumps(found, indent=2))
         return
-    t = Table(title=f"EtherCAT on {iface}: {len(found['subdevices'])} SubDevice(s)")
-    for col in ("pos", "address", "name", "vendor", "product", "state", "DC", "PDOs"):
-        t.add_column(col)
+    console.print(f"EtherCAT on {iface}: {len(found['subdevices'])} SubDevice(s)", highlight=False)
+    for table in scan_tables(found):
+        console.print(table)
+
+
+DC_NAMES = {"None": "none", "RefOnly": "receive times only", "Bits64": "64-bit", "Bits32": "32-bit"}
+
+
+def scan_tables(found: dict) -> list[Table]:
+    """A scan as one two-column table per SubDevice (identity, state, clocks, then a row per
+    PDO with its entries), which wraps inside 80 columns where one row per device could not."""
+    tables = []
     for s in found["subdevices"]:
-        pdos = "; ".join(f"{p['direction']} {p['pdo']}: {', '.join(p['entries'])}" for p in s["pdos"])
-        dc = {"None": "none", "RefOnly": "receive times only", "Bits64": "64-bit", "Bits32": "32-bit"}
-        t.add_row(str(s["position"]), s["address"], s["name"], s["vendor"], s["product"], s["state"],
-                  dc.get(s["distributed_clocks"], s["distributed_clocks"]), pdos)  # fmt: skip
-    console.print(t)
+        title = f"{s['position']}: {s['name']} at {s['address']}"
+        t = Table(title=title, show_header=False, title_justify="left")
+        t.add_column("", style="bold", no_wrap=True)
+        t.add_column("")
+        t.add_row("identity", f"vendor {s['vendor']}, product {s['product']}")
+        t.add_row("AL state", s["state"])
+        t.add_row("distributed clocks", DC_NAMES.get(s["distributed_clocks"], s["distributed_clocks"]))
+        for p in s["pdos"]:
+            t.add_row(f"{p['direction']} {p['pdo']}", ", ".join(p["entries"]))
+        tables.append(t)
+    return tables
 
 
 @bus_app.command("tune")

@@ -317,6 +317,10 @@ def test_every_panel_reads_and_the_end_stays_on_the_page(tmp_path):
             for a in axes:
                 assert re.search(r"\[[^\]]+\]$", a["title"]), a["title"]  # a unit (or "phase", "–")
                 assert len([v for v in a["values"] if v]) >= 2, a
+                if not a["levels"]:  # written exactly: equal steps between the labels as read
+                    read = np.array([float(v) for v in a["values"] if v])
+                    steps = np.diff(read)
+                    assert np.all(steps > 0) and np.ptp(steps) <= 1e-9 * max(1.0, np.abs(read).max()), a
             state = next(a for a in axes if a["key"] == "state")
             assert state["title"] == "state [phase]" and state["levels"] == list(PHASES)
             assert state["values"] == list(PHASES)
@@ -328,6 +332,7 @@ def test_every_panel_reads_and_the_end_stays_on_the_page(tmp_path):
             page.wait_for_function("window.vivrig.header.verdict !== ''", timeout=60000)
             page.wait_for_timeout(300)
             live_steady = page.text_content("#steady")
+            live_limits = page.evaluate("window.vivrig.header.limits")
             assert proc.poll() is None  # the page is open: the server stays
             proc.send_signal(signal.SIGINT)  # Ctrl-C
             assert proc.wait(60) == 0, proc.stderr.read()[-2000:]
@@ -361,6 +366,7 @@ def test_every_panel_reads_and_the_end_stays_on_the_page(tmp_path):
                 ticks = json.loads(f.attrs["timing"])["ticks"]
             assert f"loop: {ticks} ticks" in timing and "overruns" in timing
             assert steady == live_steady and "steady cycles" in steady and "mean A/D" in steady
+            assert rec.evaluate("window.vivrig.header.limits") == live_limits  # the same limit lines
             assert f"record: {out}" in rec.text_content("#verdict")
             rec.screenshot(path=str(tmp_path / "record.png"), full_page=True)
             rec.close()  # the last page closed: the follower's server ends by itself

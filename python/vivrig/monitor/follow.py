@@ -94,11 +94,34 @@ class RecordFollower(threading.Thread):
         names.sort(key=lambda n: n != "t")  # t first, as a run's sink gives it
         self.names = names
         self.attrs = dict(f.attrs)  # the constants the analysis needs are there from the start
+        self.store.limits = _limits(str(f.attrs.get("config", "")))
         self.store.start(names, units, f"record {self.path.name} ({f.attrs.get('mode', '?')})")
 
     @staticmethod
     def _path(name: str) -> str:
         return name if "/" in name else f"channels/{name}"
+
+
+# the page's limit lines, from the supervisor table the record's run was held to
+LIMIT_KEYS = {"soft_travel": "soft_travel_m", "hard_travel": "hard_travel_m", "max_velocity": "max_velocity_m_s",
+              "inline_soft_travel": "inline_soft_travel_m", "inline_hard_travel": "inline_hard_travel_m"}  # fmt: skip
+
+
+def _limits(config: str) -> dict[str, float]:
+    """The travel and velocity limits a record's run was held to (its `config` attribute's
+    experiment.supervisor, the rig's limits already in it), as the live page draws them; the
+    in-line ones only for a two-axis run. Empty where the record does not say."""
+    try:
+        exp = json.loads(config).get("experiment", {}) if config else {}
+    except (json.JSONDecodeError, AttributeError):
+        return {}
+    sup = exp.get("supervisor") or {}
+    two_axis = (exp.get("structure") or {}).get("inline") is not None
+    return {
+        name: float(sup[key])
+        for name, key in LIMIT_KEYS.items()
+        if isinstance(sup.get(key), int | float) and (two_axis or not name.startswith("inline"))
+    }
 
 
 def _live_timing(text: str) -> dict[str, float]:

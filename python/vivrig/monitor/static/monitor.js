@@ -28,14 +28,20 @@ function groupsFor(h) {
   return GROUPS.filter(g => g.channels.some(c => h.channels.includes(c))).concat(rest);
 }
 
-// Ticks a reader can read: as many decimals as the tick step needs, exponents only for very
-// large or small values; a range that is a single value (a constant tow speed) is widened
-// around it, never drawn at a lone "0" tick.
+// Ticks a reader can read: the decimals the tick step needs to be written exactly (a step of
+// 2.5 writes 12.5, never a rounded 13), exponents only for very large or small values; a range
+// that is a single value (a constant tow speed) is widened around it, never drawn at a lone
+// "0" tick.
+function decimalsOf(step) {
+  let d = Math.max(0, -Math.floor(Math.log10(step)));
+  while (d < 6 && Math.abs(step * 10 ** d - Math.round(step * 10 ** d)) > 1e-6) d += 1;
+  return d;
+}
 function tickText(v, step) {
   if (v === null || !isFinite(v)) return "";
   const big = Math.max(Math.abs(v), Math.abs(step));
   if (big >= 1e5 || (step !== 0 && Math.abs(step) < 1e-4)) return v.toExponential(1);
-  const dec = step > 0 ? Math.max(0, Math.min(6, Math.ceil(-Math.log10(step) - 1e-9))) : 3;
+  const dec = step > 0 ? decimalsOf(step) : 3;
   return (Math.abs(v) < step / 2 ? 0 : v).toFixed(dec);
 }
 function paddedRange(lo, hi) {

@@ -90,9 +90,11 @@ def experiment(source: PathLike | Mapping[str, Any] = "vcta/pluck.toml", /, upda
         A TOML path; a shipped example's name such as ``"vcta/free.toml"``; or the experiment
         as a dict (its ``rig`` relative to the working directory, the reference rig if absent).
     updates
-        Dotted keys and typed values, ``{"structure.zeta_c": 0.02}``.
+        Dotted keys and typed values, ``{"structure.zeta_c": 0.02}`` (SI units, as in the
+        file: docs/config.md).
     **keys
-        Top-level keys, tables as dicts: ``mode="free"``, ``structure={"omega_n": 4.0}``.
+        Top-level keys, tables as dicts: ``mode="free"``, ``duration_s=30`` [s],
+        ``structure={"omega_n": 4.0}`` [rad/s].
 
     Returns
     -------
@@ -207,8 +209,11 @@ def run(
         Also write the HDF5 run record here (docs/run-format.md).
     progress
         Called with the simulated time [s] as the run goes.
-    updates, **keys
-        As for `experiment`.
+    updates
+        Dotted keys and typed values, as for `experiment`: ``{"structure.zeta_c": 0.02}``.
+    **keys
+        Top-level keys, tables as dicts, as for `experiment`: ``duration_s=30`` [s],
+        ``structure={"omega_n": 4.0}`` [rad/s].
 
     Returns
     -------
@@ -335,7 +340,7 @@ def run_campaign(path: PathLike, out: PathLike | None = None, *, workers: int = 
     out
         Its folder (catalog and records); by default beside the file, as `vivrig campaign run`.
     workers
-        Local worker processes.
+        Local worker processes [processes], ≥ 1.
 
     Returns
     -------

@@ -131,14 +131,14 @@ class Analysis:
             raise KeyError(
                 f"{', '.join(unknown)}: not per-cycle quantities; there are: {', '.join(self.cycles)}"
             )
-        return coefficients_figure(self.cycles, self.summary, keys, repr(self))
+        return coefficients_figure(self.cycles, self.summary, SUMMARY_UNITS, keys, repr(self))
 
     def plot_cycles(self):
         """Each steady cycle in the plane of the paper's Fig. 15 (C_lv and C_la against A/D),
         coloured by time: a matplotlib Figure of its own."""
         from vivrig.report.notebook_plots import cycles_map_figure
 
-        return cycles_map_figure(self.cycles, repr(self))
+        return cycles_map_figure(self.cycles, SUMMARY_UNITS, repr(self))
 
     def summary_json(self) -> dict:
         def clean(x: float) -> float | None:

@@ -103,8 +103,13 @@ class RecordFollower(threading.Thread):
 
 
 # the page's limit lines, from the supervisor table the record's run was held to
-LIMIT_KEYS = {"soft_travel": "soft_travel_m", "hard_travel": "hard_travel_m", "max_velocity": "max_velocity_m_s",
-              "inline_soft_travel": "inline_soft_travel_m", "inline_hard_travel": "inline_hard_travel_m"}  # fmt: skip
+LIMIT_KEYS = {
+    "soft_travel": "soft_travel_m",
+    "hard_travel": "hard_travel_m",
+    "max_velocity": "max_velocity_m_s",
+    "inline_soft_travel": "inline_soft_travel_m",
+    "inline_hard_travel": "inline_hard_travel_m",
+}
 
 
 def _limits(config: str) -> dict[str, float]:

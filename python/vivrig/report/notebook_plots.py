@@ -9,7 +9,6 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
-from vivrig.analysis.coefficients import SUMMARY_UNITS
 from vivrig.report.canvas import figure
 
 # what a quantity of the per-cycle table is called on an axis
@@ -37,7 +36,7 @@ def run_figure(channels: Mapping[str, np.ndarray], units: Mapping[str, str], nam
 
 
 def coefficients_figure(cycles: Mapping[str, np.ndarray], summary: Mapping[str, tuple[float, float]],
-                        keys: Sequence[str], title: str) -> Figure:  # fmt: skip
+                        units: Mapping[str, str], keys: Sequence[str], title: str) -> Figure:  # fmt: skip
     """Per-cycle quantities `keys` against each cycle's middle time, with the steady mean and
     ± one standard deviation the summary gives."""
     t = (np.asarray(cycles["t_start"]) + np.asarray(cycles["t_end"])) / 2
@@ -48,7 +47,7 @@ def coefficients_figure(cycles: Mapping[str, np.ndarray], summary: Mapping[str, 
             m, sd = summary[k]
             ax.axhline(m, color="k", lw=0.8, label=f"mean {m:.4g}")
             ax.axhspan(m - sd, m + sd, color="gray", alpha=0.2, label=f"± std {sd:.3g}")
-        ax.set_ylabel(_label(k, SUMMARY_UNITS.get(k, "")))
+        ax.set_ylabel(_label(k, units.get(k, "")))
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, loc="best")
     axes[-1, 0].set_xlabel("cycle's middle time [s]")
@@ -56,7 +55,7 @@ def coefficients_figure(cycles: Mapping[str, np.ndarray], summary: Mapping[str, 
     return fig
 
 
-def cycles_map_figure(cycles: Mapping[str, np.ndarray], title: str) -> Figure:
+def cycles_map_figure(cycles: Mapping[str, np.ndarray], units: Mapping[str, str], title: str) -> Figure:
     """Each steady cycle in the plane of Fig. 15, C_lv against A/D, and C_la against A/D,
     coloured by time: where a run's cycles sit beside the energy balance's zero (C_lv = 0)."""
     t = (np.asarray(cycles["t_start"]) + np.asarray(cycles["t_end"])) / 2
@@ -64,7 +63,7 @@ def cycles_map_figure(cycles: Mapping[str, np.ndarray], title: str) -> Figure:
     for ax, k in ((a1, "C_lv"), (a2, "C_la")):
         dots = ax.scatter(cycles["A_D"], cycles[k], c=t, s=14, cmap="viridis")
         ax.set_xlabel("A/D")
-        ax.set_ylabel(_label(k, SUMMARY_UNITS.get(k, "")))
+        ax.set_ylabel(_label(k, units.get(k, "")))
         ax.grid(True, alpha=0.3)
     a1.axhline(0.0, color="k", lw=0.6)
     fig.colorbar(dots, ax=a2, label="cycle's middle time [s]")

@@ -6,13 +6,16 @@ import json
 import signal
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Table
 
 from vivrig.cli.app import console
 from vivrig.errors import ConfigError
+
+if TYPE_CHECKING:
+    from vivrig._core_types import BusScan
 
 bus_app = typer.Typer(no_args_is_help=True, help="The EtherCAT bus: emulate a rig's SubDevices, scan a bus.")
 
@@ -80,7 +83,7 @@ def scan_cmd(
 DC_NAMES = {"None": "none", "RefOnly": "receive times only", "Bits64": "64-bit", "Bits32": "32-bit"}
 
 
-def scan_tables(found: dict) -> list[Table]:
+def scan_tables(found: BusScan) -> list[Table]:
     """A scan as one two-column table per SubDevice (identity, state, clocks, then a row per
     PDO with its entries), which wraps inside 80 columns where one row per device could not."""
     tables = []

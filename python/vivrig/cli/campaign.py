@@ -95,7 +95,7 @@ def run_cmd(
     for r in rows:
         counts[r["status"]] = counts.get(r["status"], 0) + 1
     t = Table(title=f"{spec.name}: {len(rows)} runs in {folder}")
-    for c in ("run", "status", "A/D", "C_lv", "reason"):
+    for c in ("run", "status", "A/D [–]", "C_lv [–]", "reason"):
         t.add_column(c)
     for r in rows:
         s = r.get("summary", {})

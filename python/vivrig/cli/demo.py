@@ -86,12 +86,12 @@ def demo(
     from vivrig.report.verdicts import reading, verdict
 
     t = Table(title=f"headline ({'quick' if quick else 'full'} demo, {time.perf_counter() - t0:.0f} s)")
-    for col in ("quantity", "ours", "paper", "verdict"):
-        t.add_column(col, justify="right" if col != "quantity" else "left")
+    for col in ("quantity", "unit", "ours", "paper", "verdict"):
+        t.add_column(col, justify="left" if col in ("quantity", "unit") else "right")
     for k, v in head.items():
         r = reading(k)
         nums = (f"{x:.4g}" if isinstance(x, float) else "—" for x in (v["ours"], v["paper"]))
-        t.add_row(r.name, *nums, verdict(r, v["ours"], v["paper"])[1])
+        t.add_row(r.name, r.unit, *nums, verdict(r, v["ours"], v["paper"])[1])
     if head:
         console.print(t)
     else:  # stages beyond the paper's (--only structures) have no paper values to set beside

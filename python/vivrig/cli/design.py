@@ -145,7 +145,7 @@ def design(
         _summary(inline)
     if equivalent is not None:
         t = Table(title="equivalent linear structure at amplitude (describing function)")
-        for col in ("A [m]", "ω_eq [rad/s]", "k_eq [N/m]", "c_eq [N s/m]", "ζ_eq", "δζ"):
+        for col in ("A [m]", "ω_eq [rad/s]", "k_eq [N/m]", "c_eq [N s/m]", "ζ_eq [–]", "δζ [–]"):
             t.add_column(col, justify="right")
         for e in equivalent:
             t.add_row(f"{e.amplitude_m:.4g}", f"{e.omega_rad_s:.5g}", f"{e.k_eq:.5g}", f"{e.c_eq:.4g}",

@@ -84,7 +84,7 @@ def freqresp_series(
                          keep_records=keep_records, failed_records=out / "aborted-runs")  # fmt: skip
     summary = write_results(pts, out)
     t = Table(title=f"frequency-response series ({len(pts)} runs)")
-    for col in ("ω_n", "ζ_c", "ω", "ζ_s measured", "ζ_s model", "cycles"):
+    for col in ("ω_n [rad/s]", "ζ_c [–]", "ω [rad/s]", "ζ_s measured [–]", "ζ_s model [–]", "cycles"):
         t.add_column(col, justify="right")
     for p in pts:
         row = (p.omega_n, p.zeta_c, p.omega)

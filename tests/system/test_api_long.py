@@ -35,9 +35,16 @@ def test_the_api_reference_builds_offline_without_a_warning(tmp_path):
     ]
     p = subprocess.run(cmd, capture_output=True, text=True)
     assert p.returncode == 0, p.stderr[-2000:]
-    index = (tmp_path / "index.html").read_text()
-    for name in ("design_for", "run_campaign", "RunData", "load_experiment", "Analysis", "execute"):
-        assert name in index, name
+    pages = {
+        "vivrig.api": ("design_for", "run_campaign", "RunData"),
+        "vivrig.runtime.experiment": ("load_experiment",),
+        "vivrig.analysis.coefficients": ("Analysis",),
+        "vivrig.runtime.run": ("execute",),
+    }
+    for module, names in pages.items():
+        page = (tmp_path / "modules" / f"{module}.html").read_text()
+        for name in names:
+            assert name in page, (module, name)
 
 
 def test_every_notebook_verb_has_an_example_and_every_example_runs():

@@ -6,7 +6,6 @@ git), so a new module appears without anyone listing it, and the index's navigat
 search box cover every one.
 """
 
-import pkgutil
 from pathlib import Path
 
 import vivrig
@@ -64,10 +63,21 @@ SECTIONS = [
 ]
 
 
+ROOT = Path(vivrig.__file__).parent
+
+
 def public_modules() -> list[str]:
-    """Every module of vivrig but the CLI and the private ones."""
-    found = [m.name for m in pkgutil.walk_packages(vivrig.__path__, "vivrig.")]
-    return sorted(n for n in found if not any(p.startswith("_") for p in n.split(".")) and ".cli" not in n)
+    """Every module of vivrig but the CLI and the private ones, read off the source tree (so
+    that a folder without an __init__.py, a namespace package such as vivrig.runtime, counts)."""
+    found = set()
+    for f in ROOT.rglob("*.py"):
+        parts = ("vivrig", *f.relative_to(ROOT).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        if len(parts) == 1 or any(p.startswith("_") for p in parts) or "cli" in parts or "examples" in parts:
+            continue  # the package itself is the notebook verbs' page, vivrig.api
+        found.add(".".join(parts))
+    return sorted(found)
 
 
 def _section(name: str) -> int:
@@ -84,8 +94,12 @@ def write_pages(here: Path) -> None:
     out = here / "modules"
     out.mkdir(exist_ok=True)
     by_section: dict[int, list[str]] = {}
-    packages = {m.name for m in pkgutil.walk_packages(vivrig.__path__, "vivrig.") if m.ispkg}
-    for name in public_modules():
+    modules = public_modules()
+    for old in out.glob("vivrig*.rst"):  # a module since removed leaves no orphan page
+        if old.stem not in modules:
+            old.unlink()
+    packages = {".".join(("vivrig", *f.parent.relative_to(ROOT).parts)) for f in ROOT.rglob("__init__.py")}
+    for name in modules:
         by_section.setdefault(_section(name), []).append(name)
         # a package re-exports its modules' names: its page shows them, indexed on theirs
         page = f"{name}\n{'=' * len(name)}\n\n.. automodule:: {name}\n"

@@ -49,6 +49,9 @@ adaptive  adaptive campaigns (a GP choosing each next run) against a uniform gri
           C_lv(A*, V_r) against a 195-run reference (RMS error, C_lv = 0 contour error in A*), and
           the free response A*(V_rn) at two ζ_c against a 62-run reference; runs each design needs
           to reach 0.05, over 5 seeds (VIVRIG_ADAPTIVE_SEEDS). benchmarks/adaptive.py.
+fidelity-card  the water model's fidelity card measured anew (rig-free tows at m* = 1, 2.4, 4, 20,
+          a forced point and a two-axis tow; about 10 s) beside the shipped card;
+          `--write` replaces the shipped card (python/vivrig/experiments/fidelity_card.json).
 cli       start-up of `vivrig --version` and `vivrig --help` as a user types them (a new Python
           process each), beside a bare `python -c pass` in the same run: target under 0.3 s.
 
@@ -237,6 +240,27 @@ def bench_water_features() -> dict:
     out["sets"] = WATER_SETS
     out["wall_s"] = time.perf_counter() - t0
     return out
+
+
+def bench_fidelity_card(write: bool = False) -> dict:
+    """The water model's fidelity card measured anew (`vivrig.experiments.fidelity_card`), beside
+    the shipped card's values; with `--write`, the shipped card replaced by these."""
+    import tempfile
+    from datetime import date
+    from pathlib import Path
+
+    from vivrig import __version__
+    from vivrig.experiments import fidelity_card as fc
+
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as d:
+        twin = fc.measure(Path(d))
+    out = {"measured_on": date.today().isoformat(), "version": __version__,
+           "command": "benchmarks/run.py fidelity-card --write", "twin": twin}  # fmt: skip
+    if write:
+        path = Path(fc.__file__).with_name(fc.CARD_FILE)
+        path.write_text(json.dumps(out, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+    return out | {"shipped": fc.measured()["twin"], "wall_s": time.perf_counter() - t0}
 
 
 def _drain_all(runner, chunk: int) -> None:
@@ -868,6 +892,8 @@ if __name__ == "__main__":
         i = args.index("--set")
         WATER_SETS.append(args[i + 1])
         del args[i : i + 2]
+    write_card = "--write" in args
+    args = [a for a in args if a != "--write"]
     which = args or ["analysis", "twin", "record", "water", "calibration", "realtime", "cli"]
     benches = {
         "analysis": bench_analysis,
@@ -888,5 +914,6 @@ if __name__ == "__main__":
         "water-features": bench_water_features,
         "wake-oscillator": bench_wake_oscillator,
         "adaptive": _bench_adaptive,
+        "fidelity-card": lambda: bench_fidelity_card(write_card),
     }
     print(json.dumps({k: benches[k]() for k in which}, indent=2))

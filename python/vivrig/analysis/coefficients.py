@@ -35,6 +35,7 @@ import numpy as np
 
 from vivrig.analysis import signals
 from vivrig.analysis.cycles import CycleIntegrator, upward_crossings
+from vivrig.analysis.fidelity import warnings as fidelity_warnings
 from vivrig.analysis.record import Record
 from vivrig.errors import DataError
 from vivrig.physics import displaced_mass, eq7_zeta
@@ -90,6 +91,8 @@ class Analysis:
     amplitude_distortion: float
     steady_window_s: tuple[float, float]
     notes: list[str] = field(default_factory=list)
+    # where the run falls in a known deviation of the twin's water (vivrig.analysis.fidelity)
+    warnings: list[str] = field(default_factory=list)
 
     def cycles_frame(self):
         """The per-cycle table as a pandas DataFrame, one row per steady cycle (the cycles the
@@ -118,6 +121,7 @@ class Analysis:
 
         rows = [(k, f"{m:.5g} ± {sd:.3g}") for k, (m, sd) in self.summary.items()]
         rows += [("filter cut-off", f"{self.cutoff_hz:.4g} Hz"), *(("note", n) for n in self.notes)]
+        rows += [("warning", w) for w in self.warnings]
         title = f"per-cycle analysis: {self.n_cycles} of {self.n_cycles_total} cycles steady"
         return html_table(title, rows)
 
@@ -152,6 +156,7 @@ class Analysis:
             "amplitude_distortion": self.amplitude_distortion,
             "steady_window_s": list(self.steady_window_s),
             "notes": self.notes,
+            "warnings": self.warnings,
         }
 
 
@@ -394,4 +399,5 @@ def analyze(r: Record, opts: Options | None = None) -> Analysis:
         amplitude_distortion=float(distortion),
         steady_window_s=(float(a[0]), float(b[-1])),
         notes=notes,
+        warnings=fidelity_warnings(str(r.extra.get("water_fidelity", ""))),
     )

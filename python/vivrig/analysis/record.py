@@ -509,7 +509,7 @@ def _read_h5(p: Path, overrides: dict[str, float] | None) -> Record:
                 raise DataError(f"{p}: channel 'channels/{name}' is missing")
         attrs = {
             k: f.attrs[k]
-            for k in ("constants", "mode", "verdict", "abort_reason", "config", "inline")
+            for k in ("constants", "mode", "verdict", "abort_reason", "config", "inline", "water_fidelity")
             if k in f.attrs
         }
     return record_from(cols, attrs, str(p), overrides)
@@ -546,7 +546,9 @@ def record_from(
     n = min(len(c) for c in cols.values())
     cols = {k: v[:n] for k, v in cols.items()}  # a record cut short by a crash: common length
     consts = json_table(attrs, "constants", source)
-    extra: dict[str, Any] = {k: attrs[k] for k in ("mode", "verdict", "abort_reason") if k in attrs}
+    extra: dict[str, Any] = {
+        k: attrs[k] for k in ("mode", "verdict", "abort_reason", "water_fidelity") if k in attrs
+    }
     if "inline" in attrs:  # a two-axis run: the in-line structure's m*_x, ζ_x, ω_nx
         extra["inline"] = json_table(attrs, "inline", source)
     if extra.get("mode") == "pluck":

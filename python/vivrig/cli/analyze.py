@@ -161,6 +161,8 @@ def analyze(
     )
     for n in res.notes:
         console.print(f"note: {n}")
+    for w in res.warnings:
+        console.print(f"warning: {w}", style="yellow", highlight=False)
     if orbit is not None:
         o = orbit
         console.print(

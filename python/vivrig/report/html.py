@@ -101,6 +101,32 @@ def _headline(head: dict) -> list[str]:
     return out
 
 
+def _fidelity_card(free: list[dict]) -> str:
+    """The water model's known deviations from the literature (docs/fluid-models.md), with how
+    many of this folder's free-vibration runs fall in each one's region."""
+    from vivrig.config import reference_rig
+    from vivrig.experiments.fidelity_card import applies, card, conditions_of, measured
+
+    d = reference_rig().cylinder.D  # the demo's rig
+    hits: dict[str, int] = {}
+    for r in free:
+        consts = {"m_star": r["structure.m_star"], "omega_n": r["omega_n"], "U": r["tow.speed_m_s"], "D": d}
+        for key in applies(conditions_of("free", consts, False)):
+            hits[key] = hits.get(key, 0) + 1
+    rows = [[e["feature"], e["condition"], e["twin"], e["literature"], e["source"], e["region"],
+             f"{hits.get(e['key'], 0)} of {len(free)}"] for e in card()]  # fmt: skip
+    head = ["feature", "measured at", "the twin", "literature", "source", "a run is warned of it in",
+            "this folder's free runs in it"]  # fmt: skip
+    note = (
+        "<p class=note>Where the twin's water is known to differ from published experiments, measured "
+        f"on {html.escape(measured()['measured_on'])} (<code>benchmarks/run.py fidelity-card</code>). "
+        "A rehearsal inside one of these regions should be read against its row; "
+        "<code>vivrig analyze</code> warns of each for a run in its region.</p>"
+    )
+    cells = _table(head, rows).replace("<td>", '<td style="text-align:left">')
+    return "<h2>What the twin's water cannot tell you (fidelity card)</h2>" + note + cells
+
+
 def build_report(folder: Path) -> Path:
     """The report of a demo folder; results that are not the shape this vivrig writes are
     refused with the file to rerun, never half drawn."""
@@ -124,6 +150,8 @@ def _build(folder: Path, res: dict) -> Path:
     ]
     parts.append(_provenance(folder))
     parts += _headline(headline(folder))
+    if res.get("free") or res.get("forced"):
+        parts.append(_fidelity_card(res.get("free") or []))
     if "design" in res:
         parts.append("<h2>Design (Figs. 3–5)</h2>")
         rows = []

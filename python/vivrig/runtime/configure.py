@@ -377,6 +377,12 @@ def record_attrs(
         constants |= {"amplifier_cutoff_hz": rig.load_cells.filter_cutoff_hz,
                       "amplifier_order": rig.load_cells.filter_order}  # fmt: skip
     attrs: dict[str, Any] = {}
+    if exp.fluid == "water" and rig.backend.kind != "ethercat":  # simulated water, not a tank's
+        from vivrig.experiments.fidelity_card import conditions_of, record_attribute
+
+        forcing = exp.forcing.model_dump() if exp.mode == "forced" else None
+        c = conditions_of(exp.mode, constants, exp.structure.inline is not None, forcing)
+        attrs["water_fidelity"] = record_attribute(c)
     if exp.structure.inline is not None:
         m, z, w = exp.structure.inline_parameters()
         attrs["inline"] = json.dumps({"m_star": m, "zeta_c": z, "omega_n": w,

@@ -127,6 +127,14 @@ def _start(tmp_path, name, sets, *flags, linger: str | None = "30"):
     return proc, url, out
 
 
+def _said(proc, text: str) -> None:
+    """Read the process's output until a line holds `text` (its end without it fails)."""
+    line = proc.stdout.readline()
+    while line and text not in " ".join(line.split()):
+        line = proc.stdout.readline()
+    assert line, f"the process ended without saying {text!r}: {proc.stderr.read()[-2000:]}"
+
+
 def _token(proc) -> str:
     line = proc.stdout.readline()
     while line and "stop token:" not in line:
@@ -334,7 +342,10 @@ def test_every_panel_reads_and_the_end_stays_on_the_page(tmp_path):
             live_steady = page.text_content("#steady")
             live_limits = page.evaluate("window.vivrig.header.limits")
             assert proc.poll() is None  # the page is open: the server stays
-            proc.send_signal(signal.SIGINT)  # Ctrl-C
+            # Ctrl-C once the run is over and the page is kept: a SIGINT while the run is still
+            # ending is the run's controlled stop, which it no longer needs (seen once in CI)
+            _said(proc, "monitor: the page stays up at")
+            proc.send_signal(signal.SIGINT)
             assert proc.wait(60) == 0, proc.stderr.read()[-2000:]
             page.wait_for_function("document.querySelector('#link').textContent.includes('stopped serving')",
                                    timeout=30000)  # fmt: skip
@@ -498,9 +509,13 @@ def test_the_page_works_in_firefox(tmp_path):
     assert "Firefox/" in got["agent"]
     assert [c for c, _ in got["numbers"]] == got["channels"]
     assert {"y", "lift_a", "lift_b", "drag", "v_cmd"} <= set(got["channels"])
+    levels = got["page"]["header"]["levels"]
     for c, text in got["numbers"]:
         unit = got["units"].get(c, "")
-        assert text.startswith(f"{c} = ") and text.rstrip().endswith(unit), (c, text)
+        if c in levels:  # a discrete channel reads by its level's name (state = running)
+            assert text.startswith(f"{c} = ") and text.split(" = ")[1] in levels[c], (c, text)
+        else:
+            assert text.startswith(f"{c} = ") and text.rstrip().endswith(unit), (c, text)
     assert got["charts"] >= 4  # position, lift, drag, velocity command (and timing)
     trip = got["page"]["header"]["trips"][0]
     assert 8.0 <= trip["t"] < 9.0

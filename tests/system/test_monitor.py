@@ -105,14 +105,17 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _start(tmp_path, name, sets, *flags, linger: str | None = "30"):
+def _start(tmp_path, name, sets, *flags, linger: str | None = "30", sigint_ignored: bool = False):
     port = _free_port()
     out = tmp_path / f"{name}.h5"
     cmd = [sys.executable, "-m", "vivrig.cli", "run", "vcta/free.toml", "--realtime", "--out", str(out),
            "--monitor", "--monitor-at", f"127.0.0.1:{port}", *(("--linger", linger) if linger else ()), *flags]  # fmt: skip
     for s in sets:
         cmd += ["--set", s]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    # a job a shell starts in the background without job control inherits SIGINT ignored
+    ignore = (lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)) if sigint_ignored else None
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+                            preexec_fn=ignore)  # fmt: skip
     url = f"http://127.0.0.1:{port}/"
     deadline = time.time() + 60
     while time.time() < deadline:
@@ -309,7 +312,8 @@ def test_every_panel_reads_and_the_end_stays_on_the_page(tmp_path):
     from vivrig.runtime.channels import PHASES
 
     sets = ["duration_s=20", "structure.omega_n=4.5", "supervisor.max_missed_deadlines=1000000"]
-    proc, url, out = _start(tmp_path, "end", sets, linger=None)
+    # started with SIGINT ignored, as CI's background jobs are: Ctrl-C must end the kept page all the same
+    proc, url, out = _start(tmp_path, "end", sets, linger=None, sigint_ignored=True)
     try:
         with sync_playwright() as pw:
             browser = _browser(pw)

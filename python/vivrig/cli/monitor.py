@@ -27,11 +27,10 @@ def monitor_cmd(
 ) -> None:
     """Serve a live page of a run record as it is written (SWMR), or of a campaign folder's
     runs (done, failed with reasons, running, left, time left); read-only."""
-    import time
 
     from vivrig.monitor.follow import follow
     from vivrig.monitor.serve import linger as keep_page
-    from vivrig.monitor.serve import parse_address, public_warning
+    from vivrig.monitor.serve import parse_address, public_warning, until_stopped
     from vivrig.monitor.server import MonitorServer
     from vivrig.monitor.store import RunStore
 
@@ -49,10 +48,7 @@ def monitor_cmd(
             f"monitor: {server.url} watching the campaign in {record}; Ctrl-C ends it", highlight=False
         )
         try:
-            while True:
-                time.sleep(0.5)
-        except KeyboardInterrupt:
-            pass
+            until_stopped(lambda: True)
         finally:
             server.stop()
         return
@@ -61,12 +57,10 @@ def monitor_cmd(
     console.print(f"monitor: {server.url} following {record}", highlight=False)
     follower = follow(record, store)
     try:
-        while follower.is_alive():
-            time.sleep(0.2)
-        console.print(f"{record}: sealed, verdict {store.verdict}", highlight=False)
-        keep_page(server, linger, lambda s: console.print(s, highlight=False))
-    except KeyboardInterrupt:
-        pass
+        until_stopped(follower.is_alive)
+        if not follower.is_alive():  # sealed, not stopped by a signal
+            console.print(f"{record}: sealed, verdict {store.verdict}", highlight=False)
+            keep_page(server, linger, lambda s: console.print(s, highlight=False))
     finally:
         follower.stop()
         server.stop()

@@ -3,6 +3,7 @@ beyond this machine unless asked for, and keep the page up after the end."""
 
 from __future__ import annotations
 
+import threading
 import time
 from pathlib import Path
 
@@ -10,6 +11,7 @@ from vivrig.errors import ConfigError
 from vivrig.monitor.server import MonitorServer, is_loopback
 from vivrig.monitor.sink import MonitorSink
 from vivrig.monitor.store import RunStore
+from vivrig.runtime import interrupts
 from vivrig.runtime.configure import limits_for
 from vivrig.runtime.experiment import RunRequest
 
@@ -66,22 +68,29 @@ def start_monitor(
 
 def linger(server: MonitorServer, seconds: float | None, say) -> None:
     """Keep the page up after the end: `seconds`, or with None until the last page that was
-    open is closed (gone for `CLOSED_GRACE_S`, so a reload is not a close) or Ctrl-C."""
-    if seconds is not None:
-        if seconds > 0:
-            say(f"monitor: the page stays up for {seconds:g} s")
-            time.sleep(seconds)
-        return
-    say(f"monitor: the page stays up at {server.url} until you close it or press Ctrl-C")
-    gone_since = None
-    try:
-        while True:
-            time.sleep(0.25)
+    open is closed (gone for `CLOSED_GRACE_S`, so a reload is not a close); Ctrl-C, SIGTERM
+    or SIGHUP end it either way."""
+    done = threading.Event()
+    with interrupts.ending(done.set):
+        if seconds is not None:
+            if seconds > 0:
+                say(f"monitor: the page stays up for {seconds:g} s")
+                done.wait(seconds)
+            return
+        say(f"monitor: the page stays up at {server.url} until you close it or press Ctrl-C")
+        gone_since = None
+        while not done.wait(0.25):
             if server.clients > 0 or not server.served_pages:
                 gone_since = None
             elif gone_since is None:
                 gone_since = time.monotonic()
             elif time.monotonic() - gone_since > CLOSED_GRACE_S:
                 return
-    except KeyboardInterrupt:
-        return
+
+
+def until_stopped(busy) -> None:
+    """Wait while `busy()` holds (every 0.2 s), until Ctrl-C, SIGTERM or SIGHUP."""
+    done = threading.Event()
+    with interrupts.ending(done.set):
+        while busy() and not done.wait(0.2):
+            pass

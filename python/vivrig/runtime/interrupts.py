@@ -71,6 +71,13 @@ def handled(stop: Callable[[], None], estop: Callable[[], None]) -> AbstractCont
     return _routed(on_signal)
 
 
+def ending(stop: Callable[[], None]) -> AbstractContextManager[None]:
+    """Outside a run (the monitor's page kept up after it): SIGINT, SIGTERM and SIGHUP call
+    `stop`, which ends the wait, whatever the process inherited: a job a shell started in the
+    background without job control inherits SIGINT ignored, and no KeyboardInterrupt comes."""
+    return _routed(lambda signum, frame: stop())
+
+
 def remembered() -> AbstractContextManager[None]:
     """A campaign's parent between runs: a stop signal is remembered (`count()`), not fatal, so
     the campaign catalogues what ran and starts nothing more. SIGTERM and SIGHUP, which come to

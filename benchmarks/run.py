@@ -50,7 +50,7 @@ adaptive  adaptive campaigns (a GP choosing each next run) against a uniform gri
           the free response A*(V_rn) at two ζ_c against a 62-run reference; runs each design needs
           to reach 0.05, over 5 seeds (VIVRIG_ADAPTIVE_SEEDS). benchmarks/adaptive.py.
 fidelity-card  the water model's fidelity card measured anew (rig-free tows at m* = 1, 2.4, 4, 20,
-          a forced point and a two-axis tow; about 10 s) beside the shipped card;
+          a forced point and a two-axis tow; 6 s here, printed as wall_s) beside the shipped card;
           `--write` replaces the shipped card (python/vivrig/experiments/fidelity_card.json).
 cli       start-up of `vivrig --version` and `vivrig --help` as a user types them (a new Python
           process each), beside a bare `python -c pass` in the same run: target under 0.3 s.

@@ -38,8 +38,9 @@ def find(path: str | Path) -> Path:
     try:
         if p.exists():
             return p
-        for name in (p, Path(*p.parts[1:]) if p.parts[:1] == ("examples",) else None):
-            if name is not None and name.parts and (EXAMPLES / name).is_file():
+        names = [p, Path(*p.parts[1:])] if p.parts[:1] == ("examples",) and len(p.parts) > 1 else [p]
+        for name in names:
+            if (EXAMPLES / name).is_file():
                 return EXAMPLES / name
     except (OSError, ValueError):  # a name too long, a NUL: the reader names the problem
         return p
@@ -52,7 +53,7 @@ def names() -> list[str]:
 
 
 def did_you_mean(path: str | Path) -> str:
-    """ ", did you mean vcta/free.toml?" for a name close to a shipped example's (difflib),
+    """ "; did you mean vcta/free.toml?" for a name close to a shipped example's (difflib),
     else ""."""
     import difflib
 

@@ -90,9 +90,6 @@ def analyze(
     damping laws its decay shows (docs/structures.md); for a two-axis record, the orbit
     (A_x/D, f_x/f_y, the phase between the axes, its shape), and with --axis x all of it for
     the in-line axis."""
-    from vivrig.errors import require_file
-
-    require_file(data)  # in milliseconds, not after seconds of imports
     import numpy as np
 
     from vivrig.analysis import CYCLE_COLUMNS, Options, load_record

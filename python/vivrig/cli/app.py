@@ -69,8 +69,8 @@ def existing_input(value: Path | None) -> Path | None:
 
 
 def _is_input_path(base: object, meta: object, name: str) -> bool:
-    """Whether a parameter is a path the command reads: every positional path but
-    `OUTPUT_ARGUMENTS`, and the options marked with `existing_input` already."""
+    """Whether a parameter is a path the command reads: every positional path (or optional
+    one) but `OUTPUT_ARGUMENTS`. Options that read a path name `existing_input` themselves."""
     optional_path = typing.get_origin(base) in (typing.Union, types.UnionType) and Path in typing.get_args(
         base
     )
@@ -91,9 +91,8 @@ def help_as_written(*apps: typer.Typer) -> None:
     """Escape every help text's brackets for rich, once, when the commands are registered.
     Rich reads `[m/s]`, `[backend]` or `[adaptive]` in a help text as markup and drops it, so
     every unit in the flags' help and every table named in a docstring was missing from
-    `--help`."""
+    `--help`. It also attaches `existing_input` to every input path argument."""
     import inspect
-    import typing
 
     from rich.markup import escape
 

@@ -8,7 +8,6 @@ from typing import Annotated
 import typer
 
 from vivrig.cli.app import app, console
-from vivrig.errors import DataError
 
 
 @app.command("monitor")
@@ -34,8 +33,6 @@ def monitor_cmd(
     from vivrig.monitor.server import MonitorServer
     from vivrig.monitor.store import RunStore
 
-    if not record.exists():
-        raise DataError(f"{record}: no such run record or campaign folder")
     host, port = parse_address(at, public, flag="--at")
     if warning := public_warning(host, allow_stop=False):
         console.print(warning, style="yellow", highlight=False)

@@ -21,6 +21,7 @@ water with the potential added mass C_A = 1 (`vivrig.experiments.water_features`
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from collections.abc import Callable
@@ -102,8 +103,10 @@ ENTRIES: tuple[Entry, ...] = (
 )  # fmt: skip
 
 
+@functools.cache
 def measured() -> dict[str, Any]:
-    """The shipped measurements: {"measured_on", "version", "command", "twin": {key: {...}}}."""
+    """The shipped measurements: {"measured_on", "version", "command", "twin": {key: {...}}},
+    read once per process (every water run's record carries them). Not to be changed."""
     text = resources.files("vivrig.experiments").joinpath(CARD_FILE).read_text(encoding="utf-8")
     return json.loads(text)
 

@@ -78,8 +78,8 @@ class RecordFollower(threading.Thread):
         if not force and time.monotonic() - self._analysed_at < ANALYSIS_EVERY_S:
             return
         self._analysed_at = time.monotonic()
-        keys = [name if "/" in name else f"channels/{name}" for name in self.names]
         if self.have:
+            keys = [self._path(name) for name in self.names]
             self.store.steady = steady_of(self.store.data(), keys, self.attrs)
 
     def _discover(self, f: h5py.File) -> None:

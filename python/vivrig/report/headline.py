@@ -29,10 +29,11 @@ def headline(out: Path) -> dict[str, dict[str, float | None]]:
     h: dict[str, dict[str, float | None]] = {}
     free = load_result(out, "free")
     if free:
-        for z, p in peaks(free).items():
+        by_zeta = peaks(free)
+        for z, p in by_zeta.items():
             h[f"peak_A_D_zeta_s_{z:g}"] = {"ours": _num(p["A_D"]), "paper": paper.PEAK_A_D.get(z)}
             h[f"peak_C_lv_zeta_s_{z:g}"] = {"ours": _num(p["C_lv"]), "paper": paper.PEAK_C_LV.get(z)}
-        for z, p in peaks(free).items():  # where the peaks are, against where the paper's text puts them
+        for z, p in by_zeta.items():  # where the peaks are, against where the paper's text puts them
             if z in paper.PEAK_A_D:
                 a_d, c_lv = _mid(paper.PEAK_A_D_V_RM), _mid(paper.PEAK_C_LV_V_RM)
                 h[f"peak_A_D_V_rm_zeta_s_{z:g}"] = {"ours": _num(p["V_rm_at_peak"]), "paper": a_d}

@@ -122,8 +122,8 @@ def reading(key: str) -> Reading:
             r = replace(r, name=r.name.format(*m.groups()))
             for prefix, table in _PEAK_TABLES.items():
                 if key.startswith(prefix) and float(m.group(1)) in table:
-                    r = replace(r, lo=_nearest_band(table, float(m.group(1)))[0],
-                                hi=_nearest_band(table, float(m.group(1)))[1])  # fmt: skip
+                    lo, hi = _nearest_band(table, float(m.group(1)))
+                    r = replace(r, lo=lo, hi=hi)
             return r
     return Reading(key, "", "", "none")
 

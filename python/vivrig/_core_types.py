@@ -525,6 +525,9 @@ class LatencyReport(TypedDict):
 DriveClock = Literal["wall", "frames"]
 
 
+DriveProfile = Literal["remappable"] | Literal["fixed_pdo"]
+
+
 class BusFaultDriveFault(TypedDict):
     """The drive raises its fault bit with this CiA 402 error code."""
 
@@ -587,6 +590,7 @@ class EmulatorConfig(TypedDict):
     limits, the faults it injects and how its time passes."""
 
     clock: NotRequired[DriveClock]
+    drive: NotRequired[DriveProfile]
     faults: NotRequired[list[BusFault]]
     max_velocity: float
     quick_stop_decel: float

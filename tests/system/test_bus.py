@@ -25,6 +25,7 @@ from pathlib import Path
 import h5py
 import pytest
 
+from vivrig.bus.config import EMULATED_FIXED_PDO_DRIVE
 from vivrig.bus.vlink import VirtualLink, missing
 from vivrig.shipped import find
 
@@ -50,7 +51,12 @@ class Emulator:
     """`vivrig bus emulate` in the link's namespace; its JSON events collected as they come."""
 
     def __init__(
-        self, link: VirtualLink, experiment: Path, faults: tuple[str, ...] = (), sets: tuple[str, ...] = ()
+        self,
+        link: VirtualLink,
+        experiment: Path,
+        faults: tuple[str, ...] = (),
+        sets: tuple[str, ...] = (),
+        drive: str = "remappable",
     ):
         # the emulator stands for hardware, which never waits for a CPU: it gets the CPU first
         # among ordinary processes (docs/bus.md, Timing)
@@ -59,6 +65,7 @@ class Emulator:
             argv += ["--fault", f]
         for s in sets:
             argv += ["--set", s]
+        argv += ["--drive", drive]
         self.proc = subprocess.Popen(
             link.in_namespace(argv), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
         )
@@ -99,8 +106,10 @@ class Emulator:
 def emulator(link):
     started: list[Emulator] = []
 
-    def start(experiment: Path = BUS_PLUCK, *faults: str, sets: tuple[str, ...] = ()) -> Emulator:
-        e = Emulator(link, experiment, faults, sets)
+    def start(
+        experiment: Path = BUS_PLUCK, *faults: str, sets: tuple[str, ...] = (), drive: str = "remappable"
+    ) -> Emulator:
+        e = Emulator(link, experiment, faults, sets, drive)
         started.append(e)
         return e
 
@@ -243,15 +252,36 @@ def test_a_scan_of_an_empty_link_says_nothing_answered(link):
     assert "error:" in r.stderr and "Traceback" not in r.stderr
 
 
-def test_a_pluck_over_the_bus_decays_as_the_same_pluck_on_the_in_process_twin(emulator, tmp_path):
+
+
+def on_the_fixed_pdo_drive(experiment: Path, folder: Path) -> Path:
+    """`experiment` with its rig file naming the emulator's fixed-PDO drive."""
+    folder.mkdir(parents=True, exist_ok=True)
+    rig = BUS_RIG.read_text().replace("product = 0x04020009", f"product = {EMULATED_FIXED_PDO_DRIVE:#010x}")
+    assert f"{EMULATED_FIXED_PDO_DRIVE:#010x}" in rig
+    (folder / "rig.toml").write_text(rig)
+    (folder / experiment.name).write_text(experiment.read_text())
+    return folder / experiment.name
+
+
+def pdo_indices(assignment: dict) -> list[int]:
+    return [p["index"] for p in assignment["pdos"]]
+
+
+@pytest.mark.parametrize("drive", ["remappable", "fixed-pdo"])
+def test_a_pluck_over_the_bus_decays_as_the_same_pluck_on_the_in_process_twin(emulator, tmp_path, drive):
+    """On vivrig's own drive and on one with fixed PDOs in another order and size (7 bytes out
+    with the mode in them, 13 in over two TxPDOs): each read from where its mapping puts each
+    object, so the two decays are the twin's."""
     from vivrig.analysis import analyze_decay, load_record
     from vivrig.api import experiment, run
     from vivrig.bus.emulate import twin_counterpart
 
-    emulator(BUS_PLUCK)
-    r = bus_run(BUS_PLUCK, tmp_path / "bus.h5", "duration_s=14")
+    pluck = BUS_PLUCK if drive == "remappable" else on_the_fixed_pdo_drive(BUS_PLUCK, tmp_path / "rig")
+    emulator(BUS_PLUCK, drive=drive)
+    r = bus_run(pluck, tmp_path / "bus.h5", "duration_s=14")
     timing = timing_of(tmp_path / "bus.h5")
-    assert "verdict aborted" not in r.stdout, (r.stdout, timing["fault"], timing["bus"])
+    assert "verdict aborted" not in r.stdout, (r.stdout, r.stderr, timing["fault"], timing["bus"])
     bus = load_record(tmp_path / "bus.h5")
     b = timing["bus"]
     # one exchange asked for per tick: sent, or folded into the next when the last was late
@@ -265,6 +295,18 @@ def test_a_pluck_over_the_bus_decays_as_the_same_pluck_on_the_in_process_twin(em
     print(f"SYNC0 on {dc['synced']}; frames after the pulse p50 {after['p50'] * 1e3:.3f} ms, p99 "
           f"{after['p99'] * 1e3:.3f} ms over {after['count']}")  # fmt: skip
     assert after["count"] >= 13_000 and 0.0 <= after["p50"] <= 0.001
+    # the mapping each device had carries every object: used as found, nothing remapped
+    up = b["bring_up"]
+    print(f"{drive}: bring-up {up}")
+    assert not up["drive_remapped"] and not up["analog_reassigned"]
+    assert pdo_indices(up["analog_inputs"]) == [0x1A00, 0x1A01, 0x1A02, 0x1A03]
+    if drive == "remappable":
+        assert pdo_indices(up["drive_outputs"]) == [0x1600] and pdo_indices(up["drive_inputs"]) == [0x1A00]
+        assert up["mode_polls"] == 1  # mode 9 in force at once
+    else:
+        assert pdo_indices(up["drive_outputs"]) == [0x1601]
+        assert pdo_indices(up["drive_inputs"]) == [0x1A01, 0x1A02]
+        assert up["mode_polls"] >= 2  # 40 frames to change modes: 0x6061 polled until it showed 9
 
     exp = twin_counterpart(BUS_PLUCK, tmp_path)
     twin = run(experiment(exp, duration_s=14.0), tmp_path / "twin.h5")
@@ -278,6 +320,53 @@ def test_a_pluck_over_the_bus_decays_as_the_same_pluck_on_the_in_process_twin(em
     # holds on a loaded 2-core machine (benchmarks/run.py bus gives the spread)
     assert abs(d_bus.zeta - d_twin.zeta) < 1e-3
     assert abs(d_bus.omega_d / d_twin.omega_d - 1.0) < 0.005
+
+
+def test_a_drive_another_master_left_without_an_object_is_remapped_and_a_strict_drive_refuses_bad_sdos(
+    emulator, link, tmp_path
+):
+    """SOEM maps the drive's inputs to statusword and position alone, as a lab's other tool
+    might leave it; vivrig finds the error code missing and writes its own mapping. On the way,
+    the emulated drive answers as a real one: a write of the wrong size, a mapping of an object
+    at the wrong size and an assignment of an absent PDO are aborted with CiA 301's codes."""
+    import pysoem
+
+    emulator(BUS_PLUCK)
+    m = pysoem.Master()
+    m.open(link.main_end)
+    try:
+        assert m.config_init() == 2
+        drive = m.slaves[0]
+
+        def refused(index: int, sub: int, data: bytes) -> int:
+            with pytest.raises(pysoem.SdoError) as err:
+                drive.sdo_write(index, sub, data)
+            return err.value.abort_code
+
+        assert refused(0x607F, 0, struct.pack("<H", 1000)) == 0x06070013  # u32 written as 2 bytes
+        assert refused(0x1A00, 1, struct.pack("<I", 0x6064_0010)) == 0x06040041  # 32-bit object at 16
+        assert refused(0x1C13, 1, struct.pack("<H", 0x1A07)) == 0x06090030  # no such PDO
+        for index, sub, data in (
+            (0x1C13, 0, b"\x00"),
+            (0x1A00, 0, b"\x00"),
+            (0x1A00, 1, struct.pack("<I", 0x6041_0010)),
+            (0x1A00, 2, struct.pack("<I", 0x6064_0020)),
+            (0x1A00, 0, b"\x02"),
+            (0x1C13, 1, struct.pack("<H", 0x1A00)),
+            (0x1C13, 0, b"\x01"),
+        ):
+            drive.sdo_write(index, sub, data)
+        assert struct.unpack("<B", drive.sdo_read(0x1A00, 0))[0] == 2
+    finally:
+        m.close()
+    out = tmp_path / "remapped.h5"
+    r = bus_run(BUS_PLUCK, out, "duration_s=4")
+    timing = timing_of(out)
+    assert r.returncode == 0 and "verdict aborted" not in r.stdout, (r.stdout, r.stderr, timing["fault"])
+    up = timing["bus"]["bring_up"]
+    assert up["drive_remapped"] and not up["analog_reassigned"]
+    entries = up["drive_inputs"]["pdos"][0]["entries"]
+    assert entries == [0x6041_0010, 0x6064_0020, 0x606C_0020, 0x603F_0010]
 
 
 # The emulated rig differs from its rig file as test_identify's twin does: 0.25 ms more

@@ -7,6 +7,10 @@ pub const ABORT_COMMAND: u32 = 0x0504_0001;
 pub const ABORT_READ_ONLY: u32 = 0x0601_0002;
 pub const ABORT_NO_OBJECT: u32 = 0x0602_0000;
 pub const ABORT_LENGTH: u32 = 0x0607_0010;
+pub const ABORT_LENGTH_HIGH: u32 = 0x0607_0012;
+pub const ABORT_LENGTH_LOW: u32 = 0x0607_0013;
+pub const ABORT_CANNOT_MAP: u32 = 0x0604_0041;
+pub const ABORT_VALUE_RANGE: u32 = 0x0609_0030;
 pub const ABORT_NO_SUBINDEX: u32 = 0x0609_0011;
 pub const ABORT_STATE: u32 = 0x0800_0022;
 
@@ -102,9 +106,11 @@ impl Dictionary {
         }
     }
 
-    /// A write as an SDO client makes it. `preop` says whether the ESC is in PRE-OP, where
-    /// mapping objects may change. Writing fewer bytes than the entry holds is allowed for
-    /// the expedited "size not indicated" case; more is a length error.
+    /// A write as an SDO client makes it, as strictly as a real device takes it. `preop` says
+    /// whether the ESC is in PRE-OP, where mapping objects may change. The data must be the
+    /// entry's size (CiA 301's "too high" or "too low" otherwise); a PDO mapping entry must
+    /// name an object that exists, may be mapped and has the size it states; an assignment
+    /// entry must name a PDO that exists.
     pub fn download(&mut self, index: u16, sub: u8, data: &[u8], preop: bool) -> Result<(), u32> {
         let Some(s) = self.slot(index, sub) else {
             return Err(if self.has_object(index) {
@@ -113,17 +119,42 @@ impl Dictionary {
                 ABORT_NO_OBJECT
             });
         };
-        let e = &mut self.entries[s];
+        let e = &self.entries[s];
         match e.access {
             Access::ReadOnly => return Err(ABORT_READ_ONLY),
             Access::PreOp if !preop => return Err(ABORT_STATE),
             _ => {}
         }
-        if data.len() > e.value.len() {
-            return Err(ABORT_LENGTH);
+        match data.len().cmp(&e.value.len()) {
+            std::cmp::Ordering::Greater => return Err(ABORT_LENGTH_HIGH),
+            std::cmp::Ordering::Less => return Err(ABORT_LENGTH_LOW),
+            std::cmp::Ordering::Equal => {}
         }
-        e.value.fill(0);
-        e.value[..data.len()].copy_from_slice(data);
+        let word = |n: usize| {
+            let mut b = [0u8; 4];
+            b[..n].copy_from_slice(&data[..n]);
+            u32::from_le_bytes(b)
+        };
+        let pdo_mapping = matches!(index, 0x1600..=0x17FF | 0x1A00..=0x1BFF);
+        if pdo_mapping && sub >= 1 && data.len() == 4 {
+            let m = word(4);
+            let (object, osub, bits) = ((m >> 16) as u16, (m >> 8) as u8, (m & 0xFF) as usize);
+            let mappable = self.slot(object, osub).is_some_and(|t| {
+                self.entries[t].mappable && self.entries[t].value.len() * 8 == bits
+            });
+            if object != 0 && !mappable {
+                return Err(ABORT_CANNOT_MAP);
+            }
+        }
+        let assignment = matches!(index, 0x1C12 | 0x1C13);
+        if assignment && sub >= 1 && data.len() == 2 {
+            let pdo = word(2) as u16;
+            if pdo != 0 && !self.has_object(pdo) {
+                return Err(ABORT_VALUE_RANGE);
+            }
+        }
+        let e = &mut self.entries[s];
+        e.value.copy_from_slice(data);
         Ok(())
     }
 }
@@ -183,10 +214,11 @@ pub fn serve(dict: &mut Dictionary, preop: bool, req: &[u8], out: &mut [u8]) -> 
         1 => {
             let expedited = cmd & 0x02 != 0;
             let data: &[u8] = if expedited {
+                // "size not indicated": the entry's own size, as a device knows it
                 let n = if cmd & 0x01 != 0 {
                     4 - usize::from((cmd >> 2) & 0x03)
                 } else {
-                    4
+                    dict.get(index, sub).map_or(4, |v| v.len().min(4))
                 };
                 &req[6..6 + n]
             } else {
@@ -286,6 +318,67 @@ mod tests {
             &mut out,
         )
         .unwrap();
-        assert_eq!(code(&out), ABORT_LENGTH);
+        assert_eq!(code(&out), ABORT_LENGTH_HIGH);
+    }
+
+    #[test]
+    fn a_write_of_the_wrong_size_or_a_mapping_of_what_cannot_be_mapped_is_refused() {
+        let mut d = dict();
+        d.insert(0x607F, 0, &0u32.to_le_bytes(), Access::ReadWrite, false);
+        d.insert(0x6041, 0, &0u16.to_le_bytes(), Access::ReadOnly, true);
+        d.insert(0x1A00, 0, &[0], Access::PreOp, false);
+        d.insert(0x1A00, 1, &0u32.to_le_bytes(), Access::PreOp, false);
+        d.insert(0x1C13, 0, &[0], Access::PreOp, false);
+        d.insert(0x1C13, 1, &0u16.to_le_bytes(), Access::PreOp, false);
+        let mut out = [0u8; 122];
+        let code = |out: &[u8]| u32::from_le_bytes(out[6..10].try_into().unwrap());
+        // two bytes into a u32: too low, as a real drive answers; four "size not indicated"
+        // bytes into the same u32 are its size
+        serve(&mut d, true, &request(0x2B, 0x607F, 0, &[1, 0]), &mut out).unwrap();
+        assert_eq!(code(&out), ABORT_LENGTH_LOW);
+        serve(
+            &mut d,
+            true,
+            &request(0x22, 0x607F, 0, &[1, 2, 3, 4]),
+            &mut out,
+        )
+        .unwrap();
+        assert_eq!((out[2], d.u32(0x607F, 0)), (0x60, Some(0x0403_0201)));
+        let map = |o: u32| o.to_le_bytes();
+        // the statusword maps at its 16 bits; at 32, or an absent or unmappable object, not
+        for (entry, want) in [
+            (0x6041_0010u32, 0x60),
+            (0x6041_0020, 0x80),
+            (0x6064_0020, 0x80),
+            (0x607F_0020, 0x80),
+        ] {
+            serve(
+                &mut d,
+                true,
+                &request(0x23, 0x1A00, 1, &map(entry)),
+                &mut out,
+            )
+            .unwrap();
+            assert_eq!(out[2], want, "{entry:#010x}");
+            if want == 0x80 {
+                assert_eq!(code(&out), ABORT_CANNOT_MAP);
+            }
+        }
+        serve(
+            &mut d,
+            true,
+            &request(0x2B, 0x1C13, 1, &0x1A00u16.to_le_bytes()),
+            &mut out,
+        )
+        .unwrap();
+        assert_eq!(out[2], 0x60);
+        serve(
+            &mut d,
+            true,
+            &request(0x2B, 0x1C13, 1, &0x1A05u16.to_le_bytes()),
+            &mut out,
+        )
+        .unwrap();
+        assert_eq!(code(&out), ABORT_VALUE_RANGE);
     }
 }

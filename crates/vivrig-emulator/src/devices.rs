@@ -7,6 +7,8 @@ use crate::sii::{self, Identity, Pdo, PdoEntry, SmSpec};
 
 pub const VENDOR: u32 = 0x0000_0F1D; // vivrig's emulated devices (no ETG-registered vendor)
 pub const DRIVE_PRODUCT: u32 = 0x0402_0009;
+/// The second drive profile: fixed PDOs in another order and size (`DriveProfile::FixedPdo`).
+pub const FIXED_DRIVE_PRODUCT: u32 = 0x0402_0109;
 pub const ANALOG_PRODUCT: u32 = 0x0031_0004;
 pub const REVISION: u32 = 0x0001_0000;
 
@@ -78,7 +80,34 @@ fn sync_managers(out_len: u16, in_len: u16) -> Vec<SmSpec> {
     ]
 }
 
-fn common(d: &mut Dictionary, id: &Identity, device_type: u32, rx: &[Pdo], tx: &[Pdo]) {
+/// Which drive the emulator presents.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum DriveProfile {
+    /// vivrig's own: RxPDO 0x1600 (controlword, target velocity) and TxPDO 0x1A00
+    /// (statusword, position, velocity, error code), remappable in PRE-OP; the mode it is
+    /// asked for is in force at once.
+    #[default]
+    Remappable,
+    /// A drive with fixed PDOs, as many compact drives have: RxPDO 0x1601 (controlword, modes
+    /// of operation, target velocity: 7 bytes) and TxPDOs 0x1A01 (statusword, error code,
+    /// mode display) and 0x1A02 (position, velocity), 13 bytes in all; its assignment and
+    /// mappings are read-only, and it takes `MODE_SWITCH_FRAMES` frames to change modes.
+    FixedPdo,
+}
+
+/// Frames the fixed-PDO drive takes to show a new mode in 0x6061 (a real drive takes a few
+/// of its cycles; counted in frames, so the same on any machine).
+pub const MODE_SWITCH_FRAMES: u32 = 40;
+
+fn common(
+    d: &mut Dictionary,
+    id: &Identity,
+    device_type: u32,
+    rx: &[Pdo],
+    tx: &[Pdo],
+    mapping_access: Access,
+) {
     d.insert(
         0x1000,
         0,
@@ -101,59 +130,108 @@ fn common(d: &mut Dictionary, id: &Identity, device_type: u32, rx: &[Pdo], tx: &
         d.insert(0x1C00, sub, &[sub], Access::ReadOnly, false);
     }
     for (assign, pdos) in [(0x1C12u16, rx), (0x1C13u16, tx)] {
-        d.insert(assign, 0, &[pdos.len() as u8], Access::PreOp, false);
+        d.insert(assign, 0, &[pdos.len() as u8], mapping_access, false);
         for (i, p) in pdos.iter().enumerate() {
             d.insert(
                 assign,
                 i as u8 + 1,
                 &p.index.to_le_bytes(),
-                Access::PreOp,
+                mapping_access,
                 false,
             );
         }
         for p in pdos {
-            d.insert(p.index, 0, &[p.entries.len() as u8], Access::PreOp, false);
+            d.insert(p.index, 0, &[p.entries.len() as u8], mapping_access, false);
             for sub in 1..=8u8 {
                 let v = p.entries.get(usize::from(sub) - 1).map_or(0, mapping);
-                d.insert(p.index, sub, &v.to_le_bytes(), Access::PreOp, false);
+                d.insert(p.index, sub, &v.to_le_bytes(), mapping_access, false);
             }
         }
     }
 }
 
-/// The servo drive: CiA 402 (device type 0x00020192: servo drive, profile 402).
-pub fn drive(serial: u32, max_velocity: u32, quick_stop_decel: u32) -> DeviceImage {
-    let identity = Identity {
-        vendor: VENDOR,
-        product: DRIVE_PRODUCT,
-        revision: REVISION,
-        serial,
-        name: "vivrig CSV servo drive (emulated)",
-        order: "VR-402-CSV",
-        group: "Drives",
+/// The servo drive: CiA 402 (device type 0x00020192: servo drive, profile 402), in the
+/// profile asked for.
+pub fn drive(
+    profile: DriveProfile,
+    serial: u32,
+    max_velocity: u32,
+    quick_stop_decel: u32,
+) -> DeviceImage {
+    let controlword = entry(CONTROLWORD, 0, 16, 0x06, "Controlword");
+    let target = entry(TARGET_VELOCITY, 0, 32, 0x04, "Target velocity");
+    let statusword = entry(STATUSWORD, 0, 16, 0x06, "Statusword");
+    let position = entry(POSITION_ACTUAL, 0, 32, 0x04, "Position actual value");
+    let velocity = entry(VELOCITY_ACTUAL, 0, 32, 0x04, "Velocity actual value");
+    let error = entry(ERROR_CODE, 0, 16, 0x06, "Error code");
+    let (identity, rx, tx, access) = match profile {
+        DriveProfile::Remappable => (
+            Identity {
+                vendor: VENDOR,
+                product: DRIVE_PRODUCT,
+                revision: REVISION,
+                serial,
+                name: "vivrig CSV servo drive (emulated)",
+                order: "VR-402-CSV",
+                group: "Drives",
+            },
+            vec![Pdo {
+                index: 0x1600,
+                sm: 2,
+                name: "RxPDO 1",
+                entries: vec![controlword, target],
+            }],
+            vec![Pdo {
+                index: 0x1A00,
+                sm: 3,
+                name: "TxPDO 1",
+                entries: vec![statusword, position, velocity, error],
+            }],
+            Access::PreOp,
+        ),
+        DriveProfile::FixedPdo => (
+            Identity {
+                vendor: VENDOR,
+                product: FIXED_DRIVE_PRODUCT,
+                revision: REVISION,
+                serial,
+                name: "vivrig fixed-PDO servo drive (emulated)",
+                order: "VR-402-FIX",
+                group: "Drives",
+            },
+            vec![Pdo {
+                index: 0x1601,
+                sm: 2,
+                name: "RxPDO CSV",
+                entries: vec![
+                    controlword,
+                    entry(MODES, 0, 8, 0x02, "Modes of operation"),
+                    target,
+                ],
+            }],
+            vec![
+                Pdo {
+                    index: 0x1A01,
+                    sm: 3,
+                    name: "TxPDO status",
+                    entries: vec![
+                        statusword,
+                        error,
+                        entry(MODES_DISPLAY, 0, 8, 0x02, "Modes of operation display"),
+                    ],
+                },
+                Pdo {
+                    index: 0x1A02,
+                    sm: 3,
+                    name: "TxPDO motion",
+                    entries: vec![position, velocity],
+                },
+            ],
+            Access::ReadOnly,
+        ),
     };
-    let rx = vec![Pdo {
-        index: 0x1600,
-        sm: 2,
-        name: "RxPDO 1",
-        entries: vec![
-            entry(CONTROLWORD, 0, 16, 0x06, "Controlword"),
-            entry(TARGET_VELOCITY, 0, 32, 0x04, "Target velocity"),
-        ],
-    }];
-    let tx = vec![Pdo {
-        index: 0x1A00,
-        sm: 3,
-        name: "TxPDO 1",
-        entries: vec![
-            entry(STATUSWORD, 0, 16, 0x06, "Statusword"),
-            entry(POSITION_ACTUAL, 0, 32, 0x04, "Position actual value"),
-            entry(VELOCITY_ACTUAL, 0, 32, 0x04, "Velocity actual value"),
-            entry(ERROR_CODE, 0, 16, 0x06, "Error code"),
-        ],
-    }];
     let mut d = Dictionary::default();
-    common(&mut d, &identity, 0x0002_0192, &rx, &tx);
+    common(&mut d, &identity, 0x0002_0192, &rx, &tx, access);
     d.insert(ERROR_CODE, 0, &0u16.to_le_bytes(), Access::ReadOnly, true);
     d.insert(CONTROLWORD, 0, &0u16.to_le_bytes(), Access::ReadWrite, true);
     d.insert(STATUSWORD, 0, &0u16.to_le_bytes(), Access::ReadOnly, true);
@@ -208,7 +286,13 @@ pub fn drive(serial: u32, max_velocity: u32, quick_stop_decel: u32) -> DeviceIma
         Access::ReadOnly,
         false,
     );
-    let (o, i) = (6, 12);
+    let bytes = |pdos: &[Pdo]| -> u16 {
+        pdos.iter()
+            .flat_map(|p| &p.entries)
+            .map(|e| u16::from(e.bits) / 8)
+            .sum()
+    };
+    let (o, i) = (bytes(&rx), bytes(&tx));
     DeviceImage {
         identity,
         sms: sync_managers(o, i),
@@ -241,7 +325,7 @@ pub fn analog(serial: u32) -> DeviceImage {
         })
         .collect();
     let mut d = Dictionary::default();
-    common(&mut d, &identity, 0x0000_0000, &[], &tx);
+    common(&mut d, &identity, 0x0000_0000, &[], &tx, Access::PreOp);
     for n in 0..ANALOG_CHANNELS as u16 {
         d.insert(0x6000 + 0x10 * n, 0, &[0x11], Access::ReadOnly, false);
         d.insert(

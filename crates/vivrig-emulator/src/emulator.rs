@@ -27,7 +27,9 @@ use vivrig_core::run::SpeedProfile;
 use vivrig_core::twin::Twin;
 use vivrig_core::Error;
 
-use crate::devices::{self, Cia402, DsState, AI_ERROR, AI_OVERRANGE, AI_TOGGLE, AI_UNDERRANGE};
+use crate::devices::{
+    self, Cia402, DriveProfile, DsState, AI_ERROR, AI_OVERRANGE, AI_TOGGLE, AI_UNDERRANGE,
+};
 use crate::esc::{self, Esc};
 use crate::rawsock::RawSocket;
 use crate::wire::{self, Command};
@@ -81,6 +83,9 @@ pub struct EmulatorConfig {
     /// drive cycle per frame, in lockstep with a MainDevice that waits for each of its frames.
     #[serde(default)]
     pub clock: DriveClock,
+    /// The drive it presents: `remappable` (the default) or `fixed_pdo`.
+    #[serde(default)]
+    pub drive: DriveProfile,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
@@ -173,6 +178,10 @@ pub struct Emulator {
     /// the next pulse, on which the drive makes its cycle [ns].
     next_sync0: Option<u64>,
     clock: DriveClock,
+    drive_profile: DriveProfile,
+    /// The mode last asked for in 0x6060, and the frames since it was.
+    mode_asked: u8,
+    mode_frames: u32,
     pub stats: EmulatorStats,
     scratch: Vec<(usize, usize)>,
 }
@@ -187,7 +196,7 @@ impl Emulator {
         let decel_counts = (cfg.quick_stop_decel * cpm)
             .round()
             .min(f64::from(u32::MAX)) as u32;
-        let d = devices::drive(1, vmax_counts, decel_counts);
+        let d = devices::drive(cfg.drive, 1, vmax_counts, decel_counts);
         let a = devices::analog(2);
         let drive = Esc::new(d.sii(), d.sms.clone(), d.dict, 0, 2);
         let analog = Esc::new(a.sii(), a.sms.clone(), a.dict, 1, 2);
@@ -220,6 +229,9 @@ impl Emulator {
             watchdog_from: None,
             next_sync0: None,
             clock: cfg.clock,
+            drive_profile: cfg.drive,
+            mode_asked: 0,
+            mode_frames: 0,
             stats: EmulatorStats::default(),
             scratch: Vec::with_capacity(16),
         };
@@ -273,6 +285,7 @@ impl Emulator {
             tail[0..2].copy_from_slice(&wkc.to_le_bytes());
         }
         self.scratch = dgs;
+        self.mode_frames = self.mode_frames.saturating_add(1);
         self.show_mode();
         let now = Instant::now();
         if self.drive.state() != esc::OP {
@@ -395,10 +408,19 @@ impl Emulator {
     }
 
     /// The mode in force (0x6061): the one asked for in 0x6060 if the drive has it (only
-    /// mode 9), else none. An SDO write of 0x6060 shows at once, as on a real drive.
+    /// mode 9), else none. The remappable drive shows an SDO write of 0x6060 at once; the
+    /// fixed-PDO drive after `MODE_SWITCH_FRAMES` frames, keeping the old mode meanwhile.
     fn show_mode(&mut self) -> u8 {
         let d = &mut self.drive.dict;
         let mode = d.u32(devices::MODES, 0).unwrap_or(0) as u8;
+        if mode != self.mode_asked {
+            (self.mode_asked, self.mode_frames) = (mode, 0);
+        }
+        let settled = self.drive_profile == DriveProfile::Remappable
+            || self.mode_frames >= devices::MODE_SWITCH_FRAMES;
+        if !settled {
+            return d.u32(devices::MODES_DISPLAY, 0).unwrap_or(0) as u8;
+        }
         let display = if mode as i8 == devices::CSV { mode } else { 0 };
         d.set_u32(devices::MODES_DISPLAY, 0, u32::from(display));
         display

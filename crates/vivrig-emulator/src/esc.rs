@@ -671,7 +671,7 @@ mod tests {
     use crate::devices;
 
     fn drive() -> Esc {
-        let d = devices::drive(7, 3_000_000, 60_000_000);
+        let d = devices::drive(devices::DriveProfile::Remappable, 7, 3_000_000, 60_000_000);
         Esc::new(d.sii(), d.sms.clone(), d.dict, 0, 1)
     }
 

@@ -25,8 +25,12 @@ use vivrig_core::hardware::{BusCounters, FaultKind, Hardware, HardwareFault};
 use vivrig_core::timing::Histogram;
 use vivrig_core::{Axes, Error};
 
-use crate::master::{bring_up, with_group, BusConfig, DcState, OpGroup};
+use crate::mapping::{AnalogLayout, DriveLayout};
+use crate::master::{bring_up, with_group, BringUp, BusConfig, DcState, OpGroup, Up};
 
+/// The inputs as the bus thread publishes them, whatever the devices' own layouts: the
+/// drive's statusword, position, velocity and error code (12 bytes), then each analog
+/// channel's status word and value (4 × 4 bytes).
 const DRIVE_IN: usize = 12;
 const ANALOG_IN: usize = 16;
 const WORDS: usize = (DRIVE_IN + ANALOG_IN).div_ceil(8);
@@ -110,9 +114,30 @@ impl Shared {
 
 /// The bus thread: waits for the loop's signal, exchanges, publishes; on stop, takes the
 /// bus back to INIT.
+/// The drive's and the terminal's inputs, from where their mappings put them, into the
+/// published order.
+fn gather(drive: &[u8], analog: &[u8], dl: &DriveLayout, al: &AnalogLayout, buf: &mut [u8]) {
+    let take = |from: &[u8], at: usize, n: usize, to: &mut [u8]| {
+        to[..n].copy_from_slice(&from[at..at + n]);
+    };
+    take(drive, dl.statusword, 2, &mut buf[0..]);
+    take(drive, dl.position, 4, &mut buf[2..]);
+    match dl.velocity {
+        Some(at) => take(drive, at, 4, &mut buf[6..]),
+        None => buf[6..10].fill(0),
+    }
+    take(drive, dl.error_code, 2, &mut buf[10..]);
+    for (ch, &(status, value)) in al.channels.iter().enumerate() {
+        let to = &mut buf[DRIVE_IN + 4 * ch..];
+        take(analog, status, 2, to);
+        take(analog, value, 2, &mut to[2..]);
+    }
+}
+
 fn bus_thread(
     md: &'static MainDevice<'static>,
     group: OpGroup,
+    (dl, al): (DriveLayout, AnalogLayout),
     cfg: BusConfig,
     expected_wkc: u16,
     sh: Arc<Shared>,
@@ -129,9 +154,14 @@ fn bus_thread(
         with_group!(&group, g => {
             if let Ok(d) = g.subdevice(md, cfg.drive.position) {
                 let mut o = d.outputs_raw_mut();
-                if o.len() >= 6 {
-                    o[0..2].copy_from_slice(&(out as u16).to_le_bytes());
-                    o[2..6].copy_from_slice(&((out >> 16) as u32).to_le_bytes());
+                if o.len() >= dl.out_bytes {
+                    let (cw, tv) = (dl.controlword, dl.target_velocity);
+                    o[cw..cw + 2].copy_from_slice(&(out as u16).to_le_bytes());
+                    o[tv..tv + 4].copy_from_slice(&((out >> 16) as u32).to_le_bytes());
+                    if let Some(m) = dl.mode {
+                        // a mapped 0x6060 overrides the SDO that set it: mode 9 every cycle
+                        o[m] = vivrig_core::cia402::CSV as u8;
+                    }
                 }
             }
         });
@@ -164,9 +194,7 @@ fn bus_thread(
                             g.subdevice(md, cfg.drive.position),
                             g.subdevice(md, cfg.analog.position),
                         ) {
-                            buf[..DRIVE_IN].copy_from_slice(&d.inputs_raw()[..DRIVE_IN]);
-                            buf[DRIVE_IN..DRIVE_IN + ANALOG_IN]
-                                .copy_from_slice(&a.inputs_raw()[..ANALOG_IN]);
+                            gather(&d.inputs_raw(), &a.inputs_raw(), &dl, &al, &mut buf);
                             sh.publish(&buf);
                             sh.good_frames.fetch_add(1, Ordering::AcqRel);
                         }
@@ -221,6 +249,7 @@ fn bus_thread(
 /// The bus once it is up: its thread and what it shares with the loop.
 struct Link {
     dc: DcState,
+    bring_up: BringUp,
     sh: Arc<Shared>,
     thread: Option<JoinHandle<()>>,
     waker: std::thread::Thread,
@@ -400,8 +429,15 @@ impl Hardware for EthercatBackend {
     /// Bring the bus to OP (`master::bring_up`) and start its thread. No process data flow
     /// until `activate`: the drive's watchdog starts with the first exchange.
     fn configure(&mut self) -> Result<(), Error> {
-        let (md, group, expected_wkc, dc) =
-            bring_up(&self.cfg).map_err(|e| Error::bus("EtherCAT", e))?;
+        let Up {
+            md,
+            group,
+            expected_wkc,
+            dc,
+            drive,
+            analog,
+            log,
+        } = bring_up(&self.cfg).map_err(|e| Error::bus("EtherCAT", e))?;
         let sh = Arc::new(Shared {
             outputs: AtomicU64::new(0),
             requests: AtomicU32::new(0),
@@ -424,11 +460,12 @@ impl Hardware for EthercatBackend {
                         (cfg2.priority + crate::master::CYCLE_ABOVE_LOOP).min(98),
                     );
                 }
-                bus_thread(md, group, cfg2, expected_wkc, sh2)
+                bus_thread(md, group, (drive, analog), cfg2, expected_wkc, sh2)
             })
             .map_err(|e| Error::io("starting the EtherCAT cycle thread", e))?;
         self.link = Some(Link {
             dc,
+            bring_up: log,
             waker: thread.thread().clone(),
             thread: Some(thread),
             sh,
@@ -584,6 +621,7 @@ impl Hardware for EthercatBackend {
             "kind": "ethercat", "interface": self.cfg.interface,
             "frames": c.frames, "frames_lost": c.lost, "wkc_errors": c.wkc_errors,
             "requests_coalesced": st.coalesced,
+            "bring_up": &l.bring_up,
             "round_trip_s": {"p50": h.quantile(0.5), "p99": h.quantile(0.99), "max": h.max(),
                              "count": h.count()},
             "distributed_clocks": {

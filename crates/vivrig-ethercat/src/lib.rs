@@ -2,10 +2,12 @@
 //! implements the core's `Hardware` interface and knows nothing of the emulator.
 //!
 //! - `master`: the MainDevice, a run's bus start-up, and the bus scan
+//! - `mapping`: where the loop's objects sit in each SubDevice's process data, as it maps them
 //! - `cyclic`: the run loop's hardware over the bus, with its exchange on a thread of its own
 //! - `rt`: real-time priority for the bus threads
 
 pub mod cyclic;
+pub mod mapping;
 pub mod master;
 pub mod rt;
 

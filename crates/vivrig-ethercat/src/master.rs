@@ -1,7 +1,8 @@
 //! The EtherCAT MainDevice on ethercrab: one per process, its receive thread, the bus
-//! start-up for a run (identity checks against the rig file, PDO mapping over CoE, mode 9
-//! set and read back, the drive's limits and watchdog) and the bus scan. The cyclic
-//! exchange of a run is `cyclic`.
+//! start-up for a run (identity checks against the rig file, each SubDevice's PDO mapping
+//! read over CoE and its objects located, remapped where it lacks one and allows it, mode 9
+//! set and polled until in force, the drive's limits and watchdog; PDU timeouts retried and
+//! counted) and the bus scan. The cyclic exchange of a run is `cyclic`.
 
 use std::future::Future;
 use std::sync::Mutex;
@@ -15,6 +16,10 @@ use ethercrab::{
 };
 use futures_lite::future::block_on;
 use vivrig_core::cia402;
+
+use crate::mapping::{
+    self, locate_analog, locate_drive, AnalogLayout, Assignment, DriveLayout, Pdo,
+};
 use vivrig_core::config::EthercatConfig;
 use vivrig_core::Error;
 
@@ -203,29 +208,33 @@ fn scan_bus(iface: &str) -> Result<BusScan, String> {
             let id = sd.identity();
             let (state, code) = sd.status().await.map_err(|e| e.to_string())?;
             let mut pdos = Vec::new();
+            let mut log = BringUp::default();
             for assign in [cia402::RXPDO_ASSIGN, cia402::TXPDO_ASSIGN] {
-                let n: u8 = sd.sdo_read(assign, 0).await.unwrap_or(0);
-                for i in 1..=n {
-                    let pdo: u16 = sd.sdo_read(assign, i).await.map_err(|e| e.to_string())?;
-                    let m: u8 = sd.sdo_read(pdo, 0).await.map_err(|e| e.to_string())?;
-                    let mut entries = Vec::new();
-                    for j in 1..=m {
-                        let e: u32 = sd.sdo_read(pdo, j).await.map_err(|e| e.to_string())?;
-                        entries.push(format!(
-                            "{:#06x}:{:#04x} ({} bits)",
-                            e >> 16,
-                            (e >> 8) & 0xFF,
-                            e & 0xFF
-                        ));
-                    }
+                // a SubDevice without CoE has no assignment object: no PDOs to list
+                if sd.sdo_read::<u8>(assign, 0).await.is_err() {
+                    continue;
+                }
+                let a = read_assignment(&sd, &mut log, sd.name(), assign).await?;
+                for p in a.pdos {
                     pdos.push(ScanPdo {
                         direction: if assign == cia402::RXPDO_ASSIGN {
                             "outputs"
                         } else {
                             "inputs"
                         },
-                        pdo: format!("{pdo:#06x}"),
-                        entries,
+                        pdo: format!("{:#06x}", p.index),
+                        entries: p
+                            .entries
+                            .iter()
+                            .map(|e| {
+                                format!(
+                                    "{:#06x}:{:#04x} ({} bits)",
+                                    e >> 16,
+                                    (e >> 8) & 0xFF,
+                                    e & 0xFF
+                                )
+                            })
+                            .collect(),
                     });
                 }
             }
@@ -251,33 +260,241 @@ fn scan_bus(iface: &str) -> Result<BusScan, String> {
     })
 }
 
+/// Bounded retries of one bring-up exchange that met a PDU timeout: a virtual machine's
+/// scheduling stall or a busy link is not a missing device. Each is counted for the record.
+const PDU_RETRIES: u32 = 4;
+
+fn backoff(attempt: u32) -> Duration {
+    Duration::from_millis(10 << attempt.min(5)) // 20, 40, 80, 160 ms
+}
+
+/// What a bring-up met and did, for the run's record.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct BringUp {
+    /// Exchanges retried after a PDU timeout.
+    pub pdu_retries: u32,
+    /// Whether vivrig wrote its own PDO mapping to the drive (its own lacked an object).
+    pub drive_remapped: bool,
+    pub analog_reassigned: bool,
+    /// The mappings the run used, as the devices listed them.
+    pub drive_outputs: Assignment,
+    pub drive_inputs: Assignment,
+    pub analog_inputs: Assignment,
+    /// Polls of 0x6061 until the drive showed mode 9.
+    pub mode_polls: u32,
+}
+
+/// `$op` (a future made anew each try) awaited, and retried on a PDU timeout with a growing
+/// pause, counted in `$log.pdu_retries`.
+macro_rules! retried {
+    ($log:expr, $op:expr) => {{
+        let mut attempt = 0u32;
+        loop {
+            match $op.await {
+                Err(ethercrab::error::Error::Timeout(_)) if attempt < PDU_RETRIES => {
+                    attempt += 1;
+                    $log.pdu_retries += 1;
+                    std::thread::sleep(backoff(attempt));
+                }
+                r => break r,
+            }
+        }
+    }};
+}
+
+type Sd<'a> = ethercrab::SubDeviceRef<'a, &'a ethercrab::SubDevice>;
+
 async fn sdo<T: ethercrab::EtherCrabWireWrite + Copy>(
-    sd: &ethercrab::SubDeviceRef<'_, impl core::ops::Deref<Target = ethercrab::SubDevice>>,
+    sd: &Sd<'_>,
+    log: &mut BringUp,
     what: &str,
     index: u16,
     sub: u8,
     value: T,
 ) -> Result<(), String> {
-    sd.sdo_write(index, sub, value)
-        .await
+    retried!(log, sd.sdo_write(index, sub, value))
         .map_err(|e| format!("{what}: writing {index:#06x}:{sub} over CoE: {e}"))
 }
 
-/// Bring the bus to OP as the rig file describes it: the group in OP and the working counter
-/// its exchange must return. An error says what did not match.
-pub fn bring_up(
-    cfg: &BusConfig,
-) -> Result<(&'static MainDevice<'static>, OpGroup, u16, DcState), String> {
+/// The PDOs `assign` (0x1C12 or 0x1C13) lists and each one's entries, read over CoE.
+async fn read_assignment(
+    sd: &Sd<'_>,
+    log: &mut BringUp,
+    what: &str,
+    assign: u16,
+) -> Result<Assignment, String> {
+    let read = |i: u16, s: u8, e: ethercrab::error::Error| {
+        format!("{what}: reading {i:#06x}:{s} over CoE: {e}")
+    };
+    let n: u8 = retried!(log, sd.sdo_read(assign, 0)).map_err(|e| read(assign, 0, e))?;
+    let mut pdos = Vec::with_capacity(usize::from(n));
+    for i in 1..=n {
+        let index: u16 = retried!(log, sd.sdo_read(assign, i)).map_err(|e| read(assign, i, e))?;
+        let m: u8 = retried!(log, sd.sdo_read(index, 0)).map_err(|e| read(index, 0, e))?;
+        let mut entries = Vec::with_capacity(usize::from(m));
+        for j in 1..=m {
+            let v: u32 = retried!(log, sd.sdo_read(index, j)).map_err(|e| read(index, j, e))?;
+            entries.push(v);
+        }
+        pdos.push(Pdo { index, entries });
+    }
+    Ok(Assignment { assign, pdos })
+}
+
+/// Write `a` to the device: each PDO's mapping, then the assignment (CiA 301's order: a
+/// count of 0 first, so that a half-written mapping is never in force).
+async fn write_assignment(
+    sd: &Sd<'_>,
+    log: &mut BringUp,
+    what: &str,
+    a: &Assignment,
+    with_mappings: bool,
+) -> Result<(), String> {
+    sdo(sd, log, what, a.assign, 0, 0u8).await?;
+    for (i, p) in a.pdos.iter().enumerate() {
+        if with_mappings {
+            sdo(sd, log, what, p.index, 0, 0u8).await?;
+            for (j, e) in p.entries.iter().enumerate() {
+                sdo(sd, log, what, p.index, j as u8 + 1, *e).await?;
+            }
+            sdo(sd, log, what, p.index, 0, p.entries.len() as u8).await?;
+        }
+        sdo(sd, log, what, a.assign, i as u8 + 1, p.index).await?;
+    }
+    sdo(sd, log, what, a.assign, 0, a.pdos.len() as u8).await
+}
+
+/// The drive's objects as it maps them; where its own mapping lacks one, vivrig's mapping
+/// written and read back; where the drive refuses that, an error naming what is missing.
+async fn map_drive(sd: &Sd<'_>, log: &mut BringUp) -> Result<DriveLayout, String> {
+    let what = "backend.drive";
+    let rx = read_assignment(sd, log, what, cia402::RXPDO_ASSIGN).await?;
+    let tx = read_assignment(sd, log, what, cia402::TXPDO_ASSIGN).await?;
+    let layout = match locate_drive(&rx, &tx) {
+        Ok(l) => {
+            (log.drive_outputs, log.drive_inputs) = (rx, tx);
+            return Ok(l);
+        }
+        Err(why) => why,
+    };
+    let (want_rx, want_tx) = mapping::drive_remap();
+    let refused =
+        |e: String| format!("{what}: {layout}; the drive refuses vivrig's mapping instead ({e})");
+    write_assignment(sd, log, what, &want_rx, true)
+        .await
+        .map_err(refused)?;
+    write_assignment(sd, log, what, &want_tx, true)
+        .await
+        .map_err(refused)?;
+    log.drive_remapped = true;
+    let rx = read_assignment(sd, log, what, cia402::RXPDO_ASSIGN).await?;
+    let tx = read_assignment(sd, log, what, cia402::TXPDO_ASSIGN).await?;
+    let l = locate_drive(&rx, &tx)
+        .map_err(|e| format!("{what}: vivrig's mapping was written, and reads back as: {e}"))?;
+    (log.drive_outputs, log.drive_inputs) = (rx, tx);
+    Ok(l)
+}
+
+/// The terminal's four channels as it maps them; where its assignment lacks one, its four
+/// channel PDOs assigned.
+async fn map_analog(sd: &Sd<'_>, log: &mut BringUp) -> Result<AnalogLayout, String> {
+    let what = "backend.analog";
+    let tx = read_assignment(sd, log, what, cia402::TXPDO_ASSIGN).await?;
+    let why = match locate_analog(&tx) {
+        Ok(l) => {
+            log.analog_inputs = tx;
+            return Ok(l);
+        }
+        Err(why) => why,
+    };
+    let want = Assignment {
+        assign: cia402::TXPDO_ASSIGN,
+        pdos: mapping::analog_remap()
+            .into_iter()
+            .map(|index| Pdo {
+                index,
+                entries: Vec::new(),
+            })
+            .collect(),
+    };
+    write_assignment(sd, log, what, &want, false)
+        .await
+        .map_err(|e| format!("{what}: {why}; the terminal refuses its channel PDOs ({e})"))?;
+    log.analog_reassigned = true;
+    let tx = read_assignment(sd, log, what, cia402::TXPDO_ASSIGN).await?;
+    let l = locate_analog(&tx)
+        .map_err(|e| format!("{what}: its channel PDOs were assigned, and read back as: {e}"))?;
+    log.analog_inputs = tx;
+    Ok(l)
+}
+
+/// How long a drive may take to show the mode asked for in 0x6061; real drives take a few
+/// of their cycles.
+const MODE_TIMEOUT: Duration = Duration::from_secs(1);
+
+/// Mode 9 asked for in 0x6060, and 0x6061 polled until the drive shows it. A drive that
+/// says (0x6502) it has no such mode is refused before.
+async fn set_csv(sd: &Sd<'_>, log: &mut BringUp) -> Result<(), String> {
+    let csv = mapping::mode_name(cia402::CSV);
+    if let Ok(modes) = retried!(log, sd.sdo_read::<u32>(cia402::SUPPORTED_MODES, 0)) {
+        if modes & (1 << (cia402::CSV - 1)) == 0 {
+            return Err(format!(
+                "backend.drive: the drive does not offer {csv} (mode 9): its supported modes \
+                 (0x6502) are {modes:#010x}"
+            ));
+        }
+    }
+    sdo(sd, log, "backend.drive", cia402::MODES, 0, cia402::CSV).await?;
+    let t0 = std::time::Instant::now();
+    loop {
+        let shown: i8 = retried!(log, sd.sdo_read(cia402::MODES_DISPLAY, 0))
+            .map_err(|e| format!("backend.drive: reading the mode in force (0x6061): {e}"))?;
+        log.mode_polls += 1;
+        if shown == cia402::CSV {
+            return Ok(());
+        }
+        if t0.elapsed() >= MODE_TIMEOUT {
+            return Err(format!(
+                "backend.drive: asked for {csv} (mode 9); after {:.1} s the drive still shows \
+                 {} (mode {shown}) in 0x6061",
+                MODE_TIMEOUT.as_secs_f64(),
+                mapping::mode_name(shown)
+            ));
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// A bus brought up for a run.
+pub struct Up {
+    pub md: &'static MainDevice<'static>,
+    pub group: OpGroup,
+    pub expected_wkc: u16,
+    pub dc: DcState,
+    pub drive: DriveLayout,
+    pub analog: AnalogLayout,
+    pub log: BringUp,
+}
+
+/// Bring the bus to OP as the rig file describes it: the group in OP, where each SubDevice
+/// maps the loop's objects, and the working counter its exchange must return. An error says
+/// what did not match.
+pub fn bring_up(cfg: &BusConfig) -> Result<Up, String> {
     let md = maindevice(&cfg.interface, cfg.frame_timeout, cfg.priority)?;
     let cpm = cfg.scaling.counts_per_metre;
-    let (group, dc) = block_on(async {
-        // the first frames of a process can meet a cold receive thread: try the start-up
-        // three times before calling the bus absent
+    let mut log = BringUp::default();
+    let (group, dc, drive_layout, analog_layout) = block_on(async {
+        // the first frames of a process can meet a cold receive thread: the start-up is
+        // retried as every exchange of the bring-up is, before the bus counts as absent
         let mut attempt = 0;
         let group: Group<PreOp> = loop {
             match md.init_single_group(ethercat_now).await {
                 Ok(g) => break g,
-                Err(ethercrab::error::Error::Timeout(_)) if attempt < 2 => attempt += 1,
+                Err(ethercrab::error::Error::Timeout(_)) if attempt < PDU_RETRIES => {
+                    attempt += 1;
+                    log.pdu_retries += 1;
+                    std::thread::sleep(backoff(attempt));
+                }
                 Err(e) => {
                     return Err(format!(
                         "starting the bus on {}: {e} (is the rig powered and cabled to this port?)",
@@ -306,39 +523,13 @@ pub fn bring_up(
         let drive = group
             .subdevice(md, cfg.drive.position)
             .map_err(|e| e.to_string())?;
-        // the PDO mapping this backend reads, set over CoE in PRE-OP
-        sdo(&drive, "drive", 0x1C12, 0, 0u8).await?;
-        sdo(&drive, "drive", 0x1600, 0, 0u8).await?;
-        sdo(&drive, "drive", 0x1600, 1, 0x6040_0010u32).await?;
-        sdo(&drive, "drive", 0x1600, 2, 0x60FF_0020u32).await?;
-        sdo(&drive, "drive", 0x1600, 0, 2u8).await?;
-        sdo(&drive, "drive", 0x1C12, 1, 0x1600u16).await?;
-        sdo(&drive, "drive", 0x1C12, 0, 1u8).await?;
-        sdo(&drive, "drive", 0x1C13, 0, 0u8).await?;
-        sdo(&drive, "drive", 0x1A00, 0, 0u8).await?;
-        for (i, m) in [0x6041_0010u32, 0x6064_0020, 0x606C_0020, 0x603F_0010]
-            .iter()
-            .enumerate()
-        {
-            sdo(&drive, "drive", 0x1A00, i as u8 + 1, *m).await?;
-        }
-        sdo(&drive, "drive", 0x1A00, 0, 4u8).await?;
-        sdo(&drive, "drive", 0x1C13, 1, 0x1A00u16).await?;
-        sdo(&drive, "drive", 0x1C13, 0, 1u8).await?;
-        sdo(&drive, "drive", cia402::MODES, 0, cia402::CSV).await?;
-        let shown: i8 = drive
-            .sdo_read(cia402::MODES_DISPLAY, 0)
-            .await
-            .map_err(|e| format!("drive: reading the mode in force (0x6061): {e}"))?;
-        if shown != cia402::CSV {
-            return Err(format!(
-                "drive: asked for cyclic synchronous velocity (mode 9), the drive shows mode {shown}"
-            ));
-        }
+        let drive_layout = map_drive(&drive, &mut log).await?;
+        set_csv(&drive, &mut log).await?;
         let counts = |v: f64| (v * cpm).round().clamp(0.0, f64::from(u32::MAX)) as u32;
         sdo(
             &drive,
-            "drive",
+            &mut log,
+            "backend.drive",
             cia402::MAX_PROFILE_VELOCITY,
             0,
             counts(cfg.max_velocity),
@@ -346,25 +537,20 @@ pub fn bring_up(
         .await?;
         sdo(
             &drive,
-            "drive",
+            &mut log,
+            "backend.drive",
             cia402::QUICK_STOP_DECEL,
             0,
             counts(cfg.quick_stop_decel),
         )
         .await?;
         let wd = (cfg.watchdog / 100e-6).round().clamp(1.0, 65535.0) as u16;
-        drive
-            .register_write(0x0420u16, wd)
-            .await
-            .map_err(|e| format!("drive: setting the sync-manager watchdog: {e}"))?;
+        retried!(log, drive.register_write(0x0420u16, wd))
+            .map_err(|e| format!("backend.drive: setting the sync-manager watchdog: {e}"))?;
         let analog = group
             .subdevice(md, cfg.analog.position)
             .map_err(|e| e.to_string())?;
-        sdo(&analog, "analog", 0x1C13, 0, 0u8).await?;
-        for n in 0..4u16 {
-            sdo(&analog, "analog", 0x1C13, n as u8 + 1, 0x1A00 + n).await?;
-        }
-        sdo(&analog, "analog", 0x1C13, 0, 4u8).await?;
+        let analog_layout = map_analog(&analog, &mut log).await?;
         let offering: Vec<usize> = group
             .iter(md)
             .enumerate()
@@ -385,7 +571,8 @@ pub fn bring_up(
                 synced: Vec::new(),
                 why_not: Some(why.into()),
             };
-            return Ok((OpGroup::Plain(group.into_op(md).await.map_err(to_op)?), dc));
+            let group = OpGroup::Plain(group.into_op(md).await.map_err(to_op)?);
+            return Ok((group, dc, drive_layout, analog_layout));
         }
         let mut group = group;
         for (i, mut sd) in group.iter_mut(md).enumerate() {
@@ -418,10 +605,10 @@ pub fn bring_up(
             synced: offering,
             why_not: None,
         };
-        Ok((OpGroup::Synced(synced), dc))
+        Ok((OpGroup::Synced(synced), dc, drive_layout, analog_layout))
     })?;
     let mut expected_wkc = 0u16;
-    let (drive_in, analog_in) = with_group!(&group, g => {
+    let sizes = with_group!(&group, g => {
         for sd in g.iter(md) {
             let io = sd.io_raw();
             expected_wkc += if io.outputs().is_empty() { 0 } else { 2 }
@@ -429,15 +616,28 @@ pub fn bring_up(
         }
         let d = g.subdevice(md, cfg.drive.position).map_err(|e| e.to_string())?;
         let a = g.subdevice(md, cfg.analog.position).map_err(|e| e.to_string())?;
-        let dl = d.io_raw().inputs().len();
-        let al = a.io_raw().inputs().len();
-        (dl, al)
+        let (dio, aio) = (d.io_raw(), a.io_raw());
+        (dio.outputs().len(), dio.inputs().len(), aio.inputs().len())
     });
-    if drive_in != 12 || analog_in != 16 {
+    let mapped = (
+        drive_layout.out_bytes,
+        drive_layout.in_bytes,
+        analog_layout.in_bytes,
+    );
+    if sizes != mapped {
         return Err(format!(
-            "the bus maps {drive_in} input bytes for the drive and {analog_in} for the analog terminal; \
-             this backend needs 12 and 16"
+            "the bus maps {} output and {} input bytes for the drive and {} for the analog \
+             terminal; their PDO mappings say {}, {} and {}",
+            sizes.0, sizes.1, sizes.2, mapped.0, mapped.1, mapped.2
         ));
     }
-    Ok((md, group, expected_wkc, dc))
+    Ok(Up {
+        md,
+        group,
+        expected_wkc,
+        dc,
+        drive: drive_layout,
+        analog: analog_layout,
+        log,
+    })
 }

@@ -4,6 +4,7 @@ EtherCAT bus, with what the bus must hold and how its counts and volts become SI
 
 from __future__ import annotations
 
+from enum import StrEnum
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -35,7 +36,15 @@ class SubDevice(_B):
 # the emulated devices' identities (crates/vivrig-emulator/src/devices.rs)
 EMULATED_VENDOR = 0x0F1D
 EMULATED_DRIVE = 0x0402_0009
+EMULATED_FIXED_PDO_DRIVE = 0x0402_0109
 EMULATED_ANALOG = 0x0031_0004
+
+
+class EmulatedDrive(StrEnum):
+    """The drive `vivrig bus emulate` presents (crates/vivrig-emulator/src/devices.rs)."""
+
+    remappable = "remappable"
+    fixed_pdo = "fixed-pdo"
 
 
 class EthercatBackend(_B):

@@ -12,7 +12,7 @@ from vivrig.errors import ConfigError
 from vivrig.runtime.experiment import RunRequest
 
 if TYPE_CHECKING:
-    from vivrig._core_types import EmulatorConfig
+    from vivrig._core_types import DriveProfile, EmulatorConfig
 
 FAULT_KINDS = {
     "drive_fault": "code",
@@ -54,8 +54,11 @@ def bus_of(L: RunRequest) -> EthercatBackend:
     return b
 
 
-def emulator_config(L: RunRequest, faults: list[dict[str, Any]] | None = None) -> EmulatorConfig:
-    """The emulator's configuration. Its twin's delay is the rig's `loop.delay_s` less the one
+def emulator_config(
+    L: RunRequest, faults: list[dict[str, Any]] | None = None, drive: DriveProfile = "remappable"
+) -> EmulatorConfig:
+    """The emulator's configuration, presenting the `drive` profile (`remappable` or
+    `fixed_pdo`). Its twin's delay is the rig's `loop.delay_s` less the one
     control period the bus itself adds (docs/bus.md, Timing), so the loop sees the rig file's
     delay."""
     from vivrig.runtime.configure import configure, controller_for
@@ -77,6 +80,7 @@ def emulator_config(L: RunRequest, faults: list[dict[str, Any]] | None = None) -
                     "volts_per_unit": list(b.volts_per_unit)},
         "max_velocity": b.max_velocity_m_s, "quick_stop_decel": b.quick_stop_decel_m_s2,
         "faults": faults or [], "clock": "frames" if b.exchange == "lockstep" else "wall",
+        "drive": drive,
     })  # fmt: skip
 
 

@@ -34,5 +34,6 @@ def main() -> None:
     try:
         app()
     except VivrigError as e:
-        err_console.print(Text.assemble(("error:", "bold red"), f" {e}"), highlight=False)
+        # one line, never folded by rich: a path in it stays whole to copy (the terminal wraps)
+        err_console.print(Text.assemble(("error:", "bold red"), f" {e}"), highlight=False, soft_wrap=True)
         raise SystemExit(exit_codes.USAGE) from None

@@ -6,16 +6,17 @@ import json
 import signal
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, cast
 
 import typer
 from rich.table import Table
 
+from vivrig.bus.config import EmulatedDrive
 from vivrig.cli.app import console
 from vivrig.errors import ConfigError
 
 if TYPE_CHECKING:
-    from vivrig._core_types import BusScan
+    from vivrig._core_types import BusScan, DriveProfile
 
 bus_app = typer.Typer(no_args_is_help=True, help="The EtherCAT bus: emulate a rig's SubDevices, scan a bus.")
 
@@ -29,6 +30,14 @@ def emulate_cmd(
         typer.Option("--fault", help="inject KIND@T[:ARG], T after the drive is enabled [s]; repeatable"),
     ] = None,
     set_: Annotated[list[str] | None, typer.Option("--set", help="override a dotted key")] = None,
+    drive: Annotated[
+        EmulatedDrive,
+        typer.Option(
+            "--drive",
+            help="the drive presented: remappable (vivrig's own) or fixed-pdo (read-only PDOs "
+            "in another order and size, slow to change modes; product 0x04020109)",
+        ),
+    ] = EmulatedDrive.remappable,
 ) -> None:
     """Serve the rig's drive and analog terminal on IFACE with the twin as their load, until
     interrupted. Events print as JSON lines."""
@@ -40,7 +49,8 @@ def emulate_cmd(
     L = load_experiment(find(experiment), set_ or [])
     faults = [parse_fault(f) for f in fault or []]
     try:
-        emu = _core.BusEmulator(iface, emulator_config(L, faults))
+        profile = cast("DriveProfile", drive.value.replace("-", "_"))
+        emu = _core.BusEmulator(iface, emulator_config(L, faults, profile))
     except (ValueError, RuntimeError) as e:
         raise ConfigError(f"bus emulator on {iface}: {e}") from None
     stop = {"now": False}

@@ -103,24 +103,43 @@ class BackendConfigRigFree(TypedDict):
     y0: float
 
 
+SdoType = Literal["u8", "i8", "u16", "i16", "u32", "i32"]
+
+
+class StartupSdo(TypedDict):
+    """One object the rig file has written at start-up, as every commercial MainDevice allows
+    (a drive's current limit, a filter, a terminal's filter setting)."""
+
+    index: int
+    sub: int
+    type: SdoType
+    value: int
+
+
 class Expected(TypedDict):
     """A SubDevice the rig file expects at a position on the bus."""
 
     position: int
     product: int
+    startup: NotRequired[list[StartupSdo]]
     vendor: int
+
+
+DriveMode = Literal["csv"] | Literal["csp"]
 
 
 SensorChannel = Literal["y", "x", "lift_a", "lift_b", "drag", "u"]
 
 
 class Scaling(TypedDict):
-    """The rig's scaling: counts per metre of the drive's position, and for each analog input (in
-    order, 1 to 4) the sensor channel it carries and its sensitivity in volts per SI unit (V/N
-    for forces, V/(m/s) for the carriage speed)."""
+    """The rig's scaling: the drive's position units per metre and its velocity units per m/s
+    (drives scale the two apart; its acceleration units are velocity units per second), and
+    for each analog input (in order, 1 to 4) the sensor channel it carries and its sensitivity
+    in volts per SI unit (V/N for forces, V/(m/s) for the carriage speed)."""
 
     channels: list[SensorChannel]
     counts_per_metre: float
+    velocity_counts_per_metre_per_second: float
     volts_per_unit: list[float]
 
 
@@ -137,6 +156,7 @@ class BackendConfigEthercat(TypedDict):
     kind: Literal["ethercat"]
     lockstep: bool
     max_velocity: float
+    mode: NotRequired[DriveMode]
     quick_stop_decel: float
     scaling: Scaling
     watchdog: float

@@ -252,16 +252,22 @@ def test_a_scan_of_an_empty_link_says_nothing_answered(link):
     assert "error:" in r.stderr and "Traceback" not in r.stderr
 
 
-
-
-def on_the_fixed_pdo_drive(experiment: Path, folder: Path) -> Path:
-    """`experiment` with its rig file naming the emulator's fixed-PDO drive."""
+def with_rig(experiment: Path, folder: Path, *edits: tuple[str, str]) -> Path:
+    """`experiment` beside a copy of the bus rig file with each (old, new) text replaced."""
     folder.mkdir(parents=True, exist_ok=True)
-    rig = BUS_RIG.read_text().replace("product = 0x04020009", f"product = {EMULATED_FIXED_PDO_DRIVE:#010x}")
-    assert f"{EMULATED_FIXED_PDO_DRIVE:#010x}" in rig
+    rig = BUS_RIG.read_text()
+    for old, new in edits:
+        assert old in rig, old
+        rig = rig.replace(old, new)
     (folder / "rig.toml").write_text(rig)
     (folder / experiment.name).write_text(experiment.read_text())
     return folder / experiment.name
+
+
+def on_the_fixed_pdo_drive(experiment: Path, folder: Path, *edits: tuple[str, str]) -> Path:
+    """`experiment` with its rig file naming the emulator's fixed-PDO drive."""
+    product = ("product = 0x04020009", f"product = {EMULATED_FIXED_PDO_DRIVE:#010x}")
+    return with_rig(experiment, folder, product, *edits)
 
 
 def pdo_indices(assignment: dict) -> list[int]:
@@ -307,6 +313,15 @@ def test_a_pluck_over_the_bus_decays_as_the_same_pluck_on_the_in_process_twin(em
         assert pdo_indices(up["drive_outputs"]) == [0x1601]
         assert pdo_indices(up["drive_inputs"]) == [0x1A01, 0x1A02]
         assert up["mode_polls"] >= 2  # 40 frames to change modes: 0x6061 polled until it showed 9
+    # 0x1C32/0x1C33 at the 1 ms cycle: on SYNC0 where the device supports it; the fixed-PDO
+    # drive says (0x1C32:04) it synchronises on the SM event only
+    sm = {
+        (p["subdevice"], p["object"]): (p["sync_mode"], p["cycle_time_ns"])
+        for p in up["sync_manager_parameters"]
+    }
+    drive_mode = 2 if drive == "remappable" else 1
+    assert sm == {("drive", 0x1C32): (drive_mode, 1_000_000), ("drive", 0x1C33): (drive_mode, 1_000_000),
+                  ("analog", 0x1C33): (2, 1_000_000)}  # fmt: skip
 
     exp = twin_counterpart(BUS_PLUCK, tmp_path)
     twin = run(experiment(exp, duration_s=14.0), tmp_path / "twin.h5")
@@ -320,6 +335,71 @@ def test_a_pluck_over_the_bus_decays_as_the_same_pluck_on_the_in_process_twin(em
     # holds on a loaded 2-core machine (benchmarks/run.py bus gives the spread)
     assert abs(d_bus.zeta - d_twin.zeta) < 1e-3
     assert abs(d_bus.omega_d / d_twin.omega_d - 1.0) < 0.005
+
+
+def test_csp_with_the_drives_own_velocity_scale_and_a_start_up_sdo_moves_as_the_twin(emulator, tmp_path):
+    """Mode 8: the loop integrates its velocity command into the target position. The drive's
+    velocity unit set 20 times coarser than its position unit per second (1e5 per m/s against
+    2e6 per m): were either side to use the position scale for velocities, the pluck would
+    move 20 times too far or too little. The drive's default mapping has no 0x607A, so vivrig
+    remaps it; a start-up SDO (the quick-stop option code) is written and read back."""
+    from vivrig.analysis import analyze_decay, load_record
+    from vivrig.api import experiment, run
+    from vivrig.bus.emulate import twin_counterpart
+
+    pluck = with_rig(
+        BUS_PLUCK,
+        tmp_path / "rig",
+        ('kind = "ethercat"', 'kind = "ethercat"\nmode = "csp"\nvelocity_counts_per_m_s = 1.0e5'),
+        (
+            "product = 0x04020009",
+            'product = 0x04020009\nstartup = [{index = 0x605A, type = "i16", value = 1}]',
+        ),
+    )
+    emulator(pluck)
+    r = bus_run(pluck, tmp_path / "bus.h5", "duration_s=10")
+    timing = timing_of(tmp_path / "bus.h5")
+    assert r.returncode == 0 and "verdict aborted" not in r.stdout, (r.stdout, r.stderr, timing["fault"])
+    up = timing["bus"]["bring_up"]
+    assert up["drive_remapped"] and up["drive_outputs"]["pdos"][0]["entries"] == [0x6040_0010, 0x607A_0020]
+    assert up["startup_written"] == 1
+    bus = load_record(tmp_path / "bus.h5")
+    twin = run(experiment(twin_counterpart(pluck, tmp_path), duration_s=10.0), tmp_path / "twin.h5")
+    assert twin.verdict != "aborted"
+    d_bus = analyze_decay(bus, after_s=bus.extra["release_s"])
+    d_twin = analyze_decay(load_record(tmp_path / "twin.h5"), after_s=bus.extra["release_s"])
+    print(f"CSP pluck ζ: bus {d_bus.zeta:.5f}, twin {d_twin.zeta:.5f}; ω_d: bus {d_bus.omega_d:.4f}, "
+          f"twin {d_twin.omega_d:.4f} rad/s")  # fmt: skip
+    assert abs(d_bus.zeta - d_twin.zeta) < 1e-3
+    assert abs(d_bus.omega_d / d_twin.omega_d - 1.0) < 0.005
+
+
+def test_a_drive_that_cannot_carry_the_mode_and_a_start_up_sdo_it_refuses_are_named(emulator, tmp_path):
+    """CSP on the fixed-PDO drive: its RxPDO has no target position and its mapping is
+    read-only; then a start-up SDO into a read-only object of the other drive. Each run stops
+    before any motion with the object named."""
+    csp = on_the_fixed_pdo_drive(
+        BUS_PLUCK, tmp_path / "fixed", ('kind = "ethercat"', 'kind = "ethercat"\nmode = "csp"')
+    )
+    e = emulator(BUS_PLUCK, drive="fixed-pdo")
+    r = bus_run(csp, tmp_path / "csp.h5", "duration_s=4")
+    err = " ".join(r.stderr.split())
+    assert r.returncode != 0 and "Traceback" not in err, err
+    assert "do not carry 0x607A (target position, 32 bits)" in err and "refuses vivrig's mapping" in err, err
+    e.stop()
+    bad = with_rig(
+        BUS_PLUCK,
+        tmp_path / "startup",
+        (
+            "product = 0x04020009",
+            'product = 0x04020009\nstartup = [{index = 0x6041, type = "u16", value = 5}]',
+        ),
+    )
+    emulator(BUS_PLUCK)
+    r = bus_run(bad, tmp_path / "startup.h5", "duration_s=4")
+    err = " ".join(r.stderr.split())
+    assert r.returncode != 0 and "Traceback" not in err, err
+    assert "backend.drive.startup[0] (0x6041:0 U16 = 5): writing it over CoE" in err, err
 
 
 def test_a_drive_another_master_left_without_an_object_is_remapped_and_a_strict_drive_refuses_bad_sdos(
@@ -480,7 +560,8 @@ def test_each_bus_fault_ends_in_a_controlled_stop_with_its_reason_and_the_data_k
 ):
     emulator(experiment, fault)
     out = tmp_path / "fault.h5"
-    bus_run(experiment, out, "duration_s=6")
+    r = bus_run(experiment, out, "duration_s=6")
+    assert out.is_file(), (r.returncode, r.stdout, r.stderr)
     with h5py.File(out, "r") as f:
         assert f.attrs["verdict"] == "aborted"
         t = f["channels/t"][...]

@@ -33,6 +33,10 @@ def test_the_twin_is_the_default_backend_and_the_bus_rig_reads_back():
     )
 
 
+def _drive_with_startup(**sdo):
+    return {"drive": {"position": 0, "vendor": 1, "product": 2, "startup": [{"index": 0x605A, **sdo}]}}
+
+
 @pytest.mark.parametrize(
     ("change", "named"),
     [
@@ -46,12 +50,35 @@ def test_the_twin_is_the_default_backend_and_the_bus_rig_reads_back():
         ({"kind": "canopen"}, "backend"),
         ({"drive": {"position": 1, "vendor": 1, "product": 2}}, "must differ"),
         ({"speed": 3}, "speed"),
+        ({"mode": "cst"}, "mode"),
+        ({"velocity_counts_per_m_s": 0.0}, "velocity_counts_per_m_s"),
+        (_drive_with_startup(type="u8", value=300), "value 300 does not fit u8; allowed 0 to 255"),
+        (_drive_with_startup(type="f32", value=1), "type"),
     ],
 )
 def test_a_bad_backend_table_names_the_key_and_what_is_allowed(change, named):
     with pytest.raises(ConfigError) as err:
         rig_from_dict(_bus_rig(**change), source="rig.toml")
     assert named in str(err.value) and "rig.toml" in str(err.value)
+
+
+def test_the_core_gets_each_scale_the_mode_and_the_start_up_sdos_as_the_rig_file_states_them():
+    from vivrig.bus.config import EthercatBackend
+    from vivrig.runtime.configure import ethercat_backend
+    from vivrig.runtime.experiment import RunRequest
+
+    b = rig_from_dict(_bus_rig()).backend
+    assert isinstance(b, EthercatBackend) and b.velocity_scale == b.counts_per_m == 2.0e6  # unstated
+    startup = [{"index": 0x605A, "sub": 0, "type": "i16", "value": -1}]
+    d = _bus_rig(mode="csp", velocity_counts_per_m_s=1.0e5)
+    d["backend"]["drive"] = {**d["backend"]["drive"], "startup": startup}
+    pluck = find("vcta-bus/pluck.toml")
+    L = RunRequest(read_toml(pluck), str(pluck), d, "rig.toml")
+    core = ethercat_backend(L).model_dump()
+    assert core["mode"] == "csp"
+    assert core["scaling"]["counts_per_metre"] == 2.0e6
+    assert core["scaling"]["velocity_counts_per_metre_per_second"] == 1.0e5
+    assert list(core["drive"]["startup"]) == startup and core["analog"]["startup"] == ()
 
 
 def test_faults_parse_and_a_wrong_one_says_the_syntax():

@@ -17,8 +17,10 @@ pub const REVISION: u32 = 0x0001_0000;
 pub use vivrig_core::cia402::{
     AI_ERROR, AI_OVERRANGE, AI_TOGGLE, AI_UNDERRANGE, CONTROLWORD, CSV, ERROR_CODE,
     MAX_PROFILE_VELOCITY, MODES, MODES_DISPLAY, POSITION_ACTUAL, QUICK_STOP_DECEL,
-    QUICK_STOP_OPTION, STATUSWORD, SUPPORTED_MODES, TARGET_VELOCITY, VELOCITY_ACTUAL,
+    QUICK_STOP_OPTION, STATUSWORD, SUPPORTED_MODES, TARGET_POSITION, TARGET_VELOCITY,
+    VELOCITY_ACTUAL,
 };
+pub use vivrig_core::cia402::{CSP, ERROR_REGISTER, SM_INPUT_PARAMETER, SM_OUTPUT_PARAMETER};
 /// Bytes of the analog terminal's inputs per channel: status word, then the value.
 pub const ANALOG_CHANNELS: usize = 4;
 
@@ -94,6 +96,36 @@ pub enum DriveProfile {
     /// mode display) and 0x1A02 (position, velocity), 13 bytes in all; its assignment and
     /// mappings are read-only, and it takes `MODE_SWITCH_FRAMES` frames to change modes.
     FixedPdo,
+}
+
+impl DriveProfile {
+    /// 0x6502: bit m − 1 for each mode m the drive has. The remappable drive has CSP (8) and
+    /// CSV (9); the fixed-PDO drive CSV alone.
+    pub fn supported_modes(self) -> u32 {
+        match self {
+            DriveProfile::Remappable => (1 << (CSV - 1)) | (1 << (CSP - 1)),
+            DriveProfile::FixedPdo => 1 << (CSV - 1),
+        }
+    }
+
+    pub fn has_mode(self, mode: i8) -> bool {
+        (1..=32).contains(&mode) && self.supported_modes() & (1 << (mode - 1)) != 0
+    }
+}
+
+/// The sync-manager parameter objects (ETG.1020): subindex 1 the synchronisation type (0 free
+/// run, 1 SM event, 2 DC SYNC0; writable in PRE-OP), 2 the cycle time [ns], 3 the shift
+/// time, 4 the types supported (bit 0 free run, bit 1 SM event, bits 2–3 = 01 SYNC0), 5 the
+/// shortest cycle time [ns].
+fn sync_manager_parameters(d: &mut Dictionary, objects: &[u16], supported: u16) {
+    for &index in objects {
+        d.insert(index, 0, &[5], Access::ReadOnly, false);
+        d.insert(index, 1, &1u16.to_le_bytes(), Access::PreOp, false);
+        d.insert(index, 2, &0u32.to_le_bytes(), Access::PreOp, false);
+        d.insert(index, 3, &0u32.to_le_bytes(), Access::ReadOnly, false);
+        d.insert(index, 4, &supported.to_le_bytes(), Access::ReadOnly, false);
+        d.insert(index, 5, &125_000u32.to_le_bytes(), Access::ReadOnly, false);
+    }
 }
 
 /// Frames the fixed-PDO drive takes to show a new mode in 0x6061 (a real drive takes a few
@@ -280,11 +312,29 @@ pub fn drive(
         true,
     );
     d.insert(
+        TARGET_POSITION,
+        0,
+        &0i32.to_le_bytes(),
+        Access::ReadWrite,
+        true,
+    );
+    d.insert(
         SUPPORTED_MODES,
         0,
-        &(1u32 << 8).to_le_bytes(),
+        &profile.supported_modes().to_le_bytes(),
         Access::ReadOnly,
         false,
+    );
+    d.insert(ERROR_REGISTER, 0, &[0], Access::ReadOnly, true);
+    // the fixed-PDO drive has no DC synchronisation of its own application: it says so
+    let sync_types = match profile {
+        DriveProfile::Remappable => 0x0007,
+        DriveProfile::FixedPdo => 0x0003,
+    };
+    sync_manager_parameters(
+        &mut d,
+        &[SM_OUTPUT_PARAMETER, SM_INPUT_PARAMETER],
+        sync_types,
     );
     let bytes = |pdos: &[Pdo]| -> u16 {
         pdos.iter()
@@ -326,6 +376,7 @@ pub fn analog(serial: u32) -> DeviceImage {
         .collect();
     let mut d = Dictionary::default();
     common(&mut d, &identity, 0x0000_0000, &[], &tx, Access::PreOp);
+    sync_manager_parameters(&mut d, &[SM_INPUT_PARAMETER], 0x0007);
     for n in 0..ANALOG_CHANNELS as u16 {
         d.insert(0x6000 + 0x10 * n, 0, &[0x11], Access::ReadOnly, false);
         d.insert(
@@ -432,7 +483,8 @@ impl Cia402 {
     }
 
     /// One drive cycle of length `dt` [s]: the controlword's command, then the velocity to
-    /// apply. `target` [m/s] counts only in operation enabled, in mode 9, with the ESC in OP.
+    /// apply. `target` [m/s] counts only in operation enabled, in mode 9 or 8 (there the
+    /// step of the target position this cycle), with the ESC in OP.
     pub fn cycle(&mut self, cw: u16, mode: i8, target: f64, esc_op: bool, m: &Motion) -> f64 {
         use DsState::*;
         let Motion { dt, decel, vmax } = *m;
@@ -478,7 +530,7 @@ impl Cia402 {
             }
         };
         self.v_applied = match self.state {
-            OperationEnabled if mode == CSV => target.clamp(-vmax, vmax),
+            OperationEnabled if mode == CSV || mode == CSP => target.clamp(-vmax, vmax),
             OperationEnabled => 0.0,
             QuickStopActive | FaultReactionActive => ramp(self.v_applied),
             // without torque the twin's motor still needs a command; zero is a held brake

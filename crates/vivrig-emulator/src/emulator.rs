@@ -112,8 +112,16 @@ impl EmulatorConfig {
     fn check(&self) -> Result<(), String> {
         let cfg = self;
         let s = &cfg.scaling;
-        if !(s.counts_per_metre > 0.0 && s.counts_per_metre.is_finite()) {
-            return Err("scaling.counts_per_metre must be > 0".into());
+        for (name, v) in [
+            ("counts_per_metre", s.counts_per_metre),
+            (
+                "velocity_counts_per_metre_per_second",
+                s.velocity_counts_per_metre_per_second,
+            ),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(format!("scaling.{name} must be > 0"));
+            }
         }
         if s.volts_per_unit
             .iter()
@@ -182,6 +190,8 @@ pub struct Emulator {
     /// The mode last asked for in 0x6060, and the frames since it was.
     mode_asked: u8,
     mode_frames: u32,
+    /// The target position (0x607A) of the last drive cycle, for CSP's steps.
+    last_position_target: Option<i32>,
     pub stats: EmulatorStats,
     scratch: Vec<(usize, usize)>,
 }
@@ -191,9 +201,9 @@ const ADC_FULL_SCALE: f64 = 10.0;
 impl Emulator {
     pub fn new(cfg: &EmulatorConfig) -> Result<Self, Error> {
         let twin = cfg.run.twin()?;
-        let cpm = cfg.scaling.counts_per_metre;
-        let vmax_counts = (cfg.max_velocity * cpm).round().min(f64::from(u32::MAX)) as u32;
-        let decel_counts = (cfg.quick_stop_decel * cpm)
+        let vel = cfg.scaling.velocity_counts_per_metre_per_second;
+        let vmax_counts = (cfg.max_velocity * vel).round().min(f64::from(u32::MAX)) as u32;
+        let decel_counts = (cfg.quick_stop_decel * vel)
             .round()
             .min(f64::from(u32::MAX)) as u32;
         let d = devices::drive(cfg.drive, 1, vmax_counts, decel_counts);
@@ -232,6 +242,7 @@ impl Emulator {
             drive_profile: cfg.drive,
             mode_asked: 0,
             mode_frames: 0,
+            last_position_target: None,
             stats: EmulatorStats::default(),
             scratch: Vec::with_capacity(16),
         };
@@ -364,8 +375,17 @@ impl Emulator {
         let dict = &d.dict;
         let cw = dict.u32(devices::CONTROLWORD, 0).unwrap_or(0) as u16;
         let mode = dict.u32(devices::MODES, 0).unwrap_or(0) as u8 as i8;
-        let target = f64::from(dict.u32(devices::TARGET_VELOCITY, 0).unwrap_or(0) as i32)
-            / self.scaling.counts_per_metre;
+        // in CSP the drive moves by its target position's step each cycle
+        let position_target = dict.u32(devices::TARGET_POSITION, 0).unwrap_or(0) as i32;
+        let step =
+            position_target.wrapping_sub(self.last_position_target.unwrap_or(position_target));
+        self.last_position_target = Some(position_target);
+        let target = if mode == devices::CSP {
+            f64::from(step) / self.scaling.counts_per_metre / self.period
+        } else {
+            f64::from(dict.u32(devices::TARGET_VELOCITY, 0).unwrap_or(0) as i32)
+                / self.scaling.velocity_counts_per_metre_per_second
+        };
         let esc_op = d.state() == esc::OP;
         let before = self.cia.state;
         let motion = devices::Motion {
@@ -407,8 +427,8 @@ impl Emulator {
         }
     }
 
-    /// The mode in force (0x6061): the one asked for in 0x6060 if the drive has it (only
-    /// mode 9), else none. The remappable drive shows an SDO write of 0x6060 at once; the
+    /// The mode in force (0x6061): the one asked for in 0x6060 if the drive has it (0x6502),
+    /// else none. The remappable drive shows an SDO write of 0x6060 at once; the
     /// fixed-PDO drive after `MODE_SWITCH_FRAMES` frames, keeping the old mode meanwhile.
     fn show_mode(&mut self) -> u8 {
         let d = &mut self.drive.dict;
@@ -421,7 +441,11 @@ impl Emulator {
         if !settled {
             return d.u32(devices::MODES_DISPLAY, 0).unwrap_or(0) as u8;
         }
-        let display = if mode as i8 == devices::CSV { mode } else { 0 };
+        let display = if self.drive_profile.has_mode(mode as i8) {
+            mode
+        } else {
+            0
+        };
         d.set_u32(devices::MODES_DISPLAY, 0, u32::from(display));
         display
     }
@@ -429,12 +453,13 @@ impl Emulator {
     fn latch_inputs(&mut self) {
         let s = self.twin_read();
         let cpm = self.scaling.counts_per_metre;
+        let vel_scale = self.scaling.velocity_counts_per_metre_per_second;
         let vel = (s.y - self.y_prev) / self.period;
         self.y_prev = s.y;
         let display = self.show_mode();
         let d = &mut self.drive.dict;
         let sw = self.cia.state.statusword()
-            | if self.cia.state == DsState::OperationEnabled && display as i8 == devices::CSV {
+            | if self.cia.state == DsState::OperationEnabled && display != 0 {
                 0x1000
             } else {
                 0
@@ -448,9 +473,15 @@ impl Emulator {
         d.set_u32(
             devices::VELOCITY_ACTUAL,
             0,
-            (vel * cpm).round() as i64 as i32 as u32,
+            (vel * vel_scale).round() as i64 as i32 as u32,
         );
         d.set_u32(devices::ERROR_CODE, 0, u32::from(self.cia.error_code));
+        // 0x1001 bit 0: a generic error is present while the drive holds an error code
+        d.set_u32(
+            devices::ERROR_REGISTER,
+            0,
+            u32::from(self.cia.error_code != 0),
+        );
         self.drive.pack_inputs();
         if !self.analog_stale {
             self.toggle = !self.toggle;

@@ -20,6 +20,7 @@ use ethercrab::MainDevice;
 use futures_lite::future::block_on;
 use vivrig_core::channels::Sensors;
 use vivrig_core::cia402::{AI_ERROR, AI_TOGGLE, SW_FAULT};
+use vivrig_core::config::ethercat::DriveMode;
 use vivrig_core::config::EthercatConfig;
 use vivrig_core::hardware::{BusCounters, FaultKind, Hardware, HardwareFault};
 use vivrig_core::timing::Histogram;
@@ -155,7 +156,7 @@ fn bus_thread(
             if let Ok(d) = g.subdevice(md, cfg.drive.position) {
                 let mut o = d.outputs_raw_mut();
                 if o.len() >= dl.out_bytes {
-                    let (cw, tv) = (dl.controlword, dl.target_velocity);
+                    let (cw, tv) = (dl.controlword, dl.target);
                     o[cw..cw + 2].copy_from_slice(&(out as u16).to_le_bytes());
                     o[tv..tv + 4].copy_from_slice(&((out >> 16) as u32).to_le_bytes());
                     if let Some(m) = dl.mode {
@@ -267,7 +268,11 @@ pub struct EthercatBackend {
     error_code: u16,
     analog: [(u16, i16); 4],
     controlword: u16,
+    /// The velocity command in the drive's velocity units.
     target: i32,
+    /// In CSP, the target position [position units]: the velocity commands integrated, from
+    /// where the drive stood when it was enabled.
+    target_position: f64,
     fault: Option<HardwareFault>,
     /// Where the drive should be: the commands sent, integrated in time (the drive's time
     /// passes with the wall clock's, as the loop's does).
@@ -309,6 +314,7 @@ impl EthercatBackend {
             analog: [(0, 0); 4],
             controlword: 0,
             target: 0,
+            target_position: 0.0,
             fault: None,
             y_integrated: 0.0,
             y_history: vec![0.0; delay_whole + 2],
@@ -327,9 +333,23 @@ impl EthercatBackend {
     }
 
     /// Ask for one exchange with the outputs as they stand.
-    fn request(&self) {
+    /// Ask for one exchange with the outputs as they stand. In CSP each exchange carries the
+    /// target position one period of the velocity command on: the drive's cycle follows its
+    /// target's steps as it would the velocity itself.
+    fn request(&mut self) {
+        let sc = &self.cfg.scaling;
+        let target = match self.cfg.mode {
+            DriveMode::Csv => self.target,
+            DriveMode::Csp => {
+                self.target_position += f64::from(self.target)
+                    / sc.velocity_counts_per_metre_per_second
+                    * self.cfg.period
+                    * sc.counts_per_metre;
+                self.target_position.round() as i32
+            }
+        };
         let l = self.link();
-        let word = u64::from(self.controlword) | (u64::from(self.target as u32) << 16);
+        let word = u64::from(self.controlword) | (u64::from(target as u32) << 16);
         l.sh.outputs.store(word, Ordering::Release);
         l.sh.requests.fetch_add(1, Ordering::AcqRel);
         l.waker.unpark();
@@ -493,6 +513,8 @@ impl Hardware for EthercatBackend {
         }
         self.command_until(0x0006, 0x21, "ready to switch on")?;
         self.command_until(0x0007, 0x23, "switched on")?;
+        // in CSP the drive takes the target as it is enabled: where it stands, not a jump
+        self.target_position = f64::from(self.position);
         self.command_until(0x000F, 0x27, "operation enabled")?;
         self.fault = None;
         self.y_integrated = self.y();
@@ -509,8 +531,9 @@ impl Hardware for EthercatBackend {
         // rate (at least the supervisor's emergency braking, so inside its travel margin),
         // hold it still for a moment, then shut down
         if self.controlword == 0x000F {
-            let step =
-                self.cfg.quick_stop_decel * self.cfg.period * self.cfg.scaling.counts_per_metre;
+            let step = self.cfg.quick_stop_decel
+                * self.cfg.period
+                * self.cfg.scaling.velocity_counts_per_metre_per_second;
             let step = step.max(1.0);
             while self.target != 0 {
                 let v = f64::from(self.target);
@@ -559,7 +582,7 @@ impl Hardware for EthercatBackend {
 
     fn write(&mut self, v_cmd: &Axes) -> Result<(), HardwareFault> {
         let v = v_cmd[0];
-        self.target = (v * self.cfg.scaling.counts_per_metre).round() as i32;
+        self.target = (v * self.cfg.scaling.velocity_counts_per_metre_per_second).round() as i32;
         if self.controlword != 0x0002 {
             self.controlword = 0x000F;
         }

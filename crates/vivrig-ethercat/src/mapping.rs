@@ -8,6 +8,7 @@
 //! pure functions of what the device said, so every refusal is tested without a bus.
 
 use vivrig_core::cia402;
+use vivrig_core::config::ethercat::DriveMode;
 
 /// One PDO as its mapping object lists it: entries as CoE writes them,
 /// `index << 16 | subindex << 8 | bits` (index 0: a gap of `bits`).
@@ -135,7 +136,8 @@ impl Assignment {
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct DriveLayout {
     pub controlword: usize,
-    pub target_velocity: usize,
+    /// The target: velocity (0x60FF) in CSV, position (0x607A) in CSP; 32 bits either way.
+    pub target: usize,
     /// Modes of operation (0x6060), where the drive maps it: the loop writes the mode there
     /// every cycle, since the PDO overrides what an SDO set.
     pub mode: Option<usize>,
@@ -149,14 +151,27 @@ pub struct DriveLayout {
     pub in_bytes: usize,
 }
 
-/// The drive's objects in its RxPDOs (`rx`) and TxPDOs (`tx`). Required: controlword and
-/// target velocity out; statusword, position actual and error code in. The rest is used
-/// where it is mapped.
-pub fn locate_drive(rx: &Assignment, tx: &Assignment) -> Result<DriveLayout, String> {
+/// The mode's target object and its name.
+fn target_of(mode: DriveMode) -> (u16, &'static str) {
+    match mode {
+        DriveMode::Csv => (cia402::TARGET_VELOCITY, "target velocity"),
+        DriveMode::Csp => (cia402::TARGET_POSITION, "target position"),
+    }
+}
+
+/// The drive's objects in its RxPDOs (`rx`) and TxPDOs (`tx`) for a run in `mode`.
+/// Required: controlword and the mode's target out; statusword, position actual and error
+/// code in. The rest is used where it is mapped.
+pub fn locate_drive(
+    rx: &Assignment,
+    tx: &Assignment,
+    mode: DriveMode,
+) -> Result<DriveLayout, String> {
     let (o, i) = ("outputs", "inputs");
+    let (target, target_name) = target_of(mode);
     Ok(DriveLayout {
         controlword: rx.require(cia402::CONTROLWORD, 16, "controlword", o)?,
-        target_velocity: rx.require(cia402::TARGET_VELOCITY, 32, "target velocity", o)?,
+        target: rx.require(target, 32, target_name, o)?,
         mode: rx.optional(cia402::MODES, 8, "modes of operation")?,
         statusword: tx.require(cia402::STATUSWORD, 16, "statusword", i)?,
         position: tx.require(cia402::POSITION_ACTUAL, 32, "position actual value", i)?,
@@ -169,15 +184,15 @@ pub fn locate_drive(rx: &Assignment, tx: &Assignment) -> Result<DriveLayout, Str
 }
 
 /// The mapping vivrig writes where a drive's own lacks an object and lets itself be remapped:
-/// RxPDO 0x1600 and TxPDO 0x1A00.
-pub fn drive_remap() -> (Assignment, Assignment) {
+/// RxPDO 0x1600 (controlword, the mode's target) and TxPDO 0x1A00.
+pub fn drive_remap(mode: DriveMode) -> (Assignment, Assignment) {
     let e = |index: u16, bits: u32| (u32::from(index) << 16) | bits;
     (
         Assignment {
             assign: cia402::RXPDO_ASSIGN,
             pdos: vec![Pdo {
                 index: 0x1600,
-                entries: vec![e(cia402::CONTROLWORD, 16), e(cia402::TARGET_VELOCITY, 32)],
+                entries: vec![e(cia402::CONTROLWORD, 16), e(target_of(mode).0, 32)],
             }],
         },
         Assignment {
@@ -297,9 +312,9 @@ mod tests {
 
     #[test]
     fn vivrigs_own_mapping_puts_each_object_where_the_cyclic_code_always_had_it() {
-        let (rx, tx) = drive_remap();
-        let l = locate_drive(&rx, &tx).unwrap();
-        assert_eq!((l.controlword, l.target_velocity, l.mode), (0, 2, None));
+        let (rx, tx) = drive_remap(DriveMode::Csv);
+        let l = locate_drive(&rx, &tx, DriveMode::Csv).unwrap();
+        assert_eq!((l.controlword, l.target, l.mode), (0, 2, None));
         assert_eq!(
             (l.statusword, l.position, l.velocity, l.error_code),
             (0, 2, Some(6), 10)
@@ -327,9 +342,9 @@ mod tests {
                 },
             ],
         };
-        let l = locate_drive(&rx, &tx).unwrap();
+        let l = locate_drive(&rx, &tx, DriveMode::Csv).unwrap();
         assert_eq!(
-            (l.controlword, l.mode, l.target_velocity, l.out_bytes),
+            (l.controlword, l.mode, l.target, l.out_bytes),
             (0, Some(2), 3, 7)
         );
         assert_eq!(
@@ -341,9 +356,9 @@ mod tests {
 
     #[test]
     fn a_missing_object_is_named_with_the_pdos_that_lack_it() {
-        let (rx, _) = drive_remap();
+        let (rx, _) = drive_remap(DriveMode::Csv);
         let tx = one(0x1C13, 0x1A00, &[e(0x6041, 0, 16), e(0x6064, 0, 32)]);
-        let err = locate_drive(&rx, &tx).unwrap_err();
+        let err = locate_drive(&rx, &tx, DriveMode::Csv).unwrap_err();
         assert!(
             err.contains("do not carry 0x603F (error code, 16 bits)"),
             "{err}"
@@ -356,9 +371,9 @@ mod tests {
 
     #[test]
     fn a_wrong_size_and_an_object_off_a_byte_are_refused_by_name() {
-        let (_, tx) = drive_remap();
+        let (_, tx) = drive_remap(DriveMode::Csv);
         let rx = one(0x1C12, 0x1600, &[e(0x6040, 0, 16), e(0x60FF, 0, 16)]);
-        let err = locate_drive(&rx, &tx).unwrap_err();
+        let err = locate_drive(&rx, &tx, DriveMode::Csv).unwrap_err();
         assert!(
             err.contains("0x60FF:0 (target velocity) with 16 bits; it has 32"),
             "{err}"
@@ -368,11 +383,24 @@ mod tests {
             0x1600,
             &[e(0, 0, 4), e(0x6040, 0, 16), e(0x60FF, 0, 32)],
         );
-        let err = locate_drive(&rx, &tx).unwrap_err();
+        let err = locate_drive(&rx, &tx, DriveMode::Csv).unwrap_err();
         assert!(
             err.contains("at bit 4 of the process data, not on a byte"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn csp_needs_the_target_position_where_csv_needs_the_target_velocity() {
+        let (rx, tx) = drive_remap(DriveMode::Csv);
+        let err = locate_drive(&rx, &tx, DriveMode::Csp).unwrap_err();
+        assert!(
+            err.contains("do not carry 0x607A (target position, 32 bits)"),
+            "{err}"
+        );
+        let (rx, tx) = drive_remap(DriveMode::Csp);
+        assert_eq!(rx.pdos[0].entries[1], 0x607A_0020);
+        assert_eq!(locate_drive(&rx, &tx, DriveMode::Csp).unwrap().target, 2);
     }
 
     #[test]

@@ -20,6 +20,7 @@ use vivrig_core::cia402;
 use crate::mapping::{
     self, locate_analog, locate_drive, AnalogLayout, Assignment, DriveLayout, Pdo,
 };
+use vivrig_core::config::ethercat::{DriveMode, SdoType, StartupSdo};
 use vivrig_core::config::EthercatConfig;
 use vivrig_core::Error;
 
@@ -280,8 +281,21 @@ pub struct BringUp {
     pub drive_outputs: Assignment,
     pub drive_inputs: Assignment,
     pub analog_inputs: Assignment,
-    /// Polls of 0x6061 until the drive showed mode 9.
+    /// Polls of 0x6061 until the drive showed the mode asked for.
     pub mode_polls: u32,
+    /// Start-up SDOs written and read back.
+    pub startup_written: u32,
+    pub sync_manager_parameters: Vec<SmParameters>,
+}
+
+/// A sync-manager parameter object (0x1C32/0x1C33) as a bring-up left it.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct SmParameters {
+    pub subdevice: String,
+    pub object: u16,
+    /// 0 free run, 1 synchronous with the SM event, 2 DC SYNC0 (ETG.1020).
+    pub sync_mode: u16,
+    pub cycle_time_ns: u32,
 }
 
 /// `$op` (a future made anew each try) awaited, and retried on a PDU timeout with a growing
@@ -366,18 +380,18 @@ async fn write_assignment(
 
 /// The drive's objects as it maps them; where its own mapping lacks one, vivrig's mapping
 /// written and read back; where the drive refuses that, an error naming what is missing.
-async fn map_drive(sd: &Sd<'_>, log: &mut BringUp) -> Result<DriveLayout, String> {
+async fn map_drive(sd: &Sd<'_>, log: &mut BringUp, mode: DriveMode) -> Result<DriveLayout, String> {
     let what = "backend.drive";
     let rx = read_assignment(sd, log, what, cia402::RXPDO_ASSIGN).await?;
     let tx = read_assignment(sd, log, what, cia402::TXPDO_ASSIGN).await?;
-    let layout = match locate_drive(&rx, &tx) {
+    let layout = match locate_drive(&rx, &tx, mode) {
         Ok(l) => {
             (log.drive_outputs, log.drive_inputs) = (rx, tx);
             return Ok(l);
         }
         Err(why) => why,
     };
-    let (want_rx, want_tx) = mapping::drive_remap();
+    let (want_rx, want_tx) = mapping::drive_remap(mode);
     let refused =
         |e: String| format!("{what}: {layout}; the drive refuses vivrig's mapping instead ({e})");
     write_assignment(sd, log, what, &want_rx, true)
@@ -389,7 +403,7 @@ async fn map_drive(sd: &Sd<'_>, log: &mut BringUp) -> Result<DriveLayout, String
     log.drive_remapped = true;
     let rx = read_assignment(sd, log, what, cia402::RXPDO_ASSIGN).await?;
     let tx = read_assignment(sd, log, what, cia402::TXPDO_ASSIGN).await?;
-    let l = locate_drive(&rx, &tx)
+    let l = locate_drive(&rx, &tx, mode)
         .map_err(|e| format!("{what}: vivrig's mapping was written, and reads back as: {e}"))?;
     (log.drive_outputs, log.drive_inputs) = (rx, tx);
     Ok(l)
@@ -432,37 +446,131 @@ async fn map_analog(sd: &Sd<'_>, log: &mut BringUp) -> Result<AnalogLayout, Stri
 /// of their cycles.
 const MODE_TIMEOUT: Duration = Duration::from_secs(1);
 
-/// Mode 9 asked for in 0x6060, and 0x6061 polled until the drive shows it. A drive that
+/// The mode asked for in 0x6060, and 0x6061 polled until the drive shows it. A drive that
 /// says (0x6502) it has no such mode is refused before.
-async fn set_csv(sd: &Sd<'_>, log: &mut BringUp) -> Result<(), String> {
-    let csv = mapping::mode_name(cia402::CSV);
+async fn set_mode(sd: &Sd<'_>, log: &mut BringUp, mode: DriveMode) -> Result<(), String> {
+    let want = match mode {
+        DriveMode::Csv => cia402::CSV,
+        DriveMode::Csp => cia402::CSP,
+    };
+    let name = mapping::mode_name(want);
     if let Ok(modes) = retried!(log, sd.sdo_read::<u32>(cia402::SUPPORTED_MODES, 0)) {
-        if modes & (1 << (cia402::CSV - 1)) == 0 {
+        if modes & (1 << (want - 1)) == 0 {
             return Err(format!(
-                "backend.drive: the drive does not offer {csv} (mode 9): its supported modes \
-                 (0x6502) are {modes:#010x}"
+                "backend.drive: the drive does not offer {name} (mode {want}): its supported \
+                 modes (0x6502) are {modes:#010x}"
             ));
         }
     }
-    sdo(sd, log, "backend.drive", cia402::MODES, 0, cia402::CSV).await?;
+    sdo(sd, log, "backend.drive", cia402::MODES, 0, want).await?;
     let t0 = std::time::Instant::now();
     loop {
         let shown: i8 = retried!(log, sd.sdo_read(cia402::MODES_DISPLAY, 0))
             .map_err(|e| format!("backend.drive: reading the mode in force (0x6061): {e}"))?;
         log.mode_polls += 1;
-        if shown == cia402::CSV {
+        if shown == want {
             return Ok(());
         }
         if t0.elapsed() >= MODE_TIMEOUT {
             return Err(format!(
-                "backend.drive: asked for {csv} (mode 9); after {:.1} s the drive still shows \
-                 {} (mode {shown}) in 0x6061",
+                "backend.drive: asked for {name} (mode {want}); after {:.1} s the drive still \
+                 shows {} (mode {shown}) in 0x6061",
                 MODE_TIMEOUT.as_secs_f64(),
                 mapping::mode_name(shown)
             ));
         }
         std::thread::sleep(Duration::from_millis(5));
     }
+}
+
+/// The rig file's start-up SDOs for one SubDevice, each written and read back; an error names
+/// the entry (`backend.<role>.startup[i]`) and what the device said.
+async fn write_startup(
+    sd: &Sd<'_>,
+    log: &mut BringUp,
+    role: &str,
+    list: &[StartupSdo],
+) -> Result<(), String> {
+    for (i, e) in list.iter().enumerate() {
+        let what = format!(
+            "backend.{role}.startup[{i}] ({:#06x}:{} {:?} = {})",
+            e.index, e.sub, e.data_type, e.value
+        );
+        if !e.data_type.fits(e.value) {
+            return Err(format!("{what}: the value does not fit the type"));
+        }
+        // each type written and read back at its own size, as the device checks it
+        macro_rules! typed {
+            ($t:ty) => {{
+                let v = e.value as $t; // in range: checked above
+                retried!(log, sd.sdo_write(e.index, e.sub, v))
+                    .map_err(|err| format!("{what}: writing it over CoE: {err}"))?;
+                retried!(log, sd.sdo_read::<$t>(e.index, e.sub))
+                    .map(i64::from)
+                    .map_err(|err| format!("{what}: reading it back over CoE: {err}"))?
+            }};
+        }
+        let read = match e.data_type {
+            SdoType::U8 => typed!(u8),
+            SdoType::I8 => typed!(i8),
+            SdoType::U16 => typed!(u16),
+            SdoType::I16 => typed!(i16),
+            SdoType::U32 => typed!(u32),
+            SdoType::I32 => typed!(i32),
+        };
+        if read != e.value {
+            return Err(format!("{what}: written, and reads back as {read}"));
+        }
+        log.startup_written += 1;
+    }
+    Ok(())
+}
+
+/// The sync-manager parameters (0x1C32 outputs, 0x1C33 inputs; ETG.1020) where the SubDevice
+/// offers them: synchronisation with SYNC0 where it runs on it (2), else with the SM event
+/// (1), as far as it says it supports (subindex 4), and the cycle time [ns]. What each ended
+/// with is recorded; a SubDevice without them runs on the SM event as ever.
+async fn set_sync_manager_parameters(
+    sd: &Sd<'_>,
+    log: &mut BringUp,
+    role: &str,
+    on_sync0: bool,
+    period: Duration,
+) -> Result<(), String> {
+    let objects: &[u16] = if role == "drive" {
+        &[cia402::SM_OUTPUT_PARAMETER, cia402::SM_INPUT_PARAMETER]
+    } else {
+        &[cia402::SM_INPUT_PARAMETER]
+    };
+    for &index in objects {
+        if sd.sdo_read::<u8>(index, 0).await.is_err() {
+            continue; // not offered
+        }
+        let what = format!("backend.{role}: {index:#06x}");
+        let supported: Option<u16> = retried!(log, sd.sdo_read(index, 4)).ok();
+        // bit 1: synchronous with the SM event; bits 2–3 = 01: DC SYNC0
+        let dc = supported.is_none_or(|s| s & 0x0C == 0x04);
+        let sm = supported.is_none_or(|s| s & 0x02 != 0);
+        let mode: u16 = if on_sync0 && dc {
+            2
+        } else if sm {
+            1
+        } else {
+            0
+        };
+        sdo(sd, log, &what, index, 1, mode).await?;
+        let ns = u32::try_from(period.as_nanos()).unwrap_or(u32::MAX);
+        sdo(sd, log, &what, index, 2, ns).await?;
+        let shown: u16 = retried!(log, sd.sdo_read(index, 1))
+            .map_err(|e| format!("{what}: reading 1 back: {e}"))?;
+        log.sync_manager_parameters.push(SmParameters {
+            subdevice: role.to_string(),
+            object: index,
+            sync_mode: shown,
+            cycle_time_ns: ns,
+        });
+    }
+    Ok(())
 }
 
 /// A bus brought up for a run.
@@ -481,7 +589,7 @@ pub struct Up {
 /// what did not match.
 pub fn bring_up(cfg: &BusConfig) -> Result<Up, String> {
     let md = maindevice(&cfg.interface, cfg.frame_timeout, cfg.priority)?;
-    let cpm = cfg.scaling.counts_per_metre;
+    let vel = cfg.scaling.velocity_counts_per_metre_per_second;
     let mut log = BringUp::default();
     let (group, dc, drive_layout, analog_layout) = block_on(async {
         // the first frames of a process can meet a cold receive thread: the start-up is
@@ -503,7 +611,7 @@ pub fn bring_up(cfg: &BusConfig) -> Result<Up, String> {
                 }
             }
         };
-        for (role, want) in [("drive", cfg.drive), ("analog", cfg.analog)] {
+        for (role, want) in [("drive", &cfg.drive), ("analog", &cfg.analog)] {
             let sd = group.subdevice(md, want.position).map_err(|_| {
                 format!(
                     "backend.{role}.position = {}: the bus has {} SubDevice(s)",
@@ -523,9 +631,11 @@ pub fn bring_up(cfg: &BusConfig) -> Result<Up, String> {
         let drive = group
             .subdevice(md, cfg.drive.position)
             .map_err(|e| e.to_string())?;
-        let drive_layout = map_drive(&drive, &mut log).await?;
-        set_csv(&drive, &mut log).await?;
-        let counts = |v: f64| (v * cpm).round().clamp(0.0, f64::from(u32::MAX)) as u32;
+        let drive_layout = map_drive(&drive, &mut log, cfg.mode).await?;
+        write_startup(&drive, &mut log, "drive", &cfg.drive.startup).await?;
+        set_mode(&drive, &mut log, cfg.mode).await?;
+        // the velocity limit in velocity units, the deceleration in velocity units per second
+        let counts = |v: f64| (v * vel).round().clamp(0.0, f64::from(u32::MAX)) as u32;
         sdo(
             &drive,
             &mut log,
@@ -551,6 +661,7 @@ pub fn bring_up(cfg: &BusConfig) -> Result<Up, String> {
             .subdevice(md, cfg.analog.position)
             .map_err(|e| e.to_string())?;
         let analog_layout = map_analog(&analog, &mut log).await?;
+        write_startup(&analog, &mut log, "analog", &cfg.analog.startup).await?;
         let offering: Vec<usize> = group
             .iter(md)
             .enumerate()
@@ -559,6 +670,24 @@ pub fn bring_up(cfg: &BusConfig) -> Result<Up, String> {
             .filter(|(_, sd)| sd.dc_support().enhanced())
             .map(|(i, _)| i)
             .collect();
+        let period = Duration::from_secs_f64(cfg.period);
+        let on_sync0 = |pos: usize| cfg.distributed_clocks && offering.contains(&pos);
+        set_sync_manager_parameters(
+            &drive,
+            &mut log,
+            "drive",
+            on_sync0(cfg.drive.position),
+            period,
+        )
+        .await?;
+        set_sync_manager_parameters(
+            &analog,
+            &mut log,
+            "analog",
+            on_sync0(cfg.analog.position),
+            period,
+        )
+        .await?;
         let to_op = |e: ethercrab::error::Error| format!("taking the bus to OP: {e}");
         if !cfg.distributed_clocks || offering.is_empty() {
             let why = if cfg.distributed_clocks {
@@ -580,7 +709,6 @@ pub fn bring_up(cfg: &BusConfig) -> Result<Up, String> {
                 sd.set_dc_sync(DcSync::Sync0);
             }
         }
-        let period = Duration::from_secs_f64(cfg.period);
         let synced = group
             .into_pre_op_pdi(md)
             .await

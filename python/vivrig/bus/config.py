@@ -4,7 +4,6 @@ EtherCAT bus, with what the bus must hold and how its counts and volts become SI
 
 from __future__ import annotations
 
-from enum import StrEnum
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -24,13 +23,45 @@ class TwinBackend(_B):
     kind: Literal["twin"] = "twin"
 
 
+# each CoE type a start-up SDO may have, and its range
+SDO_TYPES = {
+    "u8": (0, 2**8 - 1),
+    "i8": (-(2**7), 2**7 - 1),
+    "u16": (0, 2**16 - 1),
+    "i16": (-(2**15), 2**15 - 1),
+    "u32": (0, 2**32 - 1),
+    "i32": (-(2**31), 2**31 - 1),
+}
+
+
+class StartupSdo(_B):
+    """One object written at start-up in PRE-OP, after the mapping, and read back, as every
+    commercial MainDevice allows (a current limit, a filter setting)."""
+
+    index: Annotated[int, Field(ge=0x1000, le=0xFFFF)]
+    sub: Annotated[int, Field(ge=0, le=255)] = 0
+    type: Literal["u8", "i8", "u16", "i16", "u32", "i32"]
+    value: int
+
+    @model_validator(mode="after")
+    def _fits(self) -> StartupSdo:
+        lo, hi = SDO_TYPES[self.type]
+        if not lo <= self.value <= hi:
+            raise ValueError(
+                f"startup {self.index:#06x}:{self.sub}: value {self.value} does not fit {self.type}; "
+                f"allowed {lo} to {hi}"
+            )
+        return self
+
+
 class SubDevice(_B):
-    """One SubDevice the rig needs: its position on the bus (0 next to the MainDevice) and
-    the identity its SII must show."""
+    """One SubDevice the rig needs: its position on the bus (0 next to the MainDevice), the
+    identity its SII must show, and the SDOs written to it at start-up."""
 
     position: Annotated[int, Field(ge=0, le=7)]
     vendor: Annotated[int, Field(ge=0, lt=2**32)]
     product: Annotated[int, Field(ge=0, lt=2**32)]
+    startup: tuple[StartupSdo, ...] = ()
 
 
 # the emulated devices' identities (crates/vivrig-emulator/src/devices.rs)
@@ -40,21 +71,25 @@ EMULATED_FIXED_PDO_DRIVE = 0x0402_0109
 EMULATED_ANALOG = 0x0031_0004
 
 
-class EmulatedDrive(StrEnum):
-    """The drive `vivrig bus emulate` presents (crates/vivrig-emulator/src/devices.rs)."""
-
-    remappable = "remappable"
-    fixed_pdo = "fixed-pdo"
-
-
 class EthercatBackend(_B):
-    """A CiA 402 drive in mode 9 and a 4-channel ±10 V input terminal on one EtherCAT bus."""
+    """A CiA 402 drive in mode 9 (CSV) or 8 (CSP) and a 4-channel ±10 V input terminal on one
+    EtherCAT bus."""
 
     kind: Literal["ethercat"]
     interface: str = Field(min_length=1, description="network interface of the bus")
     drive: SubDevice = SubDevice(position=0, vendor=EMULATED_VENDOR, product=EMULATED_DRIVE)
     analog: SubDevice = SubDevice(position=1, vendor=EMULATED_VENDOR, product=EMULATED_ANALOG)
     counts_per_m: Positive = Field(description="drive position units per metre of slide travel")
+    velocity_counts_per_m_s: Positive | None = Field(
+        None,
+        description="drive velocity units per m/s (0x60FF, 0x606C, 0x607F; its deceleration 0x6085 in "
+        "these per second); default counts_per_m, a drive whose velocity unit is a position unit per s",
+    )
+    mode: Literal["csv", "csp"] = Field(
+        "csv",
+        description="csv: the loop's velocity command is the target (mode 9); csp: it is integrated "
+        "into the target position (mode 8)",
+    )
     channels: tuple[SensorName, SensorName, SensorName, SensorName] = Field(
         ("lift_a", "lift_b", "drag", "u"), description="the sensor channel each input carries, in order"
     )
@@ -84,6 +119,11 @@ class EthercatBackend(_B):
         description="async: the loop never waits for its frame; lockstep: each tick waits for it "
         "(rehearsals on an emulated drive, which then cycles on frames)",
     )
+
+    @property
+    def velocity_scale(self) -> float:
+        """The drive's velocity units per m/s: as stated, else its position units per second."""
+        return self.velocity_counts_per_m_s if self.velocity_counts_per_m_s is not None else self.counts_per_m
 
     @model_validator(mode="after")
     def _channels(self) -> EthercatBackend:

@@ -76,7 +76,8 @@ def emulator_config(
     cfg = configure(twin, controller_for(L), twin=True).config.to_core()
     return cast("EmulatorConfig", {
         "run": cfg,
-        "scaling": {"counts_per_metre": b.counts_per_m, "channels": list(b.channels),
+        "scaling": {"counts_per_metre": b.counts_per_m,
+                    "velocity_counts_per_metre_per_second": b.velocity_scale, "channels": list(b.channels),
                     "volts_per_unit": list(b.volts_per_unit)},
         "max_velocity": b.max_velocity_m_s, "quick_stop_decel": b.quick_stop_decel_m_s2,
         "faults": faults or [], "clock": "frames" if b.exchange == "lockstep" else "wall",

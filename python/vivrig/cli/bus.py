@@ -5,18 +5,25 @@ from __future__ import annotations
 import json
 import signal
 import time
+from enum import StrEnum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, cast
 
 import typer
 from rich.table import Table
 
-from vivrig.bus.config import EmulatedDrive
 from vivrig.cli.app import console
 from vivrig.errors import ConfigError
 
 if TYPE_CHECKING:
     from vivrig._core_types import BusScan, DriveProfile
+
+class EmulatedDrive(StrEnum):
+    """The drive `vivrig bus emulate` presents (crates/vivrig-emulator/src/devices.rs)."""
+
+    remappable = "remappable"
+    fixed_pdo = "fixed-pdo"
+
 
 bus_app = typer.Typer(no_args_is_help=True, help="The EtherCAT bus: emulate a rig's SubDevices, scan a bus.")
 

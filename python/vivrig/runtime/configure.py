@@ -246,6 +246,7 @@ def ethercat_backend(L: RunRequest) -> cc.EthercatBackend:
     """The rig file's `[backend]` as the core's MainDevice takes it. An e-stop goes through the
     drive's own quick stop, so that ramp must brake at least as hard as the supervisor's hardest
     planned braking, or a stop could end beyond the hard travel: refused."""
+    from vivrig.bus.config import SubDevice
     from vivrig.bus.emulate import bus_of
 
     b, sv = bus_of(L), L.exp.supervisor
@@ -256,11 +257,17 @@ def ethercat_backend(L: RunRequest) -> cc.EthercatBackend:
             f"drive's quick stop would brake less hard than the supervisor plans; allowed: >= "
             f"{sv.emergency_decel_m_s2:g} m/s²"
         )
-    ident = lambda s: cc.SubDevice(position=s.position, vendor=s.vendor, product=s.product)  # noqa: E731
+
+    def ident(s: SubDevice) -> cc.SubDevice:
+        startup = tuple(cc.StartupSdo(**e.model_dump()) for e in s.startup)
+        return cc.SubDevice(position=s.position, vendor=s.vendor, product=s.product, startup=startup)
+
     return cc.EthercatBackend(
         interface=b.interface, drive=ident(b.drive), analog=ident(b.analog),
-        scaling=cc.Scaling(counts_per_metre=b.counts_per_m, channels=b.channels,
-                           volts_per_unit=b.volts_per_unit),
+        scaling=cc.Scaling(counts_per_metre=b.counts_per_m,
+                           velocity_counts_per_metre_per_second=b.velocity_scale,
+                           channels=b.channels, volts_per_unit=b.volts_per_unit),
+        mode=b.mode,
         max_velocity=b.max_velocity_m_s, quick_stop_decel=b.quick_stop_decel_m_s2, watchdog=b.watchdog_s,
         wkc_limit=b.wkc_limit, frame_timeout=b.frame_timeout_s, following_window=b.following_window_m,
         delay=L.rig.loop.delay_s, lockstep=b.exchange == "lockstep", distributed_clocks=b.distributed_clocks,

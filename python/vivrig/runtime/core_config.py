@@ -227,14 +227,23 @@ class RigFreeBackend(_M):
     fluid: Fluid
 
 
+class StartupSdo(_M):
+    index: int
+    sub: int
+    type: Literal["u8", "i8", "u16", "i16", "u32", "i32"]
+    value: int
+
+
 class SubDevice(_M):
     position: int
     vendor: int
     product: int
+    startup: tuple[StartupSdo, ...] = ()
 
 
 class Scaling(_M):
     counts_per_metre: float
+    velocity_counts_per_metre_per_second: float
     channels: tuple[SensorName, SensorName, SensorName, SensorName]
     volts_per_unit: tuple[float, float, float, float]
 
@@ -254,6 +263,7 @@ class EthercatBackend(_M):
     delay: float
     lockstep: bool
     distributed_clocks: bool
+    mode: Literal["csv", "csp"] = "csv"
 
 
 Backend = Annotated[TwinBackend | RigFreeBackend | EthercatBackend, Field(discriminator="kind")]

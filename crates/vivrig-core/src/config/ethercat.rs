@@ -8,21 +8,78 @@ use serde::Deserialize;
 use crate::channels::SensorChannel;
 
 /// A SubDevice the rig file expects at a position on the bus.
-#[derive(Clone, Copy, Debug, Deserialize, schemars::JsonSchema)]
+#[derive(Clone, Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Expected {
     pub position: usize,
     pub vendor: u32,
     pub product: u32,
+    /// Written in PRE-OP, in order, after the mapping, and each read back.
+    #[serde(default)]
+    pub startup: Vec<StartupSdo>,
 }
 
-/// The rig's scaling: counts per metre of the drive's position, and for each analog input (in
-/// order, 1 to 4) the sensor channel it carries and its sensitivity in volts per SI unit (V/N
-/// for forces, V/(m/s) for the carriage speed).
+/// The CoE data types a start-up SDO may have.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum SdoType {
+    U8,
+    I8,
+    U16,
+    I16,
+    U32,
+    I32,
+}
+
+impl SdoType {
+    /// Whether `value` is within the type's range (a value outside is refused, never wrapped).
+    pub fn fits(self, value: i64) -> bool {
+        use SdoType::*;
+        let (lo, hi): (i64, i64) = match self {
+            U8 => (0, u8::MAX.into()),
+            I8 => (i8::MIN.into(), i8::MAX.into()),
+            U16 => (0, u16::MAX.into()),
+            I16 => (i16::MIN.into(), i16::MAX.into()),
+            U32 => (0, u32::MAX.into()),
+            I32 => (i32::MIN.into(), i32::MAX.into()),
+        };
+        (lo..=hi).contains(&value)
+    }
+}
+
+/// One object the rig file has written at start-up, as every commercial MainDevice allows
+/// (a drive's current limit, a filter, a terminal's filter setting).
+#[derive(Clone, Copy, Debug, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StartupSdo {
+    pub index: u16,
+    pub sub: u8,
+    #[serde(rename = "type")]
+    pub data_type: SdoType,
+    pub value: i64,
+}
+
+/// The drive's mode of operation for a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum DriveMode {
+    /// Cyclic synchronous velocity (mode 9): the loop's velocity command is the target.
+    #[default]
+    Csv,
+    /// Cyclic synchronous position (mode 8): the loop integrates its velocity command into
+    /// the target position.
+    Csp,
+}
+
+/// The rig's scaling: the drive's position units per metre and its velocity units per m/s
+/// (drives scale the two apart; its acceleration units are velocity units per second), and
+/// for each analog input (in order, 1 to 4) the sensor channel it carries and its sensitivity
+/// in volts per SI unit (V/N for forces, V/(m/s) for the carriage speed).
 #[derive(Clone, Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scaling {
     pub counts_per_metre: f64,
+    pub velocity_counts_per_metre_per_second: f64,
     pub channels: [SensorChannel; 4],
     pub volts_per_unit: [f64; 4],
 }
@@ -54,4 +111,20 @@ pub struct EthercatConfig {
     pub lockstep: bool,
     /// Run SYNC0 at the control period on every SubDevice that offers distributed clocks.
     pub distributed_clocks: bool,
+    /// The drive's mode of operation.
+    #[serde(default)]
+    pub mode: DriveMode,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_start_up_value_outside_its_types_range_is_refused_not_wrapped() {
+        assert!(SdoType::I8.fits(-128) && !SdoType::I8.fits(128));
+        assert!(SdoType::U8.fits(255) && !SdoType::U8.fits(256));
+        assert!(SdoType::U16.fits(0) && !SdoType::U16.fits(-1));
+        assert!(SdoType::U32.fits(u32::MAX.into()) && !SdoType::I32.fits(1 << 31));
+    }
 }

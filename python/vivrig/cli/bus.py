@@ -18,6 +18,7 @@ from vivrig.errors import ConfigError
 if TYPE_CHECKING:
     from vivrig._core_types import BusScan, DriveProfile
 
+
 class EmulatedDrive(StrEnum):
     """The drive `vivrig bus emulate` presents (crates/vivrig-emulator/src/devices.rs)."""
 

@@ -25,6 +25,9 @@ bus       plucks over the emulated EtherCAT bus (a veth pair in a network namesp
           emulator in its own process, the loop on ethercrab) against the same pluck on the
           in-process twin: ζ and ω_d of each, their spread over the runs, and the bus's round
           trips and folded exchanges. Needs root (docs/bus.md).
+bus-bringup
+          100 bring-ups in a row (`vivrig bus commission`, half on each emulated drive) with
+          both cores kept busy: failures and PDU retries counted. Needs root (docs/bus.md).
 veth      raw-socket round trips over the veth pair the bus tests use (an echo in the namespace,
           5 000 frames at 1.25 kHz), with the sender at ordinary priority, at SCHED_FIFO 80,
           and at SCHED_FIFO 80 with the kernel's ksoftirqd threads raised to SCHED_FIFO 95: what
@@ -732,6 +735,59 @@ def bench_bus(runs: int = 5, duration: float = 14.0) -> dict:
     return out
 
 
+def bench_bus_bringup(count: int | None = None) -> dict:
+    """Bring-ups in a row on the emulated bus while two busy processes keep both cores loaded:
+    each a `vivrig bus commission` of its own process (the bus brought up, the drive mapped,
+    its mode polled, enabled, moved 2 mm and back, brought down), on each emulated drive in
+    turn. Counts the ones that failed and the PDU timeouts retried (VIVRIG_BRINGUPS, 100 by
+    default)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from vivrig.bus.vlink import VirtualLink
+    from vivrig.shipped import find
+
+    count = count or int(os.environ.get("VIVRIG_BRINGUPS", "100"))
+    vivrig = str(Path(sys.executable).parent / "vivrig")
+    burn = [sys.executable, "-c", "while True: pass"]
+    hogs = [subprocess.Popen(burn) for _ in range(os.cpu_count() or 2)]
+    failures: list[str] = []
+    retries = polls = 0
+    t0 = time.perf_counter()
+    try:
+        with VirtualLink("vivrig") as link:
+            for drive in ("remappable", "fixed-pdo"):
+                argv = [vivrig, "bus", "emulate", link.sub_end, str(find("vcta-bus/pluck.toml")),
+                        "--drive", drive]  # fmt: skip
+                emu = subprocess.Popen(link.in_namespace(["nice", "-n", "-15", *argv]),
+                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+                time.sleep(4.0)
+                try:
+                    for _ in range(count // 2):
+                        cmd = [vivrig, "bus", "commission", link.main_end, "--counts-per-m", "2e6",
+                               "--move-m", "0.002", "--json"]  # fmt: skip
+                        r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+                        if r.returncode != 0:
+                            failures.append(f"{drive}: {(r.stdout + r.stderr).strip()[-300:]}")
+                            continue
+                        rep = json.loads(r.stdout)
+                        retries += rep["pdu_retries"]
+                        polls += rep["mode_polls"]
+                finally:
+                    emu.terminate()
+                    emu.wait(30)
+    finally:
+        for h in hogs:
+            h.kill()
+            h.wait()
+    return {
+        "bring_ups": 2 * (count // 2), "failed": len(failures), "failures": failures[:5],
+        "pdu_retries": retries, "mode_polls": polls, "wall_s": time.perf_counter() - t0,
+        "load": f"{len(hogs)} busy processes",
+    }  # fmt: skip
+
+
 def bench_bus_identify(repeats: int = 3) -> dict:
     """`vivrig calibrate` over the emulated bus on a rig whose truth differs from its file
     (delay 3.75 + 1 ms, M_c 7.8 kg, 30 Hz; no backlash), then `auto` from the identified rig in
@@ -908,6 +964,7 @@ if __name__ == "__main__":
         "monitor": bench_monitor,
         "soak": bench_soak,
         "bus": bench_bus,
+        "bus-bringup": bench_bus_bringup,
         "bus-identify": bench_bus_identify,
         "veth": bench_veth,
         "structures": bench_structures,

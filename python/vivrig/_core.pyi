@@ -10,6 +10,8 @@ from numpy.typing import NDArray
 from vivrig._core_types import (
     BusScan,
     ChannelRow,
+    CommissionConfig,
+    CommissionReport,
     EmulatorConfig,
     EmulatorStats,
     LatencyReport,
@@ -26,6 +28,7 @@ __all__ = [
     "BusEmulator",
     "Runner",
     "__version__",
+    "bus_commission",
     "bus_scan",
     "latency_test",
     "linear_structure_sections",
@@ -73,6 +76,7 @@ class BusEmulator:
 def sosfilt(sos: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]: ...
 def require_stable(sos: NDArray[np.float64]) -> None: ...
 def bus_scan(iface: str) -> BusScan: ...
+def bus_commission(config: CommissionConfig) -> CommissionReport: ...
 def latency_test(period: float, duration: float, priority: int) -> LatencyReport: ...
 def stop_distance(v: float, decel: float, lag: float, period: float) -> float: ...
 def linear_structure_sections(

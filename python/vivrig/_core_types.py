@@ -501,8 +501,10 @@ class OutcomeRecord(TypedDict):
 class LiveTiming(TypedDict):
     """The loop's timing while it runs, as the last publication left it."""
 
+    bus_emergencies: NotRequired[int]
     bus_frames: NotRequired[int]
     bus_frames_lost: NotRequired[int]
+    bus_last_emergency: NotRequired[str | None]
     bus_wkc_errors: NotRequired[int]
     compute_p50_s: float
     compute_p99_s: float
@@ -622,6 +624,7 @@ class EmulatorStats(TypedDict):
     """What the emulator saw, for its report at the end."""
 
     drive_cycles: int
+    emergencies_lost: int
     frames: int
     frames_dropped: int
     free_run_cycles: int
@@ -657,3 +660,50 @@ class BusScan(TypedDict):
 
     interface: str
     subdevices: list[ScanEntry]
+
+
+class CommissionConfig(TypedDict):
+    """What `vivrig bus commission` is asked to do."""
+
+    accel: float
+    counts_per_metre: float
+    following_window: float
+    interface: str
+    mode: NotRequired[DriveMode]
+    move_m: float
+    period: float
+    position: int
+    speed: float
+    startup: NotRequired[list[StartupSdo]]
+    velocity_counts_per_metre_per_second: float
+
+
+class DriveIdentity(TypedDict):
+    """The drive as its SII names it."""
+
+    name: str
+    product: str
+    revision: str
+    serial: int
+    vendor: str
+
+
+class CommissionReport(TypedDict):
+    """What a commissioning found: the lines of an axis commissioning screen."""
+
+    cycles: int
+    error_code: str
+    identity: DriveIdentity
+    inputs: list[str]
+    max_following_error_m: float
+    mode_in_force: int
+    mode_name: str
+    mode_polls: int
+    moved_m: float
+    outputs: list[str]
+    pdu_retries: int
+    remapped: bool
+    returned_m: float
+    stopped: str | None
+    velocity_error_max_m_s: float | None
+    velocity_error_rms_m_s: float | None

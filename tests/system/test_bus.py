@@ -212,6 +212,52 @@ def test_soem_brings_the_emulated_bus_to_op_and_exchanges_process_data(emulator,
         m.close()
 
 
+def _soem_to_op_and_back(link) -> None:
+    """SOEM through its whole start-up to OP with process data flowing, then away."""
+    import pysoem
+
+    m = pysoem.Master()
+    m.open(link.main_end)
+    try:
+        assert m.config_init() == 2
+        assert m.config_map() == 34 and m.config_dc()
+        m.state = pysoem.OP_STATE
+        m.write_state()
+        for _ in range(200):
+            m.send_processdata()
+            m.receive_processdata(2_000)
+            if m.state_check(pysoem.OP_STATE, 1_000) == pysoem.OP_STATE:
+                break
+        assert m.state_check(pysoem.OP_STATE, 50_000) == pysoem.OP_STATE
+    finally:
+        m.state = pysoem.INIT_STATE
+        m.write_state()
+        m.close()
+
+
+def test_masters_one_after_another_on_one_emulator_each_find_it_as_the_first_did(emulator, link):
+    """SOEM in OP, then vivrig's scan, a commissioning, SOEM again and a scan again, against
+    one emulator: a MainDevice's reset of the sync managers once let the drive's inputs
+    overwrite the ESC's registers at 0x0000, and the next master's clocks and scan failed."""
+    emulator()
+    scan = [VIVRIG, "bus", "scan", link.main_end, "--json"]
+    for _ in range(2):
+        _soem_to_op_and_back(link)
+        r = subprocess.run(scan, capture_output=True, text=True, timeout=60)
+        assert r.returncode == 0, r.stderr
+        found = json.loads(r.stdout)["subdevices"]
+        assert [(s["product"], s["distributed_clocks"]) for s in found] == [
+            ("0x04020009", "Bits64"),
+            ("0x00310004", "Bits64"),
+        ]
+        r = subprocess.run(
+            [VIVRIG, "bus", "commission", link.main_end, "--counts-per-m", "2e6", "--move-m", "0.002", "--json"],
+            capture_output=True, text=True, timeout=120,
+        )  # fmt: skip
+        assert r.returncode == 0, r.stderr
+        assert abs(json.loads(r.stdout)["moved_m"] - 0.002) < 2e-5
+
+
 def test_the_ethercrab_scan_lists_identities_states_and_pdos(emulator, link):
     emulator()
     r = subprocess.run(
@@ -402,6 +448,46 @@ def test_a_drive_that_cannot_carry_the_mode_and_a_start_up_sdo_it_refuses_are_na
     assert "backend.drive.startup[0] (0x6041:0 U16 = 5): writing it over CoE" in err, err
 
 
+@pytest.mark.parametrize("drive", ["remappable", "fixed-pdo"])
+def test_commissioning_moves_a_drive_alone_out_and_back_on_its_own_position(emulator, link, drive):
+    """`vivrig bus commission`: the drive mapped, in CSV, moved +10 mm and back at 20 mm/s,
+    measured on its own position; on both emulated drives. The emulated drive carries the
+    twin's 3.5 ms delay and servo lag: the following error is their lag at the cruise speed."""
+    emulator(BUS_PLUCK, drive=drive)
+    r = subprocess.run(
+        [VIVRIG, "bus", "commission", link.main_end, "--drive", "0", "--counts-per-m", "2e6", "--json"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    c = json.loads(r.stdout)
+    print(f"{drive}: {c}")
+    product = "0x04020009" if drive == "remappable" else f"{EMULATED_FIXED_PDO_DRIVE:#010x}"
+    assert c["identity"]["product"] == product and c["identity"]["vendor"] == "0x00000f1d"
+    assert (c["mode_in_force"], c["mode_name"]) == (9, "cyclic synchronous velocity")
+    assert c["stopped"] is None and c["error_code"] == "0x0000 (no error)"
+    # the drive's own count: 10 mm out, back to within a count or two of the start
+    assert abs(c["moved_m"] - 0.010) < 2e-5 and abs(c["returned_m"]) < 2e-5
+    # the lag of 3.5 ms of delay and the servo at 20 mm/s is about 0.1 mm
+    assert 2e-5 < c["max_following_error_m"] < 5e-4
+    assert c["velocity_error_rms_m_s"] is not None and c["velocity_error_rms_m_s"] < 1e-3
+    assert not c["remapped"] and c["pdu_retries"] >= 0
+
+
+def test_commissioning_a_drive_at_the_wrong_scale_stops_on_its_following_error(emulator, link):
+    """Told 2e5 position counts per metre where the drive has 2e6, vivrig reads ten times the
+    motion it commanded: the following error leaves its window, the drive is quick-stopped,
+    the report says why and the command exits with the tripped code."""
+    emulator(BUS_PLUCK)
+    r = subprocess.run(
+        [VIVRIG, "bus", "commission", link.main_end, "--counts-per-m", "2e5",
+         "--velocity-counts-per-m-s", "2e6", "--json"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert r.returncode == 3, (r.stdout, r.stderr)
+    c = json.loads(r.stdout)
+    assert c["stopped"].startswith("following error") and "beyond the window 0.005 m" in c["stopped"]
+
+
 def test_a_drive_another_master_left_without_an_object_is_remapped_and_a_strict_drive_refuses_bad_sdos(
     emulator, link, tmp_path
 ):
@@ -569,6 +655,14 @@ def test_each_bus_fault_ends_in_a_controlled_stop_with_its_reason_and_the_data_k
     timing = timing_of(out)
     assert reason in (timing["fault"] or ""), timing["fault"]
     assert timing["trip"] == "backend fault"
+    emcy = timing["bus"]["emergencies"]
+    if fault.startswith("drive_fault"):
+        # the drive's own emergency message, taken from its mailbox within the 50 exchanges
+        # between looks, recorded with its time after the enable and its meaning
+        assert [(e["code"], e["meaning"], e["register"]) for e in emcy] == [("0x2310", "over-current", 0x03)]
+        assert timing["bus"]["emergencies_seen"] == 1 and 0.9 < emcy[0]["t_s"] < 1.3, emcy
+    else:
+        assert emcy == []
     # the record holds the run up to the fault and through the stop after it
     assert t[0] == 0.0 and t[-1] > 1.0
     assert state[-1] != 0

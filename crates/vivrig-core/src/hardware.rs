@@ -23,6 +23,23 @@ pub struct BusCounters {
     pub lost: u64,
     #[serde(rename = "bus_wkc_errors")]
     pub wkc_errors: u64,
+    /// CoE emergency messages (EMCY) from the SubDevices, and the last one's error code with
+    /// its CiA 301/402 meaning.
+    #[serde(rename = "bus_emergencies")]
+    pub emergencies: u64,
+    #[serde(rename = "bus_last_emergency", serialize_with = "code_and_meaning")]
+    #[schemars(with = "Option<String>")]
+    pub last_emergency: Option<u16>,
+}
+
+fn code_and_meaning<S: serde::Serializer>(code: &Option<u16>, s: S) -> Result<S::Ok, S::Error> {
+    match code {
+        Some(c) => s.serialize_str(&format!(
+            "{c:#06x} ({})",
+            crate::cia402::error_code_meaning(*c)
+        )),
+        None => s.serialize_none(),
+    }
 }
 
 /// Real hardware, or anything that stands where it stands.

@@ -151,6 +151,8 @@ pub struct EmulatorStats {
     pub drive_cycles: u64,
     pub free_run_cycles: u64,
     pub watchdog_trips: u64,
+    /// Emergency messages that found the read mailbox unset or full.
+    pub emergencies_lost: u64,
 }
 
 pub struct Emulator {
@@ -353,7 +355,15 @@ impl Emulator {
             self.fired[i] = true;
             let f = self.faults[i].clone();
             match &f {
-                BusFault::DriveFault { code, .. } => self.cia.fault(*code),
+                BusFault::DriveFault { code, .. } => {
+                    self.cia.fault(*code);
+                    // and says so, as a drive does: EMCY with the code, error register bit 0
+                    // (generic) and, for a current fault, bit 1
+                    let register = 0x01 | if *code >> 12 == 2 { 0x02 } else { 0 };
+                    if !self.drive.emergency(*code, register, [0; 5]) {
+                        self.stats.emergencies_lost += 1;
+                    }
+                }
                 BusFault::AnalogError { channel, .. } => self.analog_error[channel - 1] = true,
                 BusFault::AnalogStale { .. } => self.analog_stale = true,
                 BusFault::DropFrames { count, .. } => self.drop_frames = *count,

@@ -101,6 +101,8 @@ pub struct Esc {
     clock_origin: std::time::Instant,
     clock_offset_ns: u64,
     has_downstream: bool,
+    /// The mailbox counter of the last message this ESC sent on its own (an emergency).
+    emcy_counter: u8,
 }
 
 fn u16_at(m: &[u8], a: usize) -> u16 {
@@ -165,6 +167,7 @@ impl Esc {
             clock_origin: std::time::Instant::now(),
             clock_offset_ns: DC_POWER_ON_SPREAD_NS * (position as u64 + 1),
             has_downstream: position + 1 < count,
+            emcy_counter: 0,
         };
         e.publish_al();
         e
@@ -442,6 +445,29 @@ impl Esc {
         }
     }
 
+    /// Send a CoE emergency message (CiA 301 EMCY: error code, error register, five bytes of
+    /// the maker's data) through the read mailbox, as a drive does when it faults. Returns
+    /// false where the mailbox is not set up or still holds an unread message: the
+    /// message is lost, as on an ESC whose MainDevice does not poll.
+    pub fn emergency(&mut self, code: u16, register: u8, data: [u8; 5]) -> bool {
+        let (rs, rl, _, enabled) = self.sm(1);
+        let full = self.mem[REG_SM + 8 + 5] & 0x08 != 0;
+        if !enabled || full || rl < 16 || rs + rl > MEM_LEN {
+            return false;
+        }
+        let mut m = vec![0u8; rl];
+        m[0..2].copy_from_slice(&10u16.to_le_bytes()); // CoE header + 8 bytes of EMCY
+        self.emcy_counter = self.emcy_counter % 7 + 1; // 1–7: 0 is reserved
+        m[5] = 0x03 | (self.emcy_counter << 4);
+        m[6..8].copy_from_slice(&(1u16 << 12).to_le_bytes()); // service 1: emergency
+        m[8..10].copy_from_slice(&code.to_le_bytes());
+        m[10] = register;
+        m[11..16].copy_from_slice(&data);
+        self.mem[rs..rs + rl].copy_from_slice(&m);
+        self.sm_status_set(1, true);
+        true
+    }
+
     fn pd_active(&self) -> bool {
         self.al >= SAFEOP
     }
@@ -515,6 +541,14 @@ impl Esc {
             return false;
         }
         let n = out.len().min(MEM_LEN - a);
+        let (s1, l1, _, e1) = self.sm(1);
+        let read_mailbox_full = self.mem[REG_SM + 8 + 5] & 0x08 != 0;
+        if e1 && l1 > 0 && !read_mailbox_full && overlaps(a, n, s1, s1 + l1) {
+            // an empty mailbox buffer is not readable: the ESC leaves the data alone and does
+            // not count the datagram (a MainDevice polls again; stale data must not pass as
+            // an answer)
+            return false;
+        }
         if overlaps(a, n, REG_DC_SYSTEM_TIME, REG_DC_SYSTEM_TIME + 8) {
             let t = self.system_time_ns();
             self.mem[REG_DC_SYSTEM_TIME..REG_DC_SYSTEM_TIME + 8].copy_from_slice(&t.to_le_bytes());
@@ -526,7 +560,6 @@ impl Esc {
         } else {
             out[..n].copy_from_slice(&self.mem[a..a + n]);
         }
-        let (s1, l1, _, e1) = self.sm(1);
         if e1 && l1 > 0 && overlaps(a, n, s1 + l1 - 1, s1 + l1) {
             self.sm_status_set(1, false);
         }
@@ -647,8 +680,24 @@ impl Esc {
     }
 
     /// Copy the mapped outputs into their dictionary entries.
+    /// The process-data buffer of sync manager `n` where it is enabled in process RAM and holds
+    /// the mapped layout: its start. After a MainDevice resets the sync managers (start 0),
+    /// nothing is copied, so the image never lands on the registers at 0x0000.
+    fn pd_buffer(&self, n: usize, need: usize) -> Option<usize> {
+        let (start, len, _, enabled) = self.sm(n);
+        (enabled && start >= 0x1000 && len >= need && start + len <= MEM_LEN).then_some(start)
+    }
+
     pub fn unpack_outputs(&mut self) {
-        let (s, _, _, _) = self.sm(2);
+        let need = self
+            .rx_map
+            .iter()
+            .map(|m| m.offset + m.len)
+            .max()
+            .unwrap_or(0);
+        let Some(s) = self.pd_buffer(2, need) else {
+            return;
+        };
         for m in &self.rx_map {
             let src = &self.mem[s + m.offset..s + m.offset + m.len];
             self.dict.value_mut(m.slot).copy_from_slice(src);
@@ -657,7 +706,15 @@ impl Esc {
 
     /// Copy the mapped input entries into the input buffer.
     pub fn pack_inputs(&mut self) {
-        let (s, _, _, _) = self.sm(3);
+        let need = self
+            .tx_map
+            .iter()
+            .map(|m| m.offset + m.len)
+            .max()
+            .unwrap_or(0);
+        let Some(s) = self.pd_buffer(3, need) else {
+            return;
+        };
         for m in &self.tx_map {
             let v = self.dict.value(m.slot);
             self.mem[s + m.offset..s + m.offset + m.len].copy_from_slice(v);
@@ -865,6 +922,64 @@ mod tests {
             fprd(&mut e, REG_SM as u16 + 8 + 5, 1)[0] & 0x08,
             0,
             "emptied by the read"
+        );
+        // read again while empty: not counted, the answer not handed out twice
+        let mut addr = [0u8; 4];
+        addr[0..2].copy_from_slice(&e.station_address().to_le_bytes());
+        addr[2..4].copy_from_slice(&sii::MBX_IN.to_le_bytes());
+        let mut again = vec![0u8; sii::MBX_LEN as usize];
+        assert_eq!(e.datagram(Command::Fprd, &mut addr, &mut again), 0);
+        assert!(again.iter().all(|b| *b == 0));
+    }
+
+    #[test]
+    fn an_emergency_reaches_the_read_mailbox_once_and_waits_there_until_read() {
+        let mut e = configured();
+        sm(&mut e, 0, sii::MBX_OUT, sii::MBX_LEN, 0x26);
+        sm(&mut e, 1, sii::MBX_IN, sii::MBX_LEN, 0x22);
+        al(&mut e, 2);
+        assert!(e.emergency(0x2310, 0x03, [1, 2, 3, 4, 5]));
+        assert!(
+            !e.emergency(0x3210, 0x01, [0; 5]),
+            "the first is still unread"
+        );
+        let r = fprd(&mut e, sii::MBX_IN, sii::MBX_LEN as usize);
+        assert_eq!(
+            (u16::from_le_bytes([r[0], r[1]]), r[5] & 0x0F),
+            (10, 3),
+            "10 bytes of CoE"
+        );
+        assert_eq!(
+            u16::from_le_bytes([r[6], r[7]]) >> 12,
+            1,
+            "service 1: emergency"
+        );
+        assert_eq!(u16::from_le_bytes([r[8], r[9]]), 0x2310);
+        assert_eq!((r[10], &r[11..16]), (0x03, &[1u8, 2, 3, 4, 5][..]));
+        assert!(e.emergency(0x3210, 0x01, [0; 5]), "read: room for the next");
+    }
+
+    #[test]
+    fn inputs_never_land_on_the_registers_once_a_maindevice_has_reset_the_sync_managers() {
+        let mut e = configured();
+        sm(&mut e, 0, sii::MBX_OUT, sii::MBX_LEN, 0x26);
+        sm(&mut e, 1, sii::MBX_IN, sii::MBX_LEN, 0x22);
+        al(&mut e, 2);
+        sm(&mut e, 2, sii::PD_OUT, 6, 0x64);
+        sm(&mut e, 3, sii::PD_IN, 12, 0x20);
+        assert_eq!(al(&mut e, 4), (0x04, 0));
+        e.dict.set_u32(devices::STATUSWORD, 0, 0xBEEF);
+        e.pack_inputs();
+        assert_eq!(fprd(&mut e, sii::PD_IN, 2), [0xEF, 0xBE]);
+        // the next MainDevice's start-up clears every sync manager (start 0, length 0, off)
+        let before = fprd(&mut e, 0x0000, 16);
+        fpwr(&mut e, REG_SM as u16 + 16, &[0u8; 16]);
+        e.pack_inputs();
+        e.unpack_outputs();
+        assert_eq!(
+            fprd(&mut e, 0x0000, 16),
+            before,
+            "ESC type, revision, build, FMMU/SM counts"
         );
     }
 

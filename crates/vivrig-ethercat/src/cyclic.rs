@@ -69,9 +69,30 @@ struct Shared {
     waiter: std::sync::OnceLock<std::thread::Thread>,
     fault: AtomicU8,
     stats: Mutex<BusStats>,
-    /// Frames sent, frames lost, working-counter errors: atomics, so that the loop reads them
-    /// for the live view without the lock.
-    counters: [AtomicU64; 3],
+    /// Frames sent, frames lost, working-counter errors, emergency messages: atomics, so that
+    /// the loop reads them for the live view without the lock.
+    counters: [AtomicU64; 4],
+    /// The last emergency's error code; `NO_EMERGENCY` before the first.
+    last_emergency: AtomicU32,
+    /// When the drive reached "operation enabled": an emergency's time is counted from there.
+    enabled_at: std::sync::OnceLock<Instant>,
+}
+
+const NO_EMERGENCY: u32 = u32::MAX;
+/// The drive's read mailbox is looked at every this many exchanges for an emergency message.
+const EMCY_POLL_EXCHANGES: u32 = 50;
+/// Emergencies kept for the record; more are counted.
+const EMCY_KEPT: usize = 32;
+
+/// A CoE emergency message (CiA 301 EMCY) as the record keeps it.
+#[derive(Clone, Debug, serde::Serialize)]
+struct Emergency {
+    /// Seconds after the drive was enabled; negative before.
+    t_s: f64,
+    code: String,
+    meaning: &'static str,
+    register: u8,
+    data: [u8; 5],
 }
 
 #[derive(Clone, Debug, Default)]
@@ -81,6 +102,7 @@ struct BusStats {
     round_trip: Histogram,
     /// With SYNC0 running: how long after its pulse each frame reached the reference clock.
     after_sync0: Histogram,
+    emergencies: Vec<Emergency>,
 }
 
 impl Shared {
@@ -135,6 +157,66 @@ fn gather(drive: &[u8], analog: &[u8], dl: &DriveLayout, al: &AnalogLayout, buf:
     }
 }
 
+/// The drive's read mailbox (sync manager 1): where it is, from its registers.
+fn read_mailbox(
+    md: &'static MainDevice<'static>,
+    group: &OpGroup,
+    position: usize,
+) -> Option<(u16, u16)> {
+    with_group!(group, g => {
+        let d = g.subdevice(md, position).ok()?;
+        let sm1: [u8; 4] = block_on(d.register_read(0x0808u16)).ok()?;
+        let (start, len) = (u16::from_le_bytes([sm1[0], sm1[1]]), u16::from_le_bytes([sm1[2], sm1[3]]));
+        (len >= 16).then_some((start, len))
+    })
+}
+
+/// An emergency message waiting in the drive's read mailbox, taken (read to its last byte,
+/// which empties it) and kept. Anything else there (a late SDO answer) is dropped.
+fn take_emergency(
+    md: &'static MainDevice<'static>,
+    group: &OpGroup,
+    position: usize,
+    (start, len): (u16, u16),
+    sh: &Shared,
+) {
+    with_group!(group, g => {
+        let Ok(d) = g.subdevice(md, position) else { return };
+        let full = block_on(d.register_read::<u8>(0x080Du16)).is_ok_and(|st| st & 0x08 != 0);
+        if !full {
+            return;
+        }
+        let Ok(m) = block_on(d.register_read::<[u8; 16]>(start)) else { return };
+        let _ = block_on(d.register_read::<u8>(start + len - 1));
+        let coe = m[5] & 0x0F == 3 && u16::from_le_bytes([m[6], m[7]]) >> 12 == 1;
+        if !coe {
+            return;
+        }
+        let code = u16::from_le_bytes([m[8], m[9]]);
+        sh.counters[3].fetch_add(1, Ordering::Relaxed);
+        sh.last_emergency.store(u32::from(code), Ordering::Release);
+        let now = Instant::now();
+        let t_s = sh.enabled_at.get().map_or(0.0, |t0| {
+            if now >= *t0 {
+                now.duration_since(*t0).as_secs_f64()
+            } else {
+                -t0.duration_since(now).as_secs_f64()
+            }
+        });
+        if let Ok(mut st) = sh.stats.lock() {
+            if st.emergencies.len() < EMCY_KEPT {
+                st.emergencies.push(Emergency {
+                    t_s,
+                    code: format!("{code:#06x}"),
+                    meaning: vivrig_core::cia402::error_code_meaning(code),
+                    register: m[10],
+                    data: [m[11], m[12], m[13], m[14], m[15]],
+                });
+            }
+        }
+    })
+}
+
 fn bus_thread(
     md: &'static MainDevice<'static>,
     group: OpGroup,
@@ -145,6 +227,8 @@ fn bus_thread(
 ) {
     let mut bad = 0u32;
     let mut buf = [0u8; WORDS * 8];
+    let mailbox = read_mailbox(md, &group, cfg.drive.position);
+    let mut since_poll = 0u32;
     while !sh.stop.load(Ordering::Acquire) {
         let n = sh.requests.swap(0, Ordering::AcqRel);
         if n == 0 {
@@ -236,6 +320,12 @@ fn bus_thread(
         sh.exchanges.fetch_add(1, Ordering::AcqRel);
         if let Some(t) = sh.waiter.get() {
             t.unpark();
+        }
+        // between exchanges, after the loop has its inputs: a look at the drive's mailbox
+        since_poll += 1;
+        if let (Some(mbx), true) = (mailbox, since_poll >= EMCY_POLL_EXCHANGES) {
+            since_poll = 0;
+            take_emergency(md, &group, cfg.drive.position, mbx, &sh);
         }
     }
     let _ = block_on(async move {
@@ -470,6 +560,8 @@ impl Hardware for EthercatBackend {
             fault: AtomicU8::new(FAULT_NONE),
             stats: Mutex::new(BusStats::default()),
             counters: Default::default(),
+            last_emergency: AtomicU32::new(NO_EMERGENCY),
+            enabled_at: std::sync::OnceLock::new(),
         });
         let (sh2, cfg2) = (sh.clone(), self.cfg.clone());
         let thread = std::thread::Builder::new()
@@ -516,6 +608,7 @@ impl Hardware for EthercatBackend {
         // in CSP the drive takes the target as it is enabled: where it stands, not a jump
         self.target_position = f64::from(self.position);
         self.command_until(0x000F, 0x27, "operation enabled")?;
+        let _ = self.link().sh.enabled_at.set(Instant::now());
         self.fault = None;
         self.y_integrated = self.y();
         self.y_history.fill(self.y_integrated);
@@ -627,10 +720,13 @@ impl Hardware for EthercatBackend {
     fn live_counters(&self) -> Option<BusCounters> {
         let l = self.link.as_ref()?;
         let c = |i: usize| l.sh.counters[i].load(Ordering::Relaxed);
+        let last = l.sh.last_emergency.load(Ordering::Acquire);
         Some(BusCounters {
             frames: c(0),
             lost: c(1),
             wkc_errors: c(2),
+            emergencies: c(3),
+            last_emergency: u16::try_from(last).ok(),
         })
     }
 
@@ -645,6 +741,7 @@ impl Hardware for EthercatBackend {
             "frames": c.frames, "frames_lost": c.lost, "wkc_errors": c.wkc_errors,
             "requests_coalesced": st.coalesced,
             "bring_up": &l.bring_up,
+            "emergencies": st.emergencies, "emergencies_seen": c.emergencies,
             "round_trip_s": {"p50": h.quantile(0.5), "p99": h.quantile(0.99), "max": h.max(),
                              "count": h.count()},
             "distributed_clocks": {

@@ -4,8 +4,10 @@
 //! - `master`: the MainDevice, a run's bus start-up, and the bus scan
 //! - `mapping`: where the loop's objects sit in each SubDevice's process data, as it maps them
 //! - `cyclic`: the run loop's hardware over the bus, with its exchange on a thread of its own
+//! - `commission`: one drive brought up alone and moved out and back (`vivrig bus commission`)
 //! - `rt`: real-time priority for the bus threads
 
+pub mod commission;
 pub mod cyclic;
 pub mod mapping;
 pub mod master;

@@ -92,7 +92,7 @@ impl std::ops::Deref for BusConfig {
     }
 }
 
-fn maindevice(
+pub(crate) fn maindevice(
     iface: &str,
     frame_timeout: f64,
     priority: i32,
@@ -316,9 +316,9 @@ macro_rules! retried {
     }};
 }
 
-type Sd<'a> = ethercrab::SubDeviceRef<'a, &'a ethercrab::SubDevice>;
+pub(crate) type Sd<'a> = ethercrab::SubDeviceRef<'a, &'a ethercrab::SubDevice>;
 
-async fn sdo<T: ethercrab::EtherCrabWireWrite + Copy>(
+pub(crate) async fn sdo<T: ethercrab::EtherCrabWireWrite + Copy>(
     sd: &Sd<'_>,
     log: &mut BringUp,
     what: &str,
@@ -380,7 +380,11 @@ async fn write_assignment(
 
 /// The drive's objects as it maps them; where its own mapping lacks one, vivrig's mapping
 /// written and read back; where the drive refuses that, an error naming what is missing.
-async fn map_drive(sd: &Sd<'_>, log: &mut BringUp, mode: DriveMode) -> Result<DriveLayout, String> {
+pub(crate) async fn map_drive(
+    sd: &Sd<'_>,
+    log: &mut BringUp,
+    mode: DriveMode,
+) -> Result<DriveLayout, String> {
     let what = "backend.drive";
     let rx = read_assignment(sd, log, what, cia402::RXPDO_ASSIGN).await?;
     let tx = read_assignment(sd, log, what, cia402::TXPDO_ASSIGN).await?;
@@ -448,7 +452,11 @@ const MODE_TIMEOUT: Duration = Duration::from_secs(1);
 
 /// The mode asked for in 0x6060, and 0x6061 polled until the drive shows it. A drive that
 /// says (0x6502) it has no such mode is refused before.
-async fn set_mode(sd: &Sd<'_>, log: &mut BringUp, mode: DriveMode) -> Result<(), String> {
+pub(crate) async fn set_mode(
+    sd: &Sd<'_>,
+    log: &mut BringUp,
+    mode: DriveMode,
+) -> Result<(), String> {
     let want = match mode {
         DriveMode::Csv => cia402::CSV,
         DriveMode::Csp => cia402::CSP,
@@ -485,7 +493,7 @@ async fn set_mode(sd: &Sd<'_>, log: &mut BringUp, mode: DriveMode) -> Result<(),
 
 /// The rig file's start-up SDOs for one SubDevice, each written and read back; an error names
 /// the entry (`backend.<role>.startup[i]`) and what the device said.
-async fn write_startup(
+pub(crate) async fn write_startup(
     sd: &Sd<'_>,
     log: &mut BringUp,
     role: &str,
@@ -573,6 +581,32 @@ async fn set_sync_manager_parameters(
     Ok(())
 }
 
+/// The bus from INIT to PRE-OP, its SubDevices found. The first frames of a process can meet
+/// a cold receive thread: the start-up is retried as every exchange of the bring-up is,
+/// before the bus counts as absent.
+pub(crate) async fn init_group(
+    md: &'static MainDevice<'static>,
+    iface: &str,
+    log: &mut BringUp,
+) -> Result<Group<PreOp>, String> {
+    let mut attempt = 0;
+    loop {
+        match md.init_single_group(ethercat_now).await {
+            Ok(g) => return Ok(g),
+            Err(ethercrab::error::Error::Timeout(_)) if attempt < PDU_RETRIES => {
+                attempt += 1;
+                log.pdu_retries += 1;
+                std::thread::sleep(backoff(attempt));
+            }
+            Err(e) => {
+                return Err(format!(
+                    "starting the bus on {iface}: {e} (is the rig powered and cabled to this port?)"
+                ))
+            }
+        }
+    }
+}
+
 /// A bus brought up for a run.
 pub struct Up {
     pub md: &'static MainDevice<'static>,
@@ -584,33 +618,36 @@ pub struct Up {
     pub log: BringUp,
 }
 
+/// `f`, with a panic inside ethercrab turned into an error: ethercrab 0.7.1 asserts that no
+/// CoE emergency message arrives in answer to an SDO, and a drive that faults during the
+/// bring-up sends one.
+pub(crate) fn guarded<T>(what: &str, f: impl FnOnce() -> Result<T, String>) -> Result<T, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or_else(|p| {
+        let why = p
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| p.downcast_ref::<&str>().copied())
+            .unwrap_or("a panic");
+        Err(format!(
+            "{what}: the EtherCAT stack stopped ({why}); a SubDevice may have sent an emergency \
+             message in answer to an SDO"
+        ))
+    })
+}
+
 /// Bring the bus to OP as the rig file describes it: the group in OP, where each SubDevice
 /// maps the loop's objects, and the working counter its exchange must return. An error says
 /// what did not match.
 pub fn bring_up(cfg: &BusConfig) -> Result<Up, String> {
+    guarded("bringing the bus up", || bring_up_unguarded(cfg))
+}
+
+fn bring_up_unguarded(cfg: &BusConfig) -> Result<Up, String> {
     let md = maindevice(&cfg.interface, cfg.frame_timeout, cfg.priority)?;
     let vel = cfg.scaling.velocity_counts_per_metre_per_second;
     let mut log = BringUp::default();
     let (group, dc, drive_layout, analog_layout) = block_on(async {
-        // the first frames of a process can meet a cold receive thread: the start-up is
-        // retried as every exchange of the bring-up is, before the bus counts as absent
-        let mut attempt = 0;
-        let group: Group<PreOp> = loop {
-            match md.init_single_group(ethercat_now).await {
-                Ok(g) => break g,
-                Err(ethercrab::error::Error::Timeout(_)) if attempt < PDU_RETRIES => {
-                    attempt += 1;
-                    log.pdu_retries += 1;
-                    std::thread::sleep(backoff(attempt));
-                }
-                Err(e) => {
-                    return Err(format!(
-                        "starting the bus on {}: {e} (is the rig powered and cabled to this port?)",
-                        cfg.interface
-                    ))
-                }
-            }
-        };
+        let group = init_group(md, &cfg.interface, &mut log).await?;
         for (role, want) in [("drive", &cfg.drive), ("analog", &cfg.analog)] {
             let sd = group.subdevice(md, want.position).map_err(|_| {
                 format!(

@@ -175,6 +175,16 @@ fn bus_scan(py: Python<'_>, iface: &str) -> PyResult<PyObject> {
 }
 
 #[pyfunction]
+fn bus_commission(py: Python<'_>, config: &Bound<'_, PyAny>) -> PyResult<PyObject> {
+    let cfg: vivrig_ethercat::commission::CommissionConfig =
+        parse_value(value(config, "bus commission")?, "bus commission").map_err(err)?;
+    let report = py
+        .allow_threads(|| vivrig_ethercat::commission::commission(&cfg))
+        .map_err(err)?;
+    to_py(py, &report)
+}
+
+#[pyfunction]
 fn latency_test(py: Python<'_>, period: f64, duration: f64, priority: i32) -> PyResult<PyObject> {
     let r = py.allow_threads(|| vivrig_core::rt::latency_report(period, duration, priority));
     to_py(py, &r.map_err(err)?)
@@ -221,6 +231,14 @@ fn schemas(py: Python<'_>) -> PyResult<PyObject> {
         "BusScan",
         vivrig_core::given::<vivrig_ethercat::master::BusScan>(),
     );
+    all.insert(
+        "CommissionConfig",
+        vivrig_core::taken::<vivrig_ethercat::commission::CommissionConfig>(),
+    );
+    all.insert(
+        "CommissionReport",
+        vivrig_core::given::<vivrig_ethercat::commission::CommissionReport>(),
+    );
     to_py(py, &all)
 }
 
@@ -239,6 +257,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(sosfilt, m)?,
         wrap_pyfunction!(require_stable, m)?,
         wrap_pyfunction!(bus_scan, m)?,
+        wrap_pyfunction!(bus_commission, m)?,
         wrap_pyfunction!(latency_test, m)?,
         wrap_pyfunction!(stop_distance, m)?,
         wrap_pyfunction!(linear_structure_sections, m)?,

@@ -12,11 +12,13 @@ from typing import TYPE_CHECKING, Annotated, cast
 import typer
 from rich.table import Table
 
+from vivrig import exit_codes
 from vivrig.cli.app import console
 from vivrig.errors import ConfigError
 
 if TYPE_CHECKING:
-    from vivrig._core_types import BusScan, DriveProfile
+    from vivrig._core_types import BusScan, CommissionConfig, CommissionReport, DriveProfile
+    from vivrig.bus.config import EthercatBackend
 
 
 class EmulatedDrive(StrEnum):
@@ -96,6 +98,107 @@ def scan_cmd(
     console.print(f"EtherCAT on {iface}: {len(found['subdevices'])} SubDevice(s)", highlight=False)
     for table in scan_tables(found):
         console.print(table)
+
+
+@bus_app.command("commission")
+def commission_cmd(
+    iface: Annotated[str, typer.Argument(help="network interface of the bus")],
+    drive: Annotated[int, typer.Option("--drive", min=0, max=7, help="the drive's position on the bus")] = 0,
+    rig: Annotated[
+        Path | None,
+        typer.Option("--rig", help="rig file to take the scaling, mode and start-up SDOs from"),
+    ] = None,
+    counts_per_m: Annotated[
+        float | None, typer.Option("--counts-per-m", help="position units per metre [1/m]")
+    ] = None,
+    velocity_counts: Annotated[
+        float | None,
+        typer.Option("--velocity-counts-per-m-s", help="velocity units per m/s [s/m] [default: as position]"),
+    ] = None,
+    mode: Annotated[str | None, typer.Option("--mode", metavar="csv|csp", help="mode of operation")] = None,
+    move_m: Annotated[float, typer.Option("--move-m", help="move out, then back [m]")] = 0.01,
+    speed: Annotated[float, typer.Option("--speed-m-s", help="cruise speed [m/s]")] = 0.02,
+    accel: Annotated[float, typer.Option("--accel-m-s2", help="acceleration [m/s²]")] = 0.2,
+    window: Annotated[
+        float, typer.Option("--following-window-m", help="largest following error [m]")
+    ] = 0.005,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
+) -> None:
+    """Bring one drive up alone, map it, enable it, move it out and back, and report what an
+    axis commissioning screen shows: identity, mode in force, moved and returned distance on
+    the drive's own position, following and velocity errors, and any fault (docs/bus.md)."""
+    from vivrig import _core
+    from vivrig.bus.config import EthercatBackend
+    from vivrig.config import load_rig
+
+    b: EthercatBackend | None = None
+    if rig is not None:
+        backend = load_rig(rig).backend
+        if not isinstance(backend, EthercatBackend):
+            raise ConfigError(f'{rig}: [backend] kind = "{backend.kind}"; commissioning needs "ethercat"')
+        b = backend
+    cpm, vel = _scales(b, counts_per_m, velocity_counts)
+    chosen = mode if mode is not None else b.mode if b else "csv"
+    if chosen not in ("csv", "csp"):
+        raise ConfigError(f"--mode {chosen}: allowed csv or csp")
+    if b is not None and drive == 0:
+        drive = b.drive.position
+    config = {
+        "interface": iface, "position": drive, "counts_per_metre": cpm,
+        "velocity_counts_per_metre_per_second": vel, "mode": chosen,
+        "startup": [e.model_dump() for e in b.drive.startup] if b else [],
+        "move_m": move_m, "speed": speed, "accel": accel, "period": 0.001, "following_window": window,
+    }  # fmt: skip
+    try:
+        report = _core.bus_commission(cast("CommissionConfig", config))
+    except (RuntimeError, ValueError) as e:
+        raise ConfigError(str(e)) from None
+    if as_json:
+        typer.echo(json.dumps(report, indent=2))
+    else:
+        console.print(commission_table(report))
+    if report["stopped"]:
+        raise typer.Exit(exit_codes.TRIPPED)
+
+
+def _scales(b: EthercatBackend | None, position: float | None, velocity: float | None) -> tuple[float, float]:
+    """Position and velocity units per SI unit: as given, else the rig file's; the velocity's
+    default is the position's per second."""
+    if position is None:
+        if b is None:
+            raise ConfigError("bus commission: give --counts-per-m (position units per metre) or --rig")
+        position, velocity = b.counts_per_m, velocity if velocity is not None else b.velocity_scale
+    return position, velocity if velocity is not None else position
+
+
+def commission_table(r: CommissionReport) -> Table:
+    """A commissioning as two columns, with units."""
+    ident = r["identity"]
+    t = Table(title=f"{ident['name']}: commissioned", show_header=False, title_justify="left")
+    t.add_column("", style="bold", no_wrap=True)
+    t.add_column("")
+    mm = lambda v: f"{v * 1e3:.3f} mm"  # noqa: E731
+    rows = [
+        ("identity", f"vendor {ident['vendor']}, product {ident['product']}, serial {ident['serial']}"),
+        ("mode in force", f"{r['mode_in_force']} ({r['mode_name']})"),
+        ("mapping", "vivrig's own (the drive's lacked an object)" if r["remapped"] else "the drive's own"),
+        *(("outputs", o) for o in r["outputs"]),
+        *(("inputs", i) for i in r["inputs"]),
+        ("moved", mm(r["moved_m"])),
+        ("returned to", mm(r["returned_m"])),
+        ("max following error", mm(r["max_following_error_m"])),
+    ]
+    if r["velocity_error_rms_m_s"] is not None and r["velocity_error_max_m_s"] is not None:
+        rms, top = r["velocity_error_rms_m_s"], r["velocity_error_max_m_s"]
+        rows.append(("velocity error at cruise", f"{rms * 1e3:.3f} mm/s RMS, {top * 1e3:.3f} mm/s max"))
+    rows += [
+        ("error code", r["error_code"]),
+        ("stopped", r["stopped"] or "no: the move ran to its end"),
+        ("bring-up", f"{r['pdu_retries']} PDU retries, {r['mode_polls']} mode polls, {r['cycles']} cycles"),
+    ]
+    for k, v in rows:
+        t.add_row(k, v)
+    return t
 
 
 DC_NAMES = {"None": "none", "RefOnly": "receive times only", "Bits64": "64-bit", "Bits32": "32-bit"}

@@ -147,8 +147,11 @@ def _live_timing(text: str) -> dict[str, float]:
     }  # fmt: skip
     bus = tm.get("bus")
     if isinstance(bus, dict) and "frames" in bus:
+        kept = bus.get("emergencies") or []
+        last = f"{kept[-1]['code']} ({kept[-1]['meaning']})" if kept else None
         live |= {"bus_frames": bus["frames"], "bus_frames_lost": bus.get("frames_lost", 0),
-                 "bus_wkc_errors": bus.get("wkc_errors", 0)}  # fmt: skip
+                 "bus_wkc_errors": bus.get("wkc_errors", 0),
+                 "bus_emergencies": bus.get("emergencies_seen", 0), "bus_last_emergency": last}  # fmt: skip
     return live
 
 

@@ -19,7 +19,7 @@ pub struct Shared {
 
 /// Ticks between two publications of the loop's timing to `Shared`.
 pub const LIVE_EVERY: u64 = 256;
-const LIVE_FIELDS: usize = 11;
+const LIVE_FIELDS: usize = 13;
 
 /// The loop's timing while it runs, as the last publication left it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, schemars::JsonSchema)]
@@ -62,6 +62,8 @@ impl Shared {
                 frames: self.live[8].load(Ordering::Relaxed),
                 lost: self.live[9].load(Ordering::Relaxed),
                 wkc_errors: self.live[10].load(Ordering::Relaxed),
+                emergencies: self.live[11].load(Ordering::Relaxed),
+                last_emergency: u16::try_from(self.live[12].load(Ordering::Relaxed)).ok(),
             }),
         }
     }
@@ -80,6 +82,9 @@ impl Shared {
             b.frames,
             b.lost,
             b.wkc_errors,
+            b.emergencies,
+            // no emergency yet: a value no 16-bit code has
+            b.last_emergency.map_or(u64::MAX, u64::from),
         ];
         for (slot, v) in self.live.iter().zip(bits) {
             slot.store(v, Ordering::Relaxed);

@@ -124,8 +124,10 @@ function draw() {
   text(document.getElementById("timing"), tm.ticks
     ? `loop: ${tm.ticks} ticks, compute p50 ${(tm.compute_p50_s * 1e6).toFixed(1)} µs, p99 ${(tm.compute_p99_s * 1e6).toFixed(1)} µs; lateness p99 ${(tm.lateness_p99_s * 1e6).toFixed(0)} µs, max ${(tm.lateness_max_s * 1e6).toFixed(0)} µs; overruns ${tm.overruns}, missed deadlines ${tm.missed_deadlines}`
     : "loop: no timing yet");
+  const emcy = tm.bus_emergencies
+    ? `; ${tm.bus_emergencies} emergency message(s), the last ${tm.bus_last_emergency}` : "";
   text(document.getElementById("bus"), tm.bus_frames !== undefined
-    ? `EtherCAT: ${tm.bus_frames} frames, ${tm.bus_frames_lost} lost, ${tm.bus_wkc_errors} working-counter errors`
+    ? `EtherCAT: ${tm.bus_frames} frames, ${tm.bus_frames_lost} lost, ${tm.bus_wkc_errors} working-counter errors${emcy}`
     : "");
   const banner = document.getElementById("banner");
   if (h.trips.length) {

@@ -480,7 +480,7 @@ def test_commissioning_a_drive_at_the_wrong_scale_stops_on_its_following_error(e
     emulator(BUS_PLUCK)
     r = subprocess.run(
         [VIVRIG, "bus", "commission", link.main_end, "--counts-per-m", "2e5",
-         "--velocity-counts-per-m-s", "2e6", "--json"],
+         "--velocity-counts", "2e6", "--json"],
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert r.returncode == 3, (r.stdout, r.stderr)

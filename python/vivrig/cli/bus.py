@@ -103,7 +103,12 @@ def scan_cmd(
 @bus_app.command("commission")
 def commission_cmd(
     iface: Annotated[str, typer.Argument(help="network interface of the bus")],
-    drive: Annotated[int, typer.Option("--drive", min=0, max=7, help="the drive's position on the bus")] = 0,
+    drive: Annotated[
+        int | None,
+        typer.Option(
+            "--drive", min=0, max=7, help="the drive's position on the bus [0–7] [default: --rig's, or 0]"
+        ),
+    ] = None,
     rig: Annotated[
         Path | None,
         typer.Option("--rig", help="rig file to take the scaling, mode and start-up SDOs from"),
@@ -113,7 +118,7 @@ def commission_cmd(
     ] = None,
     velocity_counts: Annotated[
         float | None,
-        typer.Option("--velocity-counts-per-m-s", help="velocity units per m/s [s/m] [default: as position]"),
+        typer.Option("--velocity-counts", help="velocity units per m/s [s/m] [default: as position]"),
     ] = None,
     mode: Annotated[str | None, typer.Option("--mode", metavar="csv|csp", help="mode of operation")] = None,
     move_m: Annotated[float, typer.Option("--move-m", help="move out, then back [m]")] = 0.01,
@@ -141,10 +146,9 @@ def commission_cmd(
     chosen = mode if mode is not None else b.mode if b else "csv"
     if chosen not in ("csv", "csp"):
         raise ConfigError(f"--mode {chosen}: allowed csv or csp")
-    if b is not None and drive == 0:
-        drive = b.drive.position
+    position = drive if drive is not None else b.drive.position if b else 0
     config = {
-        "interface": iface, "position": drive, "counts_per_metre": cpm,
+        "interface": iface, "position": position, "counts_per_metre": cpm,
         "velocity_counts_per_metre_per_second": vel, "mode": chosen,
         "startup": [e.model_dump() for e in b.drive.startup] if b else [],
         "move_m": move_m, "speed": speed, "accel": accel, "period": 0.001, "following_window": window,

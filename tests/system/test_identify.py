@@ -2,10 +2,12 @@
 
 from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 
 from conftest import run_cli
+from vivrig.analysis import load_record
 from vivrig.config import load_rig, read_toml, rig_from_dict
 from vivrig.design import Compensation, design_controller, from_nondimensional, predict
 from vivrig.identify import calibrate
@@ -69,9 +71,30 @@ def test_a_design_from_the_identified_rig_restores_the_target(identified):
 
 def test_calibrate_cli_writes_a_loadable_rig(tmp_path):
     out = tmp_path / "id.toml"
-    p = run_cli("calibrate", RIG, "--out", out, "--set", "twin.ideal=true")
+    p = run_cli(
+        "calibrate", RIG, "--out", out, "--set", "twin.ideal=true", "--keep-records", tmp_path / "runs"
+    )
     assert p.returncode == 0, p.stderr
+    # every sweep run's record kept, one per frequency, each a record the analysis reads
+    kept = sorted((tmp_path / "runs").glob("sweep_*.h5"))
+    assert len(kept) == 16 and abs(load_record(kept[0]).y).max() > 1e-3
+    with h5py.File(kept[-1], "r") as f:
+        assert (f.attrs["mode"], f.attrs["verdict"]) == ("forced", "valid")
     assert "loop delay" in p.stdout
     r = load_rig(out)
     assert r.loop.delay_s == pytest.approx(0.0035, abs=2e-5)
     assert r.load_cells.filter_order == 3
+
+
+def test_a_tripped_calibration_run_keeps_its_record_and_names_it(tmp_path):
+    """A sweep the supervisor stops (here: its inputs go stale 0.5 s in) ends the calibration
+    with the cause, its remedy and the record of the run that tripped, kept beside --out."""
+    out = tmp_path / "id.toml"
+    p = run_cli("calibrate", RIG, "--out", out, "--set", 'faults=[{kind="stale", at_s=0.5}]')
+    err = " ".join(p.stderr.split())
+    assert p.returncode == 2 and "tripped the supervisor (stale input" in err and "Traceback" not in err, err
+    assert "check the A/D link" in err
+    kept = list((tmp_path / "id-aborted-runs").glob("sweep_00_*.h5"))
+    assert len(kept) == 1 and str(kept[0]) in err and not out.exists()
+    with h5py.File(kept[0], "r") as f:
+        assert f.attrs["verdict"] == "aborted" and f["channels/t"][-1] > 0.5

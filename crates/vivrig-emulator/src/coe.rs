@@ -110,7 +110,8 @@ impl Dictionary {
     /// whether the ESC is in PRE-OP, where mapping objects may change. The data must be the
     /// entry's size (CiA 301's "too high" or "too low" otherwise); a PDO mapping entry must
     /// name an object that exists, may be mapped and has the size it states; an assignment
-    /// entry must name a PDO that exists.
+    /// entry must name a PDO that exists; a mode of operation (0x6060) must be one the
+    /// device lists in 0x6502.
     pub fn download(&mut self, index: u16, sub: u8, data: &[u8], preop: bool) -> Result<(), u32> {
         let Some(s) = self.slot(index, sub) else {
             return Err(if self.has_object(index) {
@@ -150,6 +151,15 @@ impl Dictionary {
         if assignment && sub >= 1 && data.len() == 2 {
             let pdo = word(2) as u16;
             if pdo != 0 && !self.has_object(pdo) {
+                return Err(ABORT_VALUE_RANGE);
+            }
+        }
+        // a mode of operation the drive does not list in 0x6502 is out of its value range
+        if index == 0x6060 && sub == 0 && data.len() == 1 {
+            let mode = data[0] as i8;
+            let listed = self.u32(0x6502, 0).unwrap_or(u32::MAX);
+            if mode != 0 && !(1..=32).contains(&mode) || mode > 0 && listed & (1 << (mode - 1)) == 0
+            {
                 return Err(ABORT_VALUE_RANGE);
             }
         }

@@ -20,6 +20,8 @@ use vivrig_core::Error;
 use crate::mapping::{mode_name, DriveLayout};
 use crate::master::{self, BringUp, Group};
 
+const COMMISSION_FRAME_TIMEOUT_S: f64 = 0.02;
+
 /// What `vivrig bus commission` is asked to do.
 #[derive(Clone, Debug, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -213,7 +215,9 @@ impl Axis<'_> {
 }
 
 fn run(cfg: &CommissionConfig) -> Result<CommissionReport, String> {
-    let md = master::maindevice(&cfg.interface, 0.005, 0)?;
+    // no loop deadline here: a frame may take 20 ms before it counts as lost, so that a late
+    // answer on a loaded machine is waited for, not retried and then met by a stale reply
+    let md = master::maindevice(&cfg.interface, COMMISSION_FRAME_TIMEOUT_S, 0)?;
     let mut log = BringUp::default();
     let (group, identity, layout) = block_on(async {
         let group: Group<PreOp> = master::init_group(md, &cfg.interface, &mut log).await?;

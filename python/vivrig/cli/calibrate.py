@@ -40,6 +40,12 @@ def calibrate(
     force: Annotated[
         bool, typer.Option("--force", help="let --out replace a file that is not an identified rig")
     ] = False,
+    keep_records: Annotated[
+        Path | None,
+        typer.Option(
+            "--keep-records", help="folder to keep every sweep run's record in (a tripped run's always kept)"
+        ),
+    ] = None,
 ) -> None:
     """Identify loop delay, filter cut-off and order, inertia mass and structural mode from an
     in-air forced-motion sweep through the loop (on the rig's twin, or over its bus when the rig
@@ -60,8 +66,9 @@ def calibrate(
     with Progress(console=console, transient=True) as bar:
         task = bar.add_task("in-air sweep", total=points)
         ident, toml = run_calibration(
-            find(rig_file), set_ or [], omegas, progress=lambda k: bar.update(task, completed=k)
-        )
+            find(rig_file), set_ or [], omegas, progress=lambda k: bar.update(task, completed=k),
+            keep_records=keep_records, failed_records=out.parent / f"{out.stem}-aborted-runs",
+        )  # fmt: skip
     out.write_text(toml)
     t = Table(title=f"identified from {rig_file} (95 % intervals)")
     t.add_column("parameter")

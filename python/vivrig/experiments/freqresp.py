@@ -15,7 +15,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import shutil
 import tempfile
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -30,6 +29,7 @@ from vivrig.report.canvas import save
 from vivrig.report.figures import freqresp_series_figure
 from vivrig.runtime.configure import controller_for
 from vivrig.runtime.experiment import load_experiment
+from vivrig.runtime.recorder import keep_record
 from vivrig.runtime.run import execute
 
 PAPER_SYSTEMS = ((5.0, 0.05), (5.0, 0.01), (5.0, 0.00), (3.0, 0.01), (7.0, 0.01))
@@ -115,7 +115,7 @@ def run_series(
                 out = Path(tmp) / f"fr_{wn}_{zc}_{w}.h5"
                 res = execute(L, out, controller=ctrl)
                 if res.verdict == "aborted":
-                    kept = _keep_failed(out, failed_records if keep_records is None else None)
+                    kept = keep_record(out, failed_records if keep_records is None else None)
                     raise DataError(f"the run at ω_n = {wn:g} rad/s, ζ_c = {zc:g}, ω = {w:g} rad/s was "
                                     f"aborted: {res.abort_reason}; its record is {kept}")  # fmt: skip
                 a = analyze(
@@ -131,14 +131,6 @@ def run_series(
                 if progress:
                     progress(done, total)
     return points
-
-
-def _keep_failed(record: Path, folder: Path | None) -> Path:
-    """An aborted run's record, moved out of the temporary folder into `folder` (if given)."""
-    if folder is None:
-        return record
-    folder.mkdir(parents=True, exist_ok=True)
-    return Path(shutil.move(str(record), folder / record.name))
 
 
 def fit_delta_zeta(points: list[Point]) -> dict[str, float]:

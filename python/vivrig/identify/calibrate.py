@@ -34,6 +34,7 @@ from scipy import optimize, signal
 from vivrig.config import Rig, read_toml
 from vivrig.errors import DataError
 from vivrig.runtime.experiment import RunRequest, apply_sets
+from vivrig.runtime.recorder import keep_record
 from vivrig.runtime.run import execute
 from vivrig.runtime.sinks import ArraySink
 
@@ -95,8 +96,12 @@ def run_sweep(
     backlash: float = 0.0,
     travel: float = 0.2,
     progress: Callable[[int], None] | None = None,
+    records: Path,
+    failed_records: Path | None = None,
 ) -> list[SweepPoint]:
-    """Forced-motion runs through the loop on the twin, one per frequency.
+    """Forced-motion runs through the loop on the twin, one per frequency, each run's record
+    written into `records`. A run the supervisor stops has its record moved to
+    `failed_records` (where given) and named in the error.
 
     Where the motion would be small against the backlash (below 20 gaps), a steady drift under
     the sine keeps the velocity of one sign: the play operator then stays closed on one side
@@ -124,9 +129,11 @@ def run_sweep(
             "supervisor.max_accel_m_s2": min(5.0 * a_max, base.rig.limits.accel_m_s2),
         })  # fmt: skip
         samples = ArraySink()
-        res = execute(L, sinks=[samples])
+        record = records / f"sweep_{i:02d}_{w:.4g}.h5"
+        res = execute(L, record, sinks=[samples])
         trip = res.timing["trip"]
         if trip is not None:
+            kept = keep_record(record, failed_records)
             why = f"{trip}: {res.timing['fault']}" if res.timing.get("fault") else trip
             remedy = {
                 "missed deadlines": "the loop missed its deadlines: run it on a quieter machine, or allow "
@@ -135,7 +142,10 @@ def run_sweep(
                 "supervisor.max_stale_ticks",
                 "backend fault": "the backend reported a fault of its own: see the reason above",
             }.get(trip, "lower a_max or amp_max")
-            raise DataError(f"calibration run at {w:.4g} rad/s tripped the supervisor ({why}); {remedy}")
+            raise DataError(
+                f"calibration run at {w:.4g} rad/s tripped the supervisor ({why}); {remedy}; "
+                f"its record is {kept}"
+            )
         peak = float(np.max(np.abs(np.r_[samples["channels/lift_a"], samples["channels/lift_b"]])))
         if not L.exp.twin.ideal and peak >= 0.98 * L.exp.twin.adc_range_N:
             raise DataError(
@@ -308,8 +318,14 @@ def calibrate(
     sets: list[str] | None = None,
     omegas: np.ndarray | None = None,
     progress: Callable[[int], None] | None = None,
+    keep_records: Path | None = None,
+    failed_records: Path | None = None,
 ) -> tuple[Identification, str]:
-    """Sweep the rig (its twin, with `sets` applied to the sweep experiment) and identify it."""
+    """Sweep the rig (its twin, with `sets` applied to the sweep experiment) and identify it.
+    Every sweep run's record goes to `keep_records` where given (else a temporary folder); a
+    run the supervisor stopped keeps its record in `failed_records` (or `keep_records`)."""
+    import tempfile
+
     from vivrig.config import load_rig
 
     rig = load_rig(rig_path)
@@ -317,6 +333,11 @@ def calibrate(
     src = str(Path(rig_path).resolve())
     data = apply_sets({"rig": src, "mode": "free"}, sets or [])
     base = RunRequest(data, f"calibration sweep of {src}", read_toml(src), src)
-    pts = run_sweep(base, w, backlash=rig.drive.backlash, progress=progress)
+    with tempfile.TemporaryDirectory() as scratch:
+        records = keep_records or Path(scratch)
+        records.mkdir(parents=True, exist_ok=True)
+        failed = failed_records if keep_records is None else None
+        pts = run_sweep(base, w, backlash=rig.drive.backlash, progress=progress,
+                        records=records, failed_records=failed)  # fmt: skip
     ident = fit_sweep(pts, rig.loop.period, rig)
     return ident, identified_rig_toml(rig_path, ident)

@@ -121,6 +121,15 @@ class RecordFull(VivrigError):
     keeps every block written so far."""
 
 
+def keep_record(record: Path, folder: Path | None) -> Path:
+    """A record moved out of a temporary folder into `folder` (made if need be), so that it
+    outlives the series that wrote it; where `folder` is None it stays where it is."""
+    if folder is None:
+        return record
+    folder.mkdir(parents=True, exist_ok=True)
+    return Path(shutil.move(str(record), folder / record.name))
+
+
 def record_bytes(n_samples: int, n_columns: int) -> int:
     """Bytes a record of `n_samples` needs at most: every column as float64 before compression
     (compression takes a free-vibration record to about half: 25.8 against 52.5 MB per 1 000 s)."""

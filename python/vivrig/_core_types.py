@@ -550,6 +550,28 @@ DriveClock = Literal["wall", "frames"]
 DriveProfile = Literal["remappable"] | Literal["fixed_pdo"]
 
 
+class PdoDescription(TypedDict):
+    assigned: bool
+    entries: list[int]
+    fixed: bool
+    index: int
+    name: str
+
+
+class DeviceDescription(TypedDict):
+    """A device as its ESI file describes it (`vivrig bus emulate --drive-esi`): its identity and
+    the PDOs it has, which of them are assigned at power-on and which are fixed. Its objects
+    are the emulated drive's own, so each entry must name one of them at its size."""
+
+    name: str
+    order: str
+    product: int
+    revision: int
+    rx: list[PdoDescription]
+    tx: list[PdoDescription]
+    vendor: int
+
+
 class BusFaultDriveFault(TypedDict):
     """The drive raises its fault bit with this CiA 402 error code."""
 
@@ -613,6 +635,7 @@ class EmulatorConfig(TypedDict):
 
     clock: NotRequired[DriveClock]
     drive: NotRequired[DriveProfile]
+    drive_description: NotRequired[DeviceDescription | None]
     faults: NotRequired[list[BusFault]]
     max_velocity: float
     quick_stop_decel: float

@@ -57,6 +57,7 @@ class Emulator:
         faults: tuple[str, ...] = (),
         sets: tuple[str, ...] = (),
         drive: str = "remappable",
+        drive_esi: Path | None = None,
     ):
         # the emulator stands for hardware, which never waits for a CPU: it gets the CPU first
         # among ordinary processes (docs/bus.md, Timing)
@@ -66,6 +67,8 @@ class Emulator:
         for s in sets:
             argv += ["--set", s]
         argv += ["--drive", drive]
+        if drive_esi is not None:
+            argv += ["--drive-esi", str(drive_esi)]
         self.proc = subprocess.Popen(
             link.in_namespace(argv), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
         )
@@ -107,9 +110,13 @@ def emulator(link):
     started: list[Emulator] = []
 
     def start(
-        experiment: Path = BUS_PLUCK, *faults: str, sets: tuple[str, ...] = (), drive: str = "remappable"
+        experiment: Path = BUS_PLUCK,
+        *faults: str,
+        sets: tuple[str, ...] = (),
+        drive: str = "remappable",
+        drive_esi: Path | None = None,
     ) -> Emulator:
-        e = Emulator(link, experiment, faults, sets, drive)
+        e = Emulator(link, experiment, faults, sets, drive, drive_esi)
         started.append(e)
         return e
 
@@ -320,17 +327,37 @@ def pdo_indices(assignment: dict) -> list[int]:
     return [p["index"] for p in assignment["pdos"]]
 
 
-@pytest.mark.parametrize("drive", ["remappable", "fixed-pdo"])
+ESI = BUS_RIG.parent / "esi"
+
+
+def on_the_esi_drive(experiment: Path, folder: Path) -> Path:
+    """`experiment` with its rig file naming both SubDevices by their ESI files alone."""
+    return with_rig(
+        experiment, folder,
+        ("vendor = 0x0F1D\nproduct = 0x04020009", f'esi = "{ESI / "vivrig-drive.xml"}"'),
+        ("vendor = 0x0F1D\nproduct = 0x00310004", f'esi = "{ESI / "vivrig-ai4.xml"}"'),
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("drive", ["remappable", "fixed-pdo", "esi"])
 def test_a_pluck_over_the_bus_decays_as_the_same_pluck_on_the_in_process_twin(emulator, tmp_path, drive):
-    """On vivrig's own drive and on one with fixed PDOs in another order and size (7 bytes out
-    with the mode in them, 13 in over two TxPDOs): each read from where its mapping puts each
-    object, so the two decays are the twin's."""
+    """On vivrig's own drive; on one with fixed PDOs in another order and size (7 bytes out
+    with the mode in them, 13 in over two TxPDOs); and on the drive an ESI file describes, the
+    rig file naming both SubDevices by their ESI alone: each read from where its mapping puts
+    each object, so the three decays are the twin's."""
     from vivrig.analysis import analyze_decay, load_record
     from vivrig.api import experiment, run
     from vivrig.bus.emulate import twin_counterpart
 
-    pluck = BUS_PLUCK if drive == "remappable" else on_the_fixed_pdo_drive(BUS_PLUCK, tmp_path / "rig")
-    emulator(BUS_PLUCK, drive=drive)
+    pluck = {
+        "remappable": lambda: BUS_PLUCK,
+        "fixed-pdo": lambda: on_the_fixed_pdo_drive(BUS_PLUCK, tmp_path / "rig"),
+        "esi": lambda: on_the_esi_drive(BUS_PLUCK, tmp_path / "rig"),
+    }[drive]()
+    if drive == "esi":
+        emulator(BUS_PLUCK, sets=(), drive="remappable", drive_esi=ESI / "vivrig-drive.xml")
+    else:
+        emulator(BUS_PLUCK, drive=drive)
     r = bus_run(pluck, tmp_path / "bus.h5", "duration_s=14")
     timing = timing_of(tmp_path / "bus.h5")
     assert "verdict aborted" not in r.stdout, (r.stdout, r.stderr, timing["fault"], timing["bus"])
@@ -352,7 +379,13 @@ def test_a_pluck_over_the_bus_decays_as_the_same_pluck_on_the_in_process_twin(em
     print(f"{drive}: bring-up {up}")
     assert not up["drive_remapped"] and not up["analog_reassigned"]
     assert pdo_indices(up["analog_inputs"]) == [0x1A00, 0x1A01, 0x1A02, 0x1A03]
-    if drive == "remappable":
+    if drive == "esi":
+        # the ESI's default assignment: its CSV RxPDO with the mode in it, its one TxPDO
+        assert up["drive_outputs"]["pdos"] == [
+            {"index": 0x1600, "entries": [0x6040_0010, 0x60FF_0020, 0x6060_0008]}
+        ]
+        assert up["drive_inputs"]["pdos"][0]["entries"][-1] == 0x6061_0008
+    elif drive == "remappable":
         assert pdo_indices(up["drive_outputs"]) == [0x1600] and pdo_indices(up["drive_inputs"]) == [0x1A00]
         assert up["mode_polls"] == 1  # mode 9 in force at once
     else:
@@ -365,7 +398,7 @@ def test_a_pluck_over_the_bus_decays_as_the_same_pluck_on_the_in_process_twin(em
         (p["subdevice"], p["object"]): (p["sync_mode"], p["cycle_time_ns"])
         for p in up["sync_manager_parameters"]
     }
-    drive_mode = 2 if drive == "remappable" else 1
+    drive_mode = 1 if drive == "fixed-pdo" else 2
     assert sm == {("drive", 0x1C32): (drive_mode, 1_000_000), ("drive", 0x1C33): (drive_mode, 1_000_000),
                   ("analog", 0x1C33): (2, 1_000_000)}  # fmt: skip
 

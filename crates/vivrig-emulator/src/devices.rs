@@ -132,13 +132,29 @@ fn sync_manager_parameters(d: &mut Dictionary, objects: &[u16], supported: u16) 
 /// of its cycles; counted in frames, so the same on any machine).
 pub const MODE_SWITCH_FRAMES: u32 = 40;
 
+/// A PDO a device has: who may change its mapping, and whether it is assigned at power-on.
+struct Offered {
+    pdo: Pdo,
+    assigned: bool,
+    mapping_access: Access,
+}
+
+fn offered(pdos: Vec<Pdo>, mapping_access: Access) -> Vec<Offered> {
+    pdos.into_iter()
+        .map(|pdo| Offered {
+            pdo,
+            assigned: true,
+            mapping_access,
+        })
+        .collect()
+}
+
 fn common(
     d: &mut Dictionary,
     id: &Identity,
     device_type: u32,
-    rx: &[Pdo],
-    tx: &[Pdo],
-    mapping_access: Access,
+    (rx, tx): (&[Offered], &[Offered]),
+    assign_access: Access,
 ) {
     d.insert(
         0x1000,
@@ -162,34 +178,79 @@ fn common(
         d.insert(0x1C00, sub, &[sub], Access::ReadOnly, false);
     }
     for (assign, pdos) in [(0x1C12u16, rx), (0x1C13u16, tx)] {
-        d.insert(assign, 0, &[pdos.len() as u8], mapping_access, false);
-        for (i, p) in pdos.iter().enumerate() {
-            d.insert(
-                assign,
-                i as u8 + 1,
-                &p.index.to_le_bytes(),
-                mapping_access,
-                false,
-            );
+        let on: Vec<u16> = pdos
+            .iter()
+            .filter(|o| o.assigned)
+            .map(|o| o.pdo.index)
+            .collect();
+        d.insert(assign, 0, &[on.len() as u8], assign_access, false);
+        // room for every PDO the device has, the ones assigned first
+        for sub in 1..=pdos.len() as u8 {
+            let v = on.get(usize::from(sub) - 1).copied().unwrap_or(0);
+            d.insert(assign, sub, &v.to_le_bytes(), assign_access, false);
         }
-        for p in pdos {
-            d.insert(p.index, 0, &[p.entries.len() as u8], mapping_access, false);
+        for o in pdos {
+            let (p, access) = (&o.pdo, o.mapping_access);
+            d.insert(p.index, 0, &[p.entries.len() as u8], access, false);
             for sub in 1..=8u8 {
                 let v = p.entries.get(usize::from(sub) - 1).map_or(0, mapping);
-                d.insert(p.index, sub, &v.to_le_bytes(), mapping_access, false);
+                d.insert(p.index, sub, &v.to_le_bytes(), access, false);
             }
         }
     }
 }
 
-/// The servo drive: CiA 402 (device type 0x00020192: servo drive, profile 402), in the
-/// profile asked for.
+/// The process image's length [bytes] of the PDOs assigned at power-on.
+fn assigned_bytes(pdos: &[Offered]) -> u16 {
+    pdos.iter()
+        .filter(|o| o.assigned)
+        .flat_map(|o| &o.pdo.entries)
+        .map(|e| u16::from(e.bits) / 8)
+        .sum()
+}
+
+/// A device as its ESI file describes it (`vivrig bus emulate --drive-esi`): its identity and
+/// the PDOs it has, which of them are assigned at power-on and which are fixed. Its objects
+/// are the emulated drive's own, so each entry must name one of them at its size.
+#[derive(Clone, Debug, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DeviceDescription {
+    pub vendor: u32,
+    pub product: u32,
+    pub revision: u32,
+    pub name: String,
+    pub order: String,
+    pub rx: Vec<PdoDescription>,
+    pub tx: Vec<PdoDescription>,
+}
+
+#[derive(Clone, Debug, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PdoDescription {
+    pub index: u16,
+    pub name: String,
+    pub assigned: bool,
+    pub fixed: bool,
+    /// Each as a mapping object holds it: index << 16 | subindex << 8 | bits.
+    pub entries: Vec<u32>,
+}
+
+/// A text the emulated device keeps for the life of the process (the SII's strings are
+/// `'static`): leaked once, when the emulator is set up.
+fn kept(s: &str) -> &'static str {
+    Box::leak(s.to_string().into_boxed_str())
+}
+
+/// The servo drive: CiA 402/// The servo drive: CiA 402 (device type 0x00020192: servo drive, profile 402), in the
+/// profile asked for, or as an ESI describes it. An error names an ESI entry the drive has
+/// no object for.
 pub fn drive(
     profile: DriveProfile,
+    described: Option<&DeviceDescription>,
     serial: u32,
     max_velocity: u32,
     quick_stop_decel: u32,
-) -> DeviceImage {
+) -> Result<DeviceImage, String> {
     let controlword = entry(CONTROLWORD, 0, 16, 0x06, "Controlword");
     let target = entry(TARGET_VELOCITY, 0, 32, 0x04, "Target velocity");
     let statusword = entry(STATUSWORD, 0, 16, 0x06, "Statusword");
@@ -262,8 +323,51 @@ pub fn drive(
             Access::ReadOnly,
         ),
     };
+    let (identity, rx, tx, assign_access) = match described {
+        None => (identity, offered(rx, access), offered(tx, access), access),
+        Some(desc) => {
+            let as_pdo = |p: &PdoDescription, sm: u8| Offered {
+                pdo: Pdo {
+                    index: p.index,
+                    sm,
+                    name: kept(&p.name),
+                    entries: p
+                        .entries
+                        .iter()
+                        .map(|&m| {
+                            let bits = (m & 0xFF) as u8;
+                            let data_type = match bits {
+                                8 => 0x05,
+                                16 => 0x06,
+                                _ => 0x07,
+                            };
+                            entry((m >> 16) as u16, (m >> 8) as u8, bits, data_type, "")
+                        })
+                        .collect(),
+                },
+                assigned: p.assigned,
+                mapping_access: if p.fixed {
+                    Access::ReadOnly
+                } else {
+                    Access::PreOp
+                },
+            };
+            let identity = Identity {
+                vendor: desc.vendor,
+                product: desc.product,
+                revision: desc.revision,
+                serial,
+                name: kept(&desc.name),
+                order: kept(&desc.order),
+                group: "Drives",
+            };
+            let rx = desc.rx.iter().map(|p| as_pdo(p, 2)).collect();
+            let tx = desc.tx.iter().map(|p| as_pdo(p, 3)).collect();
+            (identity, rx, tx, Access::PreOp)
+        }
+    };
     let mut d = Dictionary::default();
-    common(&mut d, &identity, 0x0002_0192, &rx, &tx, access);
+    common(&mut d, &identity, 0x0002_0192, (&rx, &tx), assign_access);
     d.insert(ERROR_CODE, 0, &0u16.to_le_bytes(), Access::ReadOnly, true);
     d.insert(CONTROLWORD, 0, &0u16.to_le_bytes(), Access::ReadWrite, true);
     d.insert(STATUSWORD, 0, &0u16.to_le_bytes(), Access::ReadOnly, true);
@@ -336,20 +440,29 @@ pub fn drive(
         &[SM_OUTPUT_PARAMETER, SM_INPUT_PARAMETER],
         sync_types,
     );
-    let bytes = |pdos: &[Pdo]| -> u16 {
-        pdos.iter()
-            .flat_map(|p| &p.entries)
-            .map(|e| u16::from(e.bits) / 8)
-            .sum()
-    };
-    let (o, i) = (bytes(&rx), bytes(&tx));
-    DeviceImage {
+    // every ESI entry must be one of the drive's objects, mappable, at its size
+    for o in rx.iter().chain(&tx) {
+        for e in &o.pdo.entries {
+            let fits = d.slot(e.index, e.sub).is_some_and(|s| {
+                d.entry(s).mappable && d.value(s).len() * 8 == usize::from(e.bits)
+            });
+            if !fits {
+                return Err(format!(
+                    "PDO {:#06x} maps {:#06x}:{} with {} bits: the emulated drive has no such \
+                     mappable object at that size",
+                    o.pdo.index, e.index, e.sub, e.bits
+                ));
+            }
+        }
+    }
+    let (o, i) = (assigned_bytes(&rx), assigned_bytes(&tx));
+    Ok(DeviceImage {
         identity,
         sms: sync_managers(o, i),
-        rx,
-        tx,
+        rx: rx.into_iter().map(|o| o.pdo).collect(),
+        tx: tx.into_iter().map(|o| o.pdo).collect(),
         dict: d,
-    }
+    })
 }
 
 /// The analog terminal: four ±10 V inputs at 16 bits, each with a status word.
@@ -375,7 +488,9 @@ pub fn analog(serial: u32) -> DeviceImage {
         })
         .collect();
     let mut d = Dictionary::default();
-    common(&mut d, &identity, 0x0000_0000, &[], &tx, Access::PreOp);
+    let tx = offered(tx, Access::PreOp);
+    common(&mut d, &identity, 0x0000_0000, (&[], &tx), Access::PreOp);
+    let tx: Vec<Pdo> = tx.into_iter().map(|o| o.pdo).collect();
     sync_manager_parameters(&mut d, &[SM_INPUT_PARAMETER], 0x0007);
     for n in 0..ANALOG_CHANNELS as u16 {
         d.insert(0x6000 + 0x10 * n, 0, &[0x11], Access::ReadOnly, false);
@@ -554,6 +669,73 @@ mod tests {
         for _ in 0..n {
             d.cycle(cw, CSV, 0.5, true, &M);
         }
+    }
+
+    fn described(extra: u32) -> DeviceDescription {
+        let pdo = |index: u16, assigned: bool, fixed: bool, entries: Vec<u32>| PdoDescription {
+            index,
+            name: format!("PDO {index:#06x}"),
+            assigned,
+            fixed,
+            entries,
+        };
+        DeviceDescription {
+            vendor: 0x0F1D,
+            product: 0x0402_0209,
+            revision: 2,
+            name: "an ESI's drive".into(),
+            order: "VR-402-ESI".into(),
+            rx: vec![
+                pdo(0x1600, true, false, vec![0x6040_0010, 0x60FF_0020]),
+                pdo(0x1601, false, true, vec![0x6040_0010, extra]),
+            ],
+            tx: vec![pdo(
+                0x1A00,
+                true,
+                false,
+                vec![0x6041_0010, 0x6064_0020, 0x603F_0010],
+            )],
+        }
+    }
+
+    #[test]
+    fn a_described_drive_has_its_esis_identity_and_pdos_and_refuses_an_object_it_lacks() {
+        let img = drive(
+            DriveProfile::Remappable,
+            Some(&described(0x607A_0020)),
+            1,
+            1,
+            1,
+        )
+        .unwrap();
+        let d = &img.dict;
+        assert_eq!(
+            (img.identity.product, d.u32(0x1018, 2)),
+            (0x0402_0209, Some(0x0402_0209))
+        );
+        // assigned at power-on: 0x1600 alone, with room for the other; 0x1601 fixed
+        assert_eq!(
+            (d.u32(0x1C12, 0), d.u32(0x1C12, 1), d.u32(0x1C12, 2)),
+            (Some(1), Some(0x1600), Some(0))
+        );
+        assert_eq!(d.u32(0x1601, 2), Some(0x607A_0020));
+        let fixed = d.entry(d.slot(0x1601, 0).unwrap()).access;
+        assert_eq!(fixed, Access::ReadOnly);
+        // 6 bytes out, 8 in: the sync managers sized by the assigned PDOs
+        assert_eq!((img.sms[2].len, img.sms[3].len), (6, 8));
+        let err = drive(
+            DriveProfile::Remappable,
+            Some(&described(0x2000_0020)),
+            1,
+            1,
+            1,
+        )
+        .err()
+        .unwrap();
+        assert!(
+            err.contains("PDO 0x1601 maps 0x2000:0 with 32 bits"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -28,7 +28,8 @@ use vivrig_core::twin::Twin;
 use vivrig_core::Error;
 
 use crate::devices::{
-    self, Cia402, DriveProfile, DsState, AI_ERROR, AI_OVERRANGE, AI_TOGGLE, AI_UNDERRANGE,
+    self, Cia402, DeviceDescription, DriveProfile, DsState, AI_ERROR, AI_OVERRANGE, AI_TOGGLE,
+    AI_UNDERRANGE,
 };
 use crate::esc::{self, Esc};
 use crate::rawsock::RawSocket;
@@ -86,6 +87,10 @@ pub struct EmulatorConfig {
     /// The drive it presents: `remappable` (the default) or `fixed_pdo`.
     #[serde(default)]
     pub drive: DriveProfile,
+    /// The drive as an ESI file describes it (identity and PDOs), in place of the profile's;
+    /// it behaves as the remappable drive does.
+    #[serde(default)]
+    pub drive_description: Option<DeviceDescription>,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
@@ -135,6 +140,13 @@ impl EmulatorConfig {
                     return Err(format!("faults: analog channel {channel}: allowed 1 to 4"));
                 }
             }
+        }
+        if cfg.drive_description.is_some() && cfg.drive != DriveProfile::Remappable {
+            return Err(
+                "drive_description: an ESI-described drive behaves as the remappable one; \
+                        drive must be remappable"
+                    .into(),
+            );
         }
         if !(cfg.max_velocity > 0.0 && cfg.quick_stop_decel > 0.0) {
             return Err("max_velocity and quick_stop_decel must be > 0".into());
@@ -208,7 +220,19 @@ impl Emulator {
         let decel_counts = (cfg.quick_stop_decel * vel)
             .round()
             .min(f64::from(u32::MAX)) as u32;
-        let d = devices::drive(cfg.drive, 1, vmax_counts, decel_counts);
+        let d = devices::drive(
+            cfg.drive,
+            cfg.drive_description.as_ref(),
+            1,
+            vmax_counts,
+            decel_counts,
+        )
+        .map_err(|m| {
+            Error::config(
+                "bus emulator configuration",
+                format!("the drive's ESI: {m}"),
+            )
+        })?;
         let a = devices::analog(2);
         let drive = Esc::new(d.sii(), d.sms.clone(), d.dict, 0, 2);
         let analog = Esc::new(a.sii(), a.sms.clone(), a.dict, 1, 2);

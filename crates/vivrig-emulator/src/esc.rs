@@ -728,7 +728,14 @@ mod tests {
     use crate::devices;
 
     fn drive() -> Esc {
-        let d = devices::drive(devices::DriveProfile::Remappable, 7, 3_000_000, 60_000_000);
+        let d = devices::drive(
+            devices::DriveProfile::Remappable,
+            None,
+            7,
+            3_000_000,
+            60_000_000,
+        )
+        .expect("the built-in drive");
         Esc::new(d.sii(), d.sms.clone(), d.dict, 0, 1)
     }
 

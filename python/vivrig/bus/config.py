@@ -4,10 +4,12 @@ EtherCAT bus, with what the bus must hold and how its counts and volts become SI
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from vivrig.errors import ConfigError
 from vivrig.runtime.channels import SENSORS, SensorName
 
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -56,12 +58,38 @@ class StartupSdo(_B):
 
 class SubDevice(_B):
     """One SubDevice the rig needs: its position on the bus (0 next to the MainDevice), the
-    identity its SII must show, and the SDOs written to it at start-up."""
+    identity its SII must show (stated, or from its ESI file), and the SDOs written to it at
+    start-up."""
 
     position: Annotated[int, Field(ge=0, le=7)]
-    vendor: Annotated[int, Field(ge=0, lt=2**32)]
-    product: Annotated[int, Field(ge=0, lt=2**32)]
+    vendor: Annotated[int, Field(ge=0, lt=2**32)] | None = None
+    product: Annotated[int, Field(ge=0, lt=2**32)] | None = None
+    esi: str | None = Field(
+        None, description="the device's ESI file, relative to the rig file: its identity (and PDOs)"
+    )
     startup: tuple[StartupSdo, ...] = ()
+
+    @model_validator(mode="after")
+    def _identity(self) -> SubDevice:
+        if self.esi is None and (self.vendor is None or self.product is None):
+            raise ValueError("give vendor and product, or esi (the device's ESI file) for the identity")
+        return self
+
+    def identity(self, rig_dir: Path, role: str) -> tuple[int, int]:
+        """Vendor and product codes: as stated, else from the ESI file; where both are there
+        they must agree."""
+        if self.esi is None:
+            assert self.vendor is not None and self.product is not None
+            return self.vendor, self.product
+        from vivrig.bus.esi import read_esi
+
+        esi = read_esi(rig_dir / self.esi, self.product)
+        if self.vendor is not None and self.vendor != esi.vendor:
+            raise ConfigError(
+                f"backend.{role}.vendor = {self.vendor:#010x}, but its ESI ({esi.source}) says "
+                f"{esi.vendor:#010x}"
+            )
+        return esi.vendor, esi.product
 
 
 # the emulated devices' identities (crates/vivrig-emulator/src/devices.rs)

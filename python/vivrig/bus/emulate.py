@@ -7,12 +7,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
 from vivrig.bus.config import EthercatBackend
+from vivrig.bus.esi import EsiDevice
 from vivrig.config import read_toml
 from vivrig.errors import ConfigError
 from vivrig.runtime.experiment import RunRequest
 
 if TYPE_CHECKING:
-    from vivrig._core_types import DriveProfile, EmulatorConfig
+    from vivrig._core_types import DeviceDescription, DriveProfile, EmulatorConfig
 
 FAULT_KINDS = {
     "drive_fault": "code",
@@ -54,13 +55,30 @@ def bus_of(L: RunRequest) -> EthercatBackend:
     return b
 
 
+def drive_description(esi: EsiDevice) -> DeviceDescription:
+    """What the emulator needs of a drive's ESI: its identity and every PDO it has, each with
+    whether it is assigned at power-on and whether it is fixed."""
+    pdos = lambda ps: [  # noqa: E731
+        {"index": p.index, "name": p.name, "assigned": p.sm is not None, "fixed": p.fixed,
+         "entries": [e.mapping for e in p.entries]}
+        for p in ps
+    ]  # fmt: skip
+    return cast("DeviceDescription", {
+        "vendor": esi.vendor, "product": esi.product, "revision": esi.revision, "name": esi.name,
+        "order": esi.order, "rx": pdos(esi.rx), "tx": pdos(esi.tx),
+    })  # fmt: skip
+
+
 def emulator_config(
-    L: RunRequest, faults: list[dict[str, Any]] | None = None, drive: DriveProfile = "remappable"
+    L: RunRequest,
+    faults: list[dict[str, Any]] | None = None,
+    drive: DriveProfile = "remappable",
+    drive_esi: EsiDevice | None = None,
 ) -> EmulatorConfig:
     """The emulator's configuration, presenting the `drive` profile (`remappable` or
-    `fixed_pdo`). Its twin's delay is the rig's `loop.delay_s` less the one
-    control period the bus itself adds (docs/bus.md, Timing), so the loop sees the rig file's
-    delay."""
+    `fixed_pdo`), or the drive `drive_esi` describes. Its twin's delay is the rig's
+    `loop.delay_s` less the one control period the bus itself adds (docs/bus.md, Timing), so
+    the loop sees the rig file's delay."""
     from vivrig.runtime.configure import configure, controller_for
 
     b, T = bus_of(L), L.rig.loop.period
@@ -81,7 +99,7 @@ def emulator_config(
                     "volts_per_unit": list(b.volts_per_unit)},
         "max_velocity": b.max_velocity_m_s, "quick_stop_decel": b.quick_stop_decel_m_s2,
         "faults": faults or [], "clock": "frames" if b.exchange == "lockstep" else "wall",
-        "drive": drive,
+        "drive": drive, "drive_description": drive_description(drive_esi) if drive_esi else None,
     })  # fmt: skip
 
 

@@ -13,7 +13,7 @@ import typer
 from rich.table import Table
 
 from vivrig import exit_codes
-from vivrig.cli.app import console
+from vivrig.cli.app import console, existing_input
 from vivrig.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -48,11 +48,20 @@ def emulate_cmd(
             "in another order and size, slow to change modes; product 0x04020109)",
         ),
     ] = EmulatedDrive.remappable,
+    drive_esi: Annotated[
+        Path | None,
+        typer.Option(
+            "--drive-esi",
+            help="present the drive this ESI file describes (its identity and PDOs)",
+            callback=existing_input,
+        ),
+    ] = None,
 ) -> None:
     """Serve the rig's drive and analog terminal on IFACE with the twin as their load, until
     interrupted. Events print as JSON lines."""
     from vivrig import _core
     from vivrig.bus.emulate import emulator_config, parse_fault
+    from vivrig.bus.esi import read_esi
     from vivrig.runtime.experiment import load_experiment
     from vivrig.shipped import find
 
@@ -60,7 +69,8 @@ def emulate_cmd(
     faults = [parse_fault(f) for f in fault or []]
     try:
         profile = cast("DriveProfile", drive.value.replace("-", "_"))
-        emu = _core.BusEmulator(iface, emulator_config(L, faults, profile))
+        esi = read_esi(drive_esi) if drive_esi is not None else None
+        emu = _core.BusEmulator(iface, emulator_config(L, faults, profile, esi))
     except (ValueError, RuntimeError) as e:
         raise ConfigError(f"bus emulator on {iface}: {e}") from None
     stop = {"now": False}

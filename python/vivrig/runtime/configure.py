@@ -9,6 +9,7 @@ import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -258,12 +259,13 @@ def ethercat_backend(L: RunRequest) -> cc.EthercatBackend:
             f"{sv.emergency_decel_m_s2:g} m/s²"
         )
 
-    def ident(s: SubDevice) -> cc.SubDevice:
+    def ident(s: SubDevice, role: str) -> cc.SubDevice:
         startup = tuple(cc.StartupSdo(**e.model_dump()) for e in s.startup)
-        return cc.SubDevice(position=s.position, vendor=s.vendor, product=s.product, startup=startup)
+        vendor, product = s.identity(Path(L.rig_source).parent, role)
+        return cc.SubDevice(position=s.position, vendor=vendor, product=product, startup=startup)
 
     return cc.EthercatBackend(
-        interface=b.interface, drive=ident(b.drive), analog=ident(b.analog),
+        interface=b.interface, drive=ident(b.drive, "drive"), analog=ident(b.analog, "analog"),
         scaling=cc.Scaling(counts_per_metre=b.counts_per_m,
                            velocity_counts_per_metre_per_second=b.velocity_scale,
                            channels=b.channels, volts_per_unit=b.volts_per_unit),

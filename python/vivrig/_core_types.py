@@ -690,6 +690,8 @@ class CommissionConfig(TypedDict):
 
     accel: float
     counts_per_metre: float
+    expect_product: NotRequired[int | None]
+    expect_vendor: NotRequired[int | None]
     following_window: float
     interface: str
     mode: NotRequired[DriveMode]

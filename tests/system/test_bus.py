@@ -487,6 +487,12 @@ def test_commissioning_moves_a_drive_alone_out_and_back_on_its_own_position(emul
     measured on its own position; on both emulated drives. The emulated drive carries the
     twin's 3.5 ms delay and servo lag: the following error is their lag at the cruise speed."""
     emulator(BUS_PLUCK, drive=drive)
+    # the drive named by the ESI of another: refused before it moves
+    r = subprocess.run(
+        [VIVRIG, "bus", "commission", link.main_end, "--counts-per-m", "2e6", "--esi", str(ESI / "vivrig-drive.xml")],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert r.returncode == 2 and "expected vendor 0x00000f1d product 0x04020209" in " ".join(r.stderr.split())
     r = subprocess.run(
         [VIVRIG, "bus", "commission", link.main_end, "--drive", "0", "--counts-per-m", "2e6", "--json"],
         capture_output=True, text=True, timeout=120,

@@ -42,6 +42,11 @@ pub struct CommissionConfig {
     /// The cycle [s] and the largest following error [m] allowed.
     pub period: f64,
     pub following_window: f64,
+    /// The identity the drive must show (from a rig file or an ESI file), if any.
+    #[serde(default)]
+    pub expect_vendor: Option<u32>,
+    #[serde(default)]
+    pub expect_product: Option<u32>,
 }
 
 /// The drive as its SII names it.
@@ -229,6 +234,18 @@ fn run(cfg: &CommissionConfig) -> Result<CommissionReport, String> {
             )
         })?;
         let id = sd.identity();
+        let differs = |want: Option<u32>, got: u32| want.is_some_and(|w| w != got);
+        if differs(cfg.expect_vendor, id.vendor_id) || differs(cfg.expect_product, id.product_id) {
+            return Err(format!(
+                "SubDevice {} is vendor {:#010x} product {:#010x} ({}); expected vendor {} product {}",
+                cfg.position,
+                id.vendor_id,
+                id.product_id,
+                sd.name(),
+                cfg.expect_vendor.map_or("any".into(), |v| format!("{v:#010x}")),
+                cfg.expect_product.map_or("any".into(), |v| format!("{v:#010x}")),
+            ));
+        }
         let identity = DriveIdentity {
             vendor: format!("{:#010x}", id.vendor_id),
             product: format!("{:#010x}", id.product_id),

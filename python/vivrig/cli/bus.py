@@ -121,7 +121,17 @@ def commission_cmd(
     ] = None,
     rig: Annotated[
         Path | None,
-        typer.Option("--rig", help="rig file to take the scaling, mode and start-up SDOs from"),
+        typer.Option(
+            "--rig",
+            help="rig file to take the identity, scaling, mode and start-up SDOs from",
+            callback=existing_input,
+        ),
+    ] = None,
+    esi: Annotated[
+        Path | None,
+        typer.Option(
+            "--esi", help="the drive's ESI file: the identity it must show", callback=existing_input
+        ),
     ] = None,
     counts_per_m: Annotated[
         float | None, typer.Option("--counts-per-m", help="position units per metre [1/m]")
@@ -144,6 +154,7 @@ def commission_cmd(
     the drive's own position, following and velocity errors, and any fault (docs/bus.md)."""
     from vivrig import _core
     from vivrig.bus.config import EthercatBackend
+    from vivrig.bus.esi import read_esi
     from vivrig.config import load_rig
 
     b: EthercatBackend | None = None
@@ -157,11 +168,18 @@ def commission_cmd(
     if chosen not in ("csv", "csp"):
         raise ConfigError(f"--mode {chosen}: allowed csv or csp")
     position = drive if drive is not None else b.drive.position if b else 0
+    expect: tuple[int | None, int | None] = (None, None)
+    if esi is not None:
+        described = read_esi(esi)
+        expect = (described.vendor, described.product)
+    elif b is not None and rig is not None:
+        expect = b.drive.identity(rig.parent, "drive")
     config = {
         "interface": iface, "position": position, "counts_per_metre": cpm,
         "velocity_counts_per_metre_per_second": vel, "mode": chosen,
         "startup": [e.model_dump() for e in b.drive.startup] if b else [],
         "move_m": move_m, "speed": speed, "accel": accel, "period": 0.001, "following_window": window,
+        "expect_vendor": expect[0], "expect_product": expect[1],
     }  # fmt: skip
     try:
         report = _core.bus_commission(cast("CommissionConfig", config))

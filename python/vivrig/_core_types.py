@@ -125,6 +125,13 @@ class Expected(TypedDict):
     vendor: int
 
 
+class Homing(TypedDict):
+    """The drive's homing before a run (CiA 402 homing mode 6), where the rig file asks for one."""
+
+    method: int
+    position: float
+
+
 DriveMode = Literal["csv"] | Literal["csp"]
 
 
@@ -152,6 +159,7 @@ class BackendConfigEthercat(TypedDict):
     drive: Expected
     following_window: float
     frame_timeout: float
+    homing: NotRequired[Homing | None]
     interface: str
     kind: Literal["ethercat"]
     lockstep: bool
@@ -637,6 +645,7 @@ class EmulatorConfig(TypedDict):
     drive: NotRequired[DriveProfile]
     drive_description: NotRequired[DeviceDescription | None]
     faults: NotRequired[list[BusFault]]
+    incremental_encoder: NotRequired[bool]
     max_velocity: float
     quick_stop_decel: float
     run: RunConfig

@@ -527,6 +527,64 @@ def test_commissioning_a_drive_at_the_wrong_scale_stops_on_its_following_error(e
     assert c["stopped"].startswith("following error") and "beyond the window 0.005 m" in c["stopped"]
 
 
+INCREMENTAL = ('kind = "ethercat"', 'kind = "ethercat"\nencoder = "incremental"')
+
+
+def test_an_incremental_encoder_is_homed_once_a_power_cycle_and_the_run_is_in_the_homed_frame(
+    emulator, tmp_path
+):
+    """The emulated drive's position reads 0 where it powered on (the twin's slide stands at
+    the pluck's 30 mm). Homing on the current position (method 37) with the home at 30 mm, as
+    a lab does with the slide placed by hand, puts the run in the slide's own frame: the pluck
+    decays as on the twin. A second run on the same drive finds it homed in this power cycle
+    and does not home it again."""
+    from vivrig.analysis import analyze_decay, load_record
+    from vivrig.api import experiment, run
+    from vivrig.bus.emulate import twin_counterpart
+
+    homed = (
+        'kind = "ethercat"',
+        'kind = "ethercat"\nencoder = "incremental"\nhoming = { method = 37, position_m = 0.03 }',
+    )
+    pluck = with_rig(BUS_PLUCK, tmp_path / "rig", homed)
+    emulator(pluck)
+    r = bus_run(pluck, tmp_path / "bus.h5", "duration_s=10")
+    timing = timing_of(tmp_path / "bus.h5")
+    assert r.returncode == 0 and "verdict aborted" not in r.stdout, (r.stdout, r.stderr, timing["fault"])
+    h = timing["bus"]["bring_up"]["homing"]
+    assert (h["method"], h["home_offset_counts"], h["already_homed"]) == (37, 60_000, False)
+    assert abs(h["position_m"] - 0.03) < 1e-6
+    bus = load_record(tmp_path / "bus.h5")
+    twin = run(experiment(twin_counterpart(pluck, tmp_path), duration_s=10.0), tmp_path / "twin.h5")
+    d_bus = analyze_decay(bus, after_s=bus.extra["release_s"])
+    d_twin = analyze_decay(load_record(tmp_path / "twin.h5"), after_s=bus.extra["release_s"])
+    assert twin.verdict != "aborted" and abs(d_bus.zeta - d_twin.zeta) < 1e-3
+    assert abs(d_bus.omega_d / d_twin.omega_d - 1.0) < 0.005
+    # the same power cycle: homed already, and the drive's frame kept: it reads where the
+    # first run left the slide
+    fr = with_rig(BUS_FREQRESP, tmp_path / "rig", homed)
+    r = bus_run(fr, tmp_path / "again.h5", "duration_s=3")
+    again = timing_of(tmp_path / "again.h5")["bus"]["bring_up"]["homing"]
+    assert r.returncode == 0, (r.stdout, r.stderr)
+    assert again["already_homed"] and abs(again["position_m"] - bus.y[-1]) < 2e-3, (again, bus.y[-1])
+
+
+def test_a_homing_that_fails_stops_the_run_before_any_motion(emulator, tmp_path):
+    """Method 1 (a limit switch the emulated drive does not have) ends in a homing error: the
+    run does not start, and says why."""
+    bad = with_rig(
+        BUS_PLUCK, tmp_path / "rig", (INCREMENTAL[0], INCREMENTAL[1] + "\nhoming = { method = 1 }")
+    )
+    emulator(bad)
+    r = bus_run(bad, tmp_path / "bad.h5", "duration_s=4")
+    err = " ".join(r.stderr.split())
+    assert r.returncode != 0 and "Traceback" not in err, err
+    assert "homing error with method 1" in err and "the run does not start unhomed" in err, err
+    # the run's record is kept, and holds no motion: the loop never started
+    with h5py.File(tmp_path / "bad.h5", "r") as f:
+        assert f.attrs["verdict"] == "failed" and f["channels/t"].shape == (0,)
+
+
 def test_a_drive_another_master_left_without_an_object_is_remapped_and_a_strict_drive_refuses_bad_sdos(
     emulator, link, tmp_path
 ):

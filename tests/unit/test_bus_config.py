@@ -54,6 +54,12 @@ def _drive_with_startup(**sdo):
         ({"velocity_counts_per_m_s": 0.0}, "velocity_counts_per_m_s"),
         (_drive_with_startup(type="u8", value=300), "value 300 does not fit u8; allowed 0 to 255"),
         (_drive_with_startup(type="f32", value=1), "type"),
+        (
+            {"encoder": "incremental"},
+            "backend.homing: an incremental encoder reads 0 wherever the drive powered on",
+        ),
+        ({"encoder": "optical"}, "encoder"),
+        ({"encoder": "incremental", "homing": {"method": 300}}, "method"),
     ],
 )
 def test_a_bad_backend_table_names_the_key_and_what_is_allowed(change, named):

@@ -20,7 +20,10 @@ pub use vivrig_core::cia402::{
     QUICK_STOP_OPTION, STATUSWORD, SUPPORTED_MODES, TARGET_POSITION, TARGET_VELOCITY,
     VELOCITY_ACTUAL,
 };
-pub use vivrig_core::cia402::{CSP, ERROR_REGISTER, SM_INPUT_PARAMETER, SM_OUTPUT_PARAMETER};
+pub use vivrig_core::cia402::{
+    CSP, ERROR_REGISTER, HOME_OFFSET, HOMING, HOMING_METHOD, SM_INPUT_PARAMETER,
+    SM_OUTPUT_PARAMETER,
+};
 /// Bytes of the analog terminal's inputs per channel: status word, then the value.
 pub const ANALOG_CHANNELS: usize = 4;
 
@@ -99,11 +102,11 @@ pub enum DriveProfile {
 }
 
 impl DriveProfile {
-    /// 0x6502: bit m − 1 for each mode m the drive has. The remappable drive has CSP (8) and
-    /// CSV (9); the fixed-PDO drive CSV alone.
+    /// 0x6502: bit m − 1 for each mode m the drive has. The remappable drive has homing (6),
+    /// CSP (8) and CSV (9); the fixed-PDO drive CSV alone.
     pub fn supported_modes(self) -> u32 {
         match self {
-            DriveProfile::Remappable => (1 << (CSV - 1)) | (1 << (CSP - 1)),
+            DriveProfile::Remappable => (1 << (CSV - 1)) | (1 << (CSP - 1)) | (1 << (HOMING - 1)),
             DriveProfile::FixedPdo => 1 << (CSV - 1),
         }
     }
@@ -421,6 +424,14 @@ pub fn drive(
         &0i32.to_le_bytes(),
         Access::ReadWrite,
         true,
+    );
+    d.insert(HOMING_METHOD, 0, &[0], Access::ReadWrite, false);
+    d.insert(
+        HOME_OFFSET,
+        0,
+        &0i32.to_le_bytes(),
+        Access::ReadWrite,
+        false,
     );
     d.insert(
         SUPPORTED_MODES,

@@ -91,6 +91,11 @@ pub struct EmulatorConfig {
     /// it behaves as the remappable drive does.
     #[serde(default)]
     pub drive_description: Option<DeviceDescription>,
+    /// An incremental encoder: the drive's position reads 0 where it powered on, whatever the
+    /// slide's place, until a homing sets its frame. Otherwise it reads the slide's position
+    /// (an absolute encoder, homed at the factory).
+    #[serde(default)]
+    pub incremental_encoder: bool,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
@@ -206,6 +211,14 @@ pub struct Emulator {
     mode_frames: u32,
     /// The target position (0x607A) of the last drive cycle, for CSP's steps.
     last_position_target: Option<i32>,
+    /// The drive's position is the slide's times the scale, plus this [counts]: where the
+    /// encoder's count stood at power-on, or what the last homing made it.
+    position_offset: f64,
+    /// Homed in this power cycle (this emulator's life), and the homing's start bit (0x6040
+    /// bit 4) of the last cycle, for its rising edge.
+    homed: bool,
+    homing_error: bool,
+    homing_start: bool,
     pub stats: EmulatorStats,
     scratch: Vec<(usize, usize)>,
 }
@@ -269,10 +282,17 @@ impl Emulator {
             mode_asked: 0,
             mode_frames: 0,
             last_position_target: None,
+            position_offset: 0.0,
+            homed: !cfg.incremental_encoder,
+            homing_error: false,
+            homing_start: false,
             stats: EmulatorStats::default(),
             scratch: Vec::with_capacity(16),
         };
         e.y_prev = e.twin_read().y;
+        if cfg.incremental_encoder {
+            e.position_offset = -e.y_prev * cfg.scaling.counts_per_metre;
+        }
         e.latch_inputs();
         Ok(e)
     }
@@ -428,6 +448,7 @@ impl Emulator {
             vmax: self.max_velocity,
         };
         let v = self.cia.cycle(cw, mode, target, esc_op, &motion);
+        self.home(cw, mode);
         if self.cia.state != before {
             if self.cia.state == DsState::OperationEnabled && self.enabled_at.is_none() {
                 self.enabled_at = Some(now);
@@ -458,6 +479,28 @@ impl Emulator {
                            "after_watchdog_s": since, "after_last_frame_s": from_frame}));
                 self.watchdog_tripped_at = None;
             }
+        }
+    }
+
+    /// Homing mode (6): on the rising edge of the controlword's bit 4, in operation enabled,
+    /// the method in 0x6098. Methods 35 and 37 (CiA 402: the current position is the home)
+    /// make the position read the home offset 0x607C where the slide stands; any other method
+    /// ends in a homing error (this drive has no switches).
+    fn home(&mut self, cw: u16, mode: i8) {
+        let start = cw & 0x10 != 0;
+        let edge = start && !self.homing_start;
+        self.homing_start = start;
+        if !(edge && mode == devices::HOMING && self.cia.state == DsState::OperationEnabled) {
+            return;
+        }
+        let d = &self.drive.dict;
+        let method = d.u32(devices::HOMING_METHOD, 0).unwrap_or(0) as u8 as i8;
+        if matches!(method, 35 | 37) {
+            let offset = f64::from(d.u32(devices::HOME_OFFSET, 0).unwrap_or(0) as i32);
+            self.position_offset = offset - self.y_prev * self.scaling.counts_per_metre;
+            (self.homed, self.homing_error) = (true, false);
+        } else {
+            self.homing_error = true;
         }
     }
 
@@ -492,17 +535,25 @@ impl Emulator {
         self.y_prev = s.y;
         let display = self.show_mode();
         let d = &mut self.drive.dict;
+        let enabled = self.cia.state == DsState::OperationEnabled;
+        // bit 12: in homing mode "homing attained", bit 13 its error, bit 10 done either
+        // way; in CSV and CSP "the drive follows the command"
         let sw = self.cia.state.statusword()
-            | if self.cia.state == DsState::OperationEnabled && display != 0 {
-                0x1000
-            } else {
-                0
+            | match (enabled, display as i8) {
+                (true, devices::HOMING) => {
+                    let bit = |on: bool, b: u16| if on { b } else { 0 };
+                    bit(self.homed, 0x1000)
+                        | bit(self.homing_error, 0x2000)
+                        | bit(self.homed || self.homing_error, 0x0400)
+                }
+                (true, m) if m != 0 => 0x1000,
+                _ => 0,
             };
         d.set_u32(devices::STATUSWORD, 0, u32::from(sw));
         d.set_u32(
             devices::POSITION_ACTUAL,
             0,
-            (s.y * cpm).round() as i64 as i32 as u32,
+            (s.y * cpm + self.position_offset).round() as i64 as i32 as u32,
         );
         d.set_u32(
             devices::VELOCITY_ACTUAL,

@@ -9,16 +9,15 @@
 //! the drive's own velocity limit (0x607F) at twice `speed`. Outside any of them, or on the
 //! drive's fault bit, the drive is quick-stopped and the report says why.
 
-use std::time::{Duration, Instant};
-
 use ethercrab::subdevice_group::PreOp;
 use futures_lite::future::block_on;
 use vivrig_core::cia402::{self, SW_FAULT};
 use vivrig_core::config::ethercat::{DriveMode, StartupSdo};
 use vivrig_core::Error;
 
-use crate::mapping::{mode_name, DriveLayout};
-use crate::master::{self, BringUp, Group};
+use crate::axis::Axis;
+use crate::mapping::mode_name;
+use crate::master::{self, with_group, BringUp, Group, OpGroup};
 
 const COMMISSION_FRAME_TIMEOUT_S: f64 = 0.02;
 
@@ -145,80 +144,6 @@ fn check(cfg: &CommissionConfig) -> Result<(), String> {
     Ok(())
 }
 
-struct Axis<'a> {
-    md: &'static ethercrab::MainDevice<'static>,
-    group: &'a Group<ethercrab::subdevice_group::Op>,
-    position: usize,
-    layout: &'a DriveLayout,
-    /// CSP: the target is a position (0x607A), else a velocity (0x60FF).
-    csp: bool,
-    cw: u16,
-    target: i32,
-    status: u16,
-    actual: i32,
-    velocity: Option<i32>,
-    error_code: u16,
-    cycles: u64,
-    next: Instant,
-    period: Duration,
-}
-
-impl Axis<'_> {
-    /// One exchange on the cycle's absolute deadline.
-    fn cycle(&mut self) -> Result<(), String> {
-        let now = Instant::now();
-        if self.next > now {
-            std::thread::sleep(self.next - now);
-        }
-        self.next += self.period;
-        let l = self.layout;
-        {
-            let d = self
-                .group
-                .subdevice(self.md, self.position)
-                .map_err(|e| e.to_string())?;
-            let mut o = d.outputs_raw_mut();
-            o[l.controlword..l.controlword + 2].copy_from_slice(&self.cw.to_le_bytes());
-            o[l.target..l.target + 4].copy_from_slice(&self.target.to_le_bytes());
-            if let Some(m) = l.mode {
-                o[m] = if self.csp { cia402::CSP } else { cia402::CSV } as u8;
-            }
-        }
-        block_on(self.group.tx_rx(self.md)).map_err(|e| format!("exchanging process data: {e}"))?;
-        let d = self
-            .group
-            .subdevice(self.md, self.position)
-            .map_err(|e| e.to_string())?;
-        let i = d.inputs_raw();
-        let u16_at = |a: usize| u16::from_le_bytes([i[a], i[a + 1]]);
-        let i32_at = |a: usize| i32::from_le_bytes([i[a], i[a + 1], i[a + 2], i[a + 3]]);
-        self.status = u16_at(l.statusword);
-        self.actual = i32_at(l.position);
-        self.velocity = l.velocity.map(i32_at);
-        self.error_code = u16_at(l.error_code);
-        self.cycles += 1;
-        Ok(())
-    }
-
-    /// Cycle with controlword `cw` until the statusword shows `want` under 0x6F, or 2 s pass.
-    fn command_until(&mut self, cw: u16, want: u16, what: &str) -> Result<(), String> {
-        self.cw = cw;
-        let t0 = Instant::now();
-        while t0.elapsed() < Duration::from_secs(2) {
-            self.cycle()?;
-            if self.status & 0x6F == want {
-                return Ok(());
-            }
-        }
-        Err(format!(
-            "the drive did not reach {what}: statusword {:#06x}, error code {:#06x} ({})",
-            self.status,
-            self.error_code,
-            cia402::error_code_meaning(self.error_code)
-        ))
-    }
-}
-
 fn run(cfg: &CommissionConfig) -> Result<CommissionReport, String> {
     // no loop deadline here: a frame may take 20 ms before it counts as lost, so that a late
     // answer on a loaded machine is waited for, not retried and then met by a stale reply
@@ -293,34 +218,14 @@ fn run(cfg: &CommissionConfig) -> Result<CommissionReport, String> {
         DriveMode::Csv => cia402::CSV,
         DriveMode::Csp => cia402::CSP,
     };
-    let mut ax = Axis {
-        md,
-        group: &group,
-        position: cfg.position,
-        layout: &layout,
-        csp: cfg.mode == DriveMode::Csp,
-        cw: 0,
-        target: 0,
-        status: 0,
-        actual: 0,
-        velocity: None,
-        error_code: 0,
-        cycles: 0,
-        next: Instant::now(),
-        period: Duration::from_secs_f64(cfg.period),
-    };
+    let op = OpGroup::Plain(group);
+    let csp = cfg.mode == DriveMode::Csp;
+    let mut ax = Axis::new(md, &op, cfg.position, &layout, shown, cfg.period);
     let moved = (|| -> Result<_, String> {
-        for _ in 0..20 {
-            ax.cycle()?;
-        }
-        if ax.status & SW_FAULT != 0 {
-            ax.command_until(0x0080, 0x40, "switch on disabled after a fault reset")?;
-        }
-        ax.command_until(0x0006, 0x21, "ready to switch on")?;
-        ax.command_until(0x0007, 0x23, "switched on")?;
+        ax.switch_on()?;
         let start = ax.actual;
         let mut target_position = f64::from(start);
-        ax.target = if ax.csp { start } else { 0 };
+        ax.target = if csp { start } else { 0 };
         ax.command_until(0x000F, 0x27, "operation enabled")?;
         let cpm = cfg.counts_per_metre;
         let to_m = |c: i32| f64::from(c.wrapping_sub(start)) / cpm;
@@ -342,7 +247,7 @@ fn run(cfg: &CommissionConfig) -> Result<CommissionReport, String> {
                 }
                 commanded += v * cfg.period;
                 target_position += v * cfg.period * cpm;
-                ax.target = if ax.csp {
+                ax.target = if csp {
                     target_position.round() as i32
                 } else {
                     (v * cfg.velocity_counts_per_metre_per_second).round() as i32
@@ -397,9 +302,11 @@ fn run(cfg: &CommissionConfig) -> Result<CommissionReport, String> {
     let _ = ax.command_until(0x0006, 0x21, "ready to switch on");
     let (error_code, cycles) = (ax.error_code, ax.cycles);
     let _ = block_on(async {
-        let g = group.into_safe_op(md).await?;
-        let g = g.into_pre_op(md).await?;
-        g.into_init(md).await.map(|_| ())
+        with_group!(op, g => {
+            let g = g.into_safe_op(md).await?;
+            let g = g.into_pre_op(md).await?;
+            g.into_init(md).await.map(|_| ())
+        })
     });
     let (moved_m, returned_m, worst, vel, stopped) = moved?;
     let describe = |a: &crate::mapping::Assignment| -> Vec<String> {

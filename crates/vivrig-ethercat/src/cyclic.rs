@@ -229,11 +229,24 @@ fn bus_thread(
     let mut buf = [0u8; WORDS * 8];
     let mailbox = read_mailbox(md, &group, cfg.drive.position);
     let mut since_poll = 0u32;
+    let keep_alive = cfg.homing.is_some();
+    let idle = if keep_alive {
+        Duration::from_secs_f64(cfg.watchdog / 4.0)
+    } else {
+        Duration::from_millis(50)
+    };
     while !sh.stop.load(Ordering::Acquire) {
-        let n = sh.requests.swap(0, Ordering::AcqRel);
+        let mut n = sh.requests.swap(0, Ordering::AcqRel);
         if n == 0 {
-            std::thread::park_timeout(Duration::from_millis(50));
-            continue;
+            std::thread::park_timeout(idle);
+            n = sh.requests.swap(0, Ordering::AcqRel);
+            if n == 0 && !keep_alive {
+                continue;
+            }
+            // once process data has flowed in OP (a homing), the drive's watchdog counts:
+            // the outputs as they stand (controlword 0, no motion) keep it fed until the
+            // loop's own exchanges begin
+            n = n.max(1);
         }
         let out = sh.outputs.load(Ordering::Acquire);
         with_group!(&group, g => {

@@ -2,13 +2,18 @@
 //! implements the core's `Hardware` interface and knows nothing of the emulator.
 //!
 //! - `master`: the MainDevice, a run's bus start-up, and the bus scan
+//! - `homing`: CiA 402 homing before a run, skipped where the drive is homed in this power cycle
 //! - `mapping`: where the loop's objects sit in each SubDevice's process data, as it maps them
 //! - `cyclic`: the run loop's hardware over the bus, with its exchange on a thread of its own
+//! - `axis`: a drive stepped exchange by exchange before a run's bus thread takes it (homing,
+//!   commissioning)
 //! - `commission`: one drive brought up alone and moved out and back (`vivrig bus commission`)
 //! - `rt`: real-time priority for the bus threads
 
+mod axis;
 pub mod commission;
 pub mod cyclic;
+pub mod homing;
 pub mod mapping;
 pub mod master;
 pub mod rt;

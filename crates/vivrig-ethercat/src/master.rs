@@ -286,6 +286,8 @@ pub struct BringUp {
     /// Start-up SDOs written and read back.
     pub startup_written: u32,
     pub sync_manager_parameters: Vec<SmParameters>,
+    /// The homing, where the rig file asks for one.
+    pub homing: Option<crate::homing::HomingLog>,
 }
 
 /// A sync-manager parameter object (0x1C32/0x1C33) as a bring-up left it.
@@ -319,7 +321,7 @@ macro_rules! retried {
 pub(crate) type Sd<'a> = ethercrab::SubDeviceRef<'a, &'a ethercrab::SubDevice>;
 
 pub(crate) async fn sdo<T: ethercrab::EtherCrabWireWrite + Copy>(
-    sd: &Sd<'_>,
+    sd: &ethercrab::SubDeviceRef<'_, impl std::ops::Deref<Target = ethercrab::SubDevice>>,
     log: &mut BringUp,
     what: &str,
     index: u16,
@@ -461,34 +463,58 @@ pub(crate) async fn set_mode(
         DriveMode::Csv => cia402::CSV,
         DriveMode::Csp => cia402::CSP,
     };
-    let name = mapping::mode_name(want);
+    offers_mode(sd, log, want).await?;
+    sdo(sd, log, "backend.drive", cia402::MODES, 0, want).await?;
+    let t0 = std::time::Instant::now();
+    while !mode_shown(sd, log, want, t0).await? {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    Ok(())
+}
+
+/// Whether the drive lists mode `want` in 0x6502 (a drive without 0x6502 is taken at its
+/// word when it shows the mode); an error names the mode where it does not.
+pub(crate) async fn offers_mode(
+    sd: &ethercrab::SubDeviceRef<'_, impl std::ops::Deref<Target = ethercrab::SubDevice>>,
+    log: &mut BringUp,
+    want: i8,
+) -> Result<(), String> {
     if let Ok(modes) = retried!(log, sd.sdo_read::<u32>(cia402::SUPPORTED_MODES, 0)) {
         if modes & (1 << (want - 1)) == 0 {
             return Err(format!(
-                "backend.drive: the drive does not offer {name} (mode {want}): its supported \
-                 modes (0x6502) are {modes:#010x}"
+                "backend.drive: the drive does not offer {} (mode {want}): its supported modes \
+                 (0x6502) are {modes:#010x}",
+                mapping::mode_name(want)
             ));
         }
     }
-    sdo(sd, log, "backend.drive", cia402::MODES, 0, want).await?;
-    let t0 = std::time::Instant::now();
-    loop {
-        let shown: i8 = retried!(log, sd.sdo_read(cia402::MODES_DISPLAY, 0))
-            .map_err(|e| format!("backend.drive: reading the mode in force (0x6061): {e}"))?;
-        log.mode_polls += 1;
-        if shown == want {
-            return Ok(());
-        }
-        if t0.elapsed() >= MODE_TIMEOUT {
-            return Err(format!(
-                "backend.drive: asked for {name} (mode {want}); after {:.1} s the drive still \
-                 shows {} (mode {shown}) in 0x6061",
-                MODE_TIMEOUT.as_secs_f64(),
-                mapping::mode_name(shown)
-            ));
-        }
-        std::thread::sleep(Duration::from_millis(5));
+    Ok(())
+}
+
+/// One read of 0x6061: whether it shows `want`; an error once `MODE_TIMEOUT` has passed since
+/// `t0` with the mode it shows named.
+pub(crate) async fn mode_shown(
+    sd: &ethercrab::SubDeviceRef<'_, impl std::ops::Deref<Target = ethercrab::SubDevice>>,
+    log: &mut BringUp,
+    want: i8,
+    t0: std::time::Instant,
+) -> Result<bool, String> {
+    let shown: i8 = retried!(log, sd.sdo_read(cia402::MODES_DISPLAY, 0))
+        .map_err(|e| format!("backend.drive: reading the mode in force (0x6061): {e}"))?;
+    log.mode_polls += 1;
+    if shown == want {
+        return Ok(true);
     }
+    if t0.elapsed() >= MODE_TIMEOUT {
+        return Err(format!(
+            "backend.drive: asked for {} (mode {want}); after {:.1} s the drive still shows {} \
+             (mode {shown}) in 0x6061",
+            mapping::mode_name(want),
+            MODE_TIMEOUT.as_secs_f64(),
+            mapping::mode_name(shown)
+        ));
+    }
+    Ok(false)
 }
 
 /// The rig file's start-up SDOs for one SubDevice, each written and read back; an error names
@@ -795,6 +821,16 @@ fn bring_up_unguarded(cfg: &BusConfig) -> Result<Up, String> {
              terminal; their PDO mappings say {}, {} and {}",
             sizes.0, sizes.1, sizes.2, mapped.0, mapped.1, mapped.2
         ));
+    }
+    if let Some(h) = cfg.homing {
+        log.homing = Some(crate::homing::home(
+            md,
+            &group,
+            cfg,
+            h,
+            &drive_layout,
+            &mut log,
+        )?);
     }
     Ok(Up {
         md,

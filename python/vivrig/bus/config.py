@@ -99,6 +99,20 @@ EMULATED_FIXED_PDO_DRIVE = 0x0402_0109
 EMULATED_ANALOG = 0x0031_0004
 
 
+class Homing(_B):
+    """CiA 402 homing before a run (mode 6), unless the drive shows itself homed in this power
+    cycle already."""
+
+    method: Annotated[int, Field(ge=-128, le=127)] = Field(
+        37,
+        description="homing method (0x6098): 35 or 37 take the position where the slide stands as the home",
+    )
+    position_m: float = Field(
+        0.0,
+        description="what the position reads at the home (0x607C): where the slide stands for 35 or 37 [m]",
+    )
+
+
 class EthercatBackend(_B):
     """A CiA 402 drive in mode 9 (CSV) or 8 (CSP) and a 4-channel ±10 V input terminal on one
     EtherCAT bus."""
@@ -113,6 +127,11 @@ class EthercatBackend(_B):
         description="drive velocity units per m/s (0x60FF, 0x606C, 0x607F; its deceleration 0x6085 in "
         "these per second); default counts_per_m, a drive whose velocity unit is a position unit per s",
     )
+    encoder: Literal["absolute", "incremental"] = Field(
+        "absolute",
+        description="incremental: the drive's position reads 0 wherever it powered on; a homing is required",
+    )
+    homing: Homing | None = Field(None, description="the homing before a run, where the drive needs one")
     mode: Literal["csv", "csp"] = Field(
         "csv",
         description="csv: the loop's velocity command is the target (mode 9); csp: it is integrated "
@@ -165,6 +184,12 @@ class EthercatBackend(_B):
             raise ValueError("backend.volts_per_unit: every sensitivity must be non-zero")
         if self.drive.position == self.analog.position:
             raise ValueError("backend.drive.position and backend.analog.position must differ")
+        if self.encoder == "incremental" and self.homing is None:
+            raise ValueError(
+                "backend.homing: an incremental encoder reads 0 wherever the drive powered on, so the "
+                "travel limits mean nothing unhomed; set homing, e.g. { method = 37, position_m = 0.0 } "
+                "with the slide placed by hand"
+            )
         return self
 
 

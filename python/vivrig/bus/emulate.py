@@ -100,6 +100,7 @@ def emulator_config(
         "max_velocity": b.max_velocity_m_s, "quick_stop_decel": b.quick_stop_decel_m_s2,
         "faults": faults or [], "clock": "frames" if b.exchange == "lockstep" else "wall",
         "drive": drive, "drive_description": drive_description(drive_esi) if drive_esi else None,
+        "incremental_encoder": b.encoder == "incremental",
     })  # fmt: skip
 
 

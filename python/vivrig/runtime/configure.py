@@ -270,6 +270,7 @@ def ethercat_backend(L: RunRequest) -> cc.EthercatBackend:
                            velocity_counts_per_metre_per_second=b.velocity_scale,
                            channels=b.channels, volts_per_unit=b.volts_per_unit),
         mode=b.mode,
+        homing=cc.Homing(method=b.homing.method, position=b.homing.position_m) if b.homing else None,
         max_velocity=b.max_velocity_m_s, quick_stop_decel=b.quick_stop_decel_m_s2, watchdog=b.watchdog_s,
         wkc_limit=b.wkc_limit, frame_timeout=b.frame_timeout_s, following_window=b.following_window_m,
         delay=L.rig.loop.delay_s, lockstep=b.exchange == "lockstep", distributed_clocks=b.distributed_clocks,

@@ -234,6 +234,11 @@ class StartupSdo(_M):
     value: int
 
 
+class Homing(_M):
+    method: int
+    position: float
+
+
 class SubDevice(_M):
     position: int
     vendor: int
@@ -264,6 +269,7 @@ class EthercatBackend(_M):
     lockstep: bool
     distributed_clocks: bool
     mode: Literal["csv", "csp"] = "csv"
+    homing: Homing | None = None
 
 
 Backend = Annotated[TwinBackend | RigFreeBackend | EthercatBackend, Field(discriminator="kind")]

@@ -59,6 +59,16 @@ pub struct StartupSdo {
     pub value: i64,
 }
 
+/// The drive's homing before a run (CiA 402 homing mode 6), where the rig file asks for one.
+#[derive(Clone, Copy, Debug, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Homing {
+    /// The homing method (0x6098): 35 or 37 take the current position as the home.
+    pub method: i8,
+    /// What the position reads at the home (0x607C, the home offset) [m].
+    pub position: f64,
+}
+
 /// The drive's mode of operation for a run.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
@@ -114,6 +124,9 @@ pub struct EthercatConfig {
     /// The drive's mode of operation.
     #[serde(default)]
     pub mode: DriveMode,
+    /// Homed at start-up, unless the drive shows it homed in this power cycle already.
+    #[serde(default)]
+    pub homing: Option<Homing>,
 }
 
 #[cfg(test)]

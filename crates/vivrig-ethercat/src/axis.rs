@@ -1,0 +1,120 @@
+//! A drive stepped by hand, one exchange at a time on the thread that owns the bus, before a
+//! run's bus thread takes it (homing) or in place of one (`vivrig bus commission`): the
+//! controlword, the target and the mode out where its mapping puts them, the statusword,
+//! position, velocity and error code back.
+
+use std::time::{Duration, Instant};
+
+use futures_lite::future::block_on;
+use vivrig_core::cia402;
+
+use crate::mapping::DriveLayout;
+use crate::master::{with_group, OpGroup};
+
+pub(crate) struct Axis<'a> {
+    pub md: &'static ethercrab::MainDevice<'static>,
+    pub group: &'a OpGroup,
+    pub position: usize,
+    pub layout: &'a DriveLayout,
+    /// The mode written where the drive maps 0x6060 (a mapped mode overrides an SDO's).
+    pub mode: i8,
+    pub cw: u16,
+    pub target: i32,
+    pub status: u16,
+    pub actual: i32,
+    pub velocity: Option<i32>,
+    pub error_code: u16,
+    pub cycles: u64,
+    next: Instant,
+    period: Duration,
+}
+
+impl<'a> Axis<'a> {
+    pub fn new(
+        md: &'static ethercrab::MainDevice<'static>,
+        group: &'a OpGroup,
+        position: usize,
+        layout: &'a DriveLayout,
+        mode: i8,
+        period: f64,
+    ) -> Self {
+        Axis {
+            md,
+            group,
+            position,
+            layout,
+            mode,
+            cw: 0,
+            target: 0,
+            status: 0,
+            actual: 0,
+            velocity: None,
+            error_code: 0,
+            cycles: 0,
+            next: Instant::now(),
+            period: Duration::from_secs_f64(period),
+        }
+    }
+
+    /// One exchange on the cycle's absolute deadline.
+    pub fn cycle(&mut self) -> Result<(), String> {
+        let now = Instant::now();
+        if self.next > now {
+            std::thread::sleep(self.next - now);
+        }
+        self.next += self.period;
+        let l = self.layout;
+        let (md, position) = (self.md, self.position);
+        let (cw, target, mode) = (self.cw, self.target, self.mode);
+        let inputs = with_group!(self.group, g => {
+            {
+                let d = g.subdevice(md, position).map_err(|e| e.to_string())?;
+                let mut o = d.outputs_raw_mut();
+                o[l.controlword..l.controlword + 2].copy_from_slice(&cw.to_le_bytes());
+                o[l.target..l.target + 4].copy_from_slice(&target.to_le_bytes());
+                if let Some(m) = l.mode {
+                    o[m] = mode as u8;
+                }
+            }
+            block_on(g.tx_rx(md)).map_err(|e| format!("exchanging process data: {e}"))?;
+            let d = g.subdevice(md, position).map_err(|e| e.to_string())?;
+            let i = d.inputs_raw();
+            let u16_at = |a: usize| u16::from_le_bytes([i[a], i[a + 1]]);
+            let i32_at = |a: usize| i32::from_le_bytes([i[a], i[a + 1], i[a + 2], i[a + 3]]);
+            (u16_at(l.statusword), i32_at(l.position), l.velocity.map(i32_at), u16_at(l.error_code))
+        });
+        (self.status, self.actual, self.velocity, self.error_code) = inputs;
+        self.cycles += 1;
+        Ok(())
+    }
+
+    /// Cycle with controlword `cw` until the statusword shows `want` under 0x6F, or 2 s pass.
+    pub fn command_until(&mut self, cw: u16, want: u16, what: &str) -> Result<(), String> {
+        self.cw = cw;
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(2) {
+            self.cycle()?;
+            if self.status & 0x6F == want {
+                return Ok(());
+            }
+        }
+        Err(format!(
+            "the drive did not reach {what}: statusword {:#06x}, error code {:#06x} ({})",
+            self.status,
+            self.error_code,
+            cia402::error_code_meaning(self.error_code)
+        ))
+    }
+
+    /// Out of a fault if it is in one, then to "switched on".
+    pub fn switch_on(&mut self) -> Result<(), String> {
+        for _ in 0..20 {
+            self.cycle()?;
+        }
+        if self.status & cia402::SW_FAULT != 0 {
+            self.command_until(0x0080, 0x40, "switch on disabled after a fault reset")?;
+        }
+        self.command_until(0x0006, 0x21, "ready to switch on")?;
+        self.command_until(0x0007, 0x23, "switched on")
+    }
+}

@@ -162,6 +162,7 @@ class BackendConfigEthercat(TypedDict):
     homing: NotRequired[Homing | None]
     interface: str
     kind: Literal["ethercat"]
+    lead: NotRequired[float | None]
     lockstep: bool
     max_velocity: float
     mode: NotRequired[DriveMode]
@@ -559,6 +560,9 @@ DriveProfile = Literal["remappable"] | Literal["fixed_pdo"]
 
 
 class PdoDescription(TypedDict):
+    """A PDO an ESI file describes, as the emulator serves it: its index, name, whether it is
+    assigned at power-on, whether its mapping is fixed, and its entries as mapping values."""
+
     assigned: bool
     entries: list[int]
     fixed: bool
@@ -646,6 +650,7 @@ class EmulatorConfig(TypedDict):
     drive_description: NotRequired[DeviceDescription | None]
     faults: NotRequired[list[BusFault]]
     incremental_encoder: NotRequired[bool]
+    lead: NotRequired[float]
     max_velocity: float
     quick_stop_decel: float
     run: RunConfig
@@ -703,6 +708,7 @@ class CommissionConfig(TypedDict):
     expect_vendor: NotRequired[int | None]
     following_window: float
     interface: str
+    lead: NotRequired[float | None]
     mode: NotRequired[DriveMode]
     move_m: float
     period: float
@@ -710,6 +716,29 @@ class CommissionConfig(TypedDict):
     speed: float
     startup: NotRequired[list[StartupSdo]]
     velocity_counts_per_metre_per_second: float
+
+
+class Emergency(TypedDict):
+    """A CoE emergency message as a record keeps it."""
+
+    code: str
+    data: list[int]
+    meaning: str
+    register: int
+    t_s: float
+
+
+class FactorGroup(TypedDict):
+    """What the factor group said and the scaling taken from it."""
+
+    counts_per_metre: float
+    encoder_resolution: tuple[int, int] | None
+    feed_constant: tuple[int, int]
+    gear_ratio: tuple[int, int] | None
+    increments_per_metre: float | None
+    lead_m_per_rev: float
+    velocity_counts_per_metre_per_second: float
+    velocity_factor: tuple[int, int] | None
 
 
 class DriveIdentity(TypedDict):
@@ -726,10 +755,14 @@ class CommissionReport(TypedDict):
     """What a commissioning found: the lines of an axis commissioning screen."""
 
     cycles: int
+    emergencies: list[Emergency]
     error_code: str
+    factor_group: FactorGroup | None
     identity: DriveIdentity
     inputs: list[str]
+    limits_not_offered: list[str]
     max_following_error_m: float
+    mode_deferred: bool
     mode_in_force: int
     mode_name: str
     mode_polls: int

@@ -327,6 +327,39 @@ def pdo_indices(assignment: dict) -> list[int]:
     return [p["index"] for p in assignment["pdos"]]
 
 
+def decays_as_on_the_twin(
+    record: Path, experiment_path: Path, folder: Path, duration: float, label: str
+) -> None:
+    """The bus run's pluck decay against the same pluck on the in-process twin. In lockstep the
+    emulated drive cycles on the loop's frames, so a stall costs time, not physics; the
+    terminal's 16 bits and the bus's own timing tell the two apart. The bounds hold on a loaded
+    2-core machine (benchmarks/run.py bus gives the spread)."""
+    from vivrig.analysis import analyze_decay, load_record
+    from vivrig.api import experiment, run
+    from vivrig.bus.emulate import twin_counterpart
+
+    bus = load_record(record)
+    twin = run(experiment(twin_counterpart(experiment_path, folder), duration_s=duration), folder / "twin.h5")
+    assert twin.attrs["backend"] == "twin" and twin.verdict != "aborted"
+    d_bus = analyze_decay(bus, after_s=bus.extra["release_s"])
+    d_twin = analyze_decay(load_record(folder / "twin.h5"), after_s=bus.extra["release_s"])
+    print(f"{label} ζ: bus {d_bus.zeta:.5f}, twin {d_twin.zeta:.5f}; ω_d: bus {d_bus.omega_d:.4f}, "
+          f"twin {d_twin.omega_d:.4f} rad/s")  # fmt: skip
+    assert abs(d_bus.zeta - d_twin.zeta) < 1e-3
+    assert abs(d_bus.omega_d / d_twin.omega_d - 1.0) < 0.005
+
+
+def a_good_bus_pluck(emulator, tmp_path: Path, *edits: tuple[str, str]) -> tuple[Path, dict]:
+    """The 10 s pluck over the bus on the rig file edited so, which must end well: the
+    experiment and the bring-up's log."""
+    pluck = with_rig(BUS_PLUCK, tmp_path / "rig", *edits)
+    emulator(pluck)
+    r = bus_run(pluck, tmp_path / "bus.h5", "duration_s=10")
+    timing = timing_of(tmp_path / "bus.h5")
+    assert r.returncode == 0 and "verdict aborted" not in r.stdout, (r.stdout, r.stderr, timing["fault"])
+    return pluck, timing["bus"]["bring_up"]
+
+
 ESI = BUS_RIG.parent / "esi"
 
 
@@ -345,10 +378,6 @@ def test_a_pluck_over_the_bus_decays_as_the_same_pluck_on_the_in_process_twin(em
     with the mode in them, 13 in over two TxPDOs); and on the drive an ESI file describes, the
     rig file naming both SubDevices by their ESI alone: each read from where its mapping puts
     each object, so the three decays are the twin's."""
-    from vivrig.analysis import analyze_decay, load_record
-    from vivrig.api import experiment, run
-    from vivrig.bus.emulate import twin_counterpart
-
     pluck = {
         "remappable": lambda: BUS_PLUCK,
         "fixed-pdo": lambda: on_the_fixed_pdo_drive(BUS_PLUCK, tmp_path / "rig"),
@@ -361,7 +390,6 @@ def test_a_pluck_over_the_bus_decays_as_the_same_pluck_on_the_in_process_twin(em
     r = bus_run(pluck, tmp_path / "bus.h5", "duration_s=14")
     timing = timing_of(tmp_path / "bus.h5")
     assert "verdict aborted" not in r.stdout, (r.stdout, r.stderr, timing["fault"], timing["bus"])
-    bus = load_record(tmp_path / "bus.h5")
     b = timing["bus"]
     # one exchange asked for per tick: sent, or folded into the next when the last was late
     assert b["kind"] == "ethercat" and b["frames"] + b["requests_coalesced"] >= 13_990
@@ -402,18 +430,7 @@ def test_a_pluck_over_the_bus_decays_as_the_same_pluck_on_the_in_process_twin(em
     assert sm == {("drive", 0x1C32): (drive_mode, 1_000_000), ("drive", 0x1C33): (drive_mode, 1_000_000),
                   ("analog", 0x1C33): (2, 1_000_000)}  # fmt: skip
 
-    exp = twin_counterpart(BUS_PLUCK, tmp_path)
-    twin = run(experiment(exp, duration_s=14.0), tmp_path / "twin.h5")
-    assert twin.attrs["backend"] == "twin" and twin.verdict != "aborted"
-    d_bus = analyze_decay(bus, after_s=bus.extra["release_s"])
-    d_twin = analyze_decay(load_record(tmp_path / "twin.h5"), after_s=bus.extra["release_s"])
-    print(f"pluck ζ: bus {d_bus.zeta:.5f}, twin {d_twin.zeta:.5f}; ω_d: bus {d_bus.omega_d:.4f}, "
-          f"twin {d_twin.omega_d:.4f} rad/s")  # fmt: skip
-    # in lockstep the emulated drive cycles on the loop's frames, so a stall costs time, not
-    # physics; the terminal's 16 bits and the bus's own timing tell the two apart. The bound
-    # holds on a loaded 2-core machine (benchmarks/run.py bus gives the spread)
-    assert abs(d_bus.zeta - d_twin.zeta) < 1e-3
-    assert abs(d_bus.omega_d / d_twin.omega_d - 1.0) < 0.005
+    decays_as_on_the_twin(tmp_path / "bus.h5", BUS_PLUCK, tmp_path, 14.0, f"{drive} pluck")
 
 
 def test_csp_with_the_drives_own_velocity_scale_and_a_start_up_sdo_moves_as_the_twin(emulator, tmp_path):
@@ -422,35 +439,62 @@ def test_csp_with_the_drives_own_velocity_scale_and_a_start_up_sdo_moves_as_the_
     2e6 per m): were either side to use the position scale for velocities, the pluck would
     move 20 times too far or too little. The drive's default mapping has no 0x607A, so vivrig
     remaps it; a start-up SDO (the quick-stop option code) is written and read back."""
-    from vivrig.analysis import analyze_decay, load_record
-    from vivrig.api import experiment, run
-    from vivrig.bus.emulate import twin_counterpart
-
-    pluck = with_rig(
-        BUS_PLUCK,
-        tmp_path / "rig",
+    pluck, up = a_good_bus_pluck(
+        emulator,
+        tmp_path,
         ('kind = "ethercat"', 'kind = "ethercat"\nmode = "csp"\nvelocity_counts_per_m_s = 1.0e5'),
         (
             "product = 0x04020009",
             'product = 0x04020009\nstartup = [{index = 0x605A, type = "i16", value = 1}]',
         ),
     )
-    emulator(pluck)
-    r = bus_run(pluck, tmp_path / "bus.h5", "duration_s=10")
-    timing = timing_of(tmp_path / "bus.h5")
-    assert r.returncode == 0 and "verdict aborted" not in r.stdout, (r.stdout, r.stderr, timing["fault"])
-    up = timing["bus"]["bring_up"]
-    assert up["drive_remapped"] and up["drive_outputs"]["pdos"][0]["entries"] == [0x6040_0010, 0x607A_0020]
+    assert up["drive_remapped"]
+    assert up["drive_outputs"]["pdos"][0]["entries"] == [0x6040_0010, 0x607A_0020, 0x6060_0008]
     assert up["startup_written"] == 1
-    bus = load_record(tmp_path / "bus.h5")
-    twin = run(experiment(twin_counterpart(pluck, tmp_path), duration_s=10.0), tmp_path / "twin.h5")
-    assert twin.verdict != "aborted"
-    d_bus = analyze_decay(bus, after_s=bus.extra["release_s"])
-    d_twin = analyze_decay(load_record(tmp_path / "twin.h5"), after_s=bus.extra["release_s"])
-    print(f"CSP pluck ζ: bus {d_bus.zeta:.5f}, twin {d_twin.zeta:.5f}; ω_d: bus {d_bus.omega_d:.4f}, "
-          f"twin {d_twin.omega_d:.4f} rad/s")  # fmt: skip
-    assert abs(d_bus.zeta - d_twin.zeta) < 1e-3
-    assert abs(d_bus.omega_d / d_twin.omega_d - 1.0) < 0.005
+    decays_as_on_the_twin(tmp_path / "bus.h5", pluck, tmp_path, 10.0, "CSP pluck")
+
+
+FROM_THE_FACTOR_GROUP = ("counts_per_m = 2.0e6 ", "lead_m_per_rev = 0.005 ")
+
+
+def test_the_scale_read_from_the_drives_factor_group_moves_the_slide_as_the_twin(emulator, link, tmp_path):
+    """The rig file states the lead (5 mm of slide per output-shaft turn), not counts per metre.
+    The emulated drive counts in its 17-bit encoder's increments on the output shaft, so its
+    feed constant (0x6092) is 2¹⁷ per turn: 2¹⁷ / 0.005 m = 2.62144e7 position units per metre,
+    13 times the example rig's 2e6. Were the scale wrong, the pluck would not decay as on the
+    twin and the commissioning's 10 mm would not read 10 mm."""
+    pluck, up = a_good_bus_pluck(emulator, tmp_path, FROM_THE_FACTOR_GROUP)
+    fg = up["factor_group"]
+    assert fg["feed_constant"] == [2**17, 1] and fg["gear_ratio"] == [1, 1]
+    assert fg["encoder_resolution"] == [2**17, 1] and fg["velocity_factor"] is None
+    assert fg["counts_per_metre"] == pytest.approx(2**17 / 0.005, rel=1e-12)
+    assert fg["velocity_counts_per_metre_per_second"] == pytest.approx(2**17 / 0.005, rel=1e-12)
+    assert fg["increments_per_metre"] == pytest.approx(2**17 / 0.005, rel=1e-12)
+    decays_as_on_the_twin(tmp_path / "bus.h5", pluck, tmp_path, 10.0, "factor-group pluck")
+    r = subprocess.run(
+        [VIVRIG, "bus", "commission", link.main_end, "--lead-m-per-rev", "0.005", "--json"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    c = json.loads(r.stdout)
+    assert c["factor_group"]["counts_per_metre"] == pytest.approx(2**17 / 0.005, rel=1e-12)
+    assert abs(c["moved_m"] - 0.010) < 2e-5 and abs(c["returned_m"]) < 2e-5 and c["stopped"] is None
+
+
+def test_a_lead_on_a_drive_without_a_factor_group_is_refused_by_name(emulator, link, tmp_path):
+    """The fixed-PDO drive has no feed constant: a rig file that leaves the scale to it stops
+    before any motion, naming 0x6092 and the key to state instead."""
+    emulator(BUS_PLUCK, drive="fixed-pdo")
+    pluck = on_the_fixed_pdo_drive(BUS_PLUCK, tmp_path / "rig", FROM_THE_FACTOR_GROUP)
+    r = bus_run(pluck, tmp_path / "bus.h5", "duration_s=4")
+    err = " ".join(r.stderr.split())
+    assert r.returncode == 2 and "Traceback" not in err, err
+    assert "feed constant (0x6092), and this drive has none; state backend.counts_per_m" in err, err
+    r = subprocess.run(
+        [VIVRIG, "bus", "commission", link.main_end, "--lead-m-per-rev", "0.005"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert r.returncode == 2 and "0x6092" in " ".join(r.stderr.split()), r.stderr
 
 
 def test_a_drive_that_cannot_carry_the_mode_and_a_start_up_sdo_it_refuses_are_named(emulator, tmp_path):
@@ -527,6 +571,24 @@ def test_commissioning_a_drive_at_the_wrong_scale_stops_on_its_following_error(e
     assert c["stopped"].startswith("following error") and "beyond the window 0.005 m" in c["stopped"]
 
 
+def test_a_drive_that_faults_during_commissioning_is_stopped_with_its_code_and_emergency(emulator, link):
+    """The emulated drive raises over-current (0x2310) 0.3 s after it is enabled: the move is
+    quick-stopped, the report names the code and its meaning, and the drive's CoE emergency
+    message is in it with its error register, read from the mailbox while the move ran."""
+    emulator(BUS_PLUCK, "drive_fault@0.3:0x2310")
+    r = subprocess.run(
+        [VIVRIG, "bus", "commission", link.main_end, "--counts-per-m", "2e6", "--json"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert r.returncode == 3, (r.stdout, r.stderr)
+    c = json.loads(r.stdout)
+    assert c["stopped"] == "drive fault 0x2310 (over-current)", c["stopped"]
+    codes = [(e["code"], e["meaning"]) for e in c["emergencies"]]
+    assert ("0x2310", "over-current") in codes, c["emergencies"]
+    e = next(e for e in c["emergencies"] if e["code"] == "0x2310")
+    assert e["register"] & 0x01 and 0.3 <= e["t_s"] < 2.0, e
+
+
 INCREMENTAL = ('kind = "ethercat"', 'kind = "ethercat"\nencoder = "incremental"')
 
 
@@ -538,28 +600,18 @@ def test_an_incremental_encoder_is_homed_once_a_power_cycle_and_the_run_is_in_th
     a lab does with the slide placed by hand, puts the run in the slide's own frame: the pluck
     decays as on the twin. A second run on the same drive finds it homed in this power cycle
     and does not home it again."""
-    from vivrig.analysis import analyze_decay, load_record
-    from vivrig.api import experiment, run
-    from vivrig.bus.emulate import twin_counterpart
+    from vivrig.analysis import load_record
 
     homed = (
         'kind = "ethercat"',
         'kind = "ethercat"\nencoder = "incremental"\nhoming = { method = 37, position_m = 0.03 }',
     )
-    pluck = with_rig(BUS_PLUCK, tmp_path / "rig", homed)
-    emulator(pluck)
-    r = bus_run(pluck, tmp_path / "bus.h5", "duration_s=10")
-    timing = timing_of(tmp_path / "bus.h5")
-    assert r.returncode == 0 and "verdict aborted" not in r.stdout, (r.stdout, r.stderr, timing["fault"])
-    h = timing["bus"]["bring_up"]["homing"]
+    pluck, up = a_good_bus_pluck(emulator, tmp_path, homed)
+    h = up["homing"]
     assert (h["method"], h["home_offset_counts"], h["already_homed"]) == (37, 60_000, False)
     assert abs(h["position_m"] - 0.03) < 1e-6
+    decays_as_on_the_twin(tmp_path / "bus.h5", pluck, tmp_path, 10.0, "homed pluck")
     bus = load_record(tmp_path / "bus.h5")
-    twin = run(experiment(twin_counterpart(pluck, tmp_path), duration_s=10.0), tmp_path / "twin.h5")
-    d_bus = analyze_decay(bus, after_s=bus.extra["release_s"])
-    d_twin = analyze_decay(load_record(tmp_path / "twin.h5"), after_s=bus.extra["release_s"])
-    assert twin.verdict != "aborted" and abs(d_bus.zeta - d_twin.zeta) < 1e-3
-    assert abs(d_bus.omega_d / d_twin.omega_d - 1.0) < 0.005
     # the same power cycle: homed already, and the drive's frame kept: it reads where the
     # first run left the slide
     fr = with_rig(BUS_FREQRESP, tmp_path / "rig", homed)
@@ -588,8 +640,8 @@ def test_a_homing_that_fails_stops_the_run_before_any_motion(emulator, tmp_path)
 def test_a_drive_another_master_left_without_an_object_is_remapped_and_a_strict_drive_refuses_bad_sdos(
     emulator, link, tmp_path
 ):
-    """SOEM maps the drive's inputs to statusword and position alone, as a lab's other tool
-    might leave it; vivrig finds the error code missing and writes its own mapping. On the way,
+    """SOEM maps the drive's inputs to statusword and error code alone, as a lab's other tool
+    might leave it; vivrig finds the position missing and writes its own mapping. On the way,
     the emulated drive answers as a real one: a write of the wrong size, a mapping of an object
     at the wrong size and an assignment of an absent PDO are aborted with CiA 301's codes."""
     import pysoem
@@ -613,7 +665,7 @@ def test_a_drive_another_master_left_without_an_object_is_remapped_and_a_strict_
             (0x1C13, 0, b"\x00"),
             (0x1A00, 0, b"\x00"),
             (0x1A00, 1, struct.pack("<I", 0x6041_0010)),
-            (0x1A00, 2, struct.pack("<I", 0x6064_0020)),
+            (0x1A00, 2, struct.pack("<I", 0x603F_0010)),
             (0x1A00, 0, b"\x02"),
             (0x1C13, 1, struct.pack("<H", 0x1A00)),
             (0x1C13, 0, b"\x01"),
@@ -629,7 +681,7 @@ def test_a_drive_another_master_left_without_an_object_is_remapped_and_a_strict_
     up = timing["bus"]["bring_up"]
     assert up["drive_remapped"] and not up["analog_reassigned"]
     entries = up["drive_inputs"]["pdos"][0]["entries"]
-    assert entries == [0x6041_0010, 0x6064_0020, 0x606C_0020, 0x603F_0010]
+    assert entries == [0x6041_0010, 0x6064_0020, 0x606C_0020, 0x603F_0010, 0x6061_0008]
 
 
 # The emulated rig differs from its rig file as test_identify's twin does: 0.25 ms more

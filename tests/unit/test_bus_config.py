@@ -60,6 +60,9 @@ def _drive_with_startup(**sdo):
         ),
         ({"encoder": "optical"}, "encoder"),
         ({"encoder": "incremental", "homing": {"method": 300}}, "method"),
+        ({"lead_m_per_rev": 0.005}, "state one of them: counts_per_m"),
+        ({"counts_per_m": None}, "backend.counts_per_m, backend.lead_m_per_rev: state one"),
+        ({"counts_per_m": None, "lead_m_per_rev": 0.0}, "lead_m_per_rev"),
     ],
 )
 def test_a_bad_backend_table_names_the_key_and_what_is_allowed(change, named):
@@ -85,6 +88,16 @@ def test_the_core_gets_each_scale_the_mode_and_the_start_up_sdos_as_the_rig_file
     assert core["scaling"]["counts_per_metre"] == 2.0e6
     assert core["scaling"]["velocity_counts_per_metre_per_second"] == 1.0e5
     assert list(core["drive"]["startup"]) == startup and core["analog"]["startup"] == ()
+    # the lead instead: the core's counts are 0 until the drive's feed constant sets them, and
+    # the emulator counts in a 17-bit encoder's increments at that lead
+    d = _bus_rig(lead_m_per_rev=0.005)
+    del d["backend"]["counts_per_m"]
+    L = RunRequest(read_toml(pluck), str(pluck), d, "rig.toml")
+    core = ethercat_backend(L).model_dump()
+    assert core["lead"] == 0.005 and core["scaling"]["counts_per_metre"] == 0.0
+    assert core["scaling"]["velocity_counts_per_metre_per_second"] == 0.0
+    emu = emulator_config(L)
+    assert emu["lead"] == 0.005 and emu["scaling"]["counts_per_metre"] == 2**17 / 0.005
 
 
 def test_faults_parse_and_a_wrong_one_says_the_syntax():

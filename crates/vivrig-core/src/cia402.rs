@@ -22,8 +22,12 @@ pub const TARGET_POSITION: u16 = 0x607A;
 pub const HOME_OFFSET: u16 = 0x607C;
 pub const MAX_PROFILE_VELOCITY: u16 = 0x607F;
 pub const QUICK_STOP_DECEL: u16 = 0x6085;
-pub const POSITION_FACTOR: u16 = 0x6093;
-pub const VELOCITY_FACTOR: u16 = 0x6095;
+/// The factor group: encoder increments per motor revolutions, motor per output-shaft
+/// revolutions, position units per output-shaft revolutions, and the velocity factor.
+pub const ENCODER_RESOLUTION: u16 = 0x608F;
+pub const GEAR_RATIO: u16 = 0x6091;
+pub const FEED_CONSTANT: u16 = 0x6092;
+pub const VELOCITY_FACTOR: u16 = 0x6096;
 pub const HOMING_METHOD: u16 = 0x6098;
 pub const HOMING_SPEEDS: u16 = 0x6099;
 pub const TARGET_VELOCITY: u16 = 0x60FF;

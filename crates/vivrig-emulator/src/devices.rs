@@ -21,8 +21,8 @@ pub use vivrig_core::cia402::{
     VELOCITY_ACTUAL,
 };
 pub use vivrig_core::cia402::{
-    CSP, ERROR_REGISTER, HOME_OFFSET, HOMING, HOMING_METHOD, SM_INPUT_PARAMETER,
-    SM_OUTPUT_PARAMETER,
+    CSP, ENCODER_RESOLUTION, ERROR_REGISTER, FEED_CONSTANT, GEAR_RATIO, HOME_OFFSET, HOMING,
+    HOMING_METHOD, SM_INPUT_PARAMETER, SM_OUTPUT_PARAMETER,
 };
 /// Bytes of the analog terminal's inputs per channel: status word, then the value.
 pub const ANALOG_CHANNELS: usize = 4;
@@ -131,6 +131,9 @@ fn sync_manager_parameters(d: &mut Dictionary, objects: &[u16], supported: u16) 
     }
 }
 
+/// The emulated encoder's increments per motor revolution (0x608F:1).
+const ENCODER_INCREMENTS: u32 = 1 << 17;
+
 /// Frames the fixed-PDO drive takes to show a new mode in 0x6061 (a real drive takes a few
 /// of its cycles; counted in frames, so the same on any machine).
 pub const MODE_SWITCH_FRAMES: u32 = 40;
@@ -227,6 +230,8 @@ pub struct DeviceDescription {
     pub tx: Vec<PdoDescription>,
 }
 
+/// A PDO an ESI file describes, as the emulator serves it: its index, name, whether it is
+/// assigned at power-on, whether its mapping is fixed, and its entries as mapping values.
 #[derive(Clone, Debug, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PdoDescription {
@@ -244,15 +249,17 @@ fn kept(s: &str) -> &'static str {
     Box::leak(s.to_string().into_boxed_str())
 }
 
-/// The servo drive: CiA 402/// The servo drive: CiA 402 (device type 0x00020192: servo drive, profile 402), in the
+/// The servo drive: CiA 402 (device type 0x00020192: servo drive, profile 402), in the
 /// profile asked for, or as an ESI describes it. An error names an ESI entry the drive has
-/// no object for.
+/// no object for. The remappable drive has a factor group whose feed constant is
+/// `feed_constant` position units per output-shaft revolution; the fixed-PDO drive has none.
 pub fn drive(
     profile: DriveProfile,
     described: Option<&DeviceDescription>,
     serial: u32,
     max_velocity: u32,
     quick_stop_decel: u32,
+    feed_constant: u32,
 ) -> Result<DeviceImage, String> {
     let controlword = entry(CONTROLWORD, 0, 16, 0x06, "Controlword");
     let target = entry(TARGET_VELOCITY, 0, 32, 0x04, "Target velocity");
@@ -441,6 +448,19 @@ pub fn drive(
         false,
     );
     d.insert(ERROR_REGISTER, 0, &[0], Access::ReadOnly, true);
+    if profile == DriveProfile::Remappable {
+        // a 17-bit encoder on the motor, direct drive to the output shaft
+        for (index, ratio) in [
+            (ENCODER_RESOLUTION, [ENCODER_INCREMENTS, 1]),
+            (GEAR_RATIO, [1, 1]),
+            (FEED_CONSTANT, [feed_constant, 1]),
+        ] {
+            d.insert(index, 0, &[2], Access::ReadOnly, false);
+            for (sub, v) in (1u8..).zip(ratio) {
+                d.insert(index, sub, &v.to_le_bytes(), Access::PreOp, false);
+            }
+        }
+    }
     // the fixed-PDO drive has no DC synchronisation of its own application: it says so
     let sync_types = match profile {
         DriveProfile::Remappable => 0x0007,
@@ -710,10 +730,29 @@ mod tests {
     }
 
     #[test]
+    fn the_remappable_drive_has_a_factor_group_at_its_feed_constant_and_the_fixed_one_none() {
+        let d = drive(DriveProfile::Remappable, None, 1, 1, 1, 10_000)
+            .unwrap()
+            .dict;
+        let ratio = |i| (d.u32(i, 1), d.u32(i, 2));
+        assert_eq!(ratio(FEED_CONSTANT), (Some(10_000), Some(1)));
+        assert_eq!(ratio(GEAR_RATIO), (Some(1), Some(1)));
+        assert_eq!(
+            ratio(ENCODER_RESOLUTION),
+            (Some(ENCODER_INCREMENTS), Some(1))
+        );
+        let fixed = drive(DriveProfile::FixedPdo, None, 1, 1, 1, 10_000)
+            .unwrap()
+            .dict;
+        assert!(fixed.slot(FEED_CONSTANT, 1).is_none() && fixed.slot(GEAR_RATIO, 1).is_none());
+    }
+
+    #[test]
     fn a_described_drive_has_its_esis_identity_and_pdos_and_refuses_an_object_it_lacks() {
         let img = drive(
             DriveProfile::Remappable,
             Some(&described(0x607A_0020)),
+            1,
             1,
             1,
             1,
@@ -737,6 +776,7 @@ mod tests {
         let err = drive(
             DriveProfile::Remappable,
             Some(&described(0x2000_0020)),
+            1,
             1,
             1,
             1,

@@ -96,6 +96,15 @@ pub struct EmulatorConfig {
     /// (an absolute encoder, homed at the factory).
     #[serde(default)]
     pub incremental_encoder: bool,
+    /// The slide's travel per revolution of the drive's output shaft [m]: the remappable
+    /// drive's feed constant (0x6092) is this many metres in its position units.
+    #[serde(default = "default_lead")]
+    pub lead: f64,
+}
+
+/// A 10 mm ball screw.
+fn default_lead() -> f64 {
+    0.01
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
@@ -132,6 +141,13 @@ impl EmulatorConfig {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(format!("scaling.{name} must be > 0"));
             }
+        }
+        let feed = s.counts_per_metre * cfg.lead;
+        if !(feed >= 1.0 && feed <= f64::from(u32::MAX)) {
+            return Err(format!(
+                "lead = {} m: its feed constant of {feed:.3e} position units must fit 1 to 2³²−1",
+                cfg.lead
+            ));
         }
         if s.volts_per_unit
             .iter()
@@ -239,6 +255,7 @@ impl Emulator {
             1,
             vmax_counts,
             decel_counts,
+            (cfg.scaling.counts_per_metre * cfg.lead).round() as u32,
         )
         .map_err(|m| {
             Error::config(

@@ -105,6 +105,11 @@ pub struct Esc {
     emcy_counter: u8,
 }
 
+/// The bytes a mapped layout spans.
+fn image_len(map: &[Mapped]) -> usize {
+    map.iter().map(|m| m.offset + m.len).max().unwrap_or(0)
+}
+
 fn u16_at(m: &[u8], a: usize) -> u16 {
     u16::from_le_bytes([m[a], m[a + 1]])
 }
@@ -689,13 +694,7 @@ impl Esc {
     }
 
     pub fn unpack_outputs(&mut self) {
-        let need = self
-            .rx_map
-            .iter()
-            .map(|m| m.offset + m.len)
-            .max()
-            .unwrap_or(0);
-        let Some(s) = self.pd_buffer(2, need) else {
+        let Some(s) = self.pd_buffer(2, image_len(&self.rx_map)) else {
             return;
         };
         for m in &self.rx_map {
@@ -706,13 +705,7 @@ impl Esc {
 
     /// Copy the mapped input entries into the input buffer.
     pub fn pack_inputs(&mut self) {
-        let need = self
-            .tx_map
-            .iter()
-            .map(|m| m.offset + m.len)
-            .max()
-            .unwrap_or(0);
-        let Some(s) = self.pd_buffer(3, need) else {
+        let Some(s) = self.pd_buffer(3, image_len(&self.tx_map)) else {
             return;
         };
         for m in &self.tx_map {
@@ -734,6 +727,7 @@ mod tests {
             7,
             3_000_000,
             60_000_000,
+            10_000,
         )
         .expect("the built-in drive");
         Esc::new(d.sii(), d.sms.clone(), d.dict, 0, 1)

@@ -24,7 +24,13 @@ pub(crate) struct Axis<'a> {
     pub actual: i32,
     pub velocity: Option<i32>,
     pub error_code: u16,
+    /// The mode in force, where the drive maps 0x6061 into its inputs.
+    pub mode_display: Option<i8>,
     pub cycles: u64,
+    /// The drive's emergency messages, timed from the axis's first exchange.
+    pub emergencies: Vec<crate::emcy::Emergency>,
+    mailbox: Option<(u16, u16)>,
+    started: Instant,
     next: Instant,
     period: Duration,
 }
@@ -50,7 +56,11 @@ impl<'a> Axis<'a> {
             actual: 0,
             velocity: None,
             error_code: 0,
+            mode_display: None,
             cycles: 0,
+            emergencies: Vec::new(),
+            mailbox: crate::emcy::mailbox(md, group, position),
+            started: Instant::now(),
             next: Instant::now(),
             period: Duration::from_secs_f64(period),
         }
@@ -81,10 +91,28 @@ impl<'a> Axis<'a> {
             let i = d.inputs_raw();
             let u16_at = |a: usize| u16::from_le_bytes([i[a], i[a + 1]]);
             let i32_at = |a: usize| i32::from_le_bytes([i[a], i[a + 1], i[a + 2], i[a + 3]]);
-            (u16_at(l.statusword), i32_at(l.position), l.velocity.map(i32_at), u16_at(l.error_code))
+            let shown = l.mode_display.map(|a| i[a] as i8);
+            (u16_at(l.statusword), i32_at(l.position), l.velocity.map(i32_at), l.error_code.map_or(0, u16_at), shown)
         });
-        (self.status, self.actual, self.velocity, self.error_code) = inputs;
+        (
+            self.status,
+            self.actual,
+            self.velocity,
+            self.error_code,
+            self.mode_display,
+        ) = inputs;
         self.cycles += 1;
+        if let Some(mbx) = self.mailbox {
+            if self
+                .cycles
+                .is_multiple_of(u64::from(crate::emcy::POLL_EXCHANGES))
+                && self.emergencies.len() < crate::emcy::KEPT
+            {
+                let t_s = self.started.elapsed().as_secs_f64();
+                let e = crate::emcy::take(self.md, self.group, self.position, mbx, t_s);
+                self.emergencies.extend(e);
+            }
+        }
         Ok(())
     }
 
@@ -103,6 +131,25 @@ impl<'a> Axis<'a> {
             self.status,
             self.error_code,
             cia402::error_code_meaning(self.error_code)
+        ))
+    }
+
+    /// Cycle until the drive's inputs show mode `want` in force (a drive whose mode check
+    /// was deferred to OP), or time out naming what it shows.
+    pub fn await_mode(&mut self, want: i8) -> Result<(), String> {
+        let t0 = Instant::now();
+        while t0.elapsed() < crate::master::DEFERRED_MODE_TIMEOUT {
+            self.cycle()?;
+            if self.mode_display == Some(want) {
+                return Ok(());
+            }
+        }
+        let shown = self.mode_display.unwrap_or(0);
+        Err(format!(
+            "backend.drive: asked for {} (mode {want}); in OP the drive's inputs still show {} \
+             (mode {shown}) in 0x6061",
+            crate::mapping::mode_name(want),
+            crate::mapping::mode_name(shown)
         ))
     }
 

@@ -28,8 +28,14 @@ pub struct CommissionConfig {
     pub interface: String,
     /// The drive's position on the bus (0 next to the MainDevice).
     pub position: usize,
+    /// Position units per metre and velocity units per m/s; 0 to take them from the drive's
+    /// factor group with `lead` (a velocity scale above 0 is then the one stated).
     pub counts_per_metre: f64,
     pub velocity_counts_per_metre_per_second: f64,
+    /// The slide's travel per output-shaft revolution [m], where the scaling comes from the
+    /// drive's factor group.
+    #[serde(default)]
+    pub lead: Option<f64>,
     #[serde(default)]
     pub mode: DriveMode,
     #[serde(default)]
@@ -88,6 +94,14 @@ pub struct CommissionReport {
     pub cycles: u64,
     pub pdu_retries: u32,
     pub mode_polls: u32,
+    /// The mode was checked in the drive's inputs in OP (it showed it only then).
+    pub mode_deferred: bool,
+    /// The limits the drive has no object for.
+    pub limits_not_offered: Vec<String>,
+    /// The drive's factor group and the scaling taken from it, where a lead was given.
+    pub factor_group: Option<crate::factor::FactorGroup>,
+    /// The drive's CoE emergency messages, timed from its first exchange in OP.
+    pub emergencies: Vec<crate::emcy::Emergency>,
 }
 
 /// Velocity of a trapezoid move of `dist` [m] at `speed` and `accel`, `t` after its start,
@@ -122,12 +136,22 @@ pub fn commission(cfg: &CommissionConfig) -> Result<CommissionReport, Error> {
 }
 
 fn check(cfg: &CommissionConfig) -> Result<(), String> {
+    // with a lead the scales come from the drive (a velocity scale of 0: its position unit
+    // per second)
+    let from_drive = |v: f64| {
+        if cfg.lead.is_some() && v == 0.0 {
+            1.0
+        } else {
+            v
+        }
+    };
     let positive = [
-        ("counts_per_m", cfg.counts_per_metre),
+        ("counts_per_m", from_drive(cfg.counts_per_metre)),
         (
             "velocity counts per m/s",
-            cfg.velocity_counts_per_metre_per_second,
+            from_drive(cfg.velocity_counts_per_metre_per_second),
         ),
+        ("lead", cfg.lead.unwrap_or(1.0)),
         ("speed", cfg.speed),
         ("accel", cfg.accel),
         ("period", cfg.period),
@@ -144,7 +168,9 @@ fn check(cfg: &CommissionConfig) -> Result<(), String> {
     Ok(())
 }
 
-fn run(cfg: &CommissionConfig) -> Result<CommissionReport, String> {
+fn run(asked: &CommissionConfig) -> Result<CommissionReport, String> {
+    let mut resolved = asked.clone();
+    let cfg = &mut resolved;
     // no loop deadline here: a frame may take 20 ms before it counts as lost, so that a late
     // answer on a loaded machine is waited for, not retried and then met by a stale reply
     let md = master::maindevice(&cfg.interface, COMMISSION_FRAME_TIMEOUT_S, 0)?;
@@ -180,32 +206,31 @@ fn run(cfg: &CommissionConfig) -> Result<CommissionReport, String> {
         };
         let layout = master::map_drive(&sd, &mut log, cfg.mode).await?;
         master::write_startup(&sd, &mut log, "drive", &cfg.startup).await?;
-        master::set_mode(&sd, &mut log, cfg.mode).await?;
+        if let Some(lead) = cfg.lead {
+            let stated = cfg.velocity_counts_per_metre_per_second;
+            let fg =
+                crate::factor::read(&sd, &mut log, lead, (stated > 0.0).then_some(stated)).await?;
+            cfg.counts_per_metre = fg.counts_per_metre;
+            cfg.velocity_counts_per_metre_per_second = fg.velocity_counts_per_metre_per_second;
+            log.factor_group = Some(fg);
+        }
+        master::set_mode(&sd, &mut log, cfg.mode, &layout).await?;
         let vel = |v: f64| {
             (v * cfg.velocity_counts_per_metre_per_second)
                 .round()
                 .clamp(0.0, f64::from(u32::MAX)) as u32
         };
-        // the drive's own limits around the move: twice its speed, ten times its acceleration
-        master::sdo(
+        // the drive's own limits around the move, where it has them: twice its speed, ten
+        // times its acceleration
+        master::drive_limits(
             &sd,
             &mut log,
-            "drive",
-            cia402::MAX_PROFILE_VELOCITY,
-            0,
             vel(2.0 * cfg.speed),
-        )
-        .await?;
-        master::sdo(
-            &sd,
-            &mut log,
-            "drive",
-            cia402::QUICK_STOP_DECEL,
-            0,
             vel(10.0 * cfg.accel),
+            false,
         )
         .await?;
-        sd.register_write(0x0420u16, 1000u16)
+        sd.register_write(master::WATCHDOG_REGISTER, master::watchdog_counts(0.1))
             .await
             .map_err(|e| format!("setting the sync-manager watchdog: {e}"))?;
         let op = group
@@ -221,7 +246,11 @@ fn run(cfg: &CommissionConfig) -> Result<CommissionReport, String> {
     let op = OpGroup::Plain(group);
     let csp = cfg.mode == DriveMode::Csp;
     let mut ax = Axis::new(md, &op, cfg.position, &layout, shown, cfg.period);
+    let deferred = log.mode_deferred;
     let moved = (|| -> Result<_, String> {
+        if deferred {
+            ax.await_mode(shown)?;
+        }
         ax.switch_on()?;
         let start = ax.actual;
         let mut target_position = f64::from(start);
@@ -301,6 +330,7 @@ fn run(cfg: &CommissionConfig) -> Result<CommissionReport, String> {
     ax.target = 0;
     let _ = ax.command_until(0x0006, 0x21, "ready to switch on");
     let (error_code, cycles) = (ax.error_code, ax.cycles);
+    let emergencies = std::mem::take(&mut ax.emergencies);
     let _ = block_on(async {
         with_group!(op, g => {
             let g = g.into_safe_op(md).await?;
@@ -342,6 +372,10 @@ fn run(cfg: &CommissionConfig) -> Result<CommissionReport, String> {
         cycles,
         pdu_retries: log.pdu_retries,
         mode_polls: log.mode_polls,
+        mode_deferred: log.mode_deferred,
+        limits_not_offered: log.limits_not_offered,
+        factor_group: log.factor_group,
+        emergencies,
     })
 }
 

@@ -9,7 +9,7 @@
 //! `loop.delay_s` includes it), and a network that stalls costs inputs, not deadlines.
 //!
 //! Nothing here allocates or locks in the loop: atomics, a futex wake (`Thread::unpark`),
-//! and a copy of 28 bytes.
+//! and a copy of 29 bytes.
 
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicU8, Ordering};
 use std::sync::{Arc, Mutex};
@@ -31,10 +31,12 @@ use crate::master::{bring_up, with_group, BringUp, BusConfig, DcState, OpGroup, 
 
 /// The inputs as the bus thread publishes them, whatever the devices' own layouts: the
 /// drive's statusword, position, velocity and error code (12 bytes), then each analog
-/// channel's status word and value (4 × 4 bytes).
+/// channel's status word and value (4 × 4 bytes), then the drive's mode display (0 where it
+/// does not map 0x6061).
 const DRIVE_IN: usize = 12;
 const ANALOG_IN: usize = 16;
-const WORDS: usize = (DRIVE_IN + ANALOG_IN).div_ceil(8);
+const MODE_AT: usize = DRIVE_IN + ANALOG_IN;
+const WORDS: usize = (MODE_AT + 1).div_ceil(8);
 
 /// Why the bus thread stopped trusting the bus, as a code the loop maps to its reason.
 const FAULT_NONE: u8 = 0;
@@ -79,22 +81,6 @@ struct Shared {
 }
 
 const NO_EMERGENCY: u32 = u32::MAX;
-/// The drive's read mailbox is looked at every this many exchanges for an emergency message.
-const EMCY_POLL_EXCHANGES: u32 = 50;
-/// Emergencies kept for the record; more are counted.
-const EMCY_KEPT: usize = 32;
-
-/// A CoE emergency message (CiA 301 EMCY) as the record keeps it.
-#[derive(Clone, Debug, serde::Serialize)]
-struct Emergency {
-    /// Seconds after the drive was enabled; negative before.
-    t_s: f64,
-    code: String,
-    meaning: &'static str,
-    register: u8,
-    data: [u8; 5],
-}
-
 #[derive(Clone, Debug, Default)]
 struct BusStats {
     /// Exchanges the loop asked for while one was still under way: sent late, as one.
@@ -102,7 +88,7 @@ struct BusStats {
     round_trip: Histogram,
     /// With SYNC0 running: how long after its pulse each frame reached the reference clock.
     after_sync0: Histogram,
-    emergencies: Vec<Emergency>,
+    emergencies: Vec<crate::emcy::Emergency>,
 }
 
 impl Shared {
@@ -149,72 +135,45 @@ fn gather(drive: &[u8], analog: &[u8], dl: &DriveLayout, al: &AnalogLayout, buf:
         Some(at) => take(drive, at, 4, &mut buf[6..]),
         None => buf[6..10].fill(0),
     }
-    take(drive, dl.error_code, 2, &mut buf[10..]);
+    match dl.error_code {
+        Some(at) => take(drive, at, 2, &mut buf[10..]),
+        None => buf[10..12].fill(0), // a fault then reads without its code
+    }
     for (ch, &(status, value)) in al.channels.iter().enumerate() {
         let to = &mut buf[DRIVE_IN + 4 * ch..];
         take(analog, status, 2, to);
         take(analog, value, 2, &mut to[2..]);
     }
+    buf[MODE_AT] = dl.mode_display.map_or(0, |a| drive[a]);
 }
 
-/// The drive's read mailbox (sync manager 1): where it is, from its registers.
-fn read_mailbox(
-    md: &'static MainDevice<'static>,
-    group: &OpGroup,
-    position: usize,
-) -> Option<(u16, u16)> {
-    with_group!(group, g => {
-        let d = g.subdevice(md, position).ok()?;
-        let sm1: [u8; 4] = block_on(d.register_read(0x0808u16)).ok()?;
-        let (start, len) = (u16::from_le_bytes([sm1[0], sm1[1]]), u16::from_le_bytes([sm1[2], sm1[3]]));
-        (len >= 16).then_some((start, len))
-    })
-}
-
-/// An emergency message waiting in the drive's read mailbox, taken (read to its last byte,
-/// which empties it) and kept. Anything else there (a late SDO answer) is dropped.
+/// An emergency message waiting in the drive's read mailbox, taken and kept.
 fn take_emergency(
     md: &'static MainDevice<'static>,
     group: &OpGroup,
     position: usize,
-    (start, len): (u16, u16),
+    mbx: (u16, u16),
     sh: &Shared,
 ) {
-    with_group!(group, g => {
-        let Ok(d) = g.subdevice(md, position) else { return };
-        let full = block_on(d.register_read::<u8>(0x080Du16)).is_ok_and(|st| st & 0x08 != 0);
-        if !full {
-            return;
+    let now = Instant::now();
+    let t_s = sh.enabled_at.get().map_or(0.0, |t0| {
+        if now >= *t0 {
+            now.duration_since(*t0).as_secs_f64()
+        } else {
+            -t0.duration_since(now).as_secs_f64()
         }
-        let Ok(m) = block_on(d.register_read::<[u8; 16]>(start)) else { return };
-        let _ = block_on(d.register_read::<u8>(start + len - 1));
-        let coe = m[5] & 0x0F == 3 && u16::from_le_bytes([m[6], m[7]]) >> 12 == 1;
-        if !coe {
-            return;
+    });
+    let Some(e) = crate::emcy::take(md, group, position, mbx, t_s) else {
+        return;
+    };
+    sh.counters[3].fetch_add(1, Ordering::Relaxed);
+    sh.last_emergency
+        .store(u32::from(e.number), Ordering::Release);
+    if let Ok(mut st) = sh.stats.lock() {
+        if st.emergencies.len() < crate::emcy::KEPT {
+            st.emergencies.push(e);
         }
-        let code = u16::from_le_bytes([m[8], m[9]]);
-        sh.counters[3].fetch_add(1, Ordering::Relaxed);
-        sh.last_emergency.store(u32::from(code), Ordering::Release);
-        let now = Instant::now();
-        let t_s = sh.enabled_at.get().map_or(0.0, |t0| {
-            if now >= *t0 {
-                now.duration_since(*t0).as_secs_f64()
-            } else {
-                -t0.duration_since(now).as_secs_f64()
-            }
-        });
-        if let Ok(mut st) = sh.stats.lock() {
-            if st.emergencies.len() < EMCY_KEPT {
-                st.emergencies.push(Emergency {
-                    t_s,
-                    code: format!("{code:#06x}"),
-                    meaning: vivrig_core::cia402::error_code_meaning(code),
-                    register: m[10],
-                    data: [m[11], m[12], m[13], m[14], m[15]],
-                });
-            }
-        }
-    })
+    }
 }
 
 fn bus_thread(
@@ -227,26 +186,16 @@ fn bus_thread(
 ) {
     let mut bad = 0u32;
     let mut buf = [0u8; WORDS * 8];
-    let mailbox = read_mailbox(md, &group, cfg.drive.position);
+    let mailbox = crate::emcy::mailbox(md, &group, cfg.drive.position);
     let mut since_poll = 0u32;
-    let keep_alive = cfg.homing.is_some();
-    let idle = if keep_alive {
-        Duration::from_secs_f64(cfg.watchdog / 4.0)
-    } else {
-        Duration::from_millis(50)
-    };
+    let run_mode = crate::master::mode_number(cfg.mode);
+    // after a homing the drive's watchdog is set at the run's first exchange (master.rs)
+    let mut watchdog_pending = cfg.homing.is_some();
     while !sh.stop.load(Ordering::Acquire) {
-        let mut n = sh.requests.swap(0, Ordering::AcqRel);
+        let n = sh.requests.swap(0, Ordering::AcqRel);
         if n == 0 {
-            std::thread::park_timeout(idle);
-            n = sh.requests.swap(0, Ordering::AcqRel);
-            if n == 0 && !keep_alive {
-                continue;
-            }
-            // once process data has flowed in OP (a homing), the drive's watchdog counts:
-            // the outputs as they stand (controlword 0, no motion) keep it fed until the
-            // loop's own exchanges begin
-            n = n.max(1);
+            std::thread::park_timeout(Duration::from_millis(50));
+            continue;
         }
         let out = sh.outputs.load(Ordering::Acquire);
         with_group!(&group, g => {
@@ -257,8 +206,9 @@ fn bus_thread(
                     o[cw..cw + 2].copy_from_slice(&(out as u16).to_le_bytes());
                     o[tv..tv + 4].copy_from_slice(&((out >> 16) as u32).to_le_bytes());
                     if let Some(m) = dl.mode {
-                        // a mapped 0x6060 overrides the SDO that set it: mode 9 every cycle
-                        o[m] = vivrig_core::cia402::CSV as u8;
+                        // a mapped 0x6060 overrides the SDO that set it: the run's mode in
+                        // every cycle
+                        o[m] = run_mode as u8;
                     }
                 }
             }
@@ -279,6 +229,20 @@ fn bus_thread(
             }),
         };
         let rtt = t0.elapsed().as_secs_f64();
+        // set just after an exchange has fed it, so that it counts from now, not from the
+        // homing's last exchange (an ESC's watchdog runs from its last process-data write)
+        if std::mem::take(&mut watchdog_pending) {
+            let wd = crate::master::watchdog_counts(cfg.watchdog);
+            with_group!(&group, g => {
+                if let Ok(d) = g.subdevice(md, cfg.drive.position) {
+                    if block_on(d.register_write(crate::master::WATCHDOG_REGISTER, wd)).is_err() {
+                        let _ = sh.fault.compare_exchange(
+                            FAULT_NONE, FAULT_LOST, Ordering::AcqRel, Ordering::Acquire,
+                        );
+                    }
+                }
+            });
+        }
         let mut fault = FAULT_NONE;
         let ok = match r {
             Ok((wkc, all_op, after_sync0)) => {
@@ -336,7 +300,7 @@ fn bus_thread(
         }
         // between exchanges, after the loop has its inputs: a look at the drive's mailbox
         since_poll += 1;
-        if let (Some(mbx), true) = (mailbox, since_poll >= EMCY_POLL_EXCHANGES) {
+        if let (Some(mbx), true) = (mailbox, since_poll >= crate::emcy::POLL_EXCHANGES) {
             since_poll = 0;
             take_emergency(md, &group, cfg.drive.position, mbx, &sh);
         }
@@ -371,6 +335,8 @@ pub struct EthercatBackend {
     error_code: u16,
     analog: [(u16, i16); 4],
     controlword: u16,
+    /// The mode the drive's inputs show (0x6061), where it maps it.
+    mode_display: i8,
     /// The velocity command in the drive's velocity units.
     target: i32,
     /// In CSP, the target position [position units]: the velocity commands integrated, from
@@ -416,6 +382,7 @@ impl EthercatBackend {
             error_code: 0,
             analog: [(0, 0); 4],
             controlword: 0,
+            mode_display: 0,
             target: 0,
             target_position: 0.0,
             fault: None,
@@ -474,6 +441,7 @@ impl EthercatBackend {
         self.status = u16::from_le_bytes([b[0], b[1]]);
         self.position = i32::from_le_bytes([b[2], b[3], b[4], b[5]]);
         self.error_code = u16::from_le_bytes([b[10], b[11]]);
+        self.mode_display = b[MODE_AT] as i8;
         let a = &b[DRIVE_IN..];
         let mut toggles = 0u16;
         for ch in 0..4 {
@@ -531,6 +499,30 @@ impl EthercatBackend {
         ))
     }
 
+    /// Exchange until the drive's inputs show the run's mode in force: a drive that showed
+    /// it only once its process data ran (`BringUp::mode_deferred`).
+    fn await_mode(&mut self) -> Result<(), Error> {
+        let want = crate::master::mode_number(self.cfg.mode);
+        let t0 = Instant::now();
+        while t0.elapsed() < crate::master::DEFERRED_MODE_TIMEOUT {
+            self.request();
+            std::thread::sleep(Duration::from_secs_f64(self.cfg.period));
+            self.take_inputs();
+            if self.mode_display == want {
+                return Ok(());
+            }
+        }
+        Err(Error::bus(
+            "enabling the drive",
+            format!(
+                "asked for {} (mode {want}); the drive's inputs still show {} (mode {}) in 0x6061",
+                crate::mapping::mode_name(want),
+                crate::mapping::mode_name(self.mode_display),
+                self.mode_display
+            ),
+        ))
+    }
+
     fn stop_thread(&mut self) {
         if let Some(l) = &mut self.link {
             l.sh.stop.store(true, Ordering::Release);
@@ -560,7 +552,7 @@ impl Hardware for EthercatBackend {
             drive,
             analog,
             log,
-        } = bring_up(&self.cfg).map_err(|e| Error::bus("EtherCAT", e))?;
+        } = bring_up(&mut self.cfg).map_err(|e| Error::bus("EtherCAT", e))?;
         let sh = Arc::new(Shared {
             outputs: AtomicU64::new(0),
             requests: AtomicU32::new(0),
@@ -612,6 +604,9 @@ impl Hardware for EthercatBackend {
                 "enabling the drive",
                 "no process data came back from the bus",
             ));
+        }
+        if self.link().bring_up.mode_deferred {
+            self.await_mode()?;
         }
         if self.status & SW_FAULT != 0 {
             self.command_until(0x0080, 0x40, "switch on disabled after a fault reset")?;

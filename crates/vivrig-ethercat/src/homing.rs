@@ -8,7 +8,9 @@
 //! and is not homed again; otherwise bit 4 of the controlword starts the homing, and bit 12
 //! (attained) or bit 13 (error) ends it. The drive is then switched off and set back to the
 //! run's mode. A homing that fails or does not end is an error, and the run does not start:
-//! no motion before the axis is homed.
+//! no motion before the axis is homed. The drive's watchdog stays off from the homing until
+//! the run's first exchange sets it (the drive is switched off meanwhile), so the time between
+//! the two cannot trip it.
 
 use std::time::{Duration, Instant};
 

@@ -2,6 +2,9 @@
 //! implements the core's `Hardware` interface and knows nothing of the emulator.
 //!
 //! - `master`: the MainDevice, a run's bus start-up, and the bus scan
+//! - `emcy`: CoE emergency messages taken from the drive's mailbox while process data runs
+//! - `factor`: the drive's scaling from its CiA 402 factor group, where the rig file states the
+//!   lead
 //! - `homing`: CiA 402 homing before a run, skipped where the drive is homed in this power cycle
 //! - `mapping`: where the loop's objects sit in each SubDevice's process data, as it maps them
 //! - `cyclic`: the run loop's hardware over the bus, with its exchange on a thread of its own
@@ -13,6 +16,8 @@
 mod axis;
 pub mod commission;
 pub mod cyclic;
+pub mod emcy;
+pub mod factor;
 pub mod homing;
 pub mod mapping;
 pub mod master;

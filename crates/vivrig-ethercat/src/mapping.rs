@@ -143,8 +143,9 @@ pub struct DriveLayout {
     pub mode: Option<usize>,
     pub statusword: usize,
     pub position: usize,
-    pub error_code: usize,
-    /// Velocity actual value (0x606C) and the mode in force (0x6061), where mapped.
+    /// The error code (0x603F), velocity actual value (0x606C) and the mode in force (0x6061),
+    /// where mapped: without the error code a drive fault's reason has no code.
+    pub error_code: Option<usize>,
     pub velocity: Option<usize>,
     pub mode_display: Option<usize>,
     pub out_bytes: usize,
@@ -160,8 +161,8 @@ fn target_of(mode: DriveMode) -> (u16, &'static str) {
 }
 
 /// The drive's objects in its RxPDOs (`rx`) and TxPDOs (`tx`) for a run in `mode`.
-/// Required: controlword and the mode's target out; statusword, position actual and error
-/// code in. The rest is used where it is mapped.
+/// Required: controlword and the mode's target out; statusword and position actual in. The
+/// rest is used where it is mapped.
 pub fn locate_drive(
     rx: &Assignment,
     tx: &Assignment,
@@ -175,7 +176,7 @@ pub fn locate_drive(
         mode: rx.optional(cia402::MODES, 8, "modes of operation")?,
         statusword: tx.require(cia402::STATUSWORD, 16, "statusword", i)?,
         position: tx.require(cia402::POSITION_ACTUAL, 32, "position actual value", i)?,
-        error_code: tx.require(cia402::ERROR_CODE, 16, "error code", i)?,
+        error_code: tx.optional(cia402::ERROR_CODE, 16, "error code")?,
         velocity: tx.optional(cia402::VELOCITY_ACTUAL, 32, "velocity actual value")?,
         mode_display: tx.optional(cia402::MODES_DISPLAY, 8, "modes of operation display")?,
         out_bytes: rx.bytes(),
@@ -184,7 +185,9 @@ pub fn locate_drive(
 }
 
 /// The mapping vivrig writes where a drive's own lacks an object and lets itself be remapped:
-/// RxPDO 0x1600 (controlword, the mode's target) and TxPDO 0x1A00.
+/// RxPDO 0x1600 (controlword, the mode's target, the mode) and TxPDO 0x1A00 (statusword,
+/// position, velocity, error code, the mode in force). The mode travels in the process data,
+/// as ETG.6010 has it: some drives take it from there alone.
 pub fn drive_remap(mode: DriveMode) -> (Assignment, Assignment) {
     let e = |index: u16, bits: u32| (u32::from(index) << 16) | bits;
     (
@@ -192,7 +195,11 @@ pub fn drive_remap(mode: DriveMode) -> (Assignment, Assignment) {
             assign: cia402::RXPDO_ASSIGN,
             pdos: vec![Pdo {
                 index: 0x1600,
-                entries: vec![e(cia402::CONTROLWORD, 16), e(target_of(mode).0, 32)],
+                entries: vec![
+                    e(cia402::CONTROLWORD, 16),
+                    e(target_of(mode).0, 32),
+                    e(cia402::MODES, 8),
+                ],
             }],
         },
         Assignment {
@@ -204,6 +211,7 @@ pub fn drive_remap(mode: DriveMode) -> (Assignment, Assignment) {
                     e(cia402::POSITION_ACTUAL, 32),
                     e(cia402::VELOCITY_ACTUAL, 32),
                     e(cia402::ERROR_CODE, 16),
+                    e(cia402::MODES_DISPLAY, 8),
                 ],
             }],
         },
@@ -311,15 +319,15 @@ mod tests {
     }
 
     #[test]
-    fn vivrigs_own_mapping_puts_each_object_where_the_cyclic_code_always_had_it() {
+    fn vivrigs_own_mapping_carries_every_object_and_the_mode_both_ways() {
         let (rx, tx) = drive_remap(DriveMode::Csv);
         let l = locate_drive(&rx, &tx, DriveMode::Csv).unwrap();
-        assert_eq!((l.controlword, l.target, l.mode), (0, 2, None));
+        assert_eq!((l.controlword, l.target, l.mode), (0, 2, Some(6)));
         assert_eq!(
             (l.statusword, l.position, l.velocity, l.error_code),
-            (0, 2, Some(6), 10)
+            (0, 2, Some(6), Some(10))
         );
-        assert_eq!((l.out_bytes, l.in_bytes), (6, 12));
+        assert_eq!((l.mode_display, l.out_bytes, l.in_bytes), (Some(12), 7, 13));
     }
 
     #[test]
@@ -349,7 +357,7 @@ mod tests {
         );
         assert_eq!(
             (l.statusword, l.error_code, l.mode_display, l.position),
-            (0, 2, Some(4), 6)
+            (0, Some(2), Some(4), 6)
         );
         assert_eq!((l.velocity, l.in_bytes), (None, 10));
     }
@@ -357,15 +365,21 @@ mod tests {
     #[test]
     fn a_missing_object_is_named_with_the_pdos_that_lack_it() {
         let (rx, _) = drive_remap(DriveMode::Csv);
-        let tx = one(0x1C13, 0x1A00, &[e(0x6041, 0, 16), e(0x6064, 0, 32)]);
+        let tx = one(0x1C13, 0x1A00, &[e(0x6041, 0, 16), e(0x603F, 0, 16)]);
         let err = locate_drive(&rx, &tx, DriveMode::Csv).unwrap_err();
         assert!(
-            err.contains("do not carry 0x603F (error code, 16 bits)"),
+            err.contains("do not carry 0x6064 (position actual value, 32 bits)"),
             "{err}"
         );
         assert!(
-            err.contains("0x1C13: 0x1A00 (0x6041:0 16 bits, 0x6064:0 32 bits)"),
+            err.contains("0x1C13: 0x1A00 (0x6041:0 16 bits, 0x603F:0 16 bits)"),
             "{err}"
+        );
+        // a drive that maps no error code is used: its faults come without one
+        let tx = one(0x1C13, 0x1A00, &[e(0x6041, 0, 16), e(0x6064, 0, 32)]);
+        assert_eq!(
+            locate_drive(&rx, &tx, DriveMode::Csv).unwrap().error_code,
+            None
         );
     }
 

@@ -263,9 +263,9 @@ fn scan_bus(iface: &str) -> Result<BusScan, String> {
 
 /// Bounded retries of one bring-up exchange that met a PDU timeout: a virtual machine's
 /// scheduling stall or a busy link is not a missing device. Each is counted for the record.
-const PDU_RETRIES: u32 = 4;
+pub(crate) const PDU_RETRIES: u32 = 4;
 
-fn backoff(attempt: u32) -> Duration {
+pub(crate) fn backoff(attempt: u32) -> Duration {
     Duration::from_millis(10 << attempt.min(5)) // 20, 40, 80, 160 ms
 }
 
@@ -283,11 +283,19 @@ pub struct BringUp {
     pub analog_inputs: Assignment,
     /// Polls of 0x6061 until the drive showed the mode asked for.
     pub mode_polls: u32,
+    /// The drive did not show the mode in PRE-OP; it maps 0x6061, so the mode was checked in
+    /// its inputs in OP before it was enabled.
+    pub mode_deferred: bool,
+    /// Limits the drive has no object for (a commissioning goes on without them).
+    pub limits_not_offered: Vec<String>,
     /// Start-up SDOs written and read back.
     pub startup_written: u32,
     pub sync_manager_parameters: Vec<SmParameters>,
     /// The homing, where the rig file asks for one.
     pub homing: Option<crate::homing::HomingLog>,
+    /// The drive's factor group and the scaling taken from it, where the rig file states
+    /// the lead instead of counts per metre.
+    pub factor_group: Option<crate::factor::FactorGroup>,
 }
 
 /// A sync-manager parameter object (0x1C32/0x1C33) as a bring-up left it.
@@ -307,16 +315,19 @@ macro_rules! retried {
         let mut attempt = 0u32;
         loop {
             match $op.await {
-                Err(ethercrab::error::Error::Timeout(_)) if attempt < PDU_RETRIES => {
+                Err(ethercrab::error::Error::Timeout(_))
+                    if attempt < $crate::master::PDU_RETRIES =>
+                {
                     attempt += 1;
                     $log.pdu_retries += 1;
-                    std::thread::sleep(backoff(attempt));
+                    std::thread::sleep($crate::master::backoff(attempt));
                 }
                 r => break r,
             }
         }
     }};
 }
+pub(crate) use retried;
 
 pub(crate) type Sd<'a> = ethercrab::SubDeviceRef<'a, &'a ethercrab::SubDevice>;
 
@@ -454,23 +465,44 @@ const MODE_TIMEOUT: Duration = Duration::from_secs(1);
 
 /// The mode asked for in 0x6060, and 0x6061 polled until the drive shows it. A drive that
 /// says (0x6502) it has no such mode is refused before.
+///
+/// Some drives show the mode in 0x6061 only once their process data runs (their application
+/// binds to the mapped objects from SAFE-OP on). Where the drive maps 0x6061 into its inputs,
+/// a display that does not follow in PRE-OP defers the check to the first exchanges in OP
+/// (`BringUp::mode_deferred`), before the drive is enabled.
 pub(crate) async fn set_mode(
     sd: &Sd<'_>,
     log: &mut BringUp,
     mode: DriveMode,
+    layout: &DriveLayout,
 ) -> Result<(), String> {
-    let want = match mode {
-        DriveMode::Csv => cia402::CSV,
-        DriveMode::Csp => cia402::CSP,
-    };
+    let want = mode_number(mode);
     offers_mode(sd, log, want).await?;
     sdo(sd, log, "backend.drive", cia402::MODES, 0, want).await?;
     let t0 = std::time::Instant::now();
-    while !mode_shown(sd, log, want, t0).await? {
-        std::thread::sleep(Duration::from_millis(5));
+    loop {
+        match mode_shown(sd, log, want, t0).await {
+            Ok(true) => return Ok(()),
+            Ok(false) => std::thread::sleep(Duration::from_millis(5)),
+            Err(_) if layout.mode_display.is_some() => {
+                log.mode_deferred = true;
+                return Ok(());
+            }
+            Err(e) => return Err(e),
+        }
     }
-    Ok(())
 }
+
+/// The CiA 402 number of a run's mode.
+pub(crate) fn mode_number(mode: DriveMode) -> i8 {
+    match mode {
+        DriveMode::Csv => cia402::CSV,
+        DriveMode::Csp => cia402::CSP,
+    }
+}
+
+/// How long a drive whose mode check was deferred may take to show the mode in its inputs.
+pub(crate) const DEFERRED_MODE_TIMEOUT: Duration = Duration::from_secs(1);
 
 /// Whether the drive lists mode `want` in 0x6502 (a drive without 0x6502 is taken at its
 /// word when it shows the mode); an error names the mode where it does not.
@@ -515,6 +547,57 @@ pub(crate) async fn mode_shown(
         ));
     }
     Ok(false)
+}
+
+/// The drive's own limits: its velocity limit (0x607F) where it has one, and its quick-stop
+/// deceleration (0x6085). A run's e-stop goes through the drive's quick stop, and the
+/// supervisor plans its stop at that deceleration, so a run (`need_decel`) refuses a drive
+/// without 0x6085; an absent one is otherwise recorded (`BringUp::limits_not_offered`).
+pub(crate) async fn drive_limits(
+    sd: &Sd<'_>,
+    log: &mut BringUp,
+    velocity_limit: u32,
+    decel: u32,
+    need_decel: bool,
+) -> Result<(), String> {
+    use ethercrab::error::{CoeAbortCode, Error as E, MailboxError};
+    let limits = [
+        (
+            cia402::MAX_PROFILE_VELOCITY,
+            velocity_limit,
+            false,
+            "velocity limit",
+        ),
+        (
+            cia402::QUICK_STOP_DECEL,
+            decel,
+            need_decel,
+            "quick-stop deceleration",
+        ),
+    ];
+    for (index, value, needed, name) in limits {
+        match retried!(log, sd.sdo_write(index, 0, value)) {
+            Ok(()) => {}
+            Err(E::Mailbox(MailboxError::Aborted {
+                code: CoeAbortCode::NotFound,
+                ..
+            })) if !needed => log
+                .limits_not_offered
+                .push(format!("{index:#06x} ({name})")),
+            Err(e) => {
+                let why = if needed {
+                    "; an e-stop goes through the drive's quick stop, planned at this deceleration, \
+                     so a drive without it is refused"
+                } else {
+                    ""
+                };
+                return Err(format!(
+                    "backend.drive: writing its {name} ({index:#06x}) over CoE: {e}{why}"
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The rig file's start-up SDOs for one SubDevice, each written and read back; an error names
@@ -633,6 +716,13 @@ pub(crate) async fn init_group(
     }
 }
 
+/// The ESC's process-data watchdog time register, in 100 µs (0 disables it).
+pub(crate) const WATCHDOG_REGISTER: u16 = 0x0420;
+
+pub(crate) fn watchdog_counts(seconds: f64) -> u16 {
+    (seconds / 100e-6).round().clamp(1.0, 65535.0) as u16
+}
+
 /// A bus brought up for a run.
 pub struct Up {
     pub md: &'static MainDevice<'static>,
@@ -664,13 +754,24 @@ pub(crate) fn guarded<T>(what: &str, f: impl FnOnce() -> Result<T, String>) -> R
 /// Bring the bus to OP as the rig file describes it: the group in OP, where each SubDevice
 /// maps the loop's objects, and the working counter its exchange must return. An error says
 /// what did not match.
-pub fn bring_up(cfg: &BusConfig) -> Result<Up, String> {
+/// The bus brought up for a run. Where the rig file states the lead, the drive's factor
+/// group fills in `cfg`'s scaling (`BringUp::factor_group`).
+pub fn bring_up(cfg: &mut BusConfig) -> Result<Up, String> {
     guarded("bringing the bus up", || bring_up_unguarded(cfg))
 }
 
-fn bring_up_unguarded(cfg: &BusConfig) -> Result<Up, String> {
+fn bring_up_unguarded(cfg: &mut BusConfig) -> Result<Up, String> {
+    let s = &cfg.scaling;
+    if cfg.lead.is_none()
+        && !(s.counts_per_metre > 0.0 && s.velocity_counts_per_metre_per_second > 0.0)
+    {
+        return Err(
+            "backend: the scaling's counts must be > 0, or a lead given for the drive's \
+                    factor group to set them"
+                .into(),
+        );
+    }
     let md = maindevice(&cfg.interface, cfg.frame_timeout, cfg.priority)?;
-    let vel = cfg.scaling.velocity_counts_per_metre_per_second;
     let mut log = BringUp::default();
     let (group, dc, drive_layout, analog_layout) = block_on(async {
         let group = init_group(md, &cfg.interface, &mut log).await?;
@@ -696,29 +797,30 @@ fn bring_up_unguarded(cfg: &BusConfig) -> Result<Up, String> {
             .map_err(|e| e.to_string())?;
         let drive_layout = map_drive(&drive, &mut log, cfg.mode).await?;
         write_startup(&drive, &mut log, "drive", &cfg.drive.startup).await?;
-        set_mode(&drive, &mut log, cfg.mode).await?;
+        if let Some(lead) = cfg.lead {
+            let stated = cfg.scaling.velocity_counts_per_metre_per_second;
+            let fg = crate::factor::read(&drive, &mut log, lead, (stated > 0.0).then_some(stated))
+                .await?;
+            cfg.rig.scaling.counts_per_metre = fg.counts_per_metre;
+            cfg.rig.scaling.velocity_counts_per_metre_per_second =
+                fg.velocity_counts_per_metre_per_second;
+            log.factor_group = Some(fg);
+        }
+        let vel = cfg.scaling.velocity_counts_per_metre_per_second;
+        set_mode(&drive, &mut log, cfg.mode, &drive_layout).await?;
         // the velocity limit in velocity units, the deceleration in velocity units per second
         let counts = |v: f64| (v * vel).round().clamp(0.0, f64::from(u32::MAX)) as u32;
-        sdo(
-            &drive,
-            &mut log,
-            "backend.drive",
-            cia402::MAX_PROFILE_VELOCITY,
-            0,
-            counts(cfg.max_velocity),
-        )
-        .await?;
-        sdo(
-            &drive,
-            &mut log,
-            "backend.drive",
-            cia402::QUICK_STOP_DECEL,
-            0,
-            counts(cfg.quick_stop_decel),
-        )
-        .await?;
-        let wd = (cfg.watchdog / 100e-6).round().clamp(1.0, 65535.0) as u16;
-        retried!(log, drive.register_write(0x0420u16, wd))
+        let (vmax, decel) = (counts(cfg.max_velocity), counts(cfg.quick_stop_decel));
+        drive_limits(&drive, &mut log, vmax, decel, true).await?;
+        // with a homing, the process data of the homing would arm the watchdog, and the
+        // time until the run's own exchanges begin could trip it: it is set when they begin
+        // (`Up::watchdog_deferred`); the drive is switched off meanwhile
+        let wd = if cfg.homing.is_some() {
+            0
+        } else {
+            watchdog_counts(cfg.watchdog)
+        };
+        retried!(log, drive.register_write(WATCHDOG_REGISTER, wd))
             .map_err(|e| format!("backend.drive: setting the sync-manager watchdog: {e}"))?;
         let analog = group
             .subdevice(md, cfg.analog.position)

@@ -121,11 +121,19 @@ class EthercatBackend(_B):
     interface: str = Field(min_length=1, description="network interface of the bus")
     drive: SubDevice = SubDevice(position=0, vendor=EMULATED_VENDOR, product=EMULATED_DRIVE)
     analog: SubDevice = SubDevice(position=1, vendor=EMULATED_VENDOR, product=EMULATED_ANALOG)
-    counts_per_m: Positive = Field(description="drive position units per metre of slide travel")
+    counts_per_m: Positive | None = Field(
+        None, description="drive position units per metre of slide travel; or state lead_m_per_rev"
+    )
+    lead_m_per_rev: Positive | None = Field(
+        None,
+        description="slide travel per revolution of the drive's output shaft (screw lead, pulley "
+        "circumference) [m]: the position scale is then read from the drive's feed constant (0x6092)",
+    )
     velocity_counts_per_m_s: Positive | None = Field(
         None,
         description="drive velocity units per m/s (0x60FF, 0x606C, 0x607F; its deceleration 0x6085 in "
-        "these per second); default counts_per_m, a drive whose velocity unit is a position unit per s",
+        "these per second); default the position scale per second, a drive whose velocity unit is a "
+        "position unit per s",
     )
     encoder: Literal["absolute", "incremental"] = Field(
         "absolute",
@@ -168,8 +176,9 @@ class EthercatBackend(_B):
     )
 
     @property
-    def velocity_scale(self) -> float:
-        """The drive's velocity units per m/s: as stated, else its position units per second."""
+    def velocity_scale(self) -> float | None:
+        """The drive's velocity units per m/s: as stated, else its position units per second;
+        None where both come from the drive's factor group at start-up."""
         return self.velocity_counts_per_m_s if self.velocity_counts_per_m_s is not None else self.counts_per_m
 
     @model_validator(mode="after")
@@ -182,6 +191,12 @@ class EthercatBackend(_B):
             )
         if any(v == 0 for v in self.volts_per_unit):
             raise ValueError("backend.volts_per_unit: every sensitivity must be non-zero")
+        if (self.counts_per_m is None) == (self.lead_m_per_rev is None):
+            raise ValueError(
+                "backend.counts_per_m, backend.lead_m_per_rev: state one of them: counts_per_m (the "
+                "drive's position units per metre), or lead_m_per_rev (the slide's travel per output-"
+                "shaft revolution [m], with the scale read from the drive's feed constant 0x6092)"
+            )
         if self.drive.position == self.analog.position:
             raise ValueError("backend.drive.position and backend.analog.position must differ")
         if self.encoder == "incremental" and self.homing is None:

@@ -69,6 +69,12 @@ def drive_description(esi: EsiDevice) -> DeviceDescription:
     })  # fmt: skip
 
 
+EMULATED_LEAD_M = 0.01
+"""The emulated drive's travel per output-shaft revolution where the rig file states none."""
+EMULATED_INCREMENTS_PER_REV = 2**17
+"""Its feed constant (0x6092) where the rig file leaves the scale to it: a 17-bit encoder."""
+
+
 def emulator_config(
     L: RunRequest,
     faults: list[dict[str, Any]] | None = None,
@@ -92,11 +98,16 @@ def emulator_config(
     truth["loop.delay_s"] = hardware_delay
     twin = L.with_updates({"twin.truth": truth})
     cfg = configure(twin, controller_for(L), twin=True).config.to_core()
+    # a rig file that leaves the scale to the drive's factor group meets a drive counting in
+    # its encoder's increments, direct on the output shaft
+    lead = b.lead_m_per_rev if b.lead_m_per_rev is not None else EMULATED_LEAD_M
+    counts = b.counts_per_m if b.counts_per_m is not None else EMULATED_INCREMENTS_PER_REV / lead
     return cast("EmulatorConfig", {
         "run": cfg,
-        "scaling": {"counts_per_metre": b.counts_per_m,
-                    "velocity_counts_per_metre_per_second": b.velocity_scale, "channels": list(b.channels),
-                    "volts_per_unit": list(b.volts_per_unit)},
+        "scaling": {"counts_per_metre": counts,
+                    "velocity_counts_per_metre_per_second": b.velocity_scale or counts,
+                    "channels": list(b.channels), "volts_per_unit": list(b.volts_per_unit)},
+        "lead": lead,
         "max_velocity": b.max_velocity_m_s, "quick_stop_decel": b.quick_stop_decel_m_s2,
         "faults": faults or [], "clock": "frames" if b.exchange == "lockstep" else "wall",
         "drive": drive, "drive_description": drive_description(drive_esi) if drive_esi else None,

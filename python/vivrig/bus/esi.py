@@ -15,6 +15,9 @@ from vivrig.errors import ConfigError
 
 @dataclass(frozen=True)
 class EsiEntry:
+    """One entry of a PDO as the ESI lists it: the object (index, subindex), its size in bits
+    and its name."""
+
     index: int
     sub: int
     bits: int
@@ -28,6 +31,9 @@ class EsiEntry:
 
 @dataclass(frozen=True)
 class EsiPdo:
+    """A PDO the device offers: its mapping object's index, its name, where it is assigned by
+    default, whether its mapping is fixed, and its entries in order."""
+
     index: int
     name: str
     #: the sync manager it is assigned to by default (2 outputs, 3 inputs), or None
@@ -38,6 +44,9 @@ class EsiPdo:
 
 @dataclass(frozen=True)
 class EsiDevice:
+    """A device as its ESI file (ETG.2000) describes it: identity, names, and the PDOs it
+    offers for outputs (`rx`) and inputs (`tx`)."""
+
     source: str
     vendor: int
     product: int

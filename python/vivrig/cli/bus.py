@@ -136,6 +136,10 @@ def commission_cmd(
     counts_per_m: Annotated[
         float | None, typer.Option("--counts-per-m", help="position units per metre [1/m]")
     ] = None,
+    lead: Annotated[
+        float | None,
+        typer.Option("--lead-m-per-rev", help="travel per output-shaft turn [m]: scale from 0x6092"),
+    ] = None,
     velocity_counts: Annotated[
         float | None,
         typer.Option("--velocity-counts", help="velocity units per m/s [s/m] [default: as position]"),
@@ -163,7 +167,7 @@ def commission_cmd(
         if not isinstance(backend, EthercatBackend):
             raise ConfigError(f'{rig}: [backend] kind = "{backend.kind}"; commissioning needs "ethercat"')
         b = backend
-    cpm, vel = _scales(b, counts_per_m, velocity_counts)
+    cpm, vel, lead_m = _scales(b, counts_per_m, velocity_counts, lead)
     chosen = mode if mode is not None else b.mode if b else "csv"
     if chosen not in ("csv", "csp"):
         raise ConfigError(f"--mode {chosen}: allowed csv or csp")
@@ -176,7 +180,7 @@ def commission_cmd(
         expect = b.drive.identity(rig.parent, "drive")
     config = {
         "interface": iface, "position": position, "counts_per_metre": cpm,
-        "velocity_counts_per_metre_per_second": vel, "mode": chosen,
+        "velocity_counts_per_metre_per_second": vel, "lead": lead_m, "mode": chosen,
         "startup": [e.model_dump() for e in b.drive.startup] if b else [],
         "move_m": move_m, "speed": speed, "accel": accel, "period": 0.001, "following_window": window,
         "expect_vendor": expect[0], "expect_product": expect[1],
@@ -193,14 +197,24 @@ def commission_cmd(
         raise typer.Exit(exit_codes.TRIPPED)
 
 
-def _scales(b: EthercatBackend | None, position: float | None, velocity: float | None) -> tuple[float, float]:
-    """Position and velocity units per SI unit: as given, else the rig file's; the velocity's
-    default is the position's per second."""
-    if position is None:
+def _scales(
+    b: EthercatBackend | None, position: float | None, velocity: float | None, lead: float | None
+) -> tuple[float, float, float | None]:
+    """Position and velocity units per SI unit and the lead: as given, else the rig file's.
+    The velocity's default is the position's per second; 0 is a scale the drive's factor
+    group gives at start-up, with the lead."""
+    if position is not None and lead is not None:
+        raise ConfigError("bus commission: give --counts-per-m or --lead-m-per-rev, not both")
+    if position is None and lead is None:
         if b is None:
-            raise ConfigError("bus commission: give --counts-per-m (position units per metre) or --rig")
-        position, velocity = b.counts_per_m, velocity if velocity is not None else b.velocity_scale
-    return position, velocity if velocity is not None else position
+            raise ConfigError(
+                "bus commission: give --counts-per-m (position units per metre), --lead-m-per-rev "
+                "(travel per output-shaft revolution, with the scale from the drive's 0x6092) or --rig"
+            )
+        position, lead = b.counts_per_m, b.lead_m_per_rev
+        velocity = velocity if velocity is not None else b.velocity_scale
+    velocity = velocity if velocity is not None else position
+    return position or 0.0, velocity or 0.0, lead
 
 
 def commission_table(r: CommissionReport) -> Table:
@@ -216,6 +230,7 @@ def commission_table(r: CommissionReport) -> Table:
         ("mapping", "vivrig's own (the drive's lacked an object)" if r["remapped"] else "the drive's own"),
         *(("outputs", o) for o in r["outputs"]),
         *(("inputs", i) for i in r["inputs"]),
+        *_factor_rows(r),
         ("moved", mm(r["moved_m"])),
         ("returned to", mm(r["returned_m"])),
         ("max following error", mm(r["max_following_error_m"])),
@@ -223,6 +238,7 @@ def commission_table(r: CommissionReport) -> Table:
     if r["velocity_error_rms_m_s"] is not None and r["velocity_error_max_m_s"] is not None:
         rms, top = r["velocity_error_rms_m_s"], r["velocity_error_max_m_s"]
         rows.append(("velocity error at cruise", f"{rms * 1e3:.3f} mm/s RMS, {top * 1e3:.3f} mm/s max"))
+    rows += [(f"emergency at {e['t_s']:.3f} s", f"{e['code']} ({e['meaning']})") for e in r["emergencies"]]
     rows += [
         ("error code", r["error_code"]),
         ("stopped", r["stopped"] or "no: the move ran to its end"),
@@ -231,6 +247,18 @@ def commission_table(r: CommissionReport) -> Table:
     for k, v in rows:
         t.add_row(k, v)
     return t
+
+
+def _factor_rows(r: CommissionReport) -> list[tuple[str, str]]:
+    """The scaling from the drive's factor group, where it came from there."""
+    fg = r["factor_group"]
+    if fg is None:
+        return []
+    feed, revs = fg["feed_constant"]
+    return [
+        ("feed constant", f"{feed} position units per {revs} shaft rev (0x6092)"),
+        ("scale", f"{fg['counts_per_metre']:.6g} per m at a lead of {fg['lead_m_per_rev'] * 1e3:g} mm/rev"),
+    ]
 
 
 DC_NAMES = {"None": "none", "RefOnly": "receive times only", "Bits64": "64-bit", "Bits32": "32-bit"}

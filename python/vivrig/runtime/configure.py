@@ -266,10 +266,10 @@ def ethercat_backend(L: RunRequest) -> cc.EthercatBackend:
 
     return cc.EthercatBackend(
         interface=b.interface, drive=ident(b.drive, "drive"), analog=ident(b.analog, "analog"),
-        scaling=cc.Scaling(counts_per_metre=b.counts_per_m,
-                           velocity_counts_per_metre_per_second=b.velocity_scale,
+        scaling=cc.Scaling(counts_per_metre=b.counts_per_m or 0.0,
+                           velocity_counts_per_metre_per_second=b.velocity_scale or 0.0,
                            channels=b.channels, volts_per_unit=b.volts_per_unit),
-        mode=b.mode,
+        mode=b.mode, lead=b.lead_m_per_rev,
         homing=cc.Homing(method=b.homing.method, position=b.homing.position_m) if b.homing else None,
         max_velocity=b.max_velocity_m_s, quick_stop_decel=b.quick_stop_decel_m_s2, watchdog=b.watchdog_s,
         wkc_limit=b.wkc_limit, frame_timeout=b.frame_timeout_s, following_window=b.following_window_m,

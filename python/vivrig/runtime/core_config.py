@@ -270,6 +270,7 @@ class EthercatBackend(_M):
     distributed_clocks: bool
     mode: Literal["csv", "csp"] = "csv"
     homing: Homing | None = None
+    lead: float | None = None
 
 
 Backend = Annotated[TwinBackend | RigFreeBackend | EthercatBackend, Field(discriminator="kind")]

@@ -84,7 +84,13 @@ def execute(
         try:
             runner.start()
         except RuntimeError as e:  # the hardware refused to come up: what did not match
-            raise ConfigError(f"{L.rig_source}: [backend]: {e}") from None
+            why = f"{L.rig_source}: [backend]: {e}"
+            if record is not None:  # sealed failed, without samples: nothing ran
+                record.close(
+                    "failed", why, {"verdict": "failed", "reason": why, "trip": None, "fault": str(e)}
+                )
+                opened.remove(record)
+            raise ConfigError(why) from None
         idle = 0.05 if runner.clock == "realtime" else 0.0005
         signals_before = interrupts.count()
         with interrupts.handled(runner.request_stop, runner.request_estop):

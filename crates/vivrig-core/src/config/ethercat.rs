@@ -127,6 +127,11 @@ pub struct EthercatConfig {
     /// Homed at start-up, unless the drive shows it homed in this power cycle already.
     #[serde(default)]
     pub homing: Option<Homing>,
+    /// The slide's travel per revolution of the drive's output shaft [m], where the rig file
+    /// states it: the scaling is then read from the drive's factor group at start-up, and
+    /// `scaling`'s counts are 0 until then (a velocity scale above 0 is the rig file's own).
+    #[serde(default)]
+    pub lead: Option<f64>,
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@ PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
 OUT     ?= out/demo
 
-.PHONY: demo test test-fast install system-deps lint bench docs clean
+.PHONY: demo test test-fast install system-deps kickcat lint bench docs clean
 
 $(PY):
 	@echo "make: creating $(VENV) (python3 -m venv)"
@@ -25,13 +25,15 @@ demo: install
 	$(VENV)/bin/vivrig demo --out $(OUT)
 
 # What the tests need from the system: Debian's chromium for the browser tests (driven by
-# Playwright from PyPI, no `playwright install`), and iproute2's `ip` for the EtherCAT tests'
-# network namespace and veth pair, which also need root. Installed when we are root, as CI
-# is; otherwise named.
+# Playwright from PyPI, no `playwright install`), iproute2's `ip` for the EtherCAT tests'
+# network namespace and veth pair, which also need root, and a C++ toolchain with KickCAT's
+# two libraries for its simulator. Each is a command or a header (a path); installed when we
+# are root, as CI is; otherwise named.
 system-deps:
-	@for need in chromium:chromium firefox-esr:firefox-esr ip:iproute2; do \
+	@for need in chromium:chromium firefox-esr:firefox-esr ip:iproute2 cmake:cmake g++:g++ \
+	    /usr/include/nlohmann/json.hpp:nlohmann-json3-dev /usr/include/tinyxml2.h:libtinyxml2-dev; do \
 	  cmd=$${need%%:*}; pkg=$${need##*:}; \
-	  command -v $$cmd >/dev/null 2>&1 && continue; \
+	  case $$cmd in /*) [ -e $$cmd ] && continue;; *) command -v $$cmd >/dev/null 2>&1 && continue;; esac; \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
 	    echo "make: installing Debian's $$pkg for the tests (apt-get)"; \
 	    DEBIAN_FRONTEND=noninteractive apt-get install -y -q $$pkg >/dev/null || \
@@ -42,6 +44,18 @@ system-deps:
 	done
 	@[ "$$(id -u)" = 0 ] || { echo "make: the EtherCAT tests make a network namespace and open raw sockets: run 'make test' as root (or with CAP_NET_ADMIN and CAP_NET_RAW)" >&2; exit 1; }
 
+# KickCAT's network simulator (third_party/kickcat, CeCILL-C): an EtherCAT SubDevice this
+# project did not write, for the interop tests (tests/system/test_kickcat.py).
+KICKCAT := $(VENV)/kickcat/simulation/network_simulator
+$(KICKCAT): $(shell find third_party/kickcat -type f) | system-deps $(PY)
+	@echo "make: building KickCAT's network simulator (third_party/kickcat) for the interop tests:"
+	@echo "      about 2 minutes on 2 cores the first time, quiet meanwhile (log: $(VENV)/kickcat.log)"
+	@cmake -S third_party/kickcat -B $(VENV)/kickcat -DCMAKE_BUILD_TYPE=Release > $(VENV)/kickcat.log 2>&1 && \
+	  cmake --build $(VENV)/kickcat --target network_simulator -j2 >> $(VENV)/kickcat.log 2>&1 || \
+	  { tail -n 30 $(VENV)/kickcat.log; echo "make: building KickCAT failed; its log: $(VENV)/kickcat.log" >&2; exit 1; }
+
+kickcat: $(KICKCAT)
+
 # The tiers (docs/architecture.md, "Tests"): tests/unit and tests/integration need no real
 # time, no root and no browser, and run on both cores in under 90 s; tests/system holds the
 # long reproductions of the paper and of published water features (both cores), then what
@@ -51,7 +65,7 @@ test-fast: install
 	cargo test --quiet -p vivrig-core
 	$(PY) -m pytest tests/unit tests/integration -n 2
 
-test: install system-deps
+test: install system-deps kickcat
 	cargo test --quiet
 	@echo "make: the core again without the Linux real-time path (--no-default-features), as other platforms build it"
 	cargo test --quiet -p vivrig-core --no-default-features

@@ -11,6 +11,9 @@ use vivrig_core::cia402;
 use crate::mapping::DriveLayout;
 use crate::master::{with_group, OpGroup};
 
+/// Exchanges in a row with a wrong working counter before the axis gives up.
+const BAD_WKC_LIMIT: u32 = 3;
+
 pub(crate) struct Axis<'a> {
     pub md: &'static ethercrab::MainDevice<'static>,
     pub group: &'a OpGroup,
@@ -30,6 +33,10 @@ pub(crate) struct Axis<'a> {
     /// The drive's emergency messages, timed from the axis's first exchange.
     pub emergencies: Vec<crate::emcy::Emergency>,
     mailbox: Option<(u16, u16)>,
+    /// What each exchange's working counter must be (each SubDevice: 2 for its outputs, 1
+    /// for its inputs), and how many in a row it was not.
+    expected_wkc: u16,
+    bad_wkc: u32,
     started: Instant,
     next: Instant,
     period: Duration,
@@ -60,6 +67,8 @@ impl<'a> Axis<'a> {
             cycles: 0,
             emergencies: Vec::new(),
             mailbox: crate::emcy::mailbox(md, group, position),
+            expected_wkc: crate::master::expected_wkc(md, group),
+            bad_wkc: 0,
             started: Instant::now(),
             next: Instant::now(),
             period: Duration::from_secs_f64(period),
@@ -86,7 +95,22 @@ impl<'a> Axis<'a> {
                     o[m] = mode as u8;
                 }
             }
-            block_on(g.tx_rx(md)).map_err(|e| format!("exchanging process data: {e}"))?;
+            let wkc = block_on(g.tx_rx(md))
+                .map_err(|e| format!("exchanging process data: {e}"))?
+                .working_counter;
+            if wkc != self.expected_wkc {
+                // inputs a SubDevice did not write are stale: not taken
+                self.bad_wkc += 1;
+                if self.bad_wkc > BAD_WKC_LIMIT {
+                    return Err(format!(
+                        "the working counter is {wkc} where {} is expected, {} exchanges in a \
+                         row: a SubDevice is not exchanging its process data",
+                        self.expected_wkc, self.bad_wkc
+                    ));
+                }
+                return Ok(());
+            }
+            self.bad_wkc = 0;
             let d = g.subdevice(md, position).map_err(|e| e.to_string())?;
             let i = d.inputs_raw();
             let u16_at = |a: usize| u16::from_le_bytes([i[a], i[a + 1]]);

@@ -719,6 +719,19 @@ pub(crate) async fn init_group(
 /// The ESC's process-data watchdog time register, in 100 µs (0 disables it).
 pub(crate) const WATCHDOG_REGISTER: u16 = 0x0420;
 
+/// The working counter a group's process-data exchange must return: 2 for each SubDevice's
+/// outputs (written), 1 for its inputs (read).
+pub(crate) fn expected_wkc(md: &'static MainDevice<'static>, group: &OpGroup) -> u16 {
+    with_group!(group, g => {
+        g.iter(md)
+            .map(|sd| {
+                let io = sd.io_raw();
+                2 * u16::from(!io.outputs().is_empty()) + u16::from(!io.inputs().is_empty())
+            })
+            .sum()
+    })
+}
+
 pub(crate) fn watchdog_counts(seconds: f64) -> u16 {
     (seconds / 100e-6).round().clamp(1.0, 65535.0) as u16
 }
@@ -900,13 +913,8 @@ fn bring_up_unguarded(cfg: &mut BusConfig) -> Result<Up, String> {
         };
         Ok((OpGroup::Synced(synced), dc, drive_layout, analog_layout))
     })?;
-    let mut expected_wkc = 0u16;
+    let expected_wkc = expected_wkc(md, &group);
     let sizes = with_group!(&group, g => {
-        for sd in g.iter(md) {
-            let io = sd.io_raw();
-            expected_wkc += if io.outputs().is_empty() { 0 } else { 2 }
-                + if io.inputs().is_empty() { 0 } else { 1 };
-        }
         let d = g.subdevice(md, cfg.drive.position).map_err(|e| e.to_string())?;
         let a = g.subdevice(md, cfg.analog.position).map_err(|e| e.to_string())?;
         let (dio, aio) = (d.io_raw(), a.io_raw());

@@ -827,6 +827,23 @@ mod tests {
         e
     }
 
+    /// In PRE-OP with its mailbox sync managers set, as a MainDevice leaves it.
+    fn in_pre_op() -> Esc {
+        let mut e = configured();
+        sm(&mut e, 0, sii::MBX_OUT, sii::MBX_LEN, 0x26);
+        sm(&mut e, 1, sii::MBX_IN, sii::MBX_LEN, 0x22);
+        al(&mut e, 2);
+        e
+    }
+
+    /// In PRE-OP with its process-data sync managers set too.
+    fn with_process_data() -> Esc {
+        let mut e = in_pre_op();
+        sm(&mut e, 2, sii::PD_OUT, 6, 0x64);
+        sm(&mut e, 3, sii::PD_IN, 12, 0x20);
+        e
+    }
+
     #[test]
     fn auto_increment_addresses_the_first_and_advances_the_position() {
         let mut e = drive();
@@ -895,10 +912,7 @@ mod tests {
 
     #[test]
     fn an_sdo_upload_through_the_mailbox_answers_in_the_read_mailbox() {
-        let mut e = configured();
-        sm(&mut e, 0, sii::MBX_OUT, sii::MBX_LEN, 0x26);
-        sm(&mut e, 1, sii::MBX_IN, sii::MBX_LEN, 0x22);
-        al(&mut e, 2);
+        let mut e = in_pre_op();
         let mut m = vec![0u8; sii::MBX_LEN as usize];
         m[0..2].copy_from_slice(&10u16.to_le_bytes());
         m[5] = 0x03 | 0x20; // CoE, counter 2
@@ -935,10 +949,7 @@ mod tests {
 
     #[test]
     fn an_emergency_reaches_the_read_mailbox_once_and_waits_there_until_read() {
-        let mut e = configured();
-        sm(&mut e, 0, sii::MBX_OUT, sii::MBX_LEN, 0x26);
-        sm(&mut e, 1, sii::MBX_IN, sii::MBX_LEN, 0x22);
-        al(&mut e, 2);
+        let mut e = in_pre_op();
         assert!(e.emergency(0x2310, 0x03, [1, 2, 3, 4, 5]));
         assert!(
             !e.emergency(0x3210, 0x01, [0; 5]),
@@ -962,12 +973,7 @@ mod tests {
 
     #[test]
     fn inputs_never_land_on_the_registers_once_a_maindevice_has_reset_the_sync_managers() {
-        let mut e = configured();
-        sm(&mut e, 0, sii::MBX_OUT, sii::MBX_LEN, 0x26);
-        sm(&mut e, 1, sii::MBX_IN, sii::MBX_LEN, 0x22);
-        al(&mut e, 2);
-        sm(&mut e, 2, sii::PD_OUT, 6, 0x64);
-        sm(&mut e, 3, sii::PD_IN, 12, 0x20);
+        let mut e = with_process_data();
         assert_eq!(al(&mut e, 4), (0x04, 0));
         e.dict.set_u32(devices::STATUSWORD, 0, 0xBEEF);
         e.pack_inputs();
@@ -986,12 +992,7 @@ mod tests {
 
     #[test]
     fn logical_read_write_moves_process_data_through_the_fmmus_with_working_counter_three() {
-        let mut e = configured();
-        sm(&mut e, 0, sii::MBX_OUT, sii::MBX_LEN, 0x26);
-        sm(&mut e, 1, sii::MBX_IN, sii::MBX_LEN, 0x22);
-        al(&mut e, 2);
-        sm(&mut e, 2, sii::PD_OUT, 6, 0x64);
-        sm(&mut e, 3, sii::PD_IN, 12, 0x20);
+        let mut e = with_process_data();
         let fmmu = |la: u32, len: u16, phys: u16, ty: u8| {
             let mut b = la.to_le_bytes().to_vec();
             b.extend_from_slice(&len.to_le_bytes());

@@ -33,6 +33,12 @@ pytestmark = pytest.mark.realtime  # the loop on the wall clock over a veth pair
 
 VENV_BIN = Path(sys.executable).parent
 VIVRIG = str(VENV_BIN / "vivrig")
+# the MainDevice stands for a rig PC's loop, which a lab runs at SCHED_FIFO priority: here, on
+# a VM whose SCHED_FIFO is poor (docs/bus.md, Timing), it gets the CPU before ordinary
+# processes instead, so that another process keeping both cores busy does not stall it past
+# the drive's 100 ms watchdog (with two busy processes a pluck on the fixed-PDO drive ended "a
+# SubDevice left OP", its loop 100 ms late)
+MAIN_DEVICE = ["nice", "-n", "-10", VIVRIG]
 BUS_PLUCK = find("vcta-bus/pluck.toml")
 BUS_FREQRESP = find("vcta-bus/freqresp.toml")
 BUS_RIG = find("vcta-bus/rig.toml")
@@ -127,7 +133,7 @@ def emulator(link):
 
 def bus_run(experiment: Path, out: Path, *sets: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
     """`vivrig run` over the bus, in a process of its own (one MainDevice per process)."""
-    argv = [VIVRIG, "run", str(experiment), "--out", str(out)]
+    argv = [*MAIN_DEVICE, "run", str(experiment), "--out", str(out)]
     for s in sets:
         argv += ["--set", s]
     return subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
@@ -247,7 +253,7 @@ def test_masters_one_after_another_on_one_emulator_each_find_it_as_the_first_did
     one emulator: a MainDevice's reset of the sync managers once let the drive's inputs
     overwrite the ESC's registers at 0x0000, and the next master's clocks and scan failed."""
     emulator()
-    scan = [VIVRIG, "bus", "scan", link.main_end, "--json"]
+    scan = [*MAIN_DEVICE, "bus", "scan", link.main_end, "--json"]
     for _ in range(2):
         _soem_to_op_and_back(link)
         r = subprocess.run(scan, capture_output=True, text=True, timeout=60)
@@ -258,7 +264,7 @@ def test_masters_one_after_another_on_one_emulator_each_find_it_as_the_first_did
             ("0x00310004", "Bits64"),
         ]
         r = subprocess.run(
-            [VIVRIG, "bus", "commission", link.main_end, "--counts-per-m", "2e6", "--move-m", "0.002", "--json"],
+            [*MAIN_DEVICE, "bus", "commission", link.main_end, "--counts-per-m", "2e6", "--move-m", "0.002", "--json"],
             capture_output=True, text=True, timeout=120,
         )  # fmt: skip
         assert r.returncode == 0, r.stderr
@@ -268,7 +274,7 @@ def test_masters_one_after_another_on_one_emulator_each_find_it_as_the_first_did
 def test_the_ethercrab_scan_lists_identities_states_and_pdos(emulator, link):
     emulator()
     r = subprocess.run(
-        [VIVRIG, "bus", "scan", link.main_end, "--json"], capture_output=True, text=True, timeout=60
+        [*MAIN_DEVICE, "bus", "scan", link.main_end, "--json"], capture_output=True, text=True, timeout=60
     )
     assert r.returncode == 0, r.stderr
     found = json.loads(r.stdout)["subdevices"]
@@ -290,7 +296,7 @@ def test_the_scan_reads_in_80_columns(emulator, link):
     emulator()
     env = {k: v for k, v in os.environ.items() if k != "LINES"} | {"COLUMNS": "80"}
     r = subprocess.run(
-        [VIVRIG, "bus", "scan", link.main_end], capture_output=True, text=True, timeout=60, env=env
+        [*MAIN_DEVICE, "bus", "scan", link.main_end], capture_output=True, text=True, timeout=60, env=env
     )
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
@@ -300,7 +306,9 @@ def test_the_scan_reads_in_80_columns(emulator, link):
 
 
 def test_a_scan_of_an_empty_link_says_nothing_answered(link):
-    r = subprocess.run([VIVRIG, "bus", "scan", link.main_end], capture_output=True, text=True, timeout=60)
+    r = subprocess.run(
+        [*MAIN_DEVICE, "bus", "scan", link.main_end], capture_output=True, text=True, timeout=60
+    )
     assert r.returncode == 2
     assert "error:" in r.stderr and "Traceback" not in r.stderr
 
@@ -472,7 +480,7 @@ def test_the_scale_read_from_the_drives_factor_group_moves_the_slide_as_the_twin
     assert fg["increments_per_metre"] == pytest.approx(2**17 / 0.005, rel=1e-12)
     decays_as_on_the_twin(tmp_path / "bus.h5", pluck, tmp_path, 10.0, "factor-group pluck")
     r = subprocess.run(
-        [VIVRIG, "bus", "commission", link.main_end, "--lead-m-per-rev", "0.005", "--json"],
+        [*MAIN_DEVICE, "bus", "commission", link.main_end, "--lead-m-per-rev", "0.005", "--json"],
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
@@ -491,7 +499,7 @@ def test_a_lead_on_a_drive_without_a_factor_group_is_refused_by_name(emulator, l
     assert r.returncode == 2 and "Traceback" not in err, err
     assert "feed constant (0x6092), and this drive has none; state backend.counts_per_m" in err, err
     r = subprocess.run(
-        [VIVRIG, "bus", "commission", link.main_end, "--lead-m-per-rev", "0.005"],
+        [*MAIN_DEVICE, "bus", "commission", link.main_end, "--lead-m-per-rev", "0.005"],
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert r.returncode == 2 and "0x6092" in " ".join(r.stderr.split()), r.stderr
@@ -533,12 +541,12 @@ def test_commissioning_moves_a_drive_alone_out_and_back_on_its_own_position(emul
     emulator(BUS_PLUCK, drive=drive)
     # the drive named by the ESI of another: refused before it moves
     r = subprocess.run(
-        [VIVRIG, "bus", "commission", link.main_end, "--counts-per-m", "2e6", "--esi", str(ESI / "vivrig-drive.xml")],
+        [*MAIN_DEVICE, "bus", "commission", link.main_end, "--counts-per-m", "2e6", "--esi", str(ESI / "vivrig-drive.xml")],
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert r.returncode == 2 and "expected vendor 0x00000f1d product 0x04020209" in " ".join(r.stderr.split())
     r = subprocess.run(
-        [VIVRIG, "bus", "commission", link.main_end, "--drive", "0", "--counts-per-m", "2e6", "--json"],
+        [*MAIN_DEVICE, "bus", "commission", link.main_end, "--drive", "0", "--counts-per-m", "2e6", "--json"],
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
@@ -562,7 +570,7 @@ def test_commissioning_a_drive_at_the_wrong_scale_stops_on_its_following_error(e
     the report says why and the command exits with the tripped code."""
     emulator(BUS_PLUCK)
     r = subprocess.run(
-        [VIVRIG, "bus", "commission", link.main_end, "--counts-per-m", "2e5",
+        [*MAIN_DEVICE, "bus", "commission", link.main_end, "--counts-per-m", "2e5",
          "--velocity-counts", "2e6", "--json"],
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
@@ -577,7 +585,7 @@ def test_a_drive_that_faults_during_commissioning_is_stopped_with_its_code_and_e
     message is in it with its error register, read from the mailbox while the move ran."""
     emulator(BUS_PLUCK, "drive_fault@0.3:0x2310")
     r = subprocess.run(
-        [VIVRIG, "bus", "commission", link.main_end, "--counts-per-m", "2e6", "--json"],
+        [*MAIN_DEVICE, "bus", "commission", link.main_end, "--counts-per-m", "2e6", "--json"],
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert r.returncode == 3, (r.stdout, r.stderr)
@@ -713,7 +721,7 @@ def test_calibrate_over_the_bus_finds_the_delay_and_auto_from_it_meets_the_dampi
     ident_path = tmp_path / "identified.toml"
     sets = [a for s in BUS_SUPERVISOR for a in ("--set", s)]
     r = subprocess.run(
-        [VIVRIG, "calibrate", str(BUS_RIG), "--out", str(ident_path), "--omega-min", "10", "--points", "8",
+        [*MAIN_DEVICE, "calibrate", str(BUS_RIG), "--out", str(ident_path), "--omega-min", "10", "--points", "8",
          *sets],
         capture_output=True, text=True, timeout=400,
     )  # fmt: skip
@@ -744,7 +752,7 @@ def test_calibrate_over_the_bus_finds_the_delay_and_auto_from_it_meets_the_dampi
                    .replace('compensation = "none"', 'compensation = "auto"'))  # fmt: skip
     out = tmp_path / "series"
     argv = [
-        VIVRIG,
+        *MAIN_DEVICE,
         "freqresp-series",
         str(exp),
         "--system",
@@ -820,7 +828,7 @@ def test_each_bus_fault_ends_in_a_controlled_stop_with_its_reason_and_the_data_k
 def test_a_link_set_down_mid_run_trips_as_a_lost_link(emulator, link, tmp_path):
     emulator(BUS_FREQRESP)
     out = tmp_path / "down.h5"
-    proc = subprocess.Popen([VIVRIG, "run", str(BUS_FREQRESP), "--out", str(out), "--set", "duration_s=8"],
+    proc = subprocess.Popen([*MAIN_DEVICE, "run", str(BUS_FREQRESP), "--out", str(out), "--set", "duration_s=8"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
     try:
         from conftest import wait_for_samples
@@ -839,7 +847,7 @@ def test_a_link_set_down_mid_run_trips_as_a_lost_link(emulator, link, tmp_path):
 def test_killing_the_maindevice_leaves_the_drive_watchdog_to_stop_the_motor(emulator, tmp_path):
     emu = emulator(BUS_FREQRESP)
     out = tmp_path / "killed.h5"
-    proc = subprocess.Popen([VIVRIG, "run", str(BUS_FREQRESP), "--out", str(out), "--set", "duration_s=20"],
+    proc = subprocess.Popen([*MAIN_DEVICE, "run", str(BUS_FREQRESP), "--out", str(out), "--set", "duration_s=20"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
     from conftest import wait_for_samples
 
@@ -870,7 +878,7 @@ def test_a_sigterm_mid_run_on_the_bus_stops_the_drive_under_the_supervisor(emula
 
     emulator(BUS_FREQRESP)
     out = tmp_path / "term.h5"
-    proc = subprocess.Popen([VIVRIG, "run", str(BUS_FREQRESP), "--out", str(out), "--set", "duration_s=20"],
+    proc = subprocess.Popen([*MAIN_DEVICE, "run", str(BUS_FREQRESP), "--out", str(out), "--set", "duration_s=20"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
     assert wait_for_samples(out, 1600, proc) >= 1600  # 4 s: the forcing is under way
     proc.send_signal(signal.SIGTERM)
@@ -887,7 +895,7 @@ def test_a_sigterm_mid_run_on_the_bus_stops_the_drive_under_the_supervisor(emula
 def test_an_emulator_restarted_mid_run_trips_the_run(emulator, tmp_path):
     emu = emulator(BUS_FREQRESP)
     out = tmp_path / "restart.h5"
-    proc = subprocess.Popen([VIVRIG, "run", str(BUS_FREQRESP), "--out", str(out), "--set", "duration_s=10"],
+    proc = subprocess.Popen([*MAIN_DEVICE, "run", str(BUS_FREQRESP), "--out", str(out), "--set", "duration_s=10"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
     from conftest import wait_for_samples
 
@@ -915,7 +923,7 @@ def test_the_monitor_shows_the_buss_working_counter_errors_while_the_run_goes(em
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     out = tmp_path / "watched.h5"
-    argv = [VIVRIG, "run", str(BUS_FREQRESP), "--out", str(out), "--set", "duration_s=8", "--monitor",
+    argv = [*MAIN_DEVICE, "run", str(BUS_FREQRESP), "--out", str(out), "--set", "duration_s=8", "--monitor",
             "--monitor-at", f"127.0.0.1:{port}", "--linger", "3"]  # fmt: skip
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 

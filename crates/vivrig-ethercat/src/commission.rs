@@ -207,12 +207,11 @@ fn run(asked: &CommissionConfig) -> Result<CommissionReport, String> {
         let layout = master::map_drive(&sd, &mut log, cfg.mode).await?;
         master::write_startup(&sd, &mut log, "drive", &cfg.startup).await?;
         if let Some(lead) = cfg.lead {
-            let stated = cfg.velocity_counts_per_metre_per_second;
-            let fg =
-                crate::factor::read(&sd, &mut log, lead, (stated > 0.0).then_some(stated)).await?;
-            cfg.counts_per_metre = fg.counts_per_metre;
-            cfg.velocity_counts_per_metre_per_second = fg.velocity_counts_per_metre_per_second;
-            log.factor_group = Some(fg);
+            let (position, velocity) = (
+                &mut cfg.counts_per_metre,
+                &mut cfg.velocity_counts_per_metre_per_second,
+            );
+            crate::factor::fill_scales(&sd, &mut log, lead, position, velocity).await?;
         }
         master::set_mode(&sd, &mut log, cfg.mode, &layout).await?;
         let vel = |v: f64| {

@@ -53,7 +53,7 @@ async fn ratio(sd: &Sd<'_>, log: &mut BringUp, index: u16) -> Result<Option<(u32
 /// The factor group read at PRE-OP (after the start-up SDOs, which may set it), and the
 /// scaling it gives for `lead` metres per output-shaft revolution; `velocity` is the rig
 /// file's velocity scale where it states one.
-pub(crate) async fn read(
+async fn read(
     sd: &Sd<'_>,
     log: &mut BringUp,
     lead: f64,
@@ -107,4 +107,21 @@ pub(crate) async fn read(
         velocity_counts_per_metre_per_second,
         increments_per_metre,
     })
+}
+
+/// The scales filled in from the factor group for `lead` metres per output-shaft revolution:
+/// the position scale always, the velocity scale where it is 0 (unstated); what was read
+/// goes into the bring-up's log.
+pub(crate) async fn fill_scales(
+    sd: &Sd<'_>,
+    log: &mut BringUp,
+    lead: f64,
+    position: &mut f64,
+    velocity: &mut f64,
+) -> Result<(), String> {
+    let fg = read(sd, log, lead, (*velocity > 0.0).then_some(*velocity)).await?;
+    *position = fg.counts_per_metre;
+    *velocity = fg.velocity_counts_per_metre_per_second;
+    log.factor_group = Some(fg);
+    Ok(())
 }

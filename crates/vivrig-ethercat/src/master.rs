@@ -811,13 +811,12 @@ fn bring_up_unguarded(cfg: &mut BusConfig) -> Result<Up, String> {
         let drive_layout = map_drive(&drive, &mut log, cfg.mode).await?;
         write_startup(&drive, &mut log, "drive", &cfg.drive.startup).await?;
         if let Some(lead) = cfg.lead {
-            let stated = cfg.scaling.velocity_counts_per_metre_per_second;
-            let fg = crate::factor::read(&drive, &mut log, lead, (stated > 0.0).then_some(stated))
-                .await?;
-            cfg.rig.scaling.counts_per_metre = fg.counts_per_metre;
-            cfg.rig.scaling.velocity_counts_per_metre_per_second =
-                fg.velocity_counts_per_metre_per_second;
-            log.factor_group = Some(fg);
+            let sc = &mut cfg.rig.scaling;
+            let (position, velocity) = (
+                &mut sc.counts_per_metre,
+                &mut sc.velocity_counts_per_metre_per_second,
+            );
+            crate::factor::fill_scales(&drive, &mut log, lead, position, velocity).await?;
         }
         let vel = cfg.scaling.velocity_counts_per_metre_per_second;
         set_mode(&drive, &mut log, cfg.mode, &drive_layout).await?;

@@ -9,6 +9,10 @@ reference's (per V_r column of the reference, the first crossing in A*). Free ca
 The contour in A* at each V_r is clipped to the domain (the top of the range where C_lv stays
 positive), so a contour leaving the domain is compared as the domain's edge.
 
+Beside the designs, a bound (`_oracle`): the reference's own points taken greedily with every
+result known, for the RMS and, forced, for the contour. It says whether any design of n runs
+can reach a target on this surface with this GP at all.
+
 Every run goes through one shared campaign folder, so a point two designs share runs once.
 VIVRIG_ADAPTIVE_SEEDS (5) seeds, and VIVRIG_ADAPTIVE_WORKERS (2) worker processes.
 """
@@ -29,6 +33,7 @@ from vivrig.shipped import example
 
 FORCED_SIZES = [9, 16, 25, 36, 49, 64, 81, 100]
 FREE_SIZES = [6, 10, 14, 20, 26, 32, 40, 50]
+ORACLE_SIZES = [6, 9, 12, 16, 20, 25, 30, 36]  # the bound's sizes: 12 is the grid's 36 over 3
 
 
 def _values(problem: Problem, points: np.ndarray, folder: Path, ex) -> np.ndarray:
@@ -93,6 +98,28 @@ def _first(ns: list[int], errs: list[float], target: float) -> int | None:
     return None
 
 
+def _oracle(problem: Problem, ref_X, ref_y, sizes: list[int], criterion, score) -> dict:
+    """A bound on every design: runs picked one at a time from the reference's own points,
+    each the one that lowers `criterion(gp)` most, knowing every result and the kernel the GP
+    fits to the whole reference (only conditioned, not refitted, so each trial is cheap). A
+    design has to run a point to learn its result, so where this greedy choice with all the
+    answers does not reach a target by n runs, no design of n runs can be expected to. Scored
+    at each size with `score`, as the designs are."""
+    ok = np.isfinite(ref_y)
+    X, y = ref_X[ok], ref_y[ok]
+    U = problem.domain.to_unit(X)
+    kernel = fit_regressor(U, y, 1).kernel_
+    chosen: list[int] = []
+    out = {}
+    for n in range(1, max(sizes) + 1):
+        trials = [(criterion(fit_regressor(U[[*chosen, i]], y[[*chosen, i]], 1, kernel)), i)
+                  for i in range(len(y)) if i not in chosen]  # fmt: skip
+        chosen.append(min(trials)[1])
+        if n in sizes:
+            out[n] = score(problem, X[chosen], y[chosen], 1)
+    return out
+
+
 def _adaptive_curve(campaign: str, seed: int, budget: int, folder: Path, ex, sizes, score) -> dict:
     spec, problem = load_adaptive(example(campaign))
     assert spec.adaptive is not None
@@ -132,6 +159,17 @@ def _forced(seeds: list[int], folder: Path, ex) -> dict:
     table["sobol"], table["adaptive_map"], table["adaptive_contour"] = (
         {"per_seed": sob}, {"per_seed": amap}, {"per_seed": acon},
     )  # fmt: skip
+    good = np.isfinite(ref_y)
+    U_ref = problem.domain.to_unit(ref_X[good])
+
+    def rms_of(gp) -> float:
+        return float(np.sqrt(np.mean((gp.predict(U_ref) - ref_y[good]) ** 2)))
+
+    def contour_of(gp) -> float:
+        return _contour_error(problem, gp, a_ref, v_ref, ref)
+
+    for name, criterion in (("oracle_rms", rms_of), ("oracle_contour", contour_of)):
+        table[name] = {"per_seed": [_oracle(problem, ref_X, ref_y, ORACLE_SIZES, criterion, score)]}
     summary = {"reference_runs": int(np.isfinite(ref_y).sum()), "reference_C_lv_range": [
         float(np.nanmin(ref_y)), float(np.nanmax(ref_y))]}  # fmt: skip
     for name, t in table.items():
@@ -141,7 +179,7 @@ def _forced(seeds: list[int], folder: Path, ex) -> dict:
             "runs_to_rms_0.05": runs_rms,
             "runs_to_contour_0.05": runs_con,
             "curve": {n: [[round(c[n][0], 4), round(c[n][1], 4)] for c in t["per_seed"] if n in c]
-                      for n in FORCED_SIZES},
+                      for n in sorted({n for c in t["per_seed"] for n in c})},
         }  # fmt: skip
     return summary
 
@@ -159,6 +197,13 @@ def _free(seeds: list[int], folder: Path, ex) -> dict:
 
     grid = {n: score(problem, (X := _grid(problem, n)), _values(problem, X, folder / "shared-free", ex), 1)
             for n in FREE_SIZES}  # fmt: skip
+    good = np.isfinite(ref_y)
+    U_ref = problem.domain.to_unit(ref_X[good])
+
+    def rms_of(gp) -> float:
+        return float(np.sqrt(np.mean((gp.predict(U_ref) - ref_y[good]) ** 2)))
+
+    oracle = _oracle(problem, ref_X, ref_y, FREE_SIZES, rms_of, score)
     sob, ada = [], []
     for seed in seeds:
         X = problem.domain.from_unit(problem.domain.sobol(max(FREE_SIZES), 1000 + seed))
@@ -168,7 +213,7 @@ def _free(seeds: list[int], folder: Path, ex) -> dict:
         ada.append(curve)
     out = {"reference_runs": int(np.isfinite(ref_y).sum()),
            "reference_A_D_range": [float(np.nanmin(ref_y)), float(np.nanmax(ref_y))]}  # fmt: skip
-    for name, per in (("grid", [grid]), ("sobol", sob), ("adaptive_map", ada)):
+    for name, per in (("grid", [grid]), ("sobol", sob), ("adaptive_map", ada), ("oracle_rms", [oracle])):
         out[name] = {
             "runs_to_rms_0.05": [_first(sorted(c), [c[n][0] for n in sorted(c)], 0.05) for c in per],
             "curve": {n: [round(c[n][0], 4) for c in per if n in c] for n in FREE_SIZES},

@@ -665,6 +665,8 @@ class EmulatorStats(TypedDict):
     frames: int
     frames_dropped: int
     free_run_cycles: int
+    longest_own_stall_s: float
+    own_stalls: int
     watchdog_trips: int
 
 

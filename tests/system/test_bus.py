@@ -129,6 +129,9 @@ def emulator(link):
     yield start
     for e in started:
         e.stop()
+        # shown with a failed test's output: where the drive judged the MainDevice gone, and
+        # where the emulator itself was held up (left out of that judgement)
+        print("emulator:", [e for e in e.events if e["event"] in ("held_up", "watchdog", "al_state")])
 
 
 def bus_run(experiment: Path, out: Path, *sets: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
@@ -866,6 +869,36 @@ def test_killing_the_maindevice_leaves_the_drive_watchdog_to_stop_the_motor(emul
     with h5py.File(out, "r", swmr=True) as f:
         assert len(f["channels/t"]) >= 1600
     assert not math.isnan(wd["v_at_trip"])
+
+
+def test_the_whole_machine_held_up_past_the_watchdog_leaves_the_drive_in_op(emulator, tmp_path):
+    """A virtual machine its host throttles stops every process on it at once: with two busy
+    processes the bus tests' loops stood exactly 100 ms late, and the emulated drive, waking
+    as late, counted that against the MainDevice and left OP. A hardware drive is never held
+    up. Here the MainDevice is stopped, then the emulator, for 150 ms (past the 100 ms
+    watchdog); the emulator resumes 5 ms before the MainDevice: its watchdog leaves its own
+    gap out, sees 5 ms without outputs, and the run ends as planned."""
+    from conftest import wait_for_samples
+
+    emu = emulator(BUS_FREQRESP)
+    out = tmp_path / "held.h5"
+    proc = subprocess.Popen([*MAIN_DEVICE, "run", str(BUS_FREQRESP), "--out", str(out), "--set", "duration_s=8"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    assert wait_for_samples(out, 1600, proc) >= 1600  # 4 s: the forcing is under way
+    main, drive = proc.pid, emu.proc.pid
+    # one shell ahead of every other process, so that nothing comes between the signals
+    hold = f"kill -STOP {main}; kill -STOP {drive}; sleep 0.15; kill -CONT {drive}; sleep 0.005; kill -CONT {main}"
+    subprocess.run(["nice", "-n", "-20", "sh", "-c", hold], check=True)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert "verdict aborted" not in stdout, (stdout, stderr, timing_of(out)["fault"])
+    emu.stop()
+    held = [e for e in emu.events if e["event"] == "held_up"]
+    print(f"held up: {held}")
+    assert any(e["gap_s"] >= 0.15 for e in held), emu.events
+    assert not [e for e in emu.events if e["event"] == "watchdog"], emu.events
+    stopped = next(e for e in emu.events if e["event"] == "stopped")
+    assert stopped["watchdog_trips"] == 0 and stopped["own_stalls"] >= 1
+    assert stopped["longest_own_stall_s"] >= 0.15
 
 
 def test_a_sigterm_mid_run_on_the_bus_stops_the_drive_under_the_supervisor(emulator, tmp_path):

@@ -119,6 +119,16 @@ pub enum DriveClock {
 /// drive runs on by itself: the MainDevice has stopped.
 const LOCKSTEP_QUIET: Duration = Duration::from_millis(50);
 
+/// A gap this long between two of the emulator's own looks at the link (it looks every
+/// millisecond) is the emulator itself held up: a virtual machine throttled by its host, which
+/// stops every process on it at once. A hardware drive is never held up, so its watchdog does
+/// not count that time against the MainDevice, which was stopped with it.
+const OWN_STALL: Duration = Duration::from_millis(20);
+
+/// After a gap the drive makes up the cycles it missed, at the instants they fell, for at
+/// most this long of them; past that its clock carries on from now.
+const CATCH_UP: Duration = Duration::from_secs(1);
+
 impl EmulatorConfig {
     /// The configuration from a JSON value; an error names the field by its path.
     pub fn from_value(value: serde_json::Value) -> Result<Self, Error> {
@@ -184,6 +194,10 @@ pub struct EmulatorStats {
     pub drive_cycles: u64,
     pub free_run_cycles: u64,
     pub watchdog_trips: u64,
+    /// Gaps in the emulator's own looking at the link longer than 20 ms (`OWN_STALL`), left out
+    /// of the watchdog's count, and the longest of them [s].
+    pub own_stalls: u64,
+    pub longest_own_stall_s: f64,
     /// Emergency messages that found the read mailbox unset or full.
     pub emergencies_lost: u64,
 }
@@ -662,16 +676,28 @@ impl Emulator {
                 return;
             }
         }
+        let most = catch_up_cycles(self.period);
         let mut steps = 0;
-        while now.duration_since(self.last_step) >= period + period / 2 && steps < 50 {
+        while now.duration_since(self.last_step) >= period + period / 2 && steps < most {
             let at = self.last_step + period;
             self.cycle(at, false, out);
             self.stats.free_run_cycles += 1;
             steps += 1;
         }
-        if steps == 50 {
+        if steps == most {
             self.last_step = now;
         }
+    }
+
+    /// The emulator was held up for `gap` up to `now`: the watchdog counts from `gap` later,
+    /// as a drive's would have, that went on watching while the whole machine stood still.
+    fn held_up(&mut self, now: Instant, gap: Duration, out: &mut dyn FnMut(serde_json::Value)) {
+        if let Some(from) = self.watchdog_from {
+            self.watchdog_from = Some((from + gap).min(now));
+        }
+        self.stats.own_stalls += 1;
+        self.stats.longest_own_stall_s = self.stats.longest_own_stall_s.max(gap.as_secs_f64());
+        out(json!({"t": self.t(now), "event": "held_up", "gap_s": gap.as_secs_f64()}));
     }
 
     /// With SYNC0 activated on the drive, its cycles come on the pulses, whatever the frames
@@ -700,16 +726,17 @@ impl Emulator {
                 first
             }
         };
+        let most = catch_up_cycles(cycle as f64 * 1e-9);
         let mut pulse = next;
         let mut steps = 0;
-        while pulse <= sys && steps < 50 {
+        while pulse <= sys && steps < most {
             let at = now - Duration::from_nanos(sys - pulse);
             self.cycle(at, false, out);
             pulse += cycle;
             steps += 1;
         }
         if pulse <= sys {
-            // a stall longer than 50 pulses: the drive's clock carries on from now
+            // a gap longer than CATCH_UP: the drive's clock carries on from now
             pulse = start + (sys - start).div_ceil(cycle) * cycle;
         }
         self.next_sync0 = Some(pulse);
@@ -730,8 +757,16 @@ impl Emulator {
                                   self.analog.dict.get(0x1008, 0).map(String::from_utf8_lossy)]}));
         let mut buf = vec![0u8; 1600];
         let (mut drive_al, mut analog_al) = (self.drive.state(), self.analog.state());
+        let mut looked = Instant::now();
         while !stop.load(Ordering::Relaxed) {
-            match sock.recv(&mut buf, 1) {
+            let got = sock.recv(&mut buf, 1);
+            let woke = Instant::now();
+            let gap = woke.duration_since(looked);
+            looked = woke;
+            if gap > OWN_STALL {
+                self.held_up(woke, gap, out);
+            }
+            match got {
                 Ok(Some(n)) => {
                     if self.process(&mut buf[..n], out) {
                         if let Err(e) = sock.send(&buf[..n]) {
@@ -763,6 +798,11 @@ impl Emulator {
         }
         Ok(())
     }
+}
+
+/// How many missed cycles of `period` seconds a drive makes up after a gap (`CATCH_UP`).
+fn catch_up_cycles(period: f64) -> u32 {
+    (CATCH_UP.as_secs_f64() / period).ceil().max(1.0) as u32
 }
 
 /// The JSON Schema of the emulator's configuration and of its statistics.

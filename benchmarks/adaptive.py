@@ -9,9 +9,9 @@ reference's (per V_r column of the reference, the first crossing in A*). Free ca
 The contour in A* at each V_r is clipped to the domain (the top of the range where C_lv stays
 positive), so a contour leaving the domain is compared as the domain's edge.
 
-Beside the designs, a bound (`_oracle`): the reference's own points taken greedily with every
-result known, for the RMS and, forced, for the contour. It says whether any design of n runs
-can reach a target on this surface with this GP at all.
+Beside the designs, the best possible (`_oracle`): n of the reference's own points chosen with
+every result known, for the RMS and, forced, for the contour. It says whether any design of n
+runs can reach a target on this surface with this GP at all.
 
 Every run goes through one shared campaign folder, so a point two designs share runs once.
 VIVRIG_ADAPTIVE_SEEDS (5) seeds, and VIVRIG_ADAPTIVE_WORKERS (2) worker processes.
@@ -20,6 +20,7 @@ VIVRIG_ADAPTIVE_SEEDS (5) seeds, and VIVRIG_ADAPTIVE_WORKERS (2) worker processe
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import os
 import tempfile
 from pathlib import Path
@@ -33,7 +34,10 @@ from vivrig.shipped import example
 
 FORCED_SIZES = [9, 16, 25, 36, 49, 64, 81, 100]
 FREE_SIZES = [6, 10, 14, 20, 26, 32, 40, 50]
-ORACLE_SIZES = [6, 9, 12, 16, 20, 25, 30, 36]  # the bound's sizes: 12 is the grid's 36 over 3
+# the sizes at which the best possible design is sought: 12 is the grid's 36 runs over 3
+ORACLE_SIZES = [9, 12, 16, 20]
+ORACLE_CONTOUR_SIZES = [9, 12]
+ORACLE_FREE_SIZES = [6, 10, 14, 20]
 
 
 def _values(problem: Problem, points: np.ndarray, folder: Path, ex) -> np.ndarray:
@@ -99,24 +103,37 @@ def _first(ns: list[int], errs: list[float], target: float) -> int | None:
 
 
 def _oracle(problem: Problem, ref_X, ref_y, sizes: list[int], criterion, score) -> dict:
-    """A bound on every design: runs picked one at a time from the reference's own points,
-    each the one that lowers `criterion(gp)` most, knowing every result and the kernel the GP
-    fits to the whole reference (only conditioned, not refitted, so each trial is cheap). A
-    design has to run a point to learn its result, so where this greedy choice with all the
-    answers does not reach a target by n runs, no design of n runs can be expected to. Scored
-    at each size with `score`, as the designs are."""
+    """What the best design of n runs could reach, found with every answer known: n of the
+    reference's own points, chosen greedily and then improved by exchange (each chosen point
+    swapped for each other one while that lowers `criterion(gp)`, Fedorov's exchange), the GP
+    only conditioned on them with the kernel fitted to the whole reference. A design has to
+    run a point to learn its result and to fit its kernel, so where this does not reach a
+    target with n runs, no design of n runs can be expected to (it is a local optimum over the
+    reference's lattice, not a proof). Each size gives the criterion so found ("known") and
+    the same points scored as the designs are, the GP refitted on them ("refit")."""
     ok = np.isfinite(ref_y)
     X, y = ref_X[ok], ref_y[ok]
     U = problem.domain.to_unit(X)
     kernel = fit_regressor(U, y, 1).kernel_
-    chosen: list[int] = []
+
+    def value(S: list[int]) -> float:
+        return criterion(fit_regressor(U[S], y[S], 1, kernel))
+
+    greedy: list[int] = []
     out = {}
     for n in range(1, max(sizes) + 1):
-        trials = [(criterion(fit_regressor(U[[*chosen, i]], y[[*chosen, i]], 1, kernel)), i)
-                  for i in range(len(y)) if i not in chosen]  # fmt: skip
-        chosen.append(min(trials)[1])
-        if n in sizes:
-            out[n] = score(problem, X[chosen], y[chosen], 1)
+        greedy.append(min((value([*greedy, i]), i) for i in range(len(y)) if i not in greedy)[1])
+        if n not in sizes:
+            continue
+        S, best = list(greedy), value(greedy)
+        improved = True
+        while improved:
+            improved = False
+            for pos, i in itertools.product(range(n), range(len(y))):
+                if i not in S and (v := value([*S[:pos], i, *S[pos + 1 :]])) < best - 1e-6:
+                    S[pos], best, improved = i, v, True
+        refit = [round(float(e), 4) for e in score(problem, X[S], y[S], 1) if np.isfinite(e)]
+        out[n] = {"known": round(best, 4), "refit": refit}
     return out
 
 
@@ -168,10 +185,10 @@ def _forced(seeds: list[int], folder: Path, ex) -> dict:
     def contour_of(gp) -> float:
         return _contour_error(problem, gp, a_ref, v_ref, ref)
 
-    for name, criterion in (("oracle_rms", rms_of), ("oracle_contour", contour_of)):
-        table[name] = {"per_seed": [_oracle(problem, ref_X, ref_y, ORACLE_SIZES, criterion, score)]}
+    oracle = {"rms": _oracle(problem, ref_X, ref_y, ORACLE_SIZES, rms_of, score),
+              "contour": _oracle(problem, ref_X, ref_y, ORACLE_CONTOUR_SIZES, contour_of, score)}  # fmt: skip
     summary = {"reference_runs": int(np.isfinite(ref_y).sum()), "reference_C_lv_range": [
-        float(np.nanmin(ref_y)), float(np.nanmax(ref_y))]}  # fmt: skip
+        float(np.nanmin(ref_y)), float(np.nanmax(ref_y))], "best_possible": oracle}  # fmt: skip
     for name, t in table.items():
         runs_rms = [_first(sorted(c), [c[n][0] for n in sorted(c)], 0.05) for c in t["per_seed"]]
         runs_con = [_first(sorted(c), [c[n][1] for n in sorted(c)], 0.05) for c in t["per_seed"]]
@@ -203,7 +220,7 @@ def _free(seeds: list[int], folder: Path, ex) -> dict:
     def rms_of(gp) -> float:
         return float(np.sqrt(np.mean((gp.predict(U_ref) - ref_y[good]) ** 2)))
 
-    oracle = _oracle(problem, ref_X, ref_y, FREE_SIZES, rms_of, score)
+    oracle = _oracle(problem, ref_X, ref_y, ORACLE_FREE_SIZES, rms_of, score)
     sob, ada = [], []
     for seed in seeds:
         X = problem.domain.from_unit(problem.domain.sobol(max(FREE_SIZES), 1000 + seed))
@@ -213,7 +230,8 @@ def _free(seeds: list[int], folder: Path, ex) -> dict:
         ada.append(curve)
     out = {"reference_runs": int(np.isfinite(ref_y).sum()),
            "reference_A_D_range": [float(np.nanmin(ref_y)), float(np.nanmax(ref_y))]}  # fmt: skip
-    for name, per in (("grid", [grid]), ("sobol", sob), ("adaptive_map", ada), ("oracle_rms", [oracle])):
+    out["best_possible"] = {"rms": oracle}
+    for name, per in (("grid", [grid]), ("sobol", sob), ("adaptive_map", ada)):
         out[name] = {
             "runs_to_rms_0.05": [_first(sorted(c), [c[n][0] for n in sorted(c)], 0.05) for c in per],
             "curve": {n: [round(c[n][0], 4) for c in per if n in c] for n in FREE_SIZES},
@@ -245,7 +263,7 @@ def plot(results: dict, out: Path) -> None:
     fig = Figure(figsize=(13, 4), layout="constrained")
     for ax, (case, k, title) in zip(fig.subplots(1, 3), panels, strict=True):
         for name, t in r[case].items():
-            if not isinstance(t, dict):
+            if not isinstance(t, dict) or "curve" not in t:
                 continue
             ns, med, lo, hi = [], [], [], []
             for n, v in t["curve"].items():
@@ -259,6 +277,9 @@ def plot(results: dict, out: Path) -> None:
                 hi.append(a.max())
             line = ax.plot(ns, med, "o-", label=name.replace("_", " "))[0]
             ax.fill_between(ns, lo, hi, color=line.get_color(), alpha=0.15)
+        best = r[case]["best_possible"]["contour" if k == 1 else "rms"]
+        ax.plot([int(n) for n in best], [b["known"] for b in best.values()], "kx", ms=8,
+                label="best possible (every answer known)")  # fmt: skip
         ax.axhline(0.05, color="k", lw=0.8, ls="--")
         ax.set_yscale("log")
         ax.set_xlabel("runs")

@@ -52,7 +52,7 @@ def cases(tmp, record):
     bus_rig.write_text(
         example("vcta-bus/rig.toml")
         .read_text()
-        .replace("max_velocity_m_s = 1.5", "max_velocity_m_s = 1.0", 1)
+        .replace("max_velocity_m_s = 0.6", "max_velocity_m_s = 0.5", 1)
     )
     bus_exp = tmp / "bus-pluck.toml"
     bus_exp.write_text(
@@ -89,7 +89,7 @@ def cases(tmp, record):
         ("a 1e6 m tank", "accepted", ["run", example("vcta/tow.toml"), "--set", "tow.tank_length_m=1e6"],
          "beyond the rig's limits.tank_length_m"),
         ("a supervisor velocity above the bus drive's limit", "accepted",
-         ["run", bus_exp, "--set", "supervisor.max_velocity_m_s=1.2"], "the drive's written limit"),
+         ["run", bus_exp, "--set", "supervisor.max_velocity_m_s=0.55"], "the drive's written limit"),
         ("--compensation auto at ω_n = 35 rad/s", "traceback",
          ["design", example("vcta/rig.toml"), "--m-star", "4", "--zeta", "0.02", "--omega-n", "35",
           "--compensation", "auto"], "allowed with auto: omega_n <= 30"),

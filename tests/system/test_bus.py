@@ -705,7 +705,6 @@ BUS_TRUTH = (
 )
 # what the shipped bus experiments set for a virtual machine's stalls in lockstep
 BUS_SUPERVISOR = (
-    "supervisor.max_velocity_m_s=1.4",
     "supervisor.deadline_tolerance_periods=50",
     "supervisor.max_missed_deadlines=2000",
     "supervisor.max_stale_ticks=400",
@@ -862,9 +861,9 @@ def test_killing_the_maindevice_leaves_the_drive_watchdog_to_stop_the_motor(emul
     print(f"watchdog after {wd['after_last_frame_s'] * 1e3:.1f} ms without process data; motor "
           f"stopped {stopped['after_last_frame_s'] * 1e3:.1f} ms after the last frame")  # fmt: skip
     # the configured 100 ms, then a quick-stop ramp from at most the drive's velocity limit
-    # (1.5 m/s at 60 m/s²)
+    # (0.6 m/s at 60 m/s²)
     assert 0.1 <= wd["after_last_frame_s"] < 0.1 + 0.05
-    assert stopped["after_last_frame_s"] < 0.1 + 0.05 + 1.5 / 60.0
+    assert stopped["after_last_frame_s"] < 0.1 + 0.05 + 0.6 / 60.0
     # and the record written until the kill is readable
     with h5py.File(out, "r", swmr=True) as f:
         assert len(f["channels/t"]) >= 1600

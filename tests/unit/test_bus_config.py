@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from conftest import run_cli
 from vivrig.bus.emulate import emulator_config, parse_fault
@@ -164,3 +166,69 @@ def test_a_quick_stop_gentler_than_the_supervisors_emergency_braking_is_refused(
     (tmp_path / "pluck.toml").write_text(find("vcta-bus/pluck.toml").read_text())
     with pytest.raises(ConfigError, match="quick_stop_decel_m_s2 = 20 m/s² is below"):
         ethercat_backend(load_experiment(tmp_path / "pluck.toml"))
+
+
+def _on_a_bus_rig(tmp_path, old: str, new: str):
+    """The shipped bus pluck on its rig file with one text replaced."""
+    rig = find("vcta-bus/rig.toml").read_text()
+    assert old in rig
+    (tmp_path / "rig.toml").write_text(rig.replace(old, new))
+    (tmp_path / "pluck.toml").write_text(find("vcta-bus/pluck.toml").read_text())
+    return tmp_path / "pluck.toml"
+
+
+def test_a_drive_whose_watchdog_stop_could_reach_the_end_stops_is_refused_with_a_remedy_that_holds(tmp_path):
+    """A MainDevice that dies leaves the stop to the drive: its last command held for the
+    watchdog's 0.1 s and a cycle, then the quick stop. At 1.5 m/s that is 151.5 mm + 18.75 mm
+    from the soft travel, against 70 mm to the end stops: refused by name, with the velocity
+    limit that fits, and that limit is accepted."""
+    import re
+
+    from vivrig.runtime.limits import watchdog_coast
+
+    L = load_experiment(find("vcta-bus/pluck.toml"))
+    sv, b = L.exp.supervisor, L.rig.backend
+    shipped = watchdog_coast(b.max_velocity_m_s, b.watchdog_s, L.rig.loop.period, b.quick_stop_decel_m_s2,
+                             sv.max_accel_m_s2)  # fmt: skip
+    assert shipped == pytest.approx(0.6 * 0.101 + 0.6**2 / 120.0)
+    assert shipped <= sv.hard_travel_m - sv.soft_travel_m
+    fast = "max_velocity_m_s = 1.5 "
+    exp = _on_a_bus_rig(tmp_path, "max_velocity_m_s = 0.6 ", fast)
+    text = exp.with_name("rig.toml").read_text().replace("velocity_m_s = 0.6 ", "velocity_m_s = 1.5 ")
+    exp.with_name("rig.toml").write_text(text)
+    with pytest.raises(ConfigError) as err:
+        load_experiment(exp)
+    msg = str(err.value)
+    assert msg.startswith("backend.watchdog_s:") and "170.2 mm beyond it" in msg and "70.0 mm" in msg, msg
+    v_ok = float(re.search(r"backend.max_velocity_m_s <= ([0-9.]+) m/s", msg).group(1))
+    wd_ok = float(re.search(r"backend.watchdog_s <= ([0-9.]+) s", msg).group(1))
+    assert 0.6 < v_ok < 0.7 and wd_ok < 0.04
+    # the drive's limit and the rig's with it (the supervisor may not exceed the drive's)
+    for old, new in (
+        ("velocity_m_s = 1.5 ", f"velocity_m_s = {v_ok} "),
+        ("watchdog_s = 0.1 ", f"watchdog_s = {wd_ok} "),
+    ):
+        exp.with_name("rig.toml").write_text(text.replace(old, new))
+        assert load_experiment(exp).rig.backend.kind == "ethercat"
+
+
+@given(
+    v=st.floats(0.01, 3.0), watchdog=st.floats(1e-4, 1.0), period=st.floats(1e-4, 1e-2),
+    decel=st.floats(1.0, 100.0), quick_stop=st.floats(1.0, 200.0),
+)  # fmt: skip
+@settings(max_examples=300, deadline=None)
+def test_the_watchdog_coast_is_the_worst_end_over_every_speed_the_drive_can_be_left_at(
+    v, watchdog, period, decel, quick_stop
+):
+    """Left at v_p, inside the soft travel at up to v or already (v² − v_p²)/(2·decel) into
+    the supervisor's stop: the stated coast is the largest end over every v_p, by brute force."""
+    import numpy as np
+
+    from vivrig.runtime.limits import watchdog_coast
+
+    vp = np.linspace(0.0, v, 2001)
+    hold = watchdog + period
+    ends = (v * v - vp * vp) / (2 * decel) + vp * hold + vp * vp / (2 * quick_stop)
+    got = watchdog_coast(v, watchdog, period, quick_stop, decel)
+    assert ends.max() <= got * (1 + 1e-9) + 1e-12
+    assert got <= ends.max() + (v / 2000) * (hold + v / quick_stop + v / decel)  # one grid step's slope

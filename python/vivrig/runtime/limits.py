@@ -6,6 +6,10 @@
 - Forced motion must stay inside the soft travel and the velocity and acceleration limits, and
   a pluck must start inside the soft travel.
 - Every fault must fall inside the run and act on a channel where it has an effect.
+- On a bus, a MainDevice that dies leaves the stop to the drive: it holds its last velocity
+  command until its sync-manager watchdog expires, then ramps down at its quick-stop
+  deceleration. From anywhere the supervisor lets the slide be, that must rest inside the hard
+  travel too (`watchdog_coast`).
 
 The stop rule is the supervisor's own (`vivrig._core.stop_distance`), so the check and the
 loop cannot disagree. docs/runtime.md states the rules with the reference rig's numbers.
@@ -75,6 +79,52 @@ def check_within_rig(exp: Experiment, rig: Rig, rig_source: str) -> None:
                 f"limit backend.max_velocity_m_s = {b.max_velocity_m_s:g} m/s (0x607F, {rig_source}); "
                 f"allowed: <= {b.max_velocity_m_s:g}"
             )
+        _check_watchdog_stop(exp, rig, rig_source)
+
+
+def watchdog_coast(v: float, watchdog: float, period: float, quick_stop: float, decel: float) -> float:
+    """How far past the soft travel a drive left alone can end: the MainDevice dies at speed
+    v_p, the drive holds that command for its watchdog time (counted from the last outputs it
+    took, up to a cycle before) and then ramps down at `quick_stop`. The slide is either inside
+    the soft travel at up to the velocity limit `v`, or already in the supervisor's stop past
+    it, (v² − v_p²)/(2·decel) beyond it at v_p; the worst v_p in [0, v] is taken."""
+    hold = watchdog + period
+
+    def end(vp: float) -> float:
+        return (v * v - vp * vp) / (2.0 * decel) + vp * hold + vp * vp / (2.0 * quick_stop)
+
+    inv = 1.0 / decel - 1.0 / quick_stop
+    interior = hold / inv if inv > 0 else math.inf  # where d end / d v_p = 0
+    return max(end(v), end(min(interior, v)), end(0.0))
+
+
+def _down(x: float) -> float:
+    """x rounded down to three significant figures, so that a limit quoted in a message holds."""
+    scale = 10.0 ** (math.floor(math.log10(x)) - 2)
+    return math.floor(x / scale) * scale
+
+
+def _check_watchdog_stop(exp: Experiment, rig: Rig, rig_source: str) -> None:
+    sv, b, T = exp.supervisor, rig.backend, rig.loop.period
+    margin = sv.hard_travel_m - sv.soft_travel_m
+    v, a, qs, wd = b.max_velocity_m_s, sv.max_accel_m_s2, b.quick_stop_decel_m_s2, b.watchdog_s
+    need = watchdog_coast(v, wd, T, qs, a)
+    if need <= margin:
+        return
+    v_ok = v
+    while v_ok > 1e-4 and watchdog_coast(v_ok, wd, T, qs, a) > margin:
+        v_ok *= 0.99
+    # the same stop at v with a shorter hold: solve v·hold + v²/(2 qs) <= margin at the edge
+    wd_ok = (margin - v * v / (2.0 * qs)) / v - T
+    remedy = f"backend.max_velocity_m_s <= {_down(v_ok):g} m/s (0x607F)"
+    if wd_ok > 0 and watchdog_coast(v, wd_ok, T, qs, a) <= margin:
+        remedy += f", or backend.watchdog_s <= {_down(wd_ok):g} s"
+    raise ConfigError(
+        f"backend.watchdog_s: a MainDevice that stops leaves the drive at up to backend.max_velocity_m_s = "
+        f"{v:g} m/s for the watchdog's {wd:g} s and a cycle, then its quick stop at {qs:g} m/s²: from the "
+        f"soft travel that ends {need * 1e3:.1f} mm beyond it, but hard_travel_m − soft_travel_m is "
+        f"{margin * 1e3:.1f} mm ({rig_source}); allowed: {remedy}, or a wider margin"
+    )
 
 
 def servo_lag_s(rig: Rig) -> float:

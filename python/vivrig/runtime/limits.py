@@ -27,6 +27,7 @@ from vivrig.config import Rig
 from vivrig.errors import ConfigError
 
 if TYPE_CHECKING:
+    from vivrig.bus.config import EthercatBackend
     from vivrig.runtime.experiment import Experiment
 
 
@@ -79,7 +80,7 @@ def check_within_rig(exp: Experiment, rig: Rig, rig_source: str) -> None:
                 f"limit backend.max_velocity_m_s = {b.max_velocity_m_s:g} m/s (0x607F, {rig_source}); "
                 f"allowed: <= {b.max_velocity_m_s:g}"
             )
-        _check_watchdog_stop(exp, rig, rig_source)
+        _check_watchdog_stop(exp, rig, b, rig_source)
 
 
 def watchdog_coast(v: float, watchdog: float, period: float, quick_stop: float, decel: float) -> float:
@@ -104,8 +105,8 @@ def _down(x: float) -> float:
     return math.floor(x / scale) * scale
 
 
-def _check_watchdog_stop(exp: Experiment, rig: Rig, rig_source: str) -> None:
-    sv, b, T = exp.supervisor, rig.backend, rig.loop.period
+def _check_watchdog_stop(exp: Experiment, rig: Rig, b: EthercatBackend, rig_source: str) -> None:
+    sv, T = exp.supervisor, rig.loop.period
     margin = sv.hard_travel_m - sv.soft_travel_m
     v, a, qs, wd = b.max_velocity_m_s, sv.max_accel_m_s2, b.quick_stop_decel_m_s2, b.watchdog_s
     need = watchdog_coast(v, wd, T, qs, a)

@@ -810,8 +810,8 @@ def bench_bus_identify(repeats: int = 3) -> dict:
         "twin.backlash_m=0",
         'twin.truth={"loop.delay_s"=0.00475,"cylinder.M_c"=7.8,"load_cells.filter_cutoff_hz"=30.0}',
     ]
-    lenient = ["supervisor.max_velocity_m_s=1.4", "supervisor.deadline_tolerance_periods=50",
-               "supervisor.max_missed_deadlines=2000", "supervisor.max_stale_ticks=400"]  # fmt: skip
+    lenient = ["supervisor.deadline_tolerance_periods=50", "supervisor.max_missed_deadlines=2000",
+               "supervisor.max_stale_ticks=400"]  # fmt: skip
     rows = []
     with tempfile.TemporaryDirectory() as tmp, VirtualLink("vivrig") as link:
         for i in range(repeats):

@@ -64,13 +64,22 @@ def _grid(problem: Problem, n: int) -> np.ndarray:
     return np.stack([m.ravel() for m in mesh], axis=1)
 
 
+def _rms_against(problem: Problem, ref_X, ref_y):
+    """The RMS error of a GP's mean over the reference points that gave a result."""
+    good = np.isfinite(ref_y)
+    U_ref, y_ref = problem.domain.to_unit(ref_X[good]), ref_y[good]
+
+    def rms(gp) -> float:
+        return float(np.sqrt(np.mean((gp.predict(U_ref) - y_ref) ** 2)))
+
+    return rms
+
+
 def _fit_error(problem: Problem, X, y, ref_X, ref_y, seed: int):
     """The GP fitted on (X, y), and its RMS error over the reference points."""
     ok = np.isfinite(y)
     gp = fit_regressor(problem.domain.to_unit(X[ok]), y[ok], seed)
-    good = np.isfinite(ref_y)
-    mu = gp.predict(problem.domain.to_unit(ref_X[good]))
-    return gp, float(np.sqrt(np.mean((mu - ref_y[good]) ** 2)))
+    return gp, _rms_against(problem, ref_X, ref_y)(gp)
 
 
 def _contour_at(a_axis: np.ndarray, values: np.ndarray) -> float:
@@ -122,10 +131,11 @@ def _oracle(problem: Problem, ref_X, ref_y, sizes: list[int], criterion, score) 
     greedy: list[int] = []
     out = {}
     for n in range(1, max(sizes) + 1):
-        greedy.append(min((value([*greedy, i]), i) for i in range(len(y)) if i not in greedy)[1])
+        found, pick = min((value([*greedy, i]), i) for i in range(len(y)) if i not in greedy)
+        greedy.append(pick)
         if n not in sizes:
             continue
-        S, best = list(greedy), value(greedy)
+        S, best = list(greedy), found
         improved = True
         while improved:
             improved = False
@@ -176,11 +186,7 @@ def _forced(seeds: list[int], folder: Path, ex) -> dict:
     table["sobol"], table["adaptive_map"], table["adaptive_contour"] = (
         {"per_seed": sob}, {"per_seed": amap}, {"per_seed": acon},
     )  # fmt: skip
-    good = np.isfinite(ref_y)
-    U_ref = problem.domain.to_unit(ref_X[good])
-
-    def rms_of(gp) -> float:
-        return float(np.sqrt(np.mean((gp.predict(U_ref) - ref_y[good]) ** 2)))
+    rms_of = _rms_against(problem, ref_X, ref_y)
 
     def contour_of(gp) -> float:
         return _contour_error(problem, gp, a_ref, v_ref, ref)
@@ -214,13 +220,7 @@ def _free(seeds: list[int], folder: Path, ex) -> dict:
 
     grid = {n: score(problem, (X := _grid(problem, n)), _values(problem, X, folder / "shared-free", ex), 1)
             for n in FREE_SIZES}  # fmt: skip
-    good = np.isfinite(ref_y)
-    U_ref = problem.domain.to_unit(ref_X[good])
-
-    def rms_of(gp) -> float:
-        return float(np.sqrt(np.mean((gp.predict(U_ref) - ref_y[good]) ** 2)))
-
-    oracle = _oracle(problem, ref_X, ref_y, ORACLE_FREE_SIZES, rms_of, score)
+    oracle = _oracle(problem, ref_X, ref_y, ORACLE_FREE_SIZES, _rms_against(problem, ref_X, ref_y), score)
     sob, ada = [], []
     for seed in seeds:
         X = problem.domain.from_unit(problem.domain.sobol(max(FREE_SIZES), 1000 + seed))

@@ -131,7 +131,7 @@ def emulator(link):
         e.stop()
         # shown with a failed test's output: where the drive judged the MainDevice gone, and
         # where the emulator itself was held up (left out of that judgement)
-        print("emulator:", [e for e in e.events if e["event"] in ("held_up", "watchdog", "al_state")])
+        print("emulator:", [ev for ev in e.events if ev["event"] in ("held_up", "watchdog", "al_state")])
 
 
 def bus_run(experiment: Path, out: Path, *sets: str, timeout: float = 120.0) -> subprocess.CompletedProcess:

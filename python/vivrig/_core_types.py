@@ -53,15 +53,27 @@ class FluidConfigWater(TypedDict):
 FluidConfig = FluidConfigAir | FluidConfigWater
 
 
+class GapConfig(TypedDict):
+    """A drive's backlash as the twin takes it (vivrig.twin.backlash): the open mode's Φ, Γ over
+    the engaged plant's state (x, δ), its δ̇ as weights on that state and on the inputs, and
+    half the gap."""
+
+    gamma: list[list[float]]
+    half_gap: float
+    phi: list[list[float]]
+    rate_u: list[float]
+    rate_x: list[float]
+
+
 class AxisTwinConfig(TypedDict):
     """The in-line axis of the twin: its plant in the cross-flow plant's form, discretized at the
     same internal step, and its encoder."""
 
-    backlash: float
     c: list[list[float]]
     d: list[list[float]]
     encoder_step: float
     gamma: list[list[float]]
+    gap: NotRequired[GapConfig | None]
     phi: list[list[float]]
     x0: list[float]
 
@@ -72,7 +84,6 @@ class SensorSpec(TypedDict):
     adc_noise: float
     adc_range: float
     adc_step: float
-    backlash: float
     encoder_step: float
 
 
@@ -84,6 +95,7 @@ class BackendConfigTwin(TypedDict):
     delay_substeps: int
     fluid: FluidConfig
     gamma: list[list[float]]
+    gap: NotRequired[GapConfig | None]
     inline: NotRequired[AxisTwinConfig | None]
     kind: Literal["twin"]
     phi: list[list[float]]

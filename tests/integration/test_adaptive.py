@@ -11,7 +11,7 @@ import xarray as xr
 
 from conftest import run_cli
 from vivrig.campaign import load_adaptive, run_adaptive
-from vivrig.campaign.adaptive import learned
+from vivrig.campaign.adaptive import FAILED, learned
 from vivrig.errors import ConfigError
 from vivrig.shipped import example
 
@@ -101,7 +101,7 @@ def test_runs_that_trip_are_catalogued_so_and_learned_as_failures(tmp_path):
     assert "aborted" in status and "done" in status, status
     assert all("soft travel limit" in s.row["reason"] for s in res.samples if s.row["status"] == "aborted")
     _, _, _, failed = learned(res.samples, problem)
-    assert list(failed) == [s == "aborted" for s in status]
+    assert list(failed) == [s in FAILED for s in status], status
     with sqlite3.connect(tmp_path / "c" / "catalog.sqlite") as db:
         cat = db.execute("SELECT name, status, reason FROM runs").fetchall()
     assert sorted(st for n, st, _ in cat if n.startswith("#")) == sorted(status)

@@ -63,7 +63,7 @@ def test_a_piecewise_spring_rings_at_its_exact_period(tmp_path):
 
 @pytest.fixture(scope="module")
 def parasitic(tmp_path_factory):
-    """The rig's own damping under `auto` at ζ_c = 0: linear plus friction-like (backlash)."""
+    """The rig's own damping under `auto` at ζ_c = 0, fitted as linear plus Coulomb."""
     return structures.rig_damping(tmp_path_factory.mktemp("rig"))
 
 
@@ -72,7 +72,8 @@ def test_a_damping_law_shows_its_own_decay_with_its_constant(tmp_path, parasitic
     """A Coulomb decay falls linearly in time, a quadratic one as 1/(1 + c t): the per-cycle
     decay rates fit the law set (less the rig's own damping) within 3 % of its constant, and
     fit the other law far worse."""
-    assert 0.05 < parasitic.coulomb < 0.2 and parasitic.linear > 0  # the twin's backlash, stated
+    # the damped backlash takes no fixed energy a cycle, as the play operator did (F_c ≈ 0.095 N)
+    assert abs(parasitic.coulomb) < 0.03 and parasitic.linear > 0
     got = structures.damping_law(tmp_path, law, value, parasitic)
     assert abs(got["fitted"] / value - 1) < 0.03, got
     assert got["other_law_misfit"] > 5 * got["misfit"], got
@@ -89,10 +90,11 @@ def test_a_harvester_records_the_power_it_absorbs(tmp_path):
 
 def test_in_steady_water_the_fluid_feeds_the_structure_and_the_harvester(tmp_path):
     """The shipped tow (m* = 4, ζ_c = 0.01, ω_n = 3.8 rad/s) with ζ_h = 0.01: the fluid's mean
-    power input equals the structural plus harvester damping power within 2 % (the rest is
-    the rig's own damping and `auto`'s δζ), and the analysis's P_harvest is c_h⟨ẏ²⟩."""
+    power input equals the structural plus harvester damping power within 3 % (the rest is
+    `auto`'s δζ: 1.022 on the shipped twin, as without backlash), and the analysis's
+    P_harvest is c_h⟨ẏ²⟩."""
     got = structures.harvester_in_water(tmp_path)
-    assert got["fluid_over_damping_power"] == pytest.approx(1.0, abs=0.02), got
+    assert got["fluid_over_damping_power"] == pytest.approx(1.0, abs=0.03), got
     assert got["P_harvest_W"] == pytest.approx(got["c_h_mean_v2_W"], rel=0.01), got
     assert 0.8 < got["A_D"] < 1.2, got  # in lock-in, a little below the 1.1 without a harvester
 

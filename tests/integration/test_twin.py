@@ -36,8 +36,9 @@ def test_pluck_decay_matches_the_dominant_closed_loop_poles(tmp_path):
 
 
 def test_forced_drift_keeps_the_velocity_of_one_sign(tmp_path):
-    """A drift under the sine: y_cmd = drift·t + A sin ωt in the steady part, v_cmd never
-    reverses, so the backlash stays closed (the slide follows the encoder minus half the gap)."""
+    """A drift under the sine: y_cmd = drift·t + A sin ωt in the steady part, and v_cmd never
+    reverses. (The backlash follows the drive's force, not its velocity: at 60 rad/s the
+    sine's inertial force reverses it, and the slide stays within the gap of the encoder.)"""
     _, res, out = twin_run(tmp_path, "forced", "forcing.omega_rad_s=60", "forcing.amplitude=0.0002",
                       "forcing.drift_m_s=0.02", "duration_s=3", "forcing.ramp_cycles=2")  # fmt: skip
     assert res.verdict == "valid"
@@ -49,7 +50,7 @@ def test_forced_drift_keeps_the_velocity_of_one_sign(tmp_path):
     assert slope == pytest.approx(0.02, rel=0.02)
     with h5py.File(out, "r") as f:
         lag = ch["y"][steady] - f["truth/y"][...][steady]
-    assert np.ptp(lag) < 1e-4 and lag.mean() == pytest.approx(5e-4, rel=0.1)  # b/2, steady
+    assert np.max(np.abs(lag)) <= 5e-4 + 5e-7  # b/2 and half an encoder count
 
 
 def test_forced_motion_reaches_the_commanded_amplitude_and_frequency(tmp_path):

@@ -58,8 +58,9 @@ def test_bode_writes_the_four_figures(tmp_path):
 
 
 def test_freqresp_series_says_its_twin_and_matches_the_readme(tmp_path):
-    """The README quoted 5e-4 for `vivrig freqresp-series`, which held only without the rig's
-    1 mm backlash that the shipped twin carries."""
+    """The shipped twin carries the rig's 1 mm backlash, damped as the paper found its own (no
+    significant effect): its quick series agrees with the model within 1e-3. Nearly free
+    play across the gap (1e3 N·s/m) reads as damping, 5e-3 and more."""
     helptext = vivrig("freqresp-series", "--help").stdout
     assert "backlash" in helptext and "twin.backlash_m=0" in helptext
 
@@ -69,5 +70,5 @@ def test_freqresp_series_says_its_twin_and_matches_the_readme(tmp_path):
             "max_abs_measured_minus_model"
         ]
 
-    assert worst() > 2e-3  # the backlash reads as damping: 5.3e-3 on the quick series
-    assert worst("--set", "twin.backlash_m=0") < 5e-4
+    assert worst() < 1e-3
+    assert worst("--set", 'twin.truth={"drive.backlash_damping"=1e3}') > 3e-3

@@ -413,6 +413,22 @@ impl DiscreteSs {
         Ok(())
     }
 
+    /// Take another plant's state, of the same size (a switch between two modes of one
+    /// system); no allocation.
+    #[inline]
+    pub fn copy_state_from(&mut self, other: &DiscreteSs) {
+        debug_assert_eq!(self.n, other.n);
+        self.x.copy_from_slice(&other.x);
+    }
+
+    /// Set the last state (a mode's own coordinate, such as a backlash's lost motion).
+    #[inline]
+    pub fn set_last(&mut self, v: f64) {
+        if let Some(slot) = self.x.as_flattened_mut()[..self.n].last_mut() {
+            *slot = v;
+        }
+    }
+
     /// x ← Φ x + Γ u.
     #[inline]
     pub fn step(&mut self, u: &[f64]) {

@@ -4,10 +4,16 @@
 //! with the sensors a real rig has: encoder resolution, backlash, A/D range, resolution
 //! and noise.
 //!
+//! The drive's backlash is the lost motion δ = y_motor − y, a state of the plant in two linear
+//! modes (vivrig.twin.backlash): engaged on a flank (δ = ±b/2, δ̇ = 0) or open, the motor's
+//! force passed to the slide by the drive train's damping across the gap (δ̇ = F_m / c_g).
+//! Each mode arrives discretized; the axis switches between them at internal-step boundaries.
+//!
 //! The linear part arrives from Python already discretized (Φ, Γ by the matrix
 //! exponential), with inputs in this order:
 //!   0  v      velocity command reaching the motion board (after the delay) [m/s]
-//!   1  e_enc  encoder error y_enc − y seen by the PD servo (quantization, backlash) [m]
+//!   1  e_enc  encoder error seen by the PD servo [m]: y_enc − y without backlash; with it
+//!             the quantization error alone, δ being added inside the plant
 //!   2  F_a    fluid lift on end a of the cylinder [N]
 //!   3  F_b    fluid lift on end b [N]
 //! and output rows y, y_c, F_k,a (filtered), F_k,b (filtered), all functions of the state
@@ -35,8 +41,6 @@ pub const N_OUTPUTS: usize = 4;
 pub struct SensorSpec {
     /// Encoder resolution [m]; 0 for an ideal encoder.
     pub encoder_step: f64,
-    /// Backlash width [m]; 0 for none.
-    pub backlash: f64,
     /// A/D full-scale range ± [N]; readings clip there.
     pub adc_range: f64,
     /// A/D resolution [N]; 0 for an ideal converter.
@@ -57,8 +61,9 @@ struct Axis {
     delay: Vec<f64>, // ring of commands, length = delay_substeps + 1
     delay_pos: usize,
     v_now: f64,
-    play: f64, // backlash play-operator state
-    backlash: f64,
+    gap: Option<Gap>,
+    /// The encoder's error against the slide, backlash and quantization [m].
+    enc_err: f64,
     encoder_step: f64,
     inv_enc: f64,
     /// The cylinder's position at the last fluid evaluation, for its velocity.
@@ -73,9 +78,12 @@ impl Axis {
         x0: &[f64],
         delay_substeps: usize,
         encoder_step: f64,
-        backlash: f64,
+        gap: Option<Gap>,
     ) -> Result<Self> {
         let n = plant.states();
+        if let Some(g) = &gap {
+            g.check(n)?;
+        }
         if plant.inputs() != N_INPUTS {
             return Err(Error::invalid(format!(
                 "the twin plant needs {N_INPUTS} inputs, got {}",
@@ -118,8 +126,8 @@ impl Axis {
             delay: vec![0.0; delay_substeps + 1],
             delay_pos: 0,
             v_now: 0.0,
-            play: 0.0,
-            backlash,
+            gap,
+            enc_err: 0.0,
             encoder_step,
             inv_enc: if encoder_step > 0.0 {
                 1.0 / encoder_step
@@ -128,8 +136,10 @@ impl Axis {
             },
             c_prev: 0.0,
         };
+        if let Some(g) = &mut a.gap {
+            g.open.set_state(x0)?;
+        }
         a.update_outputs();
-        a.play = a.out(0);
         a.c_prev = a.out(1);
         a.update_encoder_error();
         Ok(a)
@@ -140,18 +150,30 @@ impl Axis {
         self.y_out[row]
     }
 
+    /// The plant's state, in whichever backlash mode steps it.
+    #[inline]
+    fn state(&self) -> &[f64] {
+        match &self.gap {
+            Some(g) if g.is_open => g.open.state(),
+            _ => self.plant.state(),
+        }
+    }
+
     /// Outputs C x for the current state, all four at once (one vector multiply-add per
     /// state), cached until the state changes.
     #[inline]
     fn update_outputs(&mut self) {
         if let Some(sp) = &self.c_sparse {
-            for (y, (j, w)) in self.y_out.iter_mut().zip(sp) {
-                *y = w * self.plant.state()[*j];
+            let x = self.state();
+            let mut y = [0.0; N_OUTPUTS];
+            for (y, (j, w)) in y.iter_mut().zip(sp) {
+                *y = w * x[*j];
             }
+            self.y_out = y;
             return;
         }
         let mut y = [0.0; N_OUTPUTS];
-        for (col, xj) in self.c_cols.chunks_exact(N_OUTPUTS).zip(self.plant.state()) {
+        for (col, xj) in self.c_cols.chunks_exact(N_OUTPUTS).zip(self.state()) {
             for (a, c) in y.iter_mut().zip(col) {
                 *a += c * xj;
             }
@@ -159,21 +181,26 @@ impl Axis {
         self.y_out = y;
     }
 
-    /// The encoder error of the true bracket position: the motor leads the slide through the
-    /// backlash (a play operator of width b), then the count is quantized.
+    /// The encoder error of the true bracket position: the motor leads the slide by the lost
+    /// motion δ, and its count is quantized. With a backlash the plant adds δ itself and
+    /// takes the quantization error alone.
     #[inline]
     fn update_encoder_error(&mut self) {
         let y = self.out(0);
-        let half = 0.5 * self.backlash;
-        self.play = self.play.clamp(y - half, y + half);
-        let motor = y + (y - self.play);
-        self.u[1] = quantize(motor, self.encoder_step, self.inv_enc) - y;
+        let delta = match &self.gap {
+            Some(_) => *self.state().last().unwrap_or(&0.0),
+            None => 0.0,
+        };
+        let motor = y + delta;
+        let q = quantize(motor, self.encoder_step, self.inv_enc) - motor;
+        self.enc_err = delta + q;
+        self.u[1] = if self.gap.is_some() { q } else { self.enc_err };
     }
 
     /// The encoder's reading.
     #[inline]
     fn encoder(&self) -> f64 {
-        self.out(0) + self.u[1]
+        self.out(0) + self.enc_err
     }
 
     /// The command written `delay_substeps` ago reaches the board now.
@@ -204,7 +231,10 @@ impl Axis {
     #[inline(always)]
     fn step(&mut self) {
         self.update_encoder_error();
-        self.plant.step(&self.u);
+        match &mut self.gap {
+            None => self.plant.step(&self.u),
+            Some(g) => g.step(&mut self.plant, &self.u),
+        }
         self.update_outputs();
     }
 
@@ -214,6 +244,87 @@ impl Axis {
     fn step_inline(&mut self) {
         self.step();
     }
+}
+
+/// The backlash's open mode and the switching between it and the engaged mode (the axis's
+/// own plant), both over the state (x, δ).
+pub struct Gap {
+    open: DiscreteSs,
+    /// δ̇ of the open mode, F_m / c_g, as weights on the state and on the inputs.
+    rate_x: Vec<f64>,
+    rate_u: [f64; N_INPUTS],
+    half: f64,
+    is_open: bool,
+}
+
+impl Gap {
+    pub fn new(
+        open: DiscreteSs,
+        rate_x: Vec<f64>,
+        rate_u: [f64; N_INPUTS],
+        half: f64,
+        delta0: f64,
+    ) -> Result<Self> {
+        if !(half > 0.0 && half.is_finite()) {
+            return Err(Error::config(
+                "gap.half_gap",
+                format!("the half gap must be above 0 m, got {half}"),
+            ));
+        }
+        if rate_x.iter().chain(rate_u.iter()).any(|v| !v.is_finite()) {
+            return Err(Error::config(
+                "gap.rate_x",
+                "the gap's rates must be finite",
+            ));
+        }
+        Ok(Gap {
+            open,
+            rate_x,
+            rate_u,
+            half,
+            is_open: delta0.abs() < half,
+        })
+    }
+
+    fn check(&self, n: usize) -> Result<()> {
+        if self.open.states() != n || self.rate_x.len() != n || self.open.inputs() != N_INPUTS {
+            return Err(Error::config(
+                "gap",
+                format!("the open mode needs the engaged plant's {n} states and {N_INPUTS} inputs"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// One internal step in the mode the gap is in, then the switch it calls for: an open gap
+    /// whose δ reached a flank engages there; an engaged one opens where the motor's force
+    /// turns to pull it off its flank.
+    #[inline]
+    fn step(&mut self, engaged: &mut DiscreteSs, u: &[f64; N_INPUTS]) {
+        if self.is_open {
+            self.open.step(u);
+            let x = self.open.state();
+            let delta = x[x.len() - 1];
+            if delta.abs() >= self.half {
+                engaged.copy_state_from(&self.open);
+                engaged.set_last(self.half.copysign(delta));
+                self.is_open = false;
+            }
+        } else {
+            engaged.step(u);
+            let x = engaged.state();
+            let rate = dot(&self.rate_x, x) + dot(&self.rate_u, u);
+            if rate * x[x.len() - 1] < 0.0 {
+                self.open.copy_state_from(engaged);
+                self.is_open = true;
+            }
+        }
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(p, q)| p * q).sum()
 }
 
 /// Round to a multiple of `step`, given also 1/step (no division in the loop).
@@ -254,21 +365,14 @@ impl<F: FluidModel> Twin<F> {
         period: f64,
         delay_substeps: usize,
         spec: SensorSpec,
+        gap: Option<Gap>,
         seed: u64,
         fluid: F,
     ) -> Result<Self> {
         if substeps == 0 {
             return Err(Error::invalid("substeps must be at least 1"));
         }
-        let y = Axis::new(
-            plant,
-            &c,
-            &d,
-            &x0,
-            delay_substeps,
-            spec.encoder_step,
-            spec.backlash,
-        )?;
+        let y = Axis::new(plant, &c, &d, &x0, delay_substeps, spec.encoder_step, gap)?;
         Ok(Twin {
             y,
             x: None,
@@ -292,7 +396,8 @@ impl<F: FluidModel> Twin<F> {
     }
 
     /// This twin with an in-line axis: its plant (same inputs and outputs as the
-    /// cross-flow one's, discretized at the same internal step), its encoder and backlash;
+    /// cross-flow one's, discretized at the same internal step), its encoder and backlash
+    /// (`gap`, over the plant's state);
     /// the same delay and A/D as the cross-flow axis.
     #[allow(clippy::too_many_arguments)]
     pub fn with_inline(
@@ -303,7 +408,7 @@ impl<F: FluidModel> Twin<F> {
         x0: &[f64],
         delay_substeps: usize,
         encoder_step: f64,
-        backlash: f64,
+        gap: Option<Gap>,
     ) -> Result<Self> {
         self.x = Some(Axis::new(
             plant,
@@ -312,7 +417,7 @@ impl<F: FluidModel> Twin<F> {
             x0,
             delay_substeps,
             encoder_step,
-            backlash,
+            gap,
         )?);
         Ok(self)
     }
@@ -457,6 +562,9 @@ pub struct TwinConfig {
     /// The loop's delay after the ZOH's half period, in internal steps.
     pub delay_substeps: usize,
     pub sensors: SensorSpec,
+    /// The drive's backlash: its open mode over the plant's state (x, δ); none without one.
+    #[serde(default)]
+    pub gap: Option<GapConfig>,
     pub seed: u64,
     pub fluid: FluidConfig,
     /// The in-line axis's plant, on a two-axis twin.
@@ -475,7 +583,34 @@ pub struct AxisTwinConfig {
     pub d: Vec<Vec<f64>>,
     pub x0: Vec<f64>,
     pub encoder_step: f64,
-    pub backlash: f64,
+    #[serde(default)]
+    pub gap: Option<GapConfig>,
+}
+
+/// A drive's backlash as the twin takes it (vivrig.twin.backlash): the open mode's Φ, Γ over
+/// the engaged plant's state (x, δ), its δ̇ as weights on that state and on the inputs, and
+/// half the gap.
+#[derive(Debug, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GapConfig {
+    pub phi: Vec<Vec<f64>>,
+    pub gamma: Vec<Vec<f64>>,
+    pub rate_x: Vec<f64>,
+    pub rate_u: [f64; N_INPUTS],
+    pub half_gap: f64,
+}
+
+impl GapConfig {
+    /// The gap, starting from δ = the initial state's last value.
+    fn build(&self, x0: &[f64], at: &str) -> Result<Gap> {
+        Gap::new(
+            plant(&self.phi, &self.gamma, &format!("{at}gap."))?,
+            self.rate_x.clone(),
+            self.rate_u,
+            self.half_gap,
+            x0.last().copied().unwrap_or(0.0),
+        )
+    }
 }
 
 /// Row-major matrix from rows, every row `cols` long; the error names the field.
@@ -514,6 +649,10 @@ impl TwinConfig {
             period,
             self.delay_substeps,
             self.sensors,
+            self.gap
+                .as_ref()
+                .map(|g| g.build(&self.x0, ""))
+                .transpose()?,
             self.seed,
             self.fluid.build().map_err(|e| e.at("fluid"))?,
         )?;
@@ -528,7 +667,10 @@ impl TwinConfig {
                     &x.x0,
                     self.delay_substeps,
                     x.encoder_step,
-                    x.backlash,
+                    x.gap
+                        .as_ref()
+                        .map(|g| g.build(&x.x0, "inline."))
+                        .transpose()?,
                 )
             }
             (None, false) => Ok(twin),

@@ -95,7 +95,7 @@ def analyze_decay(r: Record, after_s: float = 0.0, floor_fraction: float = 0.02)
     t, y = r.t[keep], r.y[keep]
     if len(t) < 64:
         raise DataError(f"{r.source}: nothing to analyse after t = {after_s:g} s (the release)")
-    y = y - np.mean(y[-max(len(y) // 10, 1) :])  # about where it comes to rest
+    y = y - rest_position(y[-max(len(y) // 10, 1) :])
     sign = 1.0 if abs(y.max()) >= abs(y.min()) else -1.0
     y = sign * y
     floor = floor_fraction * float(np.max(y))
@@ -106,6 +106,18 @@ def analyze_decay(r: Record, after_s: float = 0.0, floor_fraction: float = 0.02)
     # geometric mean of its peaks: the decay is exponential to first order)
     omega = 2 * math.pi / np.diff(t_pk)
     return Decay(zeta, w_d, n, np.sqrt(pk[:-1] * pk[1:]), omega, pk, t_pk, t, y, r.source)
+
+
+def rest_position(tail: np.ndarray) -> float:
+    """Where a decay comes to rest, from its last samples: their mean over whole cycles (from
+    the first to the last upward crossing of their mean) while it still swings, since a
+    partial cycle's mean is off by up to a third of the amplitude; their plain mean once the
+    swing has died out."""
+    mid = float(np.mean(tail))
+    up = np.flatnonzero((tail[:-1] < mid) & (tail[1:] >= mid))
+    if len(up) < 2:
+        return mid
+    return float(np.mean(tail[up[0] : up[-1]]))
 
 
 def _vertex(t: np.ndarray, y: np.ndarray, i: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

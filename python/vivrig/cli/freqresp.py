@@ -62,7 +62,8 @@ def freqresp_series(
     """The paper's frequency-response series in air: ζ_s and δζ against ω_mod (Figs. 7–8).
 
     The shipped experiment runs the reference rig's twin as the rig file describes it, 1 mm of
-    backlash in the drive included; `--set twin.backlash_m=0` runs it without (as the demo does)."""
+    backlash in the drive included, damped as the paper's was (docs/experiments.md); `--set
+    twin.backlash_m=0` runs it without."""
     from rich.progress import Progress
 
     from vivrig.experiments.freqresp import PAPER_OMEGAS, PAPER_SYSTEMS, run_series, write_results

@@ -3,10 +3,9 @@ correction, pluck tests, free vibration at ζ_s = 1, 2, 5 %, forced vibration an
 comparison. Each stage writes its results as JSON under OUT/results; `vivrig report OUT` turns
 them into the HTML report, and `headline` gives summary.json.
 
-The air tests run on the default twin (A/D noise and resolution, encoder quantization) without
-its backlash: the paper found its 1 mm backlash insignificant, while the twin's play operator
-adds 0.002–0.008 of apparent damping at the 20 mm motions of a frequency-response test
-(docs/experiments.md). The water tests keep the backlash; at A/D ≈ 1 it is 1 % of the motion.
+Every test runs on the default twin as the rig file describes it: A/D noise and resolution,
+encoder quantization, and the drive's 1 mm backlash with the damping across it that makes it
+as insignificant as the paper found it (docs/experiments.md, "Backlash").
 """
 
 from __future__ import annotations
@@ -26,8 +25,6 @@ from vivrig.errors import ConfigError
 from vivrig.experiments import correction, forced, freevib, freqresp, pluck, structures
 from vivrig.provenance import provenance
 from vivrig.report.headline import headline, load_result
-
-AIR = {"twin.backlash_m": 0.0}  # the paper's air tests: a rig without backlash
 
 
 @dataclass(frozen=True)
@@ -150,7 +147,7 @@ def _freqresp(c: Context):
             systems=c.scope.systems,
             omegas=c.scope.omegas,
             min_cycles=c.scope.min_cycles,
-            updates={**AIR, "design.compensation": comp},
+            updates={"design.compensation": comp},
             progress=c.progress.series(),
         )
         res[comp] = {
@@ -178,7 +175,7 @@ def _correction(c: Context):
                 systems=((5.0, z),),
                 omegas=(w_f,),
                 min_cycles=c.scope.min_cycles,
-                updates={**AIR, "design.compensation": comp},
+                updates={"design.compensation": comp},
                 progress=c.progress.series(),
             )
             known.append({"compensation": comp, "omega_f": w_f, "zeta_c": z, "zeta_s": p.zeta_s})
@@ -195,7 +192,7 @@ def _correction(c: Context):
 
 
 def _pluck(c: Context):
-    return pluck.as_rows(pluck.run_plucks(c.experiments["pluck"], c.scope.pluck_zetas, updates=AIR))
+    return pluck.as_rows(pluck.run_plucks(c.experiments["pluck"], c.scope.pluck_zetas))
 
 
 def _free(c: Context):

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from vivrig.config import inline_rig
+from vivrig.config import Rig, inline_rig
 from vivrig.design import Controller, checked_controller, from_nondimensional
 from vivrig.design.closed_loop import software_filter_sos
 from vivrig.design.nonlinear import NonlinearStructure, nonlinear_structure
@@ -23,7 +23,7 @@ from vivrig.physics import potential_added_mass
 from vivrig.runtime import core_config as cc
 from vivrig.runtime.experiment import FLUIDS, RunRequest
 from vivrig.runtime.limits import default_channel, stop_lag_s
-from vivrig.twin import build_twin_plant, static_state, with_added_mass
+from vivrig.twin import backlash_rest_state, build_twin_plant, static_state, with_added_mass, with_backlash
 
 CHUNK = 16384  # log records per hand-over from the loop at most (41 s at 400 Hz; a record chunk)
 SPIKE_S = 0.01  # a spike holds its reading for ten ticks at 1 kHz
@@ -44,12 +44,51 @@ def added_mass(L: RunRequest) -> float:
 def _sensor_spec(L: RunRequest) -> cc.Sensors:
     tw, truth = L.exp.twin, L.truth
     if tw.ideal:
-        return cc.Sensors(encoder_step=0.0, backlash=0.0, adc_range=1e12, adc_step=0.0, adc_noise=0.0)
+        return cc.Sensors(encoder_step=0.0, adc_range=1e12, adc_step=0.0, adc_noise=0.0)
     return cc.Sensors(
         encoder_step=tw.encoder_step_m if tw.encoder_step_m is not None else 1.0 / truth.drive.kenc,
-        backlash=tw.backlash_m if tw.backlash_m is not None else truth.drive.backlash,
         adc_range=tw.adc_range_N, adc_step=2.0 * tw.adc_range_N / 2**tw.adc_bits, adc_noise=tw.adc_noise_N,
     )  # fmt: skip
+
+
+def _backlash(L: RunRequest, truth: Rig, inline: bool) -> float:
+    """The twin's backlash on an axis [m]: none on the ideal twin; `twin.backlash_m` changes
+    the cross-flow drive's only."""
+    tw = L.exp.twin
+    if tw.ideal:
+        return 0.0
+    return tw.backlash_m if tw.backlash_m is not None and not inline else truth.drive.backlash
+
+
+@dataclass(frozen=True)
+class _Axis:
+    """An axis's plant as the core takes it: discretized, with its backlash's open mode."""
+
+    phi: list[list[float]]
+    gamma: list[list[float]]
+    c: list[list[float]]
+    d: list[list[float]]
+    x0: list[float]
+    gap: cc.Gap | None
+
+
+def _axis_plant(L: RunRequest, truth: Rig, y_d: float, h: float, inline: bool = False) -> _Axis:
+    """An axis of the twin: the truth's plant with the fluid's added mass, discretized exactly
+    over the internal step h and at rest at the board's command y_d; with a backlash, the
+    engaged and open modes over (x, δ) (vivrig.twin.backlash)."""
+    plant = build_twin_plant(with_added_mass(truth, added_mass(L)))
+    gap = _backlash(L, truth, inline)
+    if gap == 0.0:
+        phi, gamma = plant.discretize(h)
+        x0 = static_state(plant, y_d) if y_d != 0.0 else np.zeros(plant.n)
+        return _Axis(phi.tolist(), gamma.tolist(), plant.C.tolist(), plant.D.tolist(), x0.tolist(), None)
+    bp = with_backlash(plant, gap, truth.drive.backlash_damping)
+    (phi, gamma), (phi_o, gamma_o) = bp.discretize(h)
+    # at rest mid-gap, or held against the flank the hold pushes toward
+    x0 = backlash_rest_state(plant, bp, y_d) if y_d != 0.0 else np.zeros(bp.n)
+    open_mode = cc.Gap(phi=phi_o.tolist(), gamma=gamma_o.tolist(), rate_x=bp.rate_x.tolist(),
+                       rate_u=tuple(bp.rate_u.tolist()), half_gap=bp.half_gap)  # fmt: skip
+    return _Axis(phi.tolist(), gamma.tolist(), bp.C.tolist(), bp.D.tolist(), x0.tolist(), open_mode)
 
 
 def steps(L: RunRequest) -> tuple[int, int]:
@@ -198,16 +237,12 @@ def _inline(L: RunRequest, ctrl_x: Controller, substeps: int) -> _Inline:
     """The in-line axis: its law, the twin's in-line plant (with the fluid's added mass, as the
     cross-flow plant has it), its limits and its pluck's hold."""
     exp, T = L.exp, L.rig.loop.period
-    truth_x = inline_rig(L.truth)
-    plant = build_twin_plant(with_added_mass(truth_x, added_mass(L)))
-    phi, gamma = plant.discretize(T / substeps)
     x_cmd0 = exp.pluck.inline_displacement_m if exp.mode == "pluck" else 0.0
-    x0 = static_state(plant, x_cmd0) if x_cmd0 != 0.0 else np.zeros(plant.n)
-    backlash = 0.0 if exp.twin.ideal else truth_x.drive.backlash
+    ax = _axis_plant(L, inline_rig(L.truth), x_cmd0, T / substeps, inline=True)
     return _Inline(
         law=cc.AxisLaw(prewarp=ctrl_x.prewarp, **ctrl_x.loop_law.config()),
-        plant=cc.AxisTwin(phi=phi.tolist(), gamma=gamma.tolist(), c=plant.C.tolist(), d=plant.D.tolist(),
-                          x0=x0.tolist(), encoder_step=_sensor_spec(L).encoder_step, backlash=backlash),
+        plant=cc.AxisTwin(phi=ax.phi, gamma=ax.gamma, c=ax.c, d=ax.d, x0=ax.x0,
+                          encoder_step=_sensor_spec(L).encoder_step, gap=ax.gap),
         limits=limits_for(L, inline=True), x_cmd0=x_cmd0, hold=ctrl_x.structure.K * x_cmd0,
     )  # fmt: skip
 
@@ -234,13 +269,10 @@ def twin_backend(
     L: RunRequest, start: _Start, x: _Inline | None, substeps: int, delay: int
 ) -> cc.TwinBackend:
     """The digital twin: the truth's plant with the fluid's added mass, discretized exactly."""
-    T = L.rig.loop.period
-    plant = build_twin_plant(with_added_mass(L.truth, added_mass(L)))
-    phi, gamma = plant.discretize(T / substeps)
-    x0 = static_state(plant, start.y_cmd0) if start.y_cmd0 != 0.0 else np.zeros(plant.n)
-    return cc.TwinBackend(phi=phi.tolist(), gamma=gamma.tolist(), c=plant.C.tolist(), d=plant.D.tolist(),
-                          x0=x0.tolist(), substeps=substeps, delay_substeps=delay, sensors=_sensor_spec(L),
-                          seed=L.exp.seed, fluid=_fluid(L), inline=x.plant if x else None)  # fmt: skip
+    ax = _axis_plant(L, L.truth, start.y_cmd0, L.rig.loop.period / substeps)
+    return cc.TwinBackend(phi=ax.phi, gamma=ax.gamma, c=ax.c, d=ax.d, x0=ax.x0, substeps=substeps,
+                          delay_substeps=delay, sensors=_sensor_spec(L), gap=ax.gap, seed=L.exp.seed,
+                          fluid=_fluid(L), inline=x.plant if x else None)  # fmt: skip
 
 
 def ethercat_backend(L: RunRequest) -> cc.EthercatBackend:

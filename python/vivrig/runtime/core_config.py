@@ -165,7 +165,6 @@ Fault = Annotated[
 
 class Sensors(_M):
     encoder_step: float
-    backlash: float
     adc_range: float
     adc_step: float
     adc_noise: float
@@ -200,11 +199,23 @@ class _Plant(_M):
     x0: list[float]
 
 
+class Gap(_M):
+    """A drive's backlash (vivrig.twin.backlash): the open mode's Φ, Γ over the engaged
+    plant's state (x, δ), its δ̇ = F_m / c_g as weights on that state and the inputs, b/2."""
+
+    phi: list[list[float]]
+    gamma: list[list[float]]
+    rate_x: list[float]
+    rate_u: tuple[float, float, float, float]  # one per twin input
+    half_gap: float
+
+
 class AxisTwin(_Plant):
-    """The twin's in-line axis: its plant in the cross-flow plant's form, and its encoder."""
+    """The twin's in-line axis: its plant in the cross-flow plant's form, its encoder and its
+    drive's backlash."""
 
     encoder_step: float
-    backlash: float
+    gap: Gap | None = None
 
 
 class TwinBackend(_Plant):
@@ -212,6 +223,7 @@ class TwinBackend(_Plant):
     substeps: int
     delay_substeps: int
     sensors: Sensors
+    gap: Gap | None = None
     seed: int
     fluid: Fluid
     inline: AxisTwin | None = None

@@ -9,12 +9,13 @@ from __future__ import annotations
 import copy
 import math
 import tomllib
+import typing
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from vivrig.config import _format_validation_error, read_toml, rig_from_dict
+from vivrig.config import Rig, _format_validation_error, read_toml, rig_from_dict
 from vivrig.errors import ConfigError
 from vivrig.runtime.channels import SensorName
 from vivrig.runtime.limits import check_experiment, check_within_rig, rig_defaults
@@ -465,15 +466,27 @@ def _set_updates(data: dict[str, Any], updates: dict[str, Any]) -> dict[str, Any
 
 
 def _set_dotted(d: dict[str, Any], key: str, value: Any) -> None:
+    """Set a truth key of the rig's data; a key the rig file leaves at its default is a key too."""
     parts = key.split(".")
-    node = d
+    node: dict[str, Any] = d
+    model: type[BaseModel] | None = Rig
     for p in parts[:-1]:
         if p not in node or not isinstance(node[p], dict):
             raise ConfigError(f"twin.truth.{key}: no rig table '{p}'")
         node = node[p]
-    if parts[-1] not in node:
+        field = model.model_fields.get(p) if model is not None else None
+        model = _section_model(field.annotation) if field is not None else None
+    if parts[-1] not in node and (model is None or parts[-1] not in model.model_fields):
         raise ConfigError(f"twin.truth.{key}: the rig has no key '{parts[-1]}' in '{'.'.join(parts[:-1])}'")
     node[parts[-1]] = value
+
+
+def _section_model(annotation: Any) -> type[BaseModel] | None:
+    """The rig section's model behind a field's annotation (`Inline | None` → Inline)."""
+    for t in (annotation, *typing.get_args(annotation)):
+        if isinstance(t, type) and issubclass(t, BaseModel):
+            return t
+    return None
 
 
 class RunRequest:

@@ -279,7 +279,8 @@ def check_forced(exp: Experiment) -> None:
             if got > lim:
                 raise ConfigError(
                     f"{key0}: forced motion of {amp} m at {ratio * exp.forcing.omega_rad_s:g} rad/s "
-                    f"reaches a {what} of {got:.4g}, beyond supervisor.{key} = {lim}; allowed: a trajectory "
+                    f"reaches {'an' if what[0] in 'aeiou' else 'a'} {what} of {got:.4g}, beyond "
+                    f"supervisor.{key} = {lim}; allowed: a trajectory "
                     f"inside the supervisor's limits (peak {what} <= {lim})"
                 )
 

@@ -40,6 +40,10 @@ class TwinPlant:
     C: np.ndarray  # rows: y, y_c, F_k,a, F_k,b
     D: np.ndarray
     integrator_index: int
+    # the motor's force F_m = C_m x + D_m u on the slide (Eq. 8): what the drive passes
+    # across its backlash (vivrig.twin.backlash)
+    C_m: np.ndarray
+    D_m: np.ndarray
 
     @property
     def n(self) -> int:
@@ -89,20 +93,24 @@ def build_twin_plant(rig: Rig) -> TwinPlant:
         control.ss([], [], [], [[1.0, 0.5]], inputs=["F_a", "F_i"], outputs=["F_k_a"], name="cell_a"),
         control.ss([], [], [], [[1.0, 0.5]], inputs=["F_b", "F_i"], outputs=["F_k_b"], name="cell_b"),
     ]
+    outputs = [*TWIN_OUTPUTS, "F_m"]
     sys = control.interconnect(
-        systems, inplist=list(TWIN_INPUTS), outlist=list(TWIN_OUTPUTS), inputs=list(TWIN_INPUTS),
-        outputs=list(TWIN_OUTPUTS), ignore_outputs=["y_b"],
+        systems, inplist=list(TWIN_INPUTS), outlist=outputs, inputs=list(TWIN_INPUTS),
+        outputs=outputs, ignore_outputs=["y_b"],
     )  # fmt: skip
     A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
-    return TwinPlant(A=A, B=B, C=C, D=D, integrator_index=sys.state_labels.index("board_x[0]"))
+    k = len(TWIN_OUTPUTS)
+    return TwinPlant(A=A, B=B, C=C[:k], D=D[:k], integrator_index=sys.state_labels.index("board_x[0]"),
+                     C_m=C[k], D_m=D[k])  # fmt: skip
 
 
-def static_state(plant: TwinPlant, y_d: float) -> np.ndarray:
-    """The rest state with the board's integrated command at y_d (for a pluck's hold)."""
+def static_state(plant: TwinPlant, y_d: float, e_enc: float = 0.0) -> np.ndarray:
+    """The rest state with the board's integrated command at y_d (for a pluck's hold), the
+    encoder reading e_enc ahead of the slide."""
     A = plant.A
     i = plant.integrator_index
     rest = [k for k in range(plant.n) if k != i]
     x = np.zeros(plant.n)
     x[i] = y_d
-    x[rest] = np.linalg.solve(A[np.ix_(rest, rest)], -A[rest, i] * y_d)
+    x[rest] = np.linalg.solve(A[np.ix_(rest, rest)], -A[rest, i] * y_d - plant.B[rest, 1] * e_enc)
     return x

@@ -332,7 +332,7 @@ pub(crate) mod tests {
             "backend": {"kind": "twin", "phi": [[1.0]], "gamma": [[0.0, 0.0, 0.0, 0.0]],
                      "c": [[1.0], [1.0], [1.0], [1.0]], "d": [[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]],
                      "x0": [0.0], "substeps": 1, "delay_substeps": 0,
-                     "sensors": {"encoder_step": 0.0, "backlash": 0.0, "adc_range": 1e12,
+                     "sensors": {"encoder_step": 0.0, "adc_range": 1e12,
                                  "adc_step": 0.0, "adc_noise": 0.0},
                      "seed": 1, "fluid": {"kind": "air"}}
         })

@@ -564,7 +564,7 @@ pub struct TwinConfig {
     pub sensors: SensorSpec,
     /// The drive's backlash: its open mode over the plant's state (x, δ); none without one.
     #[serde(default)]
-    pub gap: Option<GapConfig>,
+    pub gap: Option<Box<GapConfig>>,
     pub seed: u64,
     pub fluid: FluidConfig,
     /// The in-line axis's plant, on a two-axis twin.
@@ -584,7 +584,7 @@ pub struct AxisTwinConfig {
     pub x0: Vec<f64>,
     pub encoder_step: f64,
     #[serde(default)]
-    pub gap: Option<GapConfig>,
+    pub gap: Option<Box<GapConfig>>,
 }
 
 /// A drive's backlash as the twin takes it (vivrig.twin.backlash): the open mode's Φ, Γ over

@@ -65,7 +65,7 @@ def test_a_pluck_holds_the_slide_half_the_gap_behind_the_encoder():
 )
 def test_the_slide_never_leaves_the_gap(omega, amplitude, damping):
     """Any forced motion, any damping across the gap: |encoder − slide| ≤ b/2 and half a count."""
-    amplitude = min(amplitude, 0.5 / omega, 20.0 / omega**2)  # within the drive's velocity and acceleration
+    amplitude = min(amplitude, 0.5 / omega, 12.0 / omega**2)  # inside the drive limits, ramp included
     r = vivrig.run("vcta/forced.toml", duration_s=max(4.0, 6 * np.pi / omega), updates={
         "forcing.omega_rad_s": omega, "forcing.amplitude": amplitude, "forcing.ramp_cycles": 1,
         "twin.truth": {"drive.backlash_damping": damping}})  # fmt: skip

@@ -95,7 +95,7 @@ class Drive(_Section):
     Tm: Annotated[float, Ranged(1e-9, 10.0)] = Field(description="motor/amplifier time constant T_m [s]")
     backlash: Annotated[float, Ranged(0.0, 0.05)] = Field(1.0e-3, description="linear-drive backlash [m]")
     backlash_damping: Annotated[float, Ranged(1.0, 1e9)] = Field(
-        2.0e5,
+        1.0e6,
         description="viscous coupling across the backlash gap: the force the motor passes to the slide "
         "per m/s of lost motion while the gap is open [N s/m]",
     )

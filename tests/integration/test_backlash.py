@@ -16,6 +16,7 @@ from vivrig.config import reference_rig
 from vivrig.twin import backlash_rest_state, build_twin_plant, with_backlash
 
 GAP = 1.0e-3  # the reference rig's drive.backlash [m]
+C_G = reference_rig().drive.backlash_damping  # and the damping across it [N s/m]
 STEP = 0.5e-6  # its encoder count, 1/kenc [m]
 
 
@@ -28,14 +29,14 @@ def test_the_open_mode_passes_the_motors_force_through_the_gaps_damping():
     """δ̇ = F_m / c_g open, 0 engaged; the engaged mode is the rigid plant with the encoder δ
     ahead of the slide (the plant's encoder-error column)."""
     plant = build_twin_plant(reference_rig())
-    bp = with_backlash(plant, GAP, 2.0e5)
+    bp = with_backlash(plant, GAP, C_G)
     n = plant.n
     assert np.all(bp.engaged_A[n] == 0) and np.all(bp.B_engaged[n] == 0)
     np.testing.assert_array_equal(bp.engaged_A[:n, n], plant.B[:, 1])
-    np.testing.assert_allclose(bp.open_A[n, :n], plant.C_m / 2.0e5)
+    np.testing.assert_allclose(bp.open_A[n, :n], plant.C_m / C_G)
     # the open mode's slowest pole: the support spring creeping the slide across the gap, K0/c_g
     slow = np.sort(np.abs(np.linalg.eigvals(bp.open_A).real))[1]
-    assert slow == pytest.approx(reference_rig().structure.K0 / 2.0e5, rel=0.02)
+    assert slow == pytest.approx(reference_rig().structure.K0 / C_G, rel=0.02)
 
 
 @pytest.mark.parametrize("y_d", [0.05, -0.05])
@@ -43,7 +44,7 @@ def test_a_hold_rests_on_the_flank_it_pushes_toward(y_d):
     """Held off centre, the support spring pulls back and the motor pushes out: the slide
     rests b/2 behind the encoder, on the far side from the centre."""
     plant = build_twin_plant(reference_rig())
-    bp = with_backlash(plant, GAP, 2.0e5)
+    bp = with_backlash(plant, GAP, C_G)
     x = backlash_rest_state(plant, bp, y_d)
     assert x[-1] == pytest.approx(np.sign(y_d) * GAP / 2)
     assert np.max(np.abs(bp.engaged_A @ x)) < 1e-6  # at rest: every rate below 1 µm/s (or its kin)
@@ -61,7 +62,7 @@ def test_a_pluck_holds_the_slide_half_the_gap_behind_the_encoder():
 @given(
     omega=st.floats(3.0, 40.0),
     amplitude=st.floats(0.002, 0.04),
-    damping=st.sampled_from([3e3, 3e4, 2e5, 3e6]),
+    damping=st.sampled_from([3e3, 3e4, 2e5, 1e6, 1e7]),
 )
 def test_the_slide_never_leaves_the_gap(omega, amplitude, damping):
     """Any forced motion, any damping across the gap: |encoder − slide| ≤ b/2 and half a count."""

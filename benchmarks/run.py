@@ -74,7 +74,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import json
 import math
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 from scipy import signal
@@ -235,11 +237,16 @@ def bench_water_features() -> dict:
     """The water model against published features: rig-free sweeps at
     m* = 1, 2.4, 4 and 10 (the end of synchronization, the lower branch's response and
     frequency) and the forced map's zero crossings at the paper's V_r = 5.5 and 6.25
-    (`vivrig.experiments.water_features.run_all`; docs/fluid-models.md)."""
+    (`vivrig.experiments.water_features.run_all`), and the six features of docs/fluid-models.md
+    beside the literature, from rest and displaced over two seeds
+    (`vivrig.experiments.literature_features.measure`)."""
+    from vivrig.experiments.literature_features import measure
     from vivrig.experiments.water_features import run_all
 
     t0 = time.perf_counter()
     out = run_all(sets=tuple(WATER_SETS))
+    with tempfile.TemporaryDirectory() as tmp:
+        out["literature_features"] = measure(Path(tmp), sets=tuple(WATER_SETS))
     out["sets"] = WATER_SETS
     out["wall_s"] = time.perf_counter() - t0
     return out

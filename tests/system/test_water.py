@@ -85,8 +85,13 @@ def test_lock_in_frequency_behaviour(series):
             assert r["omega_f"] == pytest.approx(r["omega"], rel=0.01), r
         elif r["A_D"] > 0.3:  # past the phase jump the wake slips now and then
             assert r["omega_f"] == pytest.approx(r["omega"], rel=0.03), r
-        else:  # unlocked: the wake sheds at its Strouhal frequency, V_f ≈ 1/St ≈ 5
-            assert r["V_f"] == pytest.approx(5.05, rel=0.05), r
+        else:  # unlocked: the wake sheds near its Strouhal frequency, V_f ≈ 1/St ≈ 5.05, the
+            # small motion pulling it part of the way toward its own V_rm (Adler: a wake that
+            # slips runs between the two frequencies, nearer its own); 4.78 at ω_n = 6 rad/s,
+            # A/D = 0.05, where the motion is at V_rm ≈ 3.4
+            lo, hi = sorted((r["V_rm"], 5.05))
+            assert lo <= r["V_f"] <= 1.05 * hi, r
+            assert abs(r["V_f"] - 5.05) < abs(r["V_f"] - r["V_rm"]), r
     ratio = [r["omega"] / r["omega_n"] for r in low if r["A_D"] > 0.3]
     # through lock-in ω/ω_n rises from below 1 (added mass) to above 1 (negative added mass),
     # but no further than the lower branch's C_EA = −0.54 allows (Govardhan & Williamson

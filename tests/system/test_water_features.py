@@ -60,3 +60,29 @@ def test_synchronization_ends_near_the_published_reduced_velocity(tmp_path):
         assert locked < W.synchronization_end(m) < released
         assert W.tow(tmp_path, m, locked)["A_star"] > 0.5
         assert W.tow(tmp_path, m, released)["A_star"] < 0.2
+
+
+def test_a_feature_meets_the_literature_within_its_range_widened_by_its_kind():
+    """15 % for an amplitude, 5 % for a frequency; a range "< 0.1" widens to < 0.115."""
+    from vivrig.experiments.literature_features import FEATURES
+
+    by_key = {f.key: f for f in FEATURES}
+    quiet, lower_f = by_key["quiet_wake_4"], by_key["light_frequency_1.0"]
+    assert quiet.meets(0.114) and not quiet.meets(0.116) and quiet.meets(0.0)
+    f = lower_f.low  # √(2/0.46) = 2.085 at m* = 1
+    assert f == pytest.approx(2.085, abs=1e-3)
+    assert lower_f.meets(1.04 * f) and not lower_f.meets(1.06 * f) and not lower_f.meets(0.94 * f)
+    assert {x.number for x in FEATURES} == {1, 2, 3, 4, 5, 6}  # every feature of the issue's list
+
+
+def test_a_heavy_structure_keeps_its_lower_branch_only_from_a_displaced_start(tmp_path):
+    """Feature 5 as the twin has it today (docs/fluid-models.md, "Six features against the
+    literature"): m* = 20, U* = 9, A* ≈ 0.6 in the experiments. From one diameter's start both
+    seeds land on the lower branch (0.59); from rest the wake never takes hold (0.03)."""
+    from vivrig.experiments.literature_features import FEATURES, measure
+
+    (row,) = measure(tmp_path, tuple(f for f in FEATURES if f.key == "heavy_lower_branch"))
+    assert len(row["rest"]) == len(row["displaced"]) == 2
+    assert all(a == pytest.approx(0.6, rel=0.15) for a in row["displaced"]), row
+    assert all(a < 0.1 for a in row["rest"]), row
+    assert not row["meets"] and row["spread"] > 0.4

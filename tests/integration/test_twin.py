@@ -181,3 +181,17 @@ def test_a_tripped_run_exits_with_its_own_code_and_keeps_its_record(tmp_path):
     assert p.returncode == exit_codes.TRIPPED and "verdict aborted" in p.stdout, p.stdout + p.stderr
     assert "non-finite value at t = 3.0" in p.stdout
     assert out.is_file() and not being_written(out)
+
+
+def test_a_truth_key_may_be_set_as_a_dotted_path_or_a_quoted_key():
+    """`twin.truth.drive.backlash_damping=…` sets that key of the truth's drive, as the quoted
+    form does, even where the rig file leaves it at its default; the rest of the drive and the
+    nominal rig keep theirs, and a key the rig does not have is named."""
+    dotted = load_experiment(EX / "freqresp.toml", ["twin.truth.drive.backlash_damping=1e4"])
+    quoted = load_experiment(EX / "freqresp.toml", ['twin.truth={"drive.backlash_damping"=1e4}'])
+    for L in (dotted, quoted):
+        assert L.truth.drive.backlash_damping == 1e4
+        assert L.rig.drive.backlash_damping == pytest.approx(1e6)  # the design's rig: its default
+        assert L.truth.drive.Kp == L.rig.drive.Kp
+    with pytest.raises(ConfigError, match=r"twin.truth.drive.backlash_dampng: the rig has no key"):
+        load_experiment(EX / "freqresp.toml", ["twin.truth.drive.backlash_dampng=1e4"])

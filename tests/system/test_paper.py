@@ -17,7 +17,7 @@ EX = ROOT / "examples" / "vcta"
 
 
 def test_pluck_series_matches_the_paper_and_the_closed_loop_poles():
-    rs = pluck.run_plucks(EX / "pluck.toml", (0.0, 0.02), sets=["twin.backlash_m=0"])
+    rs = pluck.run_plucks(EX / "pluck.toml", (0.0, 0.02))  # the twin as shipped, backlash and all
     by = {(r.compensation, r.zeta_c): r for r in rs}
     for r in rs:
         assert r.zeta_measured == pytest.approx(r.zeta_model, abs=2e-4), r  # log decrement = dominant poles

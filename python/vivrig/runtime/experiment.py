@@ -465,6 +465,18 @@ def _set_updates(data: dict[str, Any], updates: dict[str, Any]) -> dict[str, Any
     return out
 
 
+def _dotted_keys(truth: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """`twin.truth` as dotted rig keys: `--set twin.truth.drive.Tm=2e-5` arrives as the table
+    {"drive": {"Tm": 2e-5}}, which sets one key of the drive, not the whole table."""
+    out: dict[str, Any] = {}
+    for k, v in truth.items():
+        if isinstance(v, dict):
+            out |= _dotted_keys(v, f"{prefix}{k}.")
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
 def _set_dotted(d: dict[str, Any], key: str, value: Any) -> None:
     """Set a truth key of the rig's data; a key the rig file leaves at its default is a key too."""
     parts = key.split(".")
@@ -506,7 +518,7 @@ class RunRequest:
         self.tables = _tables(exp, Path(source).parent)
         truth_data = copy.deepcopy(rig_data)
         if not exp.twin.ideal:
-            for k, v in exp.twin.truth.items():
+            for k, v in _dotted_keys(exp.twin.truth).items():
                 _set_dotted(truth_data, k, v)
         self.exp, self.rig = exp, rig
         self.truth = rig_from_dict(truth_data, source=f"{rig_source} with twin.truth")

@@ -169,17 +169,9 @@ def _forced(folder: Path) -> dict[str, Any]:
 
 
 def _two_axis(folder: Path) -> dict[str, Any]:
-    from vivrig.analysis.orbit import analyze_orbit
-    from vivrig.analysis.record import load_h5
-    from vivrig.experiments.two_axis import WATER, WATER_WINDOW_S
-    from vivrig.runtime.experiment import load_experiment
-    from vivrig.runtime.run import execute
-    from vivrig.shipped import find
+    from vivrig.experiments.two_axis import equal_frequency_orbit
 
-    sets = [*WATER, "structure.m_star=4.0", "structure.inline={frequency_ratio=1.0}"]
-    out = folder / "fidelity_two.h5"
-    execute(load_experiment(find("vcta/tow.toml"), sets), out, force=True)
-    o = analyze_orbit(load_h5(out), *WATER_WINDOW_S)
+    o = equal_frequency_orbit(folder)
     a_y, a_x = round(float(o.A_y_D), 3), round(float(o.A_x_D), 4)
     return {"A_y_D": a_y, "A_x_D": a_x, "text": f"A_y = {a_y:.2f} D, A_x = {a_x:.3f} D at m* = 4, f_x = f_y"}
 

@@ -46,20 +46,18 @@ class Feature:
         return self.low * (1 - tol) <= value <= self.high * (1 + tol)
 
 
+def _tow(quantity: str, m_star: float, u_star: float, zeta: float = 0.002) -> Measure:
+    """A rig-free tow's `quantity` ("A_star" or "f_star")."""
+
+    def run(folder: Path, seed: int, start_m: float, sets: tuple[str, ...]) -> float:
+        sets = (*sets, f"twin.start_displacement_m={start_m}")
+        return tow(folder, m_star, u_star, zeta, seed=seed, sets=sets)[quantity]
+
+    return run
+
+
 def _a_star(m_star: float, u_star: float, zeta: float = 0.002) -> Measure:
-    def run(folder: Path, seed: int, start_m: float, sets: tuple[str, ...]) -> float:
-        sets = (*sets, f"twin.start_displacement_m={start_m}")
-        return tow(folder, m_star, u_star, zeta, seed=seed, sets=sets)["A_star"]
-
-    return run
-
-
-def _f_star(m_star: float, u_star: float, zeta: float = 0.002) -> Measure:
-    def run(folder: Path, seed: int, start_m: float, sets: tuple[str, ...]) -> float:
-        sets = (*sets, f"twin.start_displacement_m={start_m}")
-        return tow(folder, m_star, u_star, zeta, seed=seed, sets=sets)["f_star"]
-
-    return run
+    return _tow("A_star", m_star, u_star, zeta)
 
 
 def _forced_c_lv(reynolds: float) -> Measure:
@@ -82,23 +80,9 @@ def _two_axis(which: str) -> Measure:
     """A_y/D or A_x/D of the shipped two-axis tow at m* = 4, f_x = f_y."""
 
     def run(folder: Path, seed: int, start_m: float, sets: tuple[str, ...]) -> float:
-        from vivrig.analysis.orbit import analyze_orbit
-        from vivrig.analysis.record import load_h5
-        from vivrig.experiments.two_axis import WATER, WATER_WINDOW_S
-        from vivrig.runtime.experiment import load_experiment
-        from vivrig.runtime.run import execute
-        from vivrig.shipped import find
+        from vivrig.experiments.two_axis import equal_frequency_orbit
 
-        more = [
-            *WATER,
-            *sets,
-            "structure.m_star=4.0",
-            "structure.inline={frequency_ratio=1.0}",
-            f"seed={seed}",
-        ]
-        out = folder / "two_axis.h5"
-        execute(load_experiment(find("vcta/tow.toml"), more), out, force=True)
-        o = analyze_orbit(load_h5(out), *WATER_WINDOW_S)
+        o = equal_frequency_orbit(folder, (*sets, f"seed={seed}"))
         return float(o.A_y_D if which == "y" else o.A_x_D)
 
     return run
@@ -125,7 +109,7 @@ FEATURES: tuple[Feature, ...] = (
     Feature(2, "light_frequency_1.0", "f*", "m* = 1.0, ζ = 0.002, U* = 12 (lower branch)",
             lower_branch_frequency(1.0), lower_branch_frequency(1.0),
             "Govardhan & Williamson (2000): f*_lower = √((m* + 1)/(m* − 0.54))", "frequency",
-            _f_star(1.0, 12.0)),
+            _tow("f_star", 1.0, 12.0)),
     Feature(3, "quiet_wake_2.4", "A*", "m* = 2.4, ζ = 0.002, U* = 14", 0.0, 0.1,
             "Khalak & Williamson (1999): almost no response past lock-in", "amplitude", _a_star(2.4, 14.0)),
     Feature(3, "quiet_wake_4", "A*", "m* = 4, ζ = 0.002, U* = 14", 0.0, 0.1,

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from vivrig.analysis.decay import analyze_decay
-from vivrig.analysis.orbit import analyze_orbit, inline_view
+from vivrig.analysis.orbit import Orbit, analyze_orbit, inline_view
 from vivrig.analysis.record import Record, load_h5
 from vivrig.runtime.experiment import load_experiment
 from vivrig.runtime.run import execute
@@ -120,6 +120,17 @@ def inline_prediction(
     k = m_x * w_nx**2
     z = math.hypot(k - (m_x + added_mass_kg) * w * w, (c_flow + c_struct) * w)
     return force / z / c.D
+
+
+def equal_frequency_orbit(folder: Path, sets: tuple[str, ...] = ()) -> Orbit:
+    """The two-axis tow in water at m* = 4 with f_x = f_y, V_rn ≈ 6 (where Jauvtis &
+    Williamson 2004 find the super-upper branch), `sets` on top: its orbit."""
+    more = [*WATER, *sets, "structure.m_star=4.0", "structure.inline={frequency_ratio=1.0}"]
+    out = folder / "equal_frequency_orbit.h5"
+    res = execute(load_experiment(find("vcta/tow.toml"), more), out, force=True)
+    if res.verdict != "valid":
+        raise RuntimeError(f"the equal-frequency orbit: {res.verdict}: {res.abort_reason}")
+    return analyze_orbit(load_h5(out), *WATER_WINDOW_S)
 
 
 def water_orbit(folder: Path, m_star: float) -> dict[str, object]:

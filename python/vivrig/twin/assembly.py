@@ -28,6 +28,7 @@ from vivrig.model.lti import zoh
 # the order crates/vivrig-core/src/twin.rs takes them in
 TWIN_INPUTS = ("v", "e_enc", "F_a", "F_b")
 TWIN_OUTPUTS = ("y", "y_c", "F_f_a", "F_f_b")
+E_ENC = TWIN_INPUTS.index("e_enc")
 
 
 @dataclass(frozen=True)
@@ -112,5 +113,5 @@ def static_state(plant: TwinPlant, y_d: float, e_enc: float = 0.0) -> np.ndarray
     rest = [k for k in range(plant.n) if k != i]
     x = np.zeros(plant.n)
     x[i] = y_d
-    x[rest] = np.linalg.solve(A[np.ix_(rest, rest)], -A[rest, i] * y_d - plant.B[rest, 1] * e_enc)
+    x[rest] = np.linalg.solve(A[np.ix_(rest, rest)], -A[rest, i] * y_d - plant.B[rest, E_ENC] * e_enc)
     return x

@@ -27,9 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vivrig.model.lti import zoh
-from vivrig.twin.assembly import TwinPlant, static_state
-
-E_ENC = 1  # the encoder error's column among the twin's inputs (assembly.TWIN_INPUTS)
+from vivrig.twin.assembly import E_ENC, TwinPlant, static_state
 
 
 @dataclass(frozen=True)
